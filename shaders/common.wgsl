@@ -1,0 +1,65 @@
+// Shared by every pass: the frame's uniforms and the depth conventions.
+// The CPU reference for these formulas is src/scene/camera.rs.
+
+struct Frame {
+    view_proj: mat4x4<f32>,
+    inv_view_proj: mat4x4<f32>,
+    light_view_proj: mat4x4<f32>,
+    // xyz: eye position (m); w: near plane (m).
+    camera_pos: vec4<f32>,
+    // xyz: unit view direction; w: far plane (m).
+    camera_fwd: vec4<f32>,
+    // xyz: unit vector toward the sun; w: cos of the sun's angular radius.
+    sun_dir: vec4<f32>,
+    // rgb: sunlight irradiance reaching the scene; w: fraction of the disk above the horizon.
+    sun_color: vec4<f32>,
+    // rgb: sky radiance at the zenith and at the horizon.
+    sky_zenith: vec4<f32>,
+    sky_horizon: vec4<f32>,
+    // x: shadow texel size (m); y: normal offset (texels); z: constant bias (shadow NDC depth); w: PCF radius.
+    shadow: vec4<f32>,
+    // x: ambient scale; y: shininess; z: exposure multiplier; w: debug view id.
+    shading: vec4<f32>,
+    // x, y: target size in pixels; z, w: their reciprocals.
+    viewport: vec4<f32>,
+    // x: seconds; y: wind strength (0 = still).
+    time: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+
+const PI: f32 = 3.14159265358979;
+
+struct FullscreenOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) uv: vec2<f32>,
+};
+
+// One triangle covering the screen; uv is 0..1 with y down, like texture space.
+fn fullscreen_vertex(index: u32, depth: f32) -> FullscreenOut {
+    let x = f32((index << 1u) & 2u);
+    let y = f32(index & 2u);
+    var out: FullscreenOut;
+    out.clip = vec4<f32>(x * 2.0 - 1.0, 1.0 - y * 2.0, depth, 1.0);
+    out.uv = vec2<f32>(x, y);
+    return out;
+}
+
+// Paper eq (3) with near and far exchanged: the depth buffer is reversed Z (1 near, 0 far).
+fn linearize_depth(depth: f32) -> f32 {
+    let n = frame.camera_pos.w;
+    let f = frame.camera_fwd.w;
+    return ((-f * n) / (n - f)) / (depth - n / (n - f));
+}
+
+// Paper eq (2): direction through uv whose component along the view axis is 1.
+fn view_ray(uv: vec2<f32>) -> vec3<f32> {
+    let ndc = vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.5, 1.0);
+    let p = frame.inv_view_proj * ndc;
+    let d = p.xyz / p.w - frame.camera_pos.xyz;
+    return d / dot(d, frame.camera_fwd.xyz);
+}
+
+fn luminance(c: vec3<f32>) -> f32 {
+    return dot(c, vec3<f32>(0.2126, 0.7152, 0.0722));
+}

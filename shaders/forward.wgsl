@@ -1,0 +1,113 @@
+// Forward shading into the HDR target: Blinn-Phong with textures, a PCF shadow-map
+// lookup with normal offset, sky ambient, and light transmitted through leaves.
+
+@group(1) @binding(0) var materials: texture_2d_array<f32>;
+@group(1) @binding(1) var material_sampler: sampler;
+@group(1) @binding(2) var shadow_map: texture_depth_2d;
+@group(1) @binding(3) var shadow_sampler: sampler_comparison;
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) layer: u32,
+    @location(4) sway: f32,
+};
+
+struct SurfaceOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) @interpolate(flat) layer: u32,
+};
+
+@vertex
+fn vs_main(v: VertexIn) -> SurfaceOut {
+    var out: SurfaceOut;
+    let p = wind_offset(v.position, v.sway);
+    out.clip = frame.view_proj * vec4<f32>(p, 1.0);
+    out.world = p;
+    out.normal = v.normal;
+    out.uv = v.uv;
+    out.layer = v.layer;
+    return out;
+}
+
+// Fraction of the sun visible from `world`. Normal offset (Holbert 2011) moves the
+// lookup off the surface by a few shadow texels, growing as the surface turns away
+// from the light; the pipeline adds slope-scaled bias on the caster side.
+fn sun_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
+    let l = frame.sun_dir.xyz;
+    let n_dot_l = clamp(dot(n, l), 0.0, 1.0);
+    let texel = frame.shadow.x;
+    let offset = n * texel * frame.shadow.y * (1.0 - 0.5 * n_dot_l);
+    let p = frame.light_view_proj * vec4<f32>(world + offset, 1.0);
+    let uv = vec2<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5);
+    if (any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) || p.z > 1.0) {
+        return 1.0;
+    }
+    let depth = p.z - frame.shadow.z;
+    // Bilinear compares at half-texel offsets: (2r)² taps give a (2r+1)² texel tent,
+    // so r = 1 filters like 3×3 PCF at the cost of 4 taps.
+    let r = i32(frame.shadow.w);
+    if (r == 0) {
+        return textureSampleCompareLevel(shadow_map, shadow_sampler, uv, depth);
+    }
+    let size = vec2<f32>(textureDimensions(shadow_map));
+    var sum = 0.0;
+    var count = 0.0;
+    for (var y = -r; y < r; y++) {
+        for (var x = -r; x < r; x++) {
+            let o = (vec2<f32>(f32(x), f32(y)) + 0.5) / size;
+            sum += textureSampleCompareLevel(shadow_map, shadow_sampler, uv + o, depth);
+            count += 1.0;
+        }
+    }
+    return sum / count;
+}
+
+fn shade(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f32) -> vec3<f32> {
+    let l = frame.sun_dir.xyz;
+    let v = normalize(frame.camera_pos.xyz - world);
+    let vis = sun_visibility(world, n);
+    let debug = u32(frame.shading.w);
+    if (debug == 1u) {
+        return vec3<f32>(vis);
+    }
+    if (debug == 2u) {
+        return albedo;
+    }
+    if (debug == 3u) {
+        return n * 0.5 + 0.5;
+    }
+    let sun = frame.sun_color.rgb * vis;
+    let n_dot_l = max(dot(n, l), 0.0);
+    let h = normalize(l + v);
+    let spec = pow(max(dot(n, h), 0.0), frame.shading.y) * 0.04 * (frame.shading.y + 8.0) / (8.0 * PI);
+    var c = sun * (albedo / PI * n_dot_l + spec * step(0.0, dot(n, l)));
+    // Light through a thin leaf: the back-lit glow that makes canopies read as foliage.
+    c += sun * albedo / PI * translucency * max(dot(-n, l), 0.0);
+    // Hemisphere ambient from the sky above and the ground below.
+    let sky_up = mix(frame.sky_horizon.rgb, frame.sky_zenith.rgb, 0.5);
+    let ground = frame.sky_horizon.rgb * 0.25;
+    let ambient = mix(ground, sky_up, n.y * 0.5 + 0.5) * frame.shading.x;
+    c += albedo * ambient;
+    return c;
+}
+
+@fragment
+fn fs_opaque(in: SurfaceOut) -> @location(0) vec4<f32> {
+    let albedo = textureSample(materials, material_sampler, in.uv, in.layer).rgb;
+    return vec4<f32>(shade(in.world, normalize(in.normal), albedo, 0.0), 1.0);
+}
+
+@fragment
+fn fs_foliage(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let texel = textureSample(materials, material_sampler, in.uv, in.layer);
+    if (texel.a < 0.5) {
+        discard;
+    }
+    let n = normalize(in.normal) * select(-1.0, 1.0, front);
+    return vec4<f32>(shade(in.world, n, texel.rgb, 0.6), 1.0);
+}

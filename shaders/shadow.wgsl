@@ -1,0 +1,37 @@
+// Depth-only pass from the sun. Opaque geometry needs no fragment stage; leaves run a
+// fragment stage that discards where the leaf texture is transparent, so light passes
+// through the gaps in the canopy.
+
+@group(1) @binding(0) var materials: texture_2d_array<f32>;
+@group(1) @binding(1) var material_sampler: sampler;
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) layer: u32,
+    @location(4) sway: f32,
+};
+
+struct ShadowOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) uv: vec2<f32>,
+    @location(1) @interpolate(flat) layer: u32,
+};
+
+@vertex
+fn vs_main(v: VertexIn) -> ShadowOut {
+    var out: ShadowOut;
+    out.clip = frame.light_view_proj * vec4<f32>(wind_offset(v.position, v.sway), 1.0);
+    out.uv = v.uv;
+    out.layer = v.layer;
+    return out;
+}
+
+@fragment
+fn fs_alpha_test(in: ShadowOut) {
+    let a = textureSample(materials, material_sampler, in.uv, in.layer).a;
+    if (a < 0.5) {
+        discard;
+    }
+}

@@ -1,0 +1,90 @@
+//! Timing: median GPU milliseconds per pass over many frames, from timestamp queries,
+//! or CPU wall time per frame where the device has no timestamps.
+
+use crate::headless::Headless;
+use std::time::Instant;
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PassTiming {
+    pub pass: String,
+    pub median_ms: f64,
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Timings {
+    /// "gpu-timestamps" or "cpu-wall".
+    pub source: &'static str,
+    pub passes: Vec<PassTiming>,
+    pub total_ms: f64,
+}
+
+pub fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Renders `warmup` frames untimed, then `frames` timed ones.
+pub fn time_frames(h: &mut Headless, warmup: u32, frames: u32) -> Timings {
+    for _ in 0..warmup {
+        h.render();
+    }
+    let mut per_pass: Vec<(&'static str, Vec<f64>)> = Vec::new();
+    let mut totals = Vec::new();
+    for _ in 0..frames.max(1) {
+        let t0 = Instant::now();
+        h.render();
+        let wall = t0.elapsed().as_secs_f64() * 1e3;
+        let times = h.renderer.profiler.read(&h.ctx.device);
+        if times.is_empty() {
+            totals.push(wall);
+            continue;
+        }
+        totals.push(times.iter().map(|(_, ms)| ms).sum());
+        for (name, ms) in times {
+            match per_pass.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, v)) => v.push(ms),
+                None => per_pass.push((name, vec![ms])),
+            }
+        }
+    }
+    Timings {
+        source: if per_pass.is_empty() {
+            "cpu-wall"
+        } else {
+            "gpu-timestamps"
+        },
+        passes: per_pass
+            .into_iter()
+            .map(|(n, v)| PassTiming {
+                pass: n.to_string(),
+                median_ms: median(v),
+            })
+            .collect(),
+        total_ms: median(totals),
+    }
+}
+
+pub fn print_table(label: &str, t: &Timings) {
+    println!("{label}  ({})", t.source);
+    for p in &t.passes {
+        println!("  {:<14} {:>9.3} ms", p.pass, p.median_ms);
+    }
+    println!("  {:<14} {:>9.3} ms", "total", t.total_ms);
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn median_of_odd_and_even() {
+        assert_eq!(super::median(vec![3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(super::median(vec![4.0, 1.0, 2.0, 3.0]), 2.5);
+    }
+}

@@ -1,0 +1,135 @@
+//! GPU time per pass from timestamp queries written at each pass's start and end.
+//!
+//! Passes ask for their `timestamp_writes` by name; after submission the profiler
+//! resolves and reads the pairs back. On devices without timestamp support every call
+//! is a no-op and `read` returns nothing, so callers fall back to CPU wall time.
+
+use std::ops::Range;
+
+const MAX_PASSES: u32 = 32;
+
+pub struct GpuProfiler {
+    queries: Option<wgpu::QuerySet>,
+    resolve: Option<wgpu::Buffer>,
+    readback: Option<wgpu::Buffer>,
+    names: Vec<&'static str>,
+    period_ns: f32,
+}
+
+/// Milliseconds per named pass, in submission order.
+pub type PassTimes = Vec<(&'static str, f64)>;
+
+impl GpuProfiler {
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, enabled: bool) -> Self {
+        let size = (MAX_PASSES * 2 * 8) as u64;
+        let make = |usage, label| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        GpuProfiler {
+            queries: enabled.then(|| {
+                device.create_query_set(&wgpu::QuerySetDescriptor {
+                    label: Some("pass timestamps"),
+                    ty: wgpu::QueryType::Timestamp,
+                    count: MAX_PASSES * 2,
+                })
+            }),
+            resolve: enabled.then(|| {
+                make(
+                    wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                    "ts resolve",
+                )
+            }),
+            readback: enabled.then(|| {
+                make(
+                    wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                    "ts readback",
+                )
+            }),
+            names: Vec::with_capacity(MAX_PASSES as usize),
+            period_ns: queue.get_timestamp_period(),
+        }
+    }
+
+    pub fn enabled(&self) -> bool {
+        self.queries.is_some()
+    }
+
+    pub fn begin_frame(&mut self) {
+        self.names.clear();
+    }
+
+    fn next_pair(&mut self, name: &'static str) -> Option<Range<u32>> {
+        self.queries.as_ref()?;
+        if self.names.len() as u32 >= MAX_PASSES {
+            return None;
+        }
+        let i = self.names.len() as u32 * 2;
+        self.names.push(name);
+        Some(i..i + 2)
+    }
+
+    pub fn render_pass(&mut self, name: &'static str) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+        let r = self.next_pair(name)?;
+        Some(wgpu::RenderPassTimestampWrites {
+            query_set: self.queries.as_ref()?,
+            beginning_of_pass_write_index: Some(r.start),
+            end_of_pass_write_index: Some(r.start + 1),
+        })
+    }
+
+    pub fn compute_pass(&mut self, name: &'static str) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+        let r = self.next_pair(name)?;
+        Some(wgpu::ComputePassTimestampWrites {
+            query_set: self.queries.as_ref()?,
+            beginning_of_pass_write_index: Some(r.start),
+            end_of_pass_write_index: Some(r.start + 1),
+        })
+    }
+
+    /// Records the resolve and the copy into the mappable buffer; call before submit.
+    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+        let (Some(q), Some(res), Some(rb)) = (&self.queries, &self.resolve, &self.readback) else {
+            return;
+        };
+        let n = self.names.len() as u32 * 2;
+        if n == 0 {
+            return;
+        }
+        encoder.resolve_query_set(q, 0..n, res, 0);
+        encoder.copy_buffer_to_buffer(res, 0, rb, 0, n as u64 * 8);
+    }
+
+    /// Blocks until the frame's timestamps are available and returns them.
+    pub fn read(&self, device: &wgpu::Device) -> PassTimes {
+        let Some(rb) = &self.readback else {
+            return Vec::new();
+        };
+        let n = self.names.len() as u64 * 2;
+        if n == 0 {
+            return Vec::new();
+        }
+        let slice = rb.slice(..n * 8);
+        slice.map_async(wgpu::MapMode::Read, |_| {});
+        if device.poll(wgpu::PollType::wait_indefinitely()).is_err() {
+            return Vec::new();
+        }
+        let ticks: Vec<u64> = match slice.get_mapped_range() {
+            Ok(view) => view
+                .chunks_exact(8)
+                .map(|b| u64::from_le_bytes(b.try_into().unwrap()))
+                .collect(),
+            Err(_) => return Vec::new(),
+        };
+        rb.unmap();
+        self.names
+            .iter()
+            .zip(ticks.chunks_exact(2))
+            .map(|(name, t)| (*name, t[1].saturating_sub(t[0]) as f64 * self.period_ns as f64 * 1e-6))
+            .collect()
+    }
+}

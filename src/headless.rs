@@ -1,0 +1,152 @@
+//! Rendering without a window: to PNG, with optional float buffer dumps, and the
+//! entry point the tests use.
+
+use crate::gpu::readback::{read_texture, Image};
+use crate::gpu::{GpuContext, GpuError};
+use crate::output::{self, OutputError};
+use crate::render::{FrameInfo, Renderer};
+use crate::settings::Settings;
+use std::path::Path;
+
+pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+pub struct Headless {
+    pub ctx: GpuContext,
+    pub renderer: Renderer,
+    output: wgpu::Texture,
+    output_view: wgpu::TextureView,
+    pub last: Option<FrameInfo>,
+}
+
+impl Headless {
+    pub fn new(settings: &Settings, width: u32, height: u32) -> Result<Self, GpuError> {
+        let ctx = GpuContext::headless()?;
+        Self::with_context(ctx, settings, width, height)
+    }
+
+    pub fn with_context(ctx: GpuContext, settings: &Settings, width: u32, height: u32) -> Result<Self, GpuError> {
+        let renderer = Renderer::new(&ctx, settings, width, height, OUTPUT_FORMAT)?;
+        let (output, output_view) = output_texture(&ctx.device, width, height);
+        Ok(Headless {
+            ctx,
+            renderer,
+            output,
+            output_view,
+            last: None,
+        })
+    }
+
+    pub fn set_settings(&mut self, settings: &Settings) -> Result<(), GpuError> {
+        self.renderer.set_settings(&self.ctx, settings)
+    }
+
+    /// Renders one frame and waits for it.
+    pub fn render(&mut self) -> &FrameInfo {
+        let info = self.renderer.render(&self.ctx, &self.output_view);
+        let _ = self.ctx.device.poll(wgpu::PollType::wait_indefinitely());
+        self.last.insert(info)
+    }
+
+    /// The tonemapped frame, sRGB-encoded, 0..1.
+    pub fn read_ldr(&self) -> Image {
+        read_texture(&self.ctx.device, &self.ctx.queue, &self.output)
+    }
+
+    /// Linear HDR radiance before the tonemap.
+    pub fn read_hdr(&self) -> Image {
+        read_texture(&self.ctx.device, &self.ctx.queue, &self.renderer.targets.hdr)
+    }
+
+    /// Linear view depth in metres (paper eq (3)); sky pixels hold the far-plane distance.
+    pub fn read_linear_depth(&self) -> Image {
+        let mut img = read_texture(&self.ctx.device, &self.ctx.queue, &self.renderer.targets.depth);
+        let cam = self.renderer.frame_info().camera;
+        for d in img.data.iter_mut() {
+            *d = if *d <= 0.0 { cam.far } else { cam.linear_depth(*d) };
+        }
+        img
+    }
+
+    pub fn read_shadow_map(&self) -> Image {
+        read_texture(&self.ctx.device, &self.ctx.queue, &self.renderer.shadow.map)
+    }
+
+    pub fn save_png(&self, path: &Path) -> Result<(), OutputError> {
+        let img = self.read_ldr();
+        output::write_png_rgba8(path, img.width, img.height, &output::to_rgba8(&img))
+    }
+
+    /// `color.exr`, `depth.exr`, `shadow_map.exr` with PNG previews, and `frame.json`.
+    pub fn dump_buffers(&self, dir: &Path) -> Result<(), OutputError> {
+        std::fs::create_dir_all(dir).map_err(|e| OutputError::Write {
+            path: dir.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let color = self.read_hdr();
+        output::write_exr(&dir.join("color.exr"), &color)?;
+        self.save_png(&dir.join("color.png"))?;
+        let depth = self.read_linear_depth();
+        output::write_exr(&dir.join("depth.exr"), &depth)?;
+        let far = self.renderer.settings.camera.far;
+        output::write_preview(&dir.join("depth.png"), &depth, |t| {
+            [(t[0].max(1e-3).ln() / far.ln()).clamp(0.0, 1.0); 3]
+        })?;
+        let shadow = self.read_shadow_map();
+        output::write_exr(&dir.join("shadow_map.exr"), &shadow)?;
+        output::write_preview(&dir.join("shadow_map.png"), &shadow, |t| [t[0]; 3])?;
+        let json = self.frame_json();
+        output::write_atomic(&dir.join("frame.json"), |tmp| {
+            std::fs::write(tmp, serde_json::to_string_pretty(&json).unwrap()).map_err(|e| e.to_string())
+        })
+    }
+
+    /// The frame's inputs, as written to `frame.json`.
+    pub fn frame_json(&self) -> serde_json::Value {
+        let info = self.last.clone().unwrap_or_else(|| self.renderer.frame_info());
+        let cam = &info.camera;
+        let s = &self.renderer.settings;
+        serde_json::json!({
+            "width": info.width,
+            "height": info.height,
+            "camera": {
+                "position": cam.position.to_array(),
+                "target": cam.target.to_array(),
+                "fov_deg": s.camera.fov_deg,
+                "near": cam.near,
+                "far": cam.far,
+            },
+            "sun_direction": info.sun_direction.to_array(),
+            "sun_uv": info.sun_uv.to_array(),
+            "sun_in_front": info.sun_in_front,
+            "sun_color": info.sun_color.to_array(),
+            "shadow": {
+                "resolution": s.shadow.resolution,
+                "texel_size_m": info.shadow.texel_size,
+            },
+            "adapter": {
+                "name": self.ctx.caps.adapter.name,
+                "backend": format!("{:?}", self.ctx.caps.adapter.backend),
+            },
+            "settings": serde_json::to_value(s).unwrap(),
+        })
+    }
+}
+
+fn output_texture(device: &wgpu::Device, width: u32, height: u32) -> (wgpu::Texture, wgpu::TextureView) {
+    let t = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("output"),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: OUTPUT_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let v = t.create_view(&Default::default());
+    (t, v)
+}

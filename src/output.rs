@@ -1,0 +1,85 @@
+//! Writing files so that a failure never leaves a half-written one behind: each file is
+//! written beside its destination under a temporary name, then renamed into place.
+
+use crate::gpu::readback::Image;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error("cannot write `{path}`: {message}")]
+    Write { path: PathBuf, message: String },
+}
+
+/// Writes via a temporary sibling and renames it over `path` once complete.
+pub fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> Result<(), String>) -> Result<(), OutputError> {
+    let err = |message: String| OutputError::Write {
+        path: path.to_path_buf(),
+        message,
+    };
+    let name = path.file_name().ok_or_else(|| err("not a file name".into()))?;
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_string())
+        .unwrap_or_default();
+    // Keep the extension last: image encoders pick the format from it.
+    let tmp = path.with_file_name(format!(".{}.partial.{}", name.to_string_lossy(), ext));
+    let result = write(&tmp).and_then(|_| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(err)
+}
+
+/// An 8-bit sRGB RGBA image (already encoded) as PNG.
+pub fn write_png_rgba8(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<(), OutputError> {
+    write_atomic(path, |tmp| {
+        image::save_buffer_with_format(
+            tmp,
+            rgba,
+            width,
+            height,
+            image::ColorType::Rgba8,
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| e.to_string())
+    })
+}
+
+/// Quantizes a readback of an 8-bit texture (values 0..1) to bytes.
+pub fn to_rgba8(img: &Image) -> Vec<u8> {
+    img.texels()
+        .flat_map(|t| {
+            let g = |i: usize| (t.get(i).copied().unwrap_or(t[0]) * 255.0).round().clamp(0.0, 255.0) as u8;
+            [g(0), g(1), g(2), if t.len() == 4 { g(3) } else { 255 }]
+        })
+        .collect()
+}
+
+/// A float image as a 32-bit float OpenEXR (RGBA; single-channel images go to R).
+pub fn write_exr(path: &Path, img: &Image) -> Result<(), OutputError> {
+    write_atomic(path, |tmp| {
+        let c = img.channels as usize;
+        exr::prelude::write_rgba_file(tmp, img.width as usize, img.height as usize, |x, y| {
+            let t = &img.data[(y * img.width as usize + x) * c..][..c];
+            if c == 1 {
+                (t[0], 0.0f32, 0.0f32, 1.0f32)
+            } else {
+                (t[0], t[1], t[2], t[3])
+            }
+        })
+        .map_err(|e| e.to_string())
+    })
+}
+
+/// A greyscale PNG preview of one channel, mapped by `f` to 0..1.
+pub fn write_preview(path: &Path, img: &Image, f: impl Fn(&[f32]) -> [f32; 3]) -> Result<(), OutputError> {
+    let bytes: Vec<u8> = img
+        .texels()
+        .flat_map(|t| {
+            let c = f(t);
+            let q = |v: f32| (v.clamp(0.0, 1.0).powf(1.0 / 2.2) * 255.0).round() as u8;
+            [q(c[0]), q(c[1]), q(c[2]), 255]
+        })
+        .collect();
+    write_png_rgba8(path, img.width, img.height, &bytes)
+}

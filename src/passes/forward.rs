@@ -1,0 +1,189 @@
+//! Forward pass. In: scene meshes, materials, `shadow_map`, frame uniforms.
+//! Out: `hdr` (Rgba16Float, linear radiance) and `depth` (Depth32Float, reversed Z: 1 near, 0 far).
+//!
+//! Opaque geometry first, then alpha-tested foliage, then the sky as one full-screen
+//! triangle at the far plane, so the sky is only shaded where nothing covers it.
+
+use super::{entry, pipeline_layout, FrameBindings};
+use crate::render::scene_gpu::SceneGpu;
+use crate::scene::Vertex;
+
+pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+pub struct ForwardPass {
+    opaque: wgpu::RenderPipeline,
+    foliage: wgpu::RenderPipeline,
+    sky: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    shadow_sampler: wgpu::Sampler,
+    group: Option<wgpu::BindGroup>,
+}
+
+impl ForwardPass {
+    pub fn new(device: &wgpu::Device, frame: &FrameBindings) -> Self {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("forward"),
+            entries: &[
+                entry::texture(
+                    0,
+                    wgpu::TextureSampleType::Float { filterable: true },
+                    wgpu::TextureViewDimension::D2Array,
+                ),
+                entry::sampler(1, wgpu::SamplerBindingType::Filtering),
+                entry::texture(2, wgpu::TextureSampleType::Depth, wgpu::TextureViewDimension::D2),
+                entry::sampler(3, wgpu::SamplerBindingType::Comparison),
+            ],
+        });
+        let pl = pipeline_layout(device, "forward", &[&frame.layout, &layout]);
+        let module = crate::shaders::create(device, "forward");
+        let surface = |label, fragment, cull| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&pl),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    buffers: &[Some(Vertex::layout())],
+                    compilation_options: Default::default(),
+                },
+                primitive: wgpu::PrimitiveState {
+                    cull_mode: cull,
+                    ..Default::default()
+                },
+                depth_stencil: Some(depth_state(true, wgpu::CompareFunction::Greater)),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(fragment),
+                    targets: &[Some(HDR_FORMAT.into())],
+                    compilation_options: Default::default(),
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let opaque = surface("forward opaque", "fs_opaque", Some(wgpu::Face::Back));
+        let foliage = surface("forward foliage", "fs_foliage", None);
+        let sky_module = crate::shaders::create(device, "sky");
+        let sky_layout = pipeline_layout(device, "sky", &[&frame.layout]);
+        let sky = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("sky"),
+            layout: Some(&sky_layout),
+            vertex: wgpu::VertexState {
+                module: &sky_module,
+                entry_point: Some("vs_main"),
+                buffers: &[],
+                compilation_options: Default::default(),
+            },
+            primitive: Default::default(),
+            depth_stencil: Some(depth_state(false, wgpu::CompareFunction::GreaterEqual)),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &sky_module,
+                entry_point: Some("fs_main"),
+                targets: &[Some(HDR_FORMAT.into())],
+                compilation_options: Default::default(),
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shadow compare"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
+        ForwardPass {
+            opaque,
+            foliage,
+            sky,
+            layout,
+            shadow_sampler,
+            group: None,
+        }
+    }
+
+    /// Binds the materials and the current shadow map; call again when either changes.
+    pub fn bind(&mut self, device: &wgpu::Device, scene: &SceneGpu, shadow_map: &wgpu::TextureView) {
+        self.group = Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("forward"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&scene.materials),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Sampler(&scene.material_sampler),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(shadow_map),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::Sampler(&self.shadow_sampler),
+                },
+            ],
+        }));
+    }
+
+    pub fn record(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        frame: &FrameBindings,
+        scene: &SceneGpu,
+        hdr: &wgpu::TextureView,
+        depth: &wgpu::TextureView,
+        ts: Option<wgpu::RenderPassTimestampWrites>,
+    ) {
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("forward"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: hdr,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(0.0), // reversed Z: 0 is the far plane
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: ts,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &frame.group, &[]);
+        pass.set_bind_group(1, self.group.as_ref().expect("ForwardPass::bind first"), &[]);
+        if let Some(m) = &scene.opaque {
+            pass.set_pipeline(&self.opaque);
+            m.draw(&mut pass);
+        }
+        if let Some(m) = &scene.foliage {
+            pass.set_pipeline(&self.foliage);
+            m.draw(&mut pass);
+        }
+        pass.set_pipeline(&self.sky);
+        pass.draw(0..3, 0..1);
+    }
+}
+
+fn depth_state(write: bool, compare: wgpu::CompareFunction) -> wgpu::DepthStencilState {
+    wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(write),
+        depth_compare: Some(compare),
+        stencil: Default::default(),
+        bias: Default::default(),
+    }
+}

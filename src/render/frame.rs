@@ -1,0 +1,204 @@
+//! Per-frame inputs derived on the CPU: cameras, the sun, the fitted shadow frustum,
+//! and the uniform block every shader reads.
+
+use crate::scene::{Aabb, Camera, Sun};
+use crate::settings::{DebugView, Settings};
+use glam::{Mat4, Vec2, Vec3, Vec4};
+
+/// Mirrors `struct Frame` in shaders/common.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FrameUniforms {
+    pub view_proj: [[f32; 4]; 4],
+    pub inv_view_proj: [[f32; 4]; 4],
+    pub light_view_proj: [[f32; 4]; 4],
+    pub camera_pos: [f32; 4],
+    pub camera_fwd: [f32; 4],
+    pub sun_dir: [f32; 4],
+    pub sun_color: [f32; 4],
+    pub sky_zenith: [f32; 4],
+    pub sky_horizon: [f32; 4],
+    pub shadow: [f32; 4],
+    pub shading: [f32; 4],
+    pub viewport: [f32; 4],
+    pub time: [f32; 4],
+}
+
+/// The orthographic sun camera covering what the main camera sees.
+#[derive(Clone, Copy, Debug)]
+pub struct ShadowFrustum {
+    pub view_proj: Mat4,
+    /// World size of one shadow-map texel, metres.
+    pub texel_size: f32,
+    /// Depth range of the orthographic projection, metres.
+    pub depth_range: f32,
+}
+
+/// Everything about a frame that is worth reporting (`frame.json`) or testing.
+#[derive(Clone, Debug)]
+pub struct FrameInfo {
+    pub width: u32,
+    pub height: u32,
+    pub camera: Camera,
+    pub sun: Sun,
+    pub sun_direction: Vec3,
+    /// The sun's screen position, 0..1 with y down; may lie outside 0..1.
+    pub sun_uv: Vec2,
+    /// Whether the sun is in front of the camera (`sun_uv` is meaningful).
+    pub sun_in_front: bool,
+    pub sun_color: Vec3,
+    pub shadow: ShadowFrustum,
+}
+
+impl FrameInfo {
+    pub fn new(settings: &Settings, width: u32, height: u32, bounds: &Aabb) -> Self {
+        let camera = Camera::from_settings(&settings.camera, width, height);
+        let sun = Sun::from_settings(&settings.sun);
+        let dir = sun.direction();
+        FrameInfo {
+            width,
+            height,
+            camera,
+            sun,
+            sun_direction: dir,
+            sun_uv: camera.project_direction(dir),
+            sun_in_front: camera.forward().dot(dir) > 0.0,
+            sun_color: sun_irradiance(settings, &sun),
+            shadow: fit_shadow(
+                &camera,
+                dir,
+                bounds,
+                settings.shadow.max_distance,
+                settings.shadow.resolution,
+            ),
+        }
+    }
+
+    pub fn uniforms(&self, settings: &Settings, time_s: f32, wind: f32) -> FrameUniforms {
+        let vp = self.camera.view_proj();
+        let sh = &settings.shadow;
+        let (zenith, horizon) = sky_colors(settings, &self.sun);
+        let cos_radius = (self.sun.angular_diameter_deg.to_radians() * 0.5).cos();
+        let debug = match settings.shading.debug_view {
+            DebugView::None => 0.0,
+            DebugView::Shadow => 1.0,
+            DebugView::Albedo => 2.0,
+            DebugView::Normal => 3.0,
+        };
+        FrameUniforms {
+            view_proj: vp.to_cols_array_2d(),
+            inv_view_proj: vp.inverse().to_cols_array_2d(),
+            light_view_proj: self.shadow.view_proj.to_cols_array_2d(),
+            camera_pos: self.camera.position.extend(self.camera.near).to_array(),
+            camera_fwd: self.camera.forward().extend(self.camera.far).to_array(),
+            sun_dir: self.sun_direction.extend(cos_radius).to_array(),
+            sun_color: self.sun_color.extend(self.sun.above_horizon()).to_array(),
+            sky_zenith: zenith.extend(0.0).to_array(),
+            sky_horizon: horizon.extend(0.0).to_array(),
+            shadow: [
+                self.shadow.texel_size,
+                sh.normal_offset,
+                sh.constant_bias * self.shadow.texel_size / self.shadow.depth_range,
+                sh.pcf_radius as f32,
+            ],
+            shading: [
+                settings.shading.ambient,
+                settings.shading.shininess,
+                2f32.powf(settings.shading.exposure_ev),
+                debug,
+            ],
+            viewport: [
+                self.width as f32,
+                self.height as f32,
+                1.0 / self.width as f32,
+                1.0 / self.height as f32,
+            ],
+            time: [time_s, wind, 0.0, 0.0],
+        }
+    }
+}
+
+/// Direct sunlight at the ground. A stand-in for the atmosphere model: Rayleigh and a
+/// little aerosol extinction along a plane-parallel air mass, so the sun reddens and
+/// fades toward the horizon. Zero once the disk has set.
+pub fn sun_irradiance(settings: &Settings, sun: &Sun) -> Vec3 {
+    let el = sun.elevation_deg.max(0.0).to_radians();
+    // Kasten-Young style air mass, finite at the horizon (about 38).
+    let air_mass = 1.0 / (el.sin() + 0.50572 * (el.to_degrees() + 6.07995).powf(-1.6364));
+    // Optical depth at zenith: Rayleigh (8 km scale height) plus a light haze.
+    let tau = Vec3::new(5.8e-6, 13.56e-6, 33.1e-6) * 8000.0 + Vec3::splat(0.07);
+    let transmittance = (-tau * air_mass).exp();
+    transmittance * settings.atmosphere.sun_intensity * sun.above_horizon()
+}
+
+/// Zenith and horizon radiance of the placeholder sky, dimming through twilight.
+fn sky_colors(settings: &Settings, sun: &Sun) -> (Vec3, Vec3) {
+    let el = sun.elevation_deg;
+    let day = ((el + 6.0) / 12.0).clamp(0.0, 1.0);
+    let low = (1.0 - (el / 25.0).clamp(0.0, 1.0)) * day;
+    let k = settings.atmosphere.sky_intensity * day * day;
+    let zenith = Vec3::new(0.18, 0.34, 0.75).lerp(Vec3::new(0.2, 0.25, 0.5), low) * k;
+    let horizon = Vec3::new(0.6, 0.72, 0.9).lerp(Vec3::new(1.0, 0.62, 0.35), low) * k;
+    let night = Vec3::new(0.004, 0.006, 0.012);
+    (zenith + night, horizon + night)
+}
+
+/// Fits the sun's orthographic frustum to the camera's view out to `max_distance`,
+/// clipped to the scene, with depth covering every caster. The window is snapped to
+/// whole texels so shadows do not shimmer as the camera moves.
+pub fn fit_shadow(camera: &Camera, to_sun: Vec3, bounds: &Aabb, max_distance: f32, resolution: u32) -> ShadowFrustum {
+    let up = if to_sun.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
+    let light_view = glam::camera::rh::view::look_to_mat4(Vec3::ZERO, -to_sun, up);
+    let slice = view_slice_bounds(camera, max_distance.min(camera.far));
+    let clipped = Aabb {
+        min: slice.min.max(bounds.min),
+        max: slice.max.min(bounds.max),
+    };
+    let region = if clipped.is_empty() { *bounds } else { clipped };
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for c in region.corners() {
+        let p = light_view.transform_point3(c);
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    let (mut zlo, mut zhi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for c in bounds.corners() {
+        let z = light_view.transform_point3(c).z;
+        zlo = zlo.min(z);
+        zhi = zhi.max(z);
+    }
+    // Independent x and y extents: a low sun squeezes the view into a thin band of
+    // light space, and a square window would waste most of the map on it.
+    let ex = (hi.x - lo.x).max(1.0);
+    let ey = (hi.y - lo.y).max(1.0);
+    let (tx, ty) = (ex / resolution as f32, ey / resolution as f32);
+    let snap = |v: f32, t: f32| (v / t).floor() * t;
+    let (left, bottom) = (snap(lo.x, tx), snap(lo.y, ty));
+    let (right, top) = (left + ex + tx, bottom + ey + ty);
+    let texel = ((right - left) / resolution as f32).max((top - bottom) / resolution as f32);
+    // Looking down -z: near/far are distances, with a margin so nothing clips.
+    let (near, far) = (-zhi - 1.0, -zlo + 1.0);
+    let proj = glam::camera::rh::proj::directx::orthographic(left, right, bottom, top, near, far);
+    ShadowFrustum {
+        view_proj: proj * light_view,
+        texel_size: texel,
+        depth_range: far - near,
+    }
+}
+
+fn view_slice_bounds(camera: &Camera, distance: f32) -> Aabb {
+    let inv = camera.view_proj().inverse();
+    let far_depth = camera
+        .project(camera.position + camera.forward() * distance)
+        .map_or(0.0, |p| p.1);
+    let mut b = Aabb::EMPTY;
+    for z in [1.0, far_depth] {
+        for (x, y) in [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {
+            let p = inv * Vec4::new(x, y, z, 1.0);
+            let p = p.truncate() / p.w;
+            b.min = b.min.min(p);
+            b.max = b.max.max(p);
+        }
+    }
+    b
+}

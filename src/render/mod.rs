@@ -1,0 +1,215 @@
+//! The frame as a short sequence of passes: shadow → forward → tonemap.
+//!
+//! The renderer owns the scene's GPU copy, the frame targets and the passes. Light-shaft
+//! techniques slot in between forward and tonemap, reading `hdr`, `depth` and the
+//! shadow map, and adding into `hdr`.
+
+pub mod frame;
+pub mod scene_gpu;
+
+pub use frame::{FrameInfo, FrameUniforms};
+
+use crate::gpu::{GpuContext, GpuError, GpuProfiler};
+use crate::passes::{forward, shadow::ShadowPass, tonemap::TonemapPass, FrameBindings};
+use crate::scene::Scene;
+use crate::settings::Settings;
+use scene_gpu::SceneGpu;
+
+/// Textures sized to the output.
+pub struct FrameTargets {
+    pub hdr: wgpu::Texture,
+    pub hdr_view: wgpu::TextureView,
+    pub depth: wgpu::Texture,
+    pub depth_view: wgpu::TextureView,
+}
+
+impl FrameTargets {
+    fn new(device: &wgpu::Device, width: u32, height: u32) -> Self {
+        let make = |label, format| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            })
+        };
+        let hdr = make("hdr", forward::HDR_FORMAT);
+        let depth = make("depth", forward::DEPTH_FORMAT);
+        FrameTargets {
+            hdr_view: hdr.create_view(&Default::default()),
+            depth_view: depth.create_view(&Default::default()),
+            hdr,
+            depth,
+        }
+    }
+
+    pub fn size(&self) -> (u32, u32) {
+        (self.hdr.width(), self.hdr.height())
+    }
+}
+
+pub struct Renderer {
+    pub settings: Settings,
+    pub scene: Scene,
+    scene_gpu: SceneGpu,
+    frame: FrameBindings,
+    pub shadow: ShadowPass,
+    forward: forward::ForwardPass,
+    tonemap: TonemapPass,
+    pub targets: FrameTargets,
+    pub profiler: GpuProfiler,
+    /// Seconds of animation time and wind strength (0 = still), set by the viewer.
+    pub time_s: f32,
+    pub wind: f32,
+}
+
+impl Renderer {
+    pub fn new(
+        ctx: &GpuContext,
+        settings: &Settings,
+        width: u32,
+        height: u32,
+        output: wgpu::TextureFormat,
+    ) -> Result<Self, GpuError> {
+        check_sizes(ctx, settings, width, height)?;
+        let device = &ctx.device;
+        let scene = Scene::build(&settings.scene);
+        let materials = scene_gpu::upload_materials(device, &ctx.queue);
+        let scene_gpu = SceneGpu::new(device, &scene, materials);
+        let frame = FrameBindings::new(device);
+        let shadow = ShadowPass::new(
+            device,
+            &frame,
+            &scene_gpu,
+            settings.shadow.resolution,
+            settings.shadow.slope_bias,
+        );
+        let mut forward = forward::ForwardPass::new(device, &frame);
+        forward.bind(device, &scene_gpu, &shadow.view);
+        let targets = FrameTargets::new(device, width, height);
+        let mut tonemap = TonemapPass::new(device, &frame, output);
+        tonemap.bind(device, &targets.hdr_view);
+        Ok(Renderer {
+            settings: settings.clone(),
+            scene,
+            scene_gpu,
+            frame,
+            shadow,
+            forward,
+            tonemap,
+            targets,
+            profiler: GpuProfiler::new(device, &ctx.queue, ctx.caps.timestamps),
+            time_s: 0.0,
+            wind: 0.0,
+        })
+    }
+
+    /// Applies new settings, rebuilding only what they invalidate.
+    pub fn set_settings(&mut self, ctx: &GpuContext, settings: &Settings) -> Result<(), GpuError> {
+        let (w, h) = self.targets.size();
+        check_sizes(ctx, settings, w, h)?;
+        let device = &ctx.device;
+        let scene_changed = settings.scene != self.settings.scene;
+        if scene_changed {
+            self.scene = Scene::build(&settings.scene);
+            let materials = std::mem::replace(&mut self.scene_gpu.materials, placeholder_view(device));
+            self.scene_gpu = SceneGpu::new(device, &self.scene, materials);
+        }
+        if scene_changed
+            || !self
+                .shadow
+                .matches(settings.shadow.resolution, settings.shadow.slope_bias)
+        {
+            self.shadow = ShadowPass::new(
+                device,
+                &self.frame,
+                &self.scene_gpu,
+                settings.shadow.resolution,
+                settings.shadow.slope_bias,
+            );
+            self.forward.bind(device, &self.scene_gpu, &self.shadow.view);
+        }
+        self.settings = settings.clone();
+        Ok(())
+    }
+
+    pub fn resize(&mut self, ctx: &GpuContext, width: u32, height: u32) -> Result<(), GpuError> {
+        check_sizes(ctx, &self.settings, width, height)?;
+        if self.targets.size() != (width, height) {
+            self.targets = FrameTargets::new(&ctx.device, width, height);
+            self.tonemap.bind(&ctx.device, &self.targets.hdr_view);
+        }
+        Ok(())
+    }
+
+    pub fn frame_info(&self) -> FrameInfo {
+        let (w, h) = self.targets.size();
+        FrameInfo::new(&self.settings, w, h, &self.scene.bounds)
+    }
+
+    /// Records and submits one frame into `output` (a view of `output_format`).
+    pub fn render(&mut self, ctx: &GpuContext, output: &wgpu::TextureView) -> FrameInfo {
+        let info = self.frame_info();
+        let uniforms = info.uniforms(&self.settings, self.time_s, self.wind);
+        ctx.queue
+            .write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
+        let mut enc = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        self.profiler.begin_frame();
+        self.shadow.record(
+            &mut enc,
+            &self.frame,
+            &self.scene_gpu,
+            self.profiler.render_pass("shadow"),
+        );
+        self.forward.record(
+            &mut enc,
+            &self.frame,
+            &self.scene_gpu,
+            &self.targets.hdr_view,
+            &self.targets.depth_view,
+            self.profiler.render_pass("forward"),
+        );
+        self.tonemap
+            .record(&mut enc, &self.frame, output, self.profiler.render_pass("tonemap"));
+        self.profiler.resolve(&mut enc);
+        ctx.queue.submit([enc.finish()]);
+        info
+    }
+}
+
+fn placeholder_view(device: &wgpu::Device) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some("placeholder"),
+            size: wgpu::Extent3d {
+                width: 1,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        })
+        .create_view(&Default::default())
+}
+
+fn check_sizes(ctx: &GpuContext, settings: &Settings, width: u32, height: u32) -> Result<(), GpuError> {
+    ctx.check_texture_size("--width", width)?;
+    ctx.check_texture_size("--height", height)?;
+    ctx.check_texture_size("shadow.resolution", settings.shadow.resolution)
+}

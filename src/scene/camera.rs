@@ -1,0 +1,169 @@
+//! Perspective camera and the depth conventions every pass shares.
+//!
+//! Clip space is wgpu's (DirectX-like, y up) with **reversed Z**: depth 1 at the near
+//! plane and 0 at the far plane. Reversed Z keeps f32 depth precise to ~1e-7 relative
+//! at any distance; standard Z loses three orders of magnitude at 0.1..1000 m. The
+//! paper's eq (3) still applies, with near and far exchanged. The functions here are
+//! the CPU reference for eqs (1)-(3); `shaders/common.wgsl` implements the same.
+
+use glam::{Mat4, Vec2, Vec3, Vec4};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    pub position: Vec3,
+    pub target: Vec3,
+    pub fov_y_rad: f32,
+    pub aspect: f32,
+    pub near: f32,
+    pub far: f32,
+}
+
+impl Camera {
+    pub fn from_settings(s: &crate::settings::CameraSettings, width: u32, height: u32) -> Self {
+        Camera {
+            position: s.position.into(),
+            target: s.target.into(),
+            fov_y_rad: s.fov_deg.to_radians(),
+            aspect: width as f32 / height.max(1) as f32,
+            near: s.near,
+            far: s.far,
+        }
+    }
+
+    pub fn forward(&self) -> Vec3 {
+        (self.target - self.position).normalize()
+    }
+
+    /// World up, unless the camera looks (almost) straight up or down.
+    fn up(&self) -> Vec3 {
+        if self.forward().y.abs() > 0.999 {
+            Vec3::Z
+        } else {
+            Vec3::Y
+        }
+    }
+
+    pub fn view(&self) -> Mat4 {
+        glam::camera::rh::view::look_to_mat4(self.position, self.forward(), self.up())
+    }
+
+    pub fn projection(&self) -> Mat4 {
+        // Near and far swapped: reversed Z.
+        glam::camera::rh::proj::directx::perspective(self.fov_y_rad, self.aspect, self.far, self.near)
+    }
+
+    pub fn view_proj(&self) -> Mat4 {
+        self.projection() * self.view()
+    }
+
+    /// Paper eq (3): view-space depth in metres from a depth-buffer value (1 near, 0 far).
+    pub fn linear_depth(&self, depth: f32) -> f32 {
+        linearize_depth(depth, self.near, self.far)
+    }
+
+    /// Paper eq (2): the ray through `uv` (0..1, y down), scaled so that its
+    /// component along the view axis is 1. Then eq (1), `position + dir * linear_depth`,
+    /// lands exactly on the surface.
+    pub fn ray_dir(&self, uv: Vec2) -> Vec3 {
+        let ndc = Vec2::new(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0);
+        let p = self.view_proj().inverse() * Vec4::new(ndc.x, ndc.y, 0.5, 1.0);
+        let d = p.truncate() / p.w - self.position;
+        d / d.dot(self.forward())
+    }
+
+    /// Paper eq (1).
+    pub fn world_position(&self, uv: Vec2, depth: f32) -> Vec3 {
+        self.position + self.ray_dir(uv) * self.linear_depth(depth)
+    }
+
+    /// Screen position (0..1, y down) and depth-buffer value of a world point. Points
+    /// behind the camera give `None`.
+    pub fn project(&self, p: Vec3) -> Option<(Vec2, f32)> {
+        let c = self.view_proj() * p.extend(1.0);
+        if c.w <= 0.0 {
+            return None;
+        }
+        let ndc = c.truncate() / c.w;
+        Some((Vec2::new(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5), ndc.z))
+    }
+
+    /// Screen position of a direction at infinity (the sun), y down; may lie outside
+    /// 0..1. Directions behind the camera are mirrored to a far-off point so that the
+    /// value stays finite; check `forward().dot(dir)` to know which side it is.
+    pub fn project_direction(&self, dir: Vec3) -> Vec2 {
+        let v = self.view().transform_vector3(dir);
+        let c = self.projection() * Vec4::new(v.x, v.y, v.z, 0.0);
+        let w = if c.w.abs() < 1e-6 { 1e-6 } else { c.w.abs() };
+        let ndc = Vec2::new(c.x, c.y) / w;
+        Vec2::new(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5)
+    }
+}
+
+/// Paper eq (3), `((-f*n)/(f-n)) / (depth - f/(f-n))`, with n and f exchanged for
+/// reversed Z: `((-f*n)/(n-f)) / (depth - n/(n-f))`.
+pub fn linearize_depth(depth: f32, near: f32, far: f32) -> f32 {
+    ((-far * near) / (near - far)) / (depth - near / (near - far))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cam() -> Camera {
+        Camera {
+            position: Vec3::new(0.6, 1.7, 34.0),
+            target: Vec3::new(0.0, 4.5, 0.0),
+            fov_y_rad: 60f32.to_radians(),
+            aspect: 16.0 / 9.0,
+            near: 0.1,
+            far: 1000.0,
+        }
+    }
+
+    #[test]
+    fn depth_linearization_round_trips() {
+        let c = cam();
+        for i in 0..200 {
+            let t = i as f32 / 199.0;
+            let z = c.near * (c.far / c.near).powf(t);
+            // Project a point at view depth z onto the view axis.
+            let p = c.position + c.forward() * z;
+            let (_, depth) = c.project(p).unwrap();
+            let back = c.linear_depth(depth);
+            assert!(((back - z) / z).abs() < 1e-4, "z={z} back={back}");
+        }
+    }
+
+    #[test]
+    fn world_position_reconstruction_round_trips() {
+        let c = cam();
+        let mut rng = 12345u32;
+        let mut next = || {
+            rng = rng.wrapping_mul(1664525).wrapping_add(1013904223);
+            (rng >> 8) as f32 / (1u32 << 24) as f32
+        };
+        for _ in 0..500 {
+            let p = Vec3::new(next() * 40.0 - 20.0, next() * 10.0, next() * 60.0 - 40.0);
+            let Some((uv, depth)) = c.project(p) else {
+                continue;
+            };
+            if !(0.0..=1.0).contains(&depth) {
+                continue;
+            }
+            let back = c.world_position(uv, depth);
+            let rel = (back - p).length() / (p - c.position).length();
+            assert!(rel < 1e-4, "p={p} back={back} rel={rel}");
+        }
+    }
+
+    #[test]
+    fn sun_projection_is_finite_everywhere() {
+        let c = cam();
+        for dir in [c.forward(), -c.forward(), Vec3::Y, -Vec3::Y, Vec3::X] {
+            let uv = c.project_direction(dir);
+            assert!(uv.is_finite());
+        }
+        let ahead = c.project_direction(c.forward());
+        assert!((ahead - Vec2::splat(0.5)).length() < 1e-4);
+    }
+}

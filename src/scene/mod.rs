@@ -1,0 +1,64 @@
+//! Procedural scenes, the camera and the sun: everything the passes render, as plain
+//! CPU data. Scenes are pure functions of [`SceneSettings`], so the same seed gives
+//! bit-identical geometry.
+
+pub mod camera;
+pub mod mesh;
+pub mod sun;
+pub mod textures;
+
+mod avenue;
+mod open;
+mod window_room;
+
+pub use camera::Camera;
+pub use mesh::{Aabb, Capsule, Mesh, Vertex};
+pub use sun::Sun;
+
+use crate::settings::{SceneKind, SceneSettings};
+
+/// Texture-array layers; the vertex carries its layer so one draw covers all materials.
+pub mod layer {
+    pub const BARK: u32 = 0;
+    pub const GRASS: u32 = 1;
+    pub const LEAF: u32 = 2;
+    pub const PATH: u32 = 3;
+    pub const WALL: u32 = 4;
+    pub const COUNT: u32 = 5;
+}
+
+/// A built scene: solid geometry, alpha-tested foliage, and the analytic shapes the
+/// tests use as ground truth for shadows.
+pub struct Scene {
+    pub kind: SceneKind,
+    /// Solid, back-face culled, never alpha-tested.
+    pub opaque: Mesh,
+    /// Double-sided leaf cards, alpha-tested against the leaf texture.
+    pub foliage: Mesh,
+    /// Trunks and branches as capsules, for CPU shadow rays.
+    pub capsules: Vec<Capsule>,
+    /// Bounds of everything that can cast a shadow (or receive one nearby).
+    pub bounds: Aabb,
+}
+
+impl Scene {
+    pub fn build(settings: &SceneSettings) -> Scene {
+        let mut scene = match settings.kind {
+            SceneKind::Avenue => avenue::build(settings),
+            SceneKind::Window => window_room::build(),
+            SceneKind::Open => open::build(),
+        };
+        scene.bounds = scene.opaque.bounds().union(&scene.foliage.bounds());
+        scene
+    }
+
+    /// Number of leaf cards (each a quad).
+    pub fn leaf_cards(&self) -> usize {
+        self.foliage.indices.len() / 6
+    }
+
+    /// True if a ray from `p` toward the sun hits a trunk or branch (ignores leaves).
+    pub fn capsule_shadowed(&self, p: glam::Vec3, to_sun: glam::Vec3) -> bool {
+        self.capsules.iter().any(|c| c.ray_hits(p, to_sun))
+    }
+}

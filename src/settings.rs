@@ -1,0 +1,613 @@
+//! Every tunable parameter of Komorebi lives in [`Settings`].
+//!
+//! Settings are layered: built-in defaults, then a preset (TOML, partial), then
+//! `--set key=value` overrides addressed by dotted path. Every layer goes through
+//! the same per-key type check and the same range table ([`RANGES`]), so a bad value
+//! is reported with its key and valid range no matter where it came from.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Errors a user can cause through presets and overrides. Each names the key.
+#[derive(Debug, thiserror::Error)]
+pub enum SettingsError {
+    #[error("unknown settings key `{key}`; valid keys under `{parent}` are: {valid}")]
+    UnknownKey { key: String, parent: String, valid: String },
+    #[error("`{key}` expects {expected}, got `{got}`")]
+    WrongType { key: String, expected: String, got: String },
+    #[error("`{key}` = {value} is out of range; valid range is {min} to {max} {unit}")]
+    OutOfRange {
+        key: String,
+        value: String,
+        min: f64,
+        max: f64,
+        unit: &'static str,
+    },
+    #[error("`{key}` must be a finite number (got {value}); valid range is {min} to {max} {unit}")]
+    NotFinite {
+        key: String,
+        value: String,
+        min: f64,
+        max: f64,
+        unit: &'static str,
+    },
+    #[error("`{key}`: {message}")]
+    Invalid { key: String, message: String },
+    #[error("override `{0}` must have the form key=value, e.g. sun.elevation_deg=12")]
+    BadOverride(String),
+    #[error("cannot read preset `{path}`: {source}")]
+    UnreadablePreset { path: String, source: std::io::Error },
+    #[error("preset `{path}` is not valid TOML: {message}")]
+    BadPresetToml { path: String, message: String },
+    #[error("unknown preset `{0}`; built-in presets are: {names}, or give a path to a .toml file", names = builtin_preset_names().join(", "))]
+    UnknownPreset(String),
+}
+
+/// Which procedural scene to build.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum SceneKind {
+    /// Two rows of trees along a path: the light-shaft showcase.
+    #[default]
+    Avenue,
+    /// A closed dark room with one window and a door gap.
+    Window,
+    /// A ground plane with no occluders: the analytic test case.
+    Open,
+}
+
+/// Optional diagnostic output of the forward pass.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum DebugView {
+    /// The shaded frame.
+    #[default]
+    None,
+    /// Sun visibility from the shadow map (1 = lit, 0 = shadowed), on geometry; sky is 1.
+    Shadow,
+    /// Surface albedo only.
+    Albedo,
+    /// World-space normals mapped to 0..1.
+    Normal,
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Settings {
+    pub scene: SceneSettings,
+    pub sun: SunSettings,
+    pub camera: CameraSettings,
+    pub shadow: ShadowSettings,
+    pub shading: ShadingSettings,
+    pub atmosphere: AtmosphereSettings,
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SceneSettings {
+    /// Which scene to build: `avenue`, `window` or `open`.
+    pub kind: SceneKind,
+    /// Seed of the procedural generator; same seed, same trees. Range 0 to 2^31-1.
+    pub seed: u32,
+    /// Trees in each of the avenue's two rows. Range 2 to 32.
+    pub trees_per_row: u32,
+    /// Leaf cards per tree; 0 leaves bare trunks and branches. Range 0 to 20000.
+    pub leaves_per_tree: u32,
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SunSettings {
+    /// Degrees above the horizon; negative is below it (no direct light). Range -90 to 90.
+    pub elevation_deg: f32,
+    /// Degrees clockwise from north (-Z) seen from above; east is +X. Range -360 to 360.
+    pub azimuth_deg: f32,
+    /// Apparent diameter of the sun disk in degrees. Range 0.1 to 20.
+    pub angular_diameter_deg: f32,
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraSettings {
+    /// Eye position in metres, world space (y up). Each component -1000 to 1000.
+    pub position: [f32; 3],
+    /// Point looked at, metres. Each component -1000 to 1000. Must differ from `position`.
+    pub target: [f32; 3],
+    /// Vertical field of view in degrees. Range 5 to 150.
+    pub fov_deg: f32,
+    /// Near clip plane in metres. Range 0.01 to 10.
+    pub near: f32,
+    /// Far clip plane in metres; sky pixels sit here. Range 10 to 20000, above `near`.
+    pub far: f32,
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ShadowSettings {
+    /// Shadow map width and height in texels. Range 256 to 16384 (and the device limit).
+    pub resolution: u32,
+    /// How far from the camera the shadow map covers, in metres. Range 5 to 2000.
+    pub max_distance: f32,
+    /// Slope-scaled depth bias (rasterizer units). Range 0 to 16.
+    pub slope_bias: f32,
+    /// Constant depth bias in shadow-map texels of depth. Range 0 to 16.
+    pub constant_bias: f32,
+    /// Normal offset (Holbert 2011) in shadow-map texels. Range 0 to 8.
+    pub normal_offset: f32,
+    /// PCF radius in texels: (2r)² bilinear compares filter a (2r+1)² texel tent; 0 is one tap. Range 0 to 3.
+    pub pcf_radius: u32,
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ShadingSettings {
+    /// Exposure compensation in stops applied before the tonemap. Range -16 to 16.
+    pub exposure_ev: f32,
+    /// Scale of the sky's ambient (hemisphere) light. Range 0 to 10.
+    pub ambient: f32,
+    /// Blinn-Phong specular exponent. Range 1 to 1024.
+    pub shininess: f32,
+    /// Diagnostic output instead of the shaded frame: none, shadow, albedo, normal.
+    pub debug_view: DebugView,
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct AtmosphereSettings {
+    /// Sun irradiance E_sun in Komorebi's linear HDR units: a white Lambertian surface
+    /// facing the sun reflects radiance E_sun/pi. Range 0 to 1000.
+    pub sun_intensity: f32,
+    /// Sky radiance at the zenith for a high sun, same units. Range 0 to 100.
+    pub sky_intensity: f32,
+}
+
+impl Default for SceneSettings {
+    fn default() -> Self {
+        Self {
+            kind: SceneKind::Avenue,
+            seed: 7,
+            trees_per_row: 8,
+            leaves_per_tree: 1600,
+        }
+    }
+}
+
+impl Default for SunSettings {
+    fn default() -> Self {
+        Self {
+            elevation_deg: 14.0,
+            azimuth_deg: 0.0,
+            angular_diameter_deg: 0.53,
+        }
+    }
+}
+
+impl Default for CameraSettings {
+    fn default() -> Self {
+        Self {
+            position: [0.6, 1.7, 34.0],
+            target: [0.0, 4.5, 0.0],
+            fov_deg: 60.0,
+            near: 0.1,
+            far: 1000.0,
+        }
+    }
+}
+
+impl Default for ShadowSettings {
+    fn default() -> Self {
+        Self {
+            resolution: 2048,
+            max_distance: 70.0,
+            slope_bias: 1.5,
+            constant_bias: 1.0,
+            normal_offset: 1.5,
+            pcf_radius: 1,
+        }
+    }
+}
+
+impl Default for ShadingSettings {
+    fn default() -> Self {
+        Self {
+            exposure_ev: 0.5,
+            ambient: 0.4,
+            shininess: 24.0,
+            debug_view: DebugView::None,
+        }
+    }
+}
+
+impl Default for AtmosphereSettings {
+    fn default() -> Self {
+        Self {
+            sun_intensity: 10.0,
+            sky_intensity: 1.0,
+        }
+    }
+}
+
+/// A numeric key's valid closed range and unit. Arrays are checked element-wise.
+pub struct KeyRange {
+    pub key: &'static str,
+    pub min: f64,
+    pub max: f64,
+    pub unit: &'static str,
+}
+
+const fn r(key: &'static str, min: f64, max: f64, unit: &'static str) -> KeyRange {
+    KeyRange { key, min, max, unit }
+}
+
+/// The one table of valid ranges. A test checks that every numeric key has an entry.
+pub const RANGES: &[KeyRange] = &[
+    r("scene.seed", 0.0, 2147483647.0, ""),
+    r("scene.trees_per_row", 2.0, 32.0, "trees"),
+    r("scene.leaves_per_tree", 0.0, 20000.0, "leaf cards"),
+    r("sun.elevation_deg", -90.0, 90.0, "degrees"),
+    r("sun.azimuth_deg", -360.0, 360.0, "degrees"),
+    r("sun.angular_diameter_deg", 0.1, 20.0, "degrees"),
+    r("camera.position", -1000.0, 1000.0, "metres"),
+    r("camera.target", -1000.0, 1000.0, "metres"),
+    r("camera.fov_deg", 5.0, 150.0, "degrees"),
+    r("camera.near", 0.01, 10.0, "metres"),
+    r("camera.far", 10.0, 20000.0, "metres"),
+    r("shadow.resolution", 256.0, 16384.0, "texels"),
+    r("shadow.max_distance", 5.0, 2000.0, "metres"),
+    r("shadow.slope_bias", 0.0, 16.0, ""),
+    r("shadow.constant_bias", 0.0, 16.0, "texels"),
+    r("shadow.normal_offset", 0.0, 8.0, "texels"),
+    r("shadow.pcf_radius", 0.0, 3.0, "texels"),
+    r("shading.exposure_ev", -16.0, 16.0, "stops"),
+    r("shading.ambient", 0.0, 10.0, ""),
+    r("shading.shininess", 1.0, 1024.0, ""),
+    r("atmosphere.sun_intensity", 0.0, 1000.0, "HDR units"),
+    r("atmosphere.sky_intensity", 0.0, 100.0, "HDR units"),
+];
+
+const BUILTIN_PRESETS: &[(&str, &str)] = &[
+    ("day", include_str!("../presets/day.toml")),
+    ("sunset", include_str!("../presets/sunset.toml")),
+];
+
+pub fn builtin_preset_names() -> Vec<&'static str> {
+    BUILTIN_PRESETS.iter().map(|(n, _)| *n).collect()
+}
+
+impl Settings {
+    /// Defaults, then the preset (a built-in name or a path to a TOML file), then overrides.
+    pub fn load(preset: Option<&str>, overrides: &[String]) -> Result<Self, SettingsError> {
+        let mut tree = toml::Value::try_from(Settings::default()).expect("defaults serialize");
+        if let Some(preset) = preset {
+            let (name, text) = read_preset(preset)?;
+            let table: toml::Table = toml::from_str(&text).map_err(|e| SettingsError::BadPresetToml {
+                path: name.clone(),
+                message: e.message().to_string(),
+            })?;
+            merge_table(&mut tree, &table, "")?;
+        }
+        for ov in overrides {
+            let (key, value) = ov
+                .split_once('=')
+                .ok_or_else(|| SettingsError::BadOverride(ov.clone()))?;
+            set_dotted(&mut tree, key.trim(), parse_override_value(value.trim()))?;
+        }
+        Self::from_tree(tree)
+    }
+
+    /// Applies one `key=value` override to an existing settings value.
+    pub fn with_override(&self, key: &str, value: &str) -> Result<Self, SettingsError> {
+        let mut tree = toml::Value::try_from(self).expect("settings serialize");
+        set_dotted(&mut tree, key, parse_override_value(value))?;
+        Self::from_tree(tree)
+    }
+
+    fn from_tree(tree: toml::Value) -> Result<Self, SettingsError> {
+        let settings: Settings = tree
+            .clone()
+            .try_into()
+            .map_err(|e: toml::de::Error| SettingsError::Invalid {
+                key: "settings".into(),
+                message: e.message().to_string(),
+            })?;
+        settings.validate()?;
+        Ok(settings)
+    }
+
+    /// Checks every range in [`RANGES`] plus the cross-field rules.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let tree = toml::Value::try_from(self).expect("settings serialize");
+        for range in RANGES {
+            let value = lookup(&tree, range.key).expect("RANGES names a real key");
+            let values: Vec<f64> = match value {
+                toml::Value::Array(a) => a.iter().filter_map(as_f64).collect(),
+                v => as_f64(v).into_iter().collect(),
+            };
+            for v in values {
+                check_range(range, v)?;
+            }
+        }
+        let cam = &self.camera;
+        if cam.far <= cam.near {
+            return Err(SettingsError::Invalid {
+                key: "camera.far".into(),
+                message: format!("must be greater than camera.near ({})", cam.near),
+            });
+        }
+        let d = glam::Vec3::from(cam.target) - glam::Vec3::from(cam.position);
+        if d.length() < 1e-3 {
+            return Err(SettingsError::Invalid {
+                key: "camera.target".into(),
+                message: "must differ from camera.position".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The effective settings as TOML (what `frame.json` and "save preset" write).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("settings serialize")
+    }
+}
+
+fn check_range(range: &KeyRange, v: f64) -> Result<(), SettingsError> {
+    if !v.is_finite() {
+        return Err(SettingsError::NotFinite {
+            key: range.key.into(),
+            value: v.to_string(),
+            min: range.min,
+            max: range.max,
+            unit: range.unit,
+        });
+    }
+    if v < range.min || v > range.max {
+        return Err(SettingsError::OutOfRange {
+            key: range.key.into(),
+            value: v.to_string(),
+            min: range.min,
+            max: range.max,
+            unit: range.unit,
+        });
+    }
+    Ok(())
+}
+
+fn read_preset(preset: &str) -> Result<(String, String), SettingsError> {
+    if let Some((_, text)) = BUILTIN_PRESETS.iter().find(|(n, _)| *n == preset) {
+        return Ok((preset.to_string(), text.to_string()));
+    }
+    let path = Path::new(preset);
+    let looks_like_path = preset.ends_with(".toml") || preset.contains('/') || path.exists();
+    if !looks_like_path {
+        return Err(SettingsError::UnknownPreset(preset.to_string()));
+    }
+    let text = std::fs::read_to_string(path).map_err(|source| SettingsError::UnreadablePreset {
+        path: preset.to_string(),
+        source,
+    })?;
+    Ok((preset.to_string(), text))
+}
+
+fn as_f64(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Integer(i) => Some(*i as f64),
+        toml::Value::Float(f) => Some(*f),
+        _ => None,
+    }
+}
+
+fn lookup<'a>(tree: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
+    key.split('.').try_fold(tree, |node, part| node.get(part))
+}
+
+/// Parses an override's right-hand side: integers, floats (NaN and inf included, so
+/// they reach the range check), booleans, TOML inline values (arrays), else a string.
+fn parse_override_value(text: &str) -> toml::Value {
+    if let Ok(i) = text.parse::<i64>() {
+        return toml::Value::Integer(i);
+    }
+    if let Ok(f) = text.parse::<f64>() {
+        return toml::Value::Float(f);
+    }
+    if let Ok(table) = toml::from_str::<toml::Table>(&format!("v = {text}")) {
+        if let Some(v) = table.get("v") {
+            return v.clone();
+        }
+    }
+    toml::Value::String(text.to_string())
+}
+
+fn set_dotted(tree: &mut toml::Value, key: &str, value: toml::Value) -> Result<(), SettingsError> {
+    let mut node = tree;
+    let parts: Vec<&str> = key.split('.').collect();
+    for (i, part) in parts.iter().enumerate() {
+        let parent = parts[..i].join(".");
+        let table = node.as_table_mut().ok_or_else(|| SettingsError::UnknownKey {
+            key: key.into(),
+            parent: parent.clone(),
+            valid: "(none: this is a value, not a group)".into(),
+        })?;
+        if !table.contains_key(*part) {
+            return Err(SettingsError::UnknownKey {
+                key: key.into(),
+                valid: table.keys().cloned().collect::<Vec<_>>().join(", "),
+                parent: if parent.is_empty() {
+                    "(top level)".into()
+                } else {
+                    parent
+                },
+            });
+        }
+        node = table.get_mut(*part).expect("checked above");
+    }
+    if node.is_table() {
+        return Err(SettingsError::WrongType {
+            key: key.into(),
+            expected: "a group; set one of its keys instead".into(),
+            got: value.to_string(),
+        });
+    }
+    *node = coerce(key, node, value)?;
+    Ok(())
+}
+
+fn merge_table(tree: &mut toml::Value, table: &toml::Table, prefix: &str) -> Result<(), SettingsError> {
+    for (k, v) in table {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            toml::Value::Table(sub) => merge_table(tree, sub, &key)?,
+            _ => set_dotted(tree, &key, v.clone())?,
+        }
+    }
+    Ok(())
+}
+
+/// Makes `new` the same TOML kind as `old` where that is lossless, else names the key.
+fn coerce(key: &str, old: &toml::Value, new: toml::Value) -> Result<toml::Value, SettingsError> {
+    use toml::Value as V;
+    let wrong = |expected: &str, got: &V| SettingsError::WrongType {
+        key: key.into(),
+        expected: expected.into(),
+        got: got.to_string(),
+    };
+    match (old, new) {
+        (V::Float(_), V::Integer(i)) => Ok(V::Float(i as f64)),
+        (V::Float(_), v @ V::Float(_)) => Ok(v),
+        (V::Integer(_), v @ V::Integer(_)) => Ok(v),
+        (V::Integer(_), v @ V::Float(_)) => {
+            let f = v.as_float().unwrap();
+            if f.fract() == 0.0 && f.is_finite() {
+                Ok(V::Integer(f as i64))
+            } else {
+                Err(wrong("a whole number", &v))
+            }
+        }
+        (V::Boolean(_), v @ V::Boolean(_)) => Ok(v),
+        (V::String(_), v @ V::String(_)) => Ok(v),
+        (V::Array(a), V::Array(b)) => {
+            if a.len() != b.len() {
+                return Err(wrong(&format!("an array of {} numbers", a.len()), &V::Array(b)));
+            }
+            let items = a
+                .iter()
+                .zip(b)
+                .map(|(o, n)| coerce(key, o, n))
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok(V::Array(items))
+        }
+        (old, v) => Err(wrong(kind_name(old), &v)),
+    }
+}
+
+fn kind_name(v: &toml::Value) -> &'static str {
+    match v {
+        toml::Value::Float(_) => "a number",
+        toml::Value::Integer(_) => "a whole number",
+        toml::Value::Boolean(_) => "true or false",
+        toml::Value::String(_) => "a name",
+        toml::Value::Array(_) => "an array",
+        _ => "a value",
+    }
+}
+
+/// Every leaf key of the settings tree with a number in it, for the range-table test.
+pub fn numeric_keys() -> Vec<String> {
+    fn walk(v: &toml::Value, prefix: &str, out: &mut Vec<String>) {
+        match v {
+            toml::Value::Table(t) => {
+                for (k, sub) in t {
+                    let key = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    walk(sub, &key, out);
+                }
+            }
+            toml::Value::Array(a) if a.iter().all(|x| as_f64(x).is_some()) => out.push(prefix.into()),
+            v if as_f64(v).is_some() => out.push(prefix.into()),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    walk(&toml::Value::try_from(Settings::default()).unwrap(), "", &mut out);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_numeric_key_has_a_range_and_defaults_are_valid() {
+        for key in numeric_keys() {
+            assert!(RANGES.iter().any(|r| r.key == key), "no range for {key}");
+        }
+        Settings::default().validate().unwrap();
+    }
+
+    #[test]
+    fn builtin_presets_load() {
+        for name in builtin_preset_names() {
+            Settings::load(Some(name), &[]).unwrap();
+        }
+        let day = Settings::load(Some("day"), &[]).unwrap();
+        let sunset = Settings::load(Some("sunset"), &[]).unwrap();
+        assert!(day.sun.elevation_deg > sunset.sun.elevation_deg);
+    }
+
+    #[test]
+    fn overrides_apply_and_coerce() {
+        let s = Settings::load(
+            None,
+            &[
+                "sun.elevation_deg=12".into(),
+                "shadow.resolution=4096".into(),
+                "camera.position=[1, 2.5, 3]".into(),
+                "scene.kind=open".into(),
+            ],
+        )
+        .unwrap();
+        assert_eq!(s.sun.elevation_deg, 12.0);
+        assert_eq!(s.shadow.resolution, 4096);
+        assert_eq!(s.camera.position, [1.0, 2.5, 3.0]);
+        assert_eq!(s.scene.kind, SceneKind::Open);
+    }
+
+    #[test]
+    fn bad_overrides_name_the_key() {
+        let cases = [
+            ("sun.elevation_deg=NaN", "sun.elevation_deg"),
+            ("sun.elevation_deg=95", "sun.elevation_deg"),
+            ("sun.elevatio=5", "sun.elevatio"),
+            ("shadow.resolution=1.5", "shadow.resolution"),
+            ("camera.fov_deg=wide", "camera.fov_deg"),
+            ("camera.position=[1,2]", "camera.position"),
+            ("camera.far=0.05", "camera.far"),
+        ];
+        for (ov, key) in cases {
+            let err = Settings::load(None, &[ov.into()]).unwrap_err().to_string();
+            assert!(err.contains(key), "{ov}: {err}");
+        }
+        let err = Settings::load(None, &["sun.elevation_deg=95".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("-90") && err.contains("90"), "{err}");
+    }
+
+    #[test]
+    fn unknown_preset_key_is_rejected() {
+        let dir = std::env::temp_dir().join(format!("komorebi-preset-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, "[sun]\nelevation_deg = 10\nbrightness = 3\n").unwrap();
+        let err = Settings::load(Some(path.to_str().unwrap()), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("sun.brightness"), "{err}");
+    }
+}

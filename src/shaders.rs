@@ -1,0 +1,57 @@
+//! WGSL sources. WGSL has no includes, so each pipeline's module is the concatenation
+//! of shared files and its own file; [`MODULES`] lists them all, and a test validates
+//! every one with naga.
+
+macro_rules! wgsl {
+    ($name:literal) => {
+        ($name, include_str!(concat!("../shaders/", $name)))
+    };
+}
+
+const FILES: &[(&str, &str)] = &[
+    wgsl!("common.wgsl"),
+    wgsl!("wind.wgsl"),
+    wgsl!("shadow.wgsl"),
+    wgsl!("forward.wgsl"),
+    wgsl!("sky.wgsl"),
+    wgsl!("tonemap.wgsl"),
+];
+
+/// Each shader module: its name and the files it is made of, in order.
+pub const MODULES: &[(&str, &[&str])] = &[
+    ("shadow", &["common.wgsl", "wind.wgsl", "shadow.wgsl"]),
+    ("forward", &["common.wgsl", "wind.wgsl", "forward.wgsl"]),
+    ("sky", &["common.wgsl", "sky.wgsl"]),
+    ("tonemap", &["common.wgsl", "tonemap.wgsl"]),
+];
+
+/// The concatenated source of one module.
+pub fn source(module: &str) -> String {
+    let (_, files) = MODULES
+        .iter()
+        .find(|(m, _)| *m == module)
+        .unwrap_or_else(|| panic!("unknown shader module {module}"));
+    files
+        .iter()
+        .map(|f| {
+            FILES
+                .iter()
+                .find(|(n, _)| n == f)
+                .unwrap_or_else(|| panic!("unknown shader file {f}"))
+                .1
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// All shader file names, for the test that every file is used by some module.
+pub fn files() -> impl Iterator<Item = &'static str> {
+    FILES.iter().map(|(n, _)| *n)
+}
+
+pub fn create(device: &wgpu::Device, module: &str) -> wgpu::ShaderModule {
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(module),
+        source: wgpu::ShaderSource::Wgsl(source(module).into()),
+    })
+}

@@ -1,0 +1,155 @@
+//! The `komorebi` binary: outputs, and bad input that must fail cleanly.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn komorebi(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_komorebi"));
+    cmd.args(args);
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    cmd.output().expect("run komorebi")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("komorebi-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn no_files_in(dir: &Path) -> bool {
+    std::fs::read_dir(dir).unwrap().next().is_none()
+}
+
+#[test]
+fn render_writes_png_buffers_and_frame_json() {
+    let dir = temp_dir("render");
+    let out = dir.join("frame.png");
+    let dump = dir.join("dump");
+    let o = komorebi(
+        &[
+            "render",
+            "--out",
+            out.to_str().unwrap(),
+            "--width",
+            "160",
+            "--height",
+            "90",
+            "--scene",
+            "open",
+            "--dump-buffers",
+            dump.to_str().unwrap(),
+            "--set",
+            "shadow.resolution=512",
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let png = image::open(&out).unwrap();
+    assert_eq!((png.width(), png.height()), (160, 90));
+    for f in [
+        "color.exr",
+        "depth.exr",
+        "shadow_map.exr",
+        "color.png",
+        "depth.png",
+        "shadow_map.png",
+        "frame.json",
+    ] {
+        assert!(dump.join(f).is_file(), "missing {f}");
+    }
+    let depth = exr::prelude::read_first_rgba_layer_from_file(
+        dump.join("depth.exr"),
+        |res, _| vec![0f32; res.width() * res.height()],
+        |px: &mut Vec<f32>, pos, (r, _g, _b, _a): (f32, f32, f32, f32)| px[pos.y() * 160 + pos.x()] = r,
+    )
+    .unwrap();
+    let d = &depth.layer_data.channel_data.pixels;
+    assert_eq!(d[0], 1000.0, "top-left is sky: the far plane");
+    assert!(d[160 * 89 + 80] < 20.0, "bottom row is nearby ground");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dump.join("frame.json")).unwrap()).unwrap();
+    assert_eq!(json["width"], 160);
+    assert_eq!(json["camera"]["far"], 1000.0);
+    let sun: Vec<f64> = serde_json::from_value(json["sun_direction"].clone()).unwrap();
+    assert!((sun.iter().map(|v| v * v).sum::<f64>() - 1.0).abs() < 1e-5);
+    assert!(json["sun_uv"].as_array().unwrap().len() == 2);
+    assert_eq!(json["settings"]["scene"]["kind"], "open");
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().contains("partial"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+#[test]
+fn bad_input_fails_cleanly_naming_the_problem() {
+    let dir = temp_dir("bad");
+    let out = dir.join("never.png");
+    let bad_preset = dir.join("bad.toml");
+    std::fs::write(&bad_preset, "[sun]\nelevation_deg = 10\nglow = 2\n").unwrap();
+    let missing = dir.join("missing.toml");
+    let o = out.to_str().unwrap();
+    type Case<'a> = (Vec<&'a str>, Vec<(&'a str, &'a str)>, &'a str);
+    let cases: Vec<Case> = vec![
+        (vec!["--set", "sun.elevation_deg=nan"], vec![], "sun.elevation_deg"),
+        (vec!["--set", "sun.elevation_deg=120"], vec![], "-90 to 90"),
+        (vec!["--set", "camera.fov_deg=wide"], vec![], "camera.fov_deg"),
+        (vec!["--set", "shadow.resolutoin=1024"], vec![], "shadow.resolutoin"),
+        (vec!["--set", "shadow.resolution=100"], vec![], "shadow.resolution"),
+        (vec!["--preset", bad_preset.to_str().unwrap()], vec![], "sun.glow"),
+        (vec!["--preset", missing.to_str().unwrap()], vec![], "missing.toml"),
+        (vec!["--preset", "noon"], vec![], "unknown preset"),
+        (vec!["--width", "20000"], vec![], "--width"),
+        (vec![], vec![("WGPU_BACKEND", "metal")], "mesa-vulkan-drivers"),
+    ];
+    for (extra, env, needle) in cases {
+        let mut args = vec!["render", "--out", o, "--width", "64", "--height", "36"];
+        args.extend(extra.iter());
+        let r = komorebi(&args, &env);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(!r.status.success(), "{extra:?} should fail");
+        assert!(err.contains(needle), "{extra:?}: stderr lacks `{needle}`:\n{err}");
+        assert!(!err.contains("panicked"), "{extra:?} panicked:\n{err}");
+        assert!(!out.exists(), "{extra:?} left an output file");
+    }
+    std::fs::remove_file(&bad_preset).unwrap();
+    assert!(no_files_in(&dir), "a failed run left files behind");
+}
+
+#[test]
+fn help_and_version_explain_the_cli() {
+    let v = komorebi(&["--version"], &[]);
+    assert!(String::from_utf8_lossy(&v.stdout).contains(env!("CARGO_PKG_VERSION")));
+    let h = komorebi(&["render", "--help"], &[]);
+    let text = String::from_utf8_lossy(&h.stdout);
+    for opt in [
+        "--out",
+        "--width",
+        "--height",
+        "--preset",
+        "--scene",
+        "--set",
+        "--dump-buffers",
+    ] {
+        assert!(text.contains(opt), "render --help lacks {opt}");
+    }
+}
+
+#[test]
+fn no_display_falls_back_to_a_still() {
+    let dir = temp_dir("nodisplay");
+    let o = Command::new(env!("CARGO_BIN_EXE_komorebi"))
+        .current_dir(&dir)
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .args(["--set", "shadow.resolution=512", "--set", "scene.leaves_per_tree=100"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no display"));
+    assert!(dir.join("komorebi.png").is_file());
+}

@@ -1,0 +1,45 @@
+#![allow(dead_code)]
+//! Shared helpers for the GPU tests: every test renders on a real (software) device.
+
+use komorebi::gpu::readback::Image;
+use komorebi::headless::Headless;
+use komorebi::Settings;
+
+/// Settings from overrides; panics with the error so a bad test setup is obvious.
+pub fn settings(overrides: &[&str]) -> Settings {
+    let v: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    Settings::load(None, &v).unwrap_or_else(|e| panic!("test settings: {e}"))
+}
+
+/// A headless renderer; fails loudly (never skips) when no adapter exists.
+pub fn headless(overrides: &[&str], w: u32, h: u32) -> Headless {
+    Headless::new(&settings(overrides), w, h).unwrap_or_else(|e| panic!("{e}"))
+}
+
+pub fn luminance(t: &[f32]) -> f32 {
+    0.2126 * t[0] + 0.7152 * t[1] + 0.0722 * t[2]
+}
+
+pub fn mean(v: &[f32]) -> f32 {
+    v.iter().sum::<f32>() / v.len().max(1) as f32
+}
+
+pub fn variance(v: &[f32]) -> f32 {
+    let m = mean(v);
+    v.iter().map(|x| (x - m) * (x - m)).sum::<f32>() / v.len().max(1) as f32
+}
+
+/// Mean luminance of a (2r+1)² window around a pixel.
+pub fn window_luminance(img: &Image, x: u32, y: u32, r: u32) -> f32 {
+    let mut acc = Vec::new();
+    for yy in y.saturating_sub(r)..=(y + r).min(img.height - 1) {
+        for xx in x.saturating_sub(r)..=(x + r).min(img.width - 1) {
+            acc.push(luminance(img.at(xx, yy)));
+        }
+    }
+    mean(&acc)
+}
+
+pub fn all_finite(img: &Image) -> bool {
+    img.data.iter().all(|v| v.is_finite())
+}

@@ -1,0 +1,247 @@
+//! The renderer core on lavapipe: scenes, shadows, depth conventions, determinism.
+
+mod common;
+
+use common::*;
+use glam::{Vec2, Vec3};
+use komorebi::scene::{Scene, Sun};
+
+#[test]
+fn avenue_frame_has_structure_and_sky_brighter_than_ground() {
+    let mut h = headless(&["shadow.resolution=1024"], 320, 180);
+    h.render();
+    let hdr = h.read_hdr();
+    let depth = h.read_linear_depth();
+    let cam = h.renderer.frame_info().camera;
+    let (mut sky, mut ground, mut all) = (vec![], vec![], vec![]);
+    for y in 0..hdr.height {
+        for x in 0..hdr.width {
+            let l = luminance(hdr.at(x, y));
+            all.push(l);
+            let d = depth.at(x, y)[0];
+            let uv = Vec2::new((x as f32 + 0.5) / 320.0, (y as f32 + 0.5) / 180.0);
+            if d >= cam.far * 0.999 {
+                sky.push(l);
+            } else if (cam.position + cam.ray_dir(uv) * d).y < 0.05 {
+                ground.push(l);
+            }
+        }
+    }
+    assert!(
+        sky.len() > 500 && ground.len() > 2000,
+        "sky {} ground {}",
+        sky.len(),
+        ground.len()
+    );
+    assert!(variance(&all) > 0.01 * mean(&all).powi(2), "frame is nearly uniform");
+    assert!(
+        mean(&sky) > 2.0 * mean(&ground),
+        "sky {} ground {}",
+        mean(&sky),
+        mean(&ground)
+    );
+}
+
+#[test]
+fn linear_depth_dump_matches_ground_plane_geometry() {
+    let mut h = headless(&["scene.kind=open", "shadow.resolution=512"], 160, 90);
+    h.render();
+    let depth = h.read_linear_depth();
+    let cam = h.renderer.frame_info().camera;
+    let mut checked = 0;
+    for y in 0..90 {
+        for x in 0..160 {
+            let uv = Vec2::new((x as f32 + 0.5) / 160.0, (y as f32 + 0.5) / 90.0);
+            let dir = cam.ray_dir(uv);
+            // Ray-plane intersection with y = 0; dir has unit component along the view axis,
+            // so t is exactly the expected linear view depth (paper eqs (1)-(3)).
+            let t = -cam.position.y / dir.y;
+            let d = depth.at(x, y)[0];
+            if dir.y < 0.0 && t < 300.0 {
+                assert!(((d - t) / t).abs() < 2e-3, "pixel ({x},{y}): depth {d}, geometry {t}");
+                checked += 1;
+            } else if dir.y > 0.0 {
+                assert_eq!(d, cam.far, "sky pixel ({x},{y}) must hold the far plane");
+            }
+        }
+    }
+    assert!(checked > 3000);
+}
+
+#[test]
+fn trunk_shadow_on_ground_is_darker_than_lit_ground_beside_it() {
+    let overrides = [
+        "scene.leaves_per_tree=0",
+        "sun.elevation_deg=35",
+        "sun.azimuth_deg=15",
+        "shadow.resolution=2048",
+    ];
+    let mut h = headless(&overrides, 320, 180);
+    h.render();
+    let hdr = h.read_hdr();
+    let depth = h.read_linear_depth();
+    let info = h.renderer.frame_info();
+    let scene = Scene::build(&settings(&overrides).scene);
+    let to_sun = Sun::from_settings(&settings(&overrides).sun).direction();
+    let ground_pixel = |p: Vec3| -> Option<(u32, u32)> {
+        let (uv, _) = info.camera.project(p)?;
+        let (x, y) = ((uv.x * 320.0) as i32, (uv.y * 180.0) as i32);
+        if !(3..317).contains(&x) || !(3..177).contains(&y) {
+            return None;
+        }
+        // The pixel must really show this ground point, not a trunk in front of it.
+        let d = depth.at(x as u32, y as u32)[0];
+        let expect = (p - info.camera.position).dot(info.camera.forward());
+        ((d - expect).abs() < 0.05 * expect).then_some((x as u32, y as u32))
+    };
+    let mut pairs = 0;
+    for trunk in scene.capsules.iter().filter(|c| c.a.y == 0.0) {
+        // Where a point 1.2 m up the trunk throws its shadow, and a spot 1.5 m beside it.
+        let q = trunk.a.lerp(trunk.b, 1.2 / (trunk.b.y - trunk.a.y));
+        let shadow = q - to_sun * (q.y / to_sun.y);
+        let side = to_sun.cross(Vec3::Y).normalize() * 1.5;
+        let lit = shadow + side;
+        if !scene.capsule_shadowed(shadow, to_sun) || scene.capsule_shadowed(lit, to_sun) {
+            continue;
+        }
+        let (Some(ps), Some(pl)) = (ground_pixel(shadow), ground_pixel(lit)) else {
+            continue;
+        };
+        if ps.0.abs_diff(pl.0) < 4 {
+            continue; // too far away to separate the two spots on screen
+        }
+        let (ls, ll) = (
+            window_luminance(&hdr, ps.0, ps.1, 0),
+            window_luminance(&hdr, pl.0, pl.1, 0),
+        );
+        assert!(ls < 0.5 * ll, "trunk shadow {ls} vs lit {ll} at {ps:?} / {pl:?}");
+        pairs += 1;
+    }
+    assert!(pairs >= 3, "only {pairs} trunk shadows were testable");
+}
+
+fn ground_visibility(overrides: &[&str]) -> Vec<f32> {
+    let mut all = vec![
+        "scene.kind=open",
+        "shading.debug_view=shadow",
+        "sun.elevation_deg=10",
+        "sun.azimuth_deg=30",
+    ];
+    all.extend_from_slice(overrides);
+    let mut h = headless(&all, 320, 180);
+    h.render();
+    let hdr = h.read_hdr();
+    let depth = h.read_linear_depth();
+    let far = h.renderer.settings.camera.far;
+    // Ground within the shadow map's reach (beyond it, everything counts as lit).
+    hdr.texels()
+        .zip(depth.data.iter())
+        .filter(|(_, &d)| d < 60.0 && d < far)
+        .map(|(t, _)| t[0])
+        .collect()
+}
+
+#[test]
+fn lit_open_ground_shows_no_acne() {
+    let vis = ground_visibility(&[]);
+    assert!(vis.len() > 10_000);
+    let min = vis.iter().cloned().fold(f32::INFINITY, f32::min);
+    assert!(min > 0.99, "min visibility {min}");
+    assert!(variance(&vis) < 1e-5, "visibility variance {}", variance(&vis));
+}
+
+#[test]
+fn acne_test_detects_acne_without_bias() {
+    // The check above must be able to fail: with every bias off, the flat ground shadows itself.
+    let vis = ground_visibility(&[
+        "shadow.slope_bias=0",
+        "shadow.constant_bias=0",
+        "shadow.normal_offset=0",
+    ]);
+    assert!(variance(&vis) > 1e-3, "variance {}", variance(&vis));
+}
+
+#[test]
+fn renders_are_deterministic_and_seed_changes_trees() {
+    let o = ["shadow.resolution=512", "scene.leaves_per_tree=300"];
+    let mut a = headless(&o, 160, 90);
+    a.render();
+    let img_a = a.read_ldr();
+    a.render();
+    let img_a2 = a.read_ldr();
+    let mut b = headless(&o, 160, 90);
+    b.render();
+    let img_b = b.read_ldr();
+    assert_eq!(img_a.data, img_a2.data, "same renderer, same frame");
+    assert_eq!(img_a.data, img_b.data, "fresh renderer, same settings");
+    let mut c = headless(
+        &["shadow.resolution=512", "scene.leaves_per_tree=300", "scene.seed=8"],
+        160,
+        90,
+    );
+    c.render();
+    assert_ne!(img_a.data, c.read_ldr().data, "another seed must change the trees");
+    let s7 = Scene::build(&settings(&o).scene);
+    let s8 = Scene::build(&settings(&["scene.leaves_per_tree=300", "scene.seed=8"]).scene);
+    assert_ne!(s7.capsules[0].b, s8.capsules[0].b);
+}
+
+#[test]
+fn avenue_meets_the_brief() {
+    let s = settings(&[]);
+    let scene = Scene::build(&s.scene);
+    let trunks = scene.capsules.iter().filter(|c| c.a.y == 0.0).count();
+    assert!(trunks >= 16, "{trunks} trees");
+    assert!(scene.leaf_cards() >= 20_000, "{} leaf cards", scene.leaf_cards());
+    let left = scene.capsules.iter().filter(|c| c.a.y == 0.0 && c.a.x < 0.0).count();
+    assert!(left >= 8 && trunks - left >= 8);
+}
+
+#[test]
+fn sun_uv_points_at_the_sun_disk() {
+    let mut h = headless(
+        &[
+            "scene.kind=open",
+            "sun.elevation_deg=12",
+            "sun.azimuth_deg=10",
+            "shadow.resolution=512",
+        ],
+        320,
+        180,
+    );
+    let info = h.render().clone();
+    assert!(info.sun_in_front);
+    let hdr = h.read_hdr();
+    let (mut best, mut at) = (0.0, (0, 0));
+    for y in 0..180 {
+        for x in 0..320 {
+            let l = luminance(hdr.at(x, y));
+            if l > best {
+                best = l;
+                at = (x, y);
+            }
+        }
+    }
+    let px = info.sun_uv * Vec2::new(320.0, 180.0);
+    assert!(
+        (px - Vec2::new(at.0 as f32 + 0.5, at.1 as f32 + 0.5)).length() < 2.0,
+        "sun_uv {px} brightest {at:?}"
+    );
+}
+
+#[test]
+fn no_nan_for_extreme_suns_and_views() {
+    for (el, target) in [
+        (-5.0, "[0, 4.5, 0]"),
+        (0.0, "[0, 4.5, 0]"),
+        (90.0, "[0.6, 100, 34]"),
+        (1.0, "[0.6, -100, 34.01]"),
+    ] {
+        let el = format!("sun.elevation_deg={el}");
+        let t = format!("camera.target={target}");
+        let mut h = headless(&[&el, &t, "shadow.resolution=512", "scene.leaves_per_tree=200"], 96, 54);
+        h.render();
+        assert!(all_finite(&h.read_hdr()), "{el} {t}");
+        assert!(all_finite(&h.read_linear_depth()), "{el} {t}");
+    }
+}
