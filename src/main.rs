@@ -28,9 +28,34 @@ enum Command {
     /// Render one frame to a PNG file, optionally dumping float buffers.
     Render(RenderArgs),
     /// Open the interactive viewer window (the default with no subcommand).
-    View(ViewArgs),
+    View(ViewerArgs),
     /// Time the frame: median GPU milliseconds per pass over many frames.
     Bench(BenchArgs),
+}
+
+#[derive(Args)]
+struct ViewerArgs {
+    /// Scripted mode: exit after this many frames.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    frames: Option<u32>,
+    /// Scripted mode: write the last frame to this PNG before exiting (needs --frames).
+    #[arg(long, value_name = "FILE.png", requires = "frames")]
+    screenshot: Option<PathBuf>,
+    /// Scripted mode: window sizes to step through, e.g. 640x360,0x0,1280x720 (0x0 minimizes).
+    #[arg(long, value_name = "WxH,...", value_delimiter = ',', value_parser = parse_size)]
+    resize: Vec<(u32, u32)>,
+    #[command(flatten)]
+    view: ViewArgs,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once('x').ok_or_else(|| format!("`{s}` is not WIDTHxHEIGHT"))?;
+    let p = |v: &str| v.trim().parse::<u32>().map_err(|e| format!("`{s}`: {e}"));
+    let (w, h) = (p(w)?, p(h)?);
+    if w > 16384 || h > 16384 {
+        return Err(format!("`{s}`: at most 16384x16384"));
+    }
+    Ok((w, h))
 }
 
 #[derive(Args)]
@@ -130,11 +155,15 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn view_or_fallback(args: &ViewArgs) -> anyhow::Result<()> {
+fn view_or_fallback(args: &ViewArgs, script: komorebi::viewer::Script) -> anyhow::Result<()> {
     let settings = args.settings()?;
-    match komorebi::viewer::run(settings) {
+    let fallback = script
+        .screenshot
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("komorebi.png"));
+    match komorebi::viewer::run_script(settings, script) {
         Err(komorebi::viewer::ViewerError::NoDisplay(why)) => {
-            let out = PathBuf::from("komorebi.png");
+            let out = fallback;
             eprintln!(
                 "komorebi: no display ({why}); rendering a still to {} instead",
                 out.display()
@@ -156,9 +185,16 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Some(Command::Render(args)) => render(args),
-        Some(Command::View(args)) => view_or_fallback(args),
+        Some(Command::View(a)) => view_or_fallback(
+            &a.view,
+            komorebi::viewer::Script {
+                frames: a.frames,
+                screenshot: a.screenshot.clone(),
+                resizes: a.resize.clone(),
+            },
+        ),
         Some(Command::Bench(args)) => bench(args),
-        None => view_or_fallback(&cli.view),
+        None => view_or_fallback(&cli.view, Default::default()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

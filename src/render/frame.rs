@@ -51,7 +51,7 @@ pub struct FrameInfo {
 }
 
 impl FrameInfo {
-    pub fn new(settings: &Settings, width: u32, height: u32, bounds: &Aabb) -> Self {
+    pub fn new(settings: &Settings, width: u32, height: u32, bounds: &Aabb, casters: &Aabb) -> Self {
         let camera = Camera::from_settings(&settings.camera, width, height);
         let sun = Sun::from_settings(&settings.sun);
         let dir = sun.direction();
@@ -64,13 +64,7 @@ impl FrameInfo {
             sun_uv: camera.project_direction(dir),
             sun_in_front: camera.forward().dot(dir) > 0.0,
             sun_color: sun_irradiance(settings, &sun),
-            shadow: fit_shadow(
-                &camera,
-                dir,
-                bounds,
-                settings.shadow.max_distance,
-                settings.shadow.resolution,
-            ),
+            shadow: fit_shadow(&camera, dir, bounds, casters, &settings.shadow),
         }
     }
 
@@ -144,9 +138,18 @@ fn sky_colors(settings: &Settings, sun: &Sun) -> (Vec3, Vec3) {
 }
 
 /// Fits the sun's orthographic frustum to the camera's view out to `max_distance`,
-/// clipped to the scene, with depth covering every caster. The window is snapped to
-/// whole texels so shadows do not shimmer as the camera moves.
-pub fn fit_shadow(camera: &Camera, to_sun: Vec3, bounds: &Aabb, max_distance: f32, resolution: u32) -> ShadowFrustum {
+/// clipped to the scene, with depth covering every caster. Across the light, only the
+/// casters' footprint can hold shadow, so the window is clipped to it too: on the
+/// avenue that is a strip a few tens of metres wide instead of the whole view. The
+/// window is snapped to whole texels so shadows do not shimmer as the camera moves.
+pub fn fit_shadow(
+    camera: &Camera,
+    to_sun: Vec3,
+    bounds: &Aabb,
+    casters: &Aabb,
+    settings: &crate::settings::ShadowSettings,
+) -> ShadowFrustum {
+    let (max_distance, resolution) = (settings.max_distance, settings.resolution);
     let up = if to_sun.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
     let light_view = glam::camera::rh::view::look_to_mat4(Vec3::ZERO, -to_sun, up);
     let slice = view_slice_bounds(camera, max_distance.min(camera.far));
@@ -160,6 +163,18 @@ pub fn fit_shadow(camera: &Camera, to_sun: Vec3, bounds: &Aabb, max_distance: f3
         let p = light_view.transform_point3(c);
         lo = lo.min(p);
         hi = hi.max(p);
+    }
+    if !casters.is_empty() {
+        let (mut clo, mut chi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for c in casters.corners() {
+            let p = light_view.transform_point3(c);
+            clo = clo.min(p);
+            chi = chi.max(p);
+        }
+        let (nlo, nhi) = (lo.max(clo), hi.min(chi));
+        if nlo.x < nhi.x && nlo.y < nhi.y {
+            (lo, hi) = (nlo, nhi);
+        }
     }
     let (mut zlo, mut zhi) = (f32::INFINITY, f32::NEG_INFINITY);
     for c in bounds.corners() {

@@ -154,7 +154,7 @@ impl Renderer {
 
     pub fn frame_info(&self) -> FrameInfo {
         let (w, h) = self.targets.size();
-        FrameInfo::new(&self.settings, w, h, &self.scene.bounds)
+        FrameInfo::new(&self.settings, w, h, &self.scene.bounds, &self.scene.casters)
     }
 
     /// Records and submits one frame into `output` (a view of `output_format`).

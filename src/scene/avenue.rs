@@ -48,6 +48,7 @@ pub fn build(s: &SceneSettings) -> Scene {
         foliage,
         capsules,
         bounds: Aabb::EMPTY,
+        casters: Aabb::EMPTY,
     }
 }
 

@@ -46,6 +46,13 @@ impl Aabb {
         }
     }
 
+    pub fn grow(&self, p: Vec3) -> Aabb {
+        Aabb {
+            min: self.min.min(p),
+            max: self.max.max(p),
+        }
+    }
+
     pub fn is_empty(&self) -> bool {
         self.min.x > self.max.x
     }
@@ -95,13 +102,9 @@ pub struct Mesh {
 
 impl Mesh {
     pub fn bounds(&self) -> Aabb {
-        self.vertices.iter().fold(Aabb::EMPTY, |b, v| {
-            let p = Vec3::from(v.position);
-            Aabb {
-                min: b.min.min(p),
-                max: b.max.max(p),
-            }
-        })
+        self.vertices
+            .iter()
+            .fold(Aabb::EMPTY, |b, v| b.grow(Vec3::from(v.position)))
     }
 
     fn push(&mut self, p: Vec3, n: Vec3, uv: Vec2, layer: u32, sway: f32) -> u32 {

@@ -37,8 +37,10 @@ pub struct Scene {
     pub foliage: Mesh,
     /// Trunks and branches as capsules, for CPU shadow rays.
     pub capsules: Vec<Capsule>,
-    /// Bounds of everything that can cast a shadow (or receive one nearby).
+    /// Bounds of all geometry, the ground included.
     pub bounds: Aabb,
+    /// Bounds of what can cast a shadow (everything but the ground); empty on `open`.
+    pub casters: Aabb,
 }
 
 impl Scene {
@@ -49,6 +51,13 @@ impl Scene {
             SceneKind::Open => open::build(),
         };
         scene.bounds = scene.opaque.bounds().union(&scene.foliage.bounds());
+        let solid = scene
+            .opaque
+            .vertices
+            .iter()
+            .filter(|v| v.layer != layer::GRASS && v.layer != layer::PATH)
+            .fold(Aabb::EMPTY, |b, v| b.grow(glam::Vec3::from(v.position)));
+        scene.casters = solid.union(&scene.foliage.bounds());
         scene
     }
 

@@ -12,5 +12,6 @@ pub fn build() -> Scene {
         foliage: Mesh::default(),
         capsules: Vec::new(),
         bounds: Aabb::EMPTY,
+        casters: Aabb::EMPTY,
     }
 }

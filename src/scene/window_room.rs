@@ -65,5 +65,6 @@ pub fn build() -> Scene {
         foliage: Mesh::default(),
         capsules: Vec::new(),
         bounds: Aabb::EMPTY,
+        casters: Aabb::EMPTY,
     }
 }

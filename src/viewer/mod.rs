@@ -31,15 +31,33 @@ pub fn display_available() -> bool {
     std::env::var_os("DISPLAY").is_some() || std::env::var_os("WAYLAND_DISPLAY").is_some()
 }
 
+/// Scripted runs for tests and demos: render a fixed number of frames, optionally
+/// resizing the window along the way, then write a screenshot and exit.
+#[derive(Clone, Debug, Default)]
+pub struct Script {
+    /// Exit after this many presented frames.
+    pub frames: Option<u32>,
+    /// Write the last frame here as PNG before exiting.
+    pub screenshot: Option<std::path::PathBuf>,
+    /// Window sizes to step through, one every few frames; 0×0 acts like minimizing.
+    pub resizes: Vec<(u32, u32)>,
+}
+
 pub fn run(settings: Settings) -> Result<(), ViewerError> {
+    run_script(settings, Script::default())
+}
+
+pub fn run_script(settings: Settings, script: Script) -> Result<(), ViewerError> {
     if !display_available() {
         return Err(ViewerError::NoDisplay("DISPLAY and WAYLAND_DISPLAY are unset".into()));
     }
     let event_loop = EventLoop::new().map_err(|e| ViewerError::NoDisplay(e.to_string()))?;
     let mut app = App {
         settings,
+        script,
         state: None,
         error: None,
+        ticks: 0,
     };
     event_loop.run_app(&mut app).map_err(|e| ViewerError::Other(e.into()))?;
     match app.error {
@@ -50,9 +68,15 @@ pub fn run(settings: Settings) -> Result<(), ViewerError> {
 
 struct App {
     settings: Settings,
+    script: Script,
     state: Option<State>,
     error: Option<anyhow::Error>,
+    /// Redraw requests handled, presented or not: drives the script.
+    ticks: u32,
 }
+
+/// Frames between scripted resizes.
+const RESIZE_EVERY: u32 = 4;
 
 struct State {
     window: Arc<Window>,
@@ -62,9 +86,37 @@ struct State {
     renderer: Renderer,
     fly: FlyCamera,
     last_frame: Instant,
+    minimized: bool,
 }
 
 impl State {
+    /// Renders the current view offscreen in the surface's format and saves it as PNG.
+    fn screenshot(&mut self, path: &std::path::Path) -> anyhow::Result<()> {
+        let size = self.window.inner_size();
+        let (w, h) = (size.width.max(1), size.height.max(1));
+        self.renderer.resize(&self.ctx, w, h)?;
+        let texture = self.ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("screenshot"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: self.config.format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        self.renderer
+            .render(&self.ctx, &texture.create_view(&Default::default()));
+        let img = crate::gpu::readback::read_texture(&self.ctx.device, &self.ctx.queue, &texture);
+        crate::output::write_png_rgba8(path, w, h, &crate::output::to_rgba8(&img))?;
+        log::info!("screenshot written to {}", path.display());
+        Ok(())
+    }
+
     fn new(event_loop: &ActiveEventLoop, settings: &Settings) -> anyhow::Result<Self> {
         let window = Arc::new(
             event_loop.create_window(
@@ -107,12 +159,14 @@ impl State {
             ctx,
             renderer,
             last_frame: Instant::now(),
+            minimized: false,
         })
     }
 
     fn resize(&mut self, width: u32, height: u32) -> anyhow::Result<()> {
-        if width == 0 || height == 0 {
-            return Ok(()); // minimized: keep the old configuration, skip frames
+        self.minimized = width == 0 || height == 0;
+        if self.minimized {
+            return Ok(()); // keep the old configuration and skip frames until restored
         }
         self.config.width = width;
         self.config.height = height;
@@ -123,7 +177,7 @@ impl State {
 
     fn redraw(&mut self) -> anyhow::Result<()> {
         let size = self.window.inner_size();
-        if size.width == 0 || size.height == 0 {
+        if size.width == 0 || size.height == 0 || self.minimized {
             return Ok(());
         }
         let now = Instant::now();
@@ -150,6 +204,31 @@ impl State {
         self.ctx.queue.present(frame);
         Ok(())
     }
+}
+
+fn step_script(script: &Script, ticks: u32, state: &mut State, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
+    if ticks % RESIZE_EVERY == 0 {
+        if let Some(&(w, h)) = script.resizes.get((ticks / RESIZE_EVERY - 1) as usize) {
+            if w == 0 || h == 0 {
+                // X servers cannot make a 0×0 window: feed the event a minimized window sends.
+                state.resize(0, 0)?;
+            } else {
+                state.minimized = false;
+                let _ = state.window.request_inner_size(winit::dpi::PhysicalSize::new(w, h));
+                state.resize(w, h)?;
+            }
+        }
+    }
+    let resizes_done = ticks >= RESIZE_EVERY * (script.resizes.len() as u32 + 1);
+    if let Some(n) = script.frames {
+        if ticks >= n && resizes_done {
+            if let Some(path) = &script.screenshot {
+                state.screenshot(path)?;
+            }
+            event_loop.exit();
+        }
+    }
+    Ok(())
 }
 
 impl ApplicationHandler for App {
@@ -195,7 +274,10 @@ impl ApplicationHandler for App {
                 Ok(())
             }
             WindowEvent::Resized(size) => state.resize(size.width, size.height),
-            WindowEvent::RedrawRequested => state.redraw(),
+            WindowEvent::RedrawRequested => state.redraw().and_then(|_| {
+                self.ticks += 1;
+                step_script(&self.script, self.ticks, state, event_loop)
+            }),
             _ => Ok(()),
         };
         if let Err(e) = result {
