@@ -30,21 +30,6 @@ struct Frame {
 
 const PI: f32 = 3.14159265358979;
 
-struct FullscreenOut {
-    @builtin(position) clip: vec4<f32>,
-    @location(0) uv: vec2<f32>,
-};
-
-// One triangle covering the screen; uv is 0..1 with y down, like texture space.
-fn fullscreen_vertex(index: u32, depth: f32) -> FullscreenOut {
-    let x = f32((index << 1u) & 2u);
-    let y = f32(index & 2u);
-    var out: FullscreenOut;
-    out.clip = vec4<f32>(x * 2.0 - 1.0, 1.0 - y * 2.0, depth, 1.0);
-    out.uv = vec2<f32>(x, y);
-    return out;
-}
-
 // Paper eq (3) with near and far exchanged: the depth buffer is reversed Z (1 near, 0 far).
 fn linearize_depth(depth: f32) -> f32 {
     let n = frame.camera_pos.w;

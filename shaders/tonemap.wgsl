@@ -4,10 +4,6 @@
 
 @group(1) @binding(0) var hdr: texture_2d<f32>;
 
-@vertex
-fn vs_main(@builtin(vertex_index) i: u32) -> FullscreenOut {
-    return fullscreen_vertex(i, 0.0);
-}
 
 fn aces(x: vec3<f32>) -> vec3<f32> {
     let a = 2.51;

@@ -94,6 +94,18 @@ impl Headless {
         let shadow = self.read_shadow_map();
         output::write_exr(&dir.join("shadow_map.exr"), &shadow)?;
         output::write_preview(&dir.join("shadow_map.png"), &shadow, |t| [t[0]; 3])?;
+        if self.renderer.last_radial.is_some() {
+            let r = &self.renderer.radial;
+            for (name, target) in [
+                ("occlusion", &r.occlusion),
+                ("radial_blur", &r.radial),
+                ("shafts", &r.shafts),
+            ] {
+                let img = read_texture(&self.ctx.device, &self.ctx.queue, &target.texture);
+                output::write_exr(&dir.join(format!("{name}.exr")), &img)?;
+                output::write_preview(&dir.join(format!("{name}.png")), &img, |t| [t[0], t[1], t[2]])?;
+            }
+        }
         let json = self.frame_json();
         output::write_atomic(&dir.join("frame.json"), |tmp| {
             std::fs::write(tmp, serde_json::to_string_pretty(&json).unwrap()).map_err(|e| e.to_string())
@@ -127,6 +139,21 @@ impl Headless {
                 "name": self.ctx.caps.adapter.name,
                 "backend": format!("{:?}", self.ctx.caps.adapter.backend),
             },
+            "technique": s.technique.name(),
+            "radial": self.renderer.last_radial.map(|r| serde_json::json!({
+                "samples": s.radial.samples,
+                "density": s.radial.density,
+                "weight": s.radial.weight,
+                "decay": s.radial.decay,
+                "exposure": s.radial.exposure,
+                "gauss": s.radial.gauss,
+                "sun_scale": s.radial.sun_scale,
+                "sun_brightness": s.radial.sun_brightness,
+                "resolution_scale": s.radial.resolution_scale,
+                "occlusion_size": r.occlusion_size,
+                "loop_sun_uv": r.sun_uv,
+                "fade": r.fade,
+            })),
             "settings": serde_json::to_value(s).unwrap(),
         })
     }

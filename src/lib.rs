@@ -13,6 +13,7 @@ pub mod render;
 pub mod scene;
 pub mod settings;
 pub mod shaders;
+pub mod shafts;
 pub mod viewer;
 
 pub use gpu::{GpuContext, GpuError};

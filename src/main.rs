@@ -3,7 +3,7 @@
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use komorebi::headless::Headless;
-use komorebi::settings::{SceneKind, Settings};
+use komorebi::settings::{SceneKind, Settings, Technique};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -81,6 +81,9 @@ struct ViewArgs {
     /// Scene to build; shorthand for --set scene.kind=...
     #[arg(long, value_enum)]
     scene: Option<SceneArg>,
+    /// Light-shaft technique; shorthand for --set technique=...
+    #[arg(long, value_enum)]
+    technique: Option<Technique>,
     /// Override any setting by its dotted path, e.g. --set sun.elevation_deg=12. Repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
@@ -121,6 +124,9 @@ impl ViewArgs {
                 SceneArg::Open => SceneKind::Open,
             };
             overrides.push(format!("scene.kind={}", serde_json::to_value(kind)?.as_str().unwrap()));
+        }
+        if let Some(t) = self.technique {
+            overrides.push(format!("technique={}", t.name()));
         }
         overrides.extend(self.set.iter().cloned());
         Ok(Settings::load(self.preset.as_deref(), &overrides)?)

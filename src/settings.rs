@@ -56,6 +56,26 @@ pub enum SceneKind {
     Open,
 }
 
+/// Which light-shaft technique the frame adds between shading and tonemapping.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Technique {
+    /// The plain shaded frame.
+    None,
+    /// Screen-space radial blur of an occlusion image (Mitchell, GPU Gems 3 ch. 13).
+    #[default]
+    RadialBlur,
+}
+
+impl Technique {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Technique::None => "none",
+            Technique::RadialBlur => "radial-blur",
+        }
+    }
+}
+
 /// Optional diagnostic output of the forward pass.
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[serde(rename_all = "lowercase")]
@@ -74,12 +94,70 @@ pub enum DebugView {
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct Settings {
+    /// Light-shaft technique: `none` or `radial-blur`.
+    pub technique: Technique,
     pub scene: SceneSettings,
     pub sun: SunSettings,
     pub camera: CameraSettings,
     pub shadow: ShadowSettings,
     pub shading: ShadingSettings,
     pub atmosphere: AtmosphereSettings,
+    pub radial: RadialSettings,
+}
+
+/// Radial blur (Mitchell 2007) as the paper built it, plus the fade that keeps it
+/// stable when the sun leaves the screen.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct RadialSettings {
+    /// Occlusion and blur buffers' size relative to the frame. Range 0.1 to 1.
+    pub resolution_scale: f32,
+    /// The occlusion image's sun disk, as a multiple of the sun's angular size. Range 1 to 50.
+    pub sun_scale: f32,
+    /// Radiance of that white disk in the occlusion image, HDR units. Range 0 to 1000.
+    pub sun_brightness: f32,
+    /// Steps of the blur loop toward the sun. Range 1 to 512.
+    pub samples: u32,
+    /// Fraction of the way to the sun the loop reaches: the ray length. Range 0 to 2.
+    pub density: f32,
+    /// Weight of each sample. Range 0 to 100.
+    pub weight: f32,
+    /// Per-step decay of the weight. Range 0 to 1.
+    pub decay: f32,
+    /// Final scale of the loop's sum. Range 0 to 10.
+    pub exposure: f32,
+    /// The paper's 5×5 Gaussian (integers over 273) after the loop.
+    pub gauss: bool,
+    /// Angle between view direction and sun where the effect starts to fade, degrees. Range 0 to 90.
+    pub fade_start_deg: f32,
+    /// Angle where it has faded to zero, degrees; at most 90, so a sun behind the camera gives none. Range 0 to 90.
+    pub fade_end_deg: f32,
+    /// Width of the occlusion image's border over which it fades to black, as a fraction of
+    /// the image: samples past the edge then read zero instead of smearing the border. Range 0 to 0.5.
+    pub edge_fade: f32,
+    /// Distance from the screen border, as a fraction of the screen, over which the sun
+    /// disk fades out as it approaches the border, so the shafts it feeds never pop. Range 0 to 0.5.
+    pub disk_fade: f32,
+}
+
+impl Default for RadialSettings {
+    fn default() -> Self {
+        Self {
+            resolution_scale: 0.5,
+            sun_scale: 6.0,
+            sun_brightness: 40.0,
+            samples: 64,
+            density: 0.9,
+            weight: 0.6,
+            decay: 0.96,
+            exposure: 0.03,
+            gauss: true,
+            fade_start_deg: 30.0,
+            fade_end_deg: 75.0,
+            edge_fade: 0.06,
+            disk_fade: 0.2,
+        }
+    }
 }
 
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
@@ -263,6 +341,18 @@ pub const RANGES: &[KeyRange] = &[
     r("shading.shininess", 1.0, 1024.0, ""),
     r("atmosphere.sun_intensity", 0.0, 1000.0, "HDR units"),
     r("atmosphere.sky_intensity", 0.0, 100.0, "HDR units"),
+    r("radial.resolution_scale", 0.1, 1.0, ""),
+    r("radial.sun_scale", 1.0, 50.0, "sun diameters"),
+    r("radial.sun_brightness", 0.0, 1000.0, "HDR units"),
+    r("radial.samples", 1.0, 512.0, "steps"),
+    r("radial.density", 0.0, 2.0, ""),
+    r("radial.weight", 0.0, 100.0, ""),
+    r("radial.decay", 0.0, 1.0, ""),
+    r("radial.exposure", 0.0, 10.0, ""),
+    r("radial.fade_start_deg", 0.0, 90.0, "degrees"),
+    r("radial.fade_end_deg", 0.0, 90.0, "degrees"),
+    r("radial.edge_fade", 0.0, 0.5, ""),
+    r("radial.disk_fade", 0.0, 0.5, ""),
 ];
 
 const BUILTIN_PRESETS: &[(&str, &str)] = &[
@@ -326,6 +416,15 @@ impl Settings {
             for v in values {
                 check_range(range, v)?;
             }
+        }
+        if self.radial.fade_end_deg <= self.radial.fade_start_deg {
+            return Err(SettingsError::Invalid {
+                key: "radial.fade_end_deg".into(),
+                message: format!(
+                    "must be greater than radial.fade_start_deg ({})",
+                    self.radial.fade_start_deg
+                ),
+            });
         }
         let cam = &self.camera;
         if cam.far <= cam.near {

@@ -10,6 +10,12 @@ macro_rules! wgsl {
 
 const FILES: &[(&str, &str)] = &[
     wgsl!("common.wgsl"),
+    wgsl!("fullscreen.wgsl"),
+    wgsl!("sky_model.wgsl"),
+    wgsl!("occlusion.wgsl"),
+    wgsl!("radial_blur.wgsl"),
+    wgsl!("gauss5.wgsl"),
+    wgsl!("composite_add.wgsl"),
     wgsl!("wind.wgsl"),
     wgsl!("shadow.wgsl"),
     wgsl!("forward.wgsl"),
@@ -21,8 +27,15 @@ const FILES: &[(&str, &str)] = &[
 pub const MODULES: &[(&str, &[&str])] = &[
     ("shadow", &["common.wgsl", "wind.wgsl", "shadow.wgsl"]),
     ("forward", &["common.wgsl", "wind.wgsl", "forward.wgsl"]),
-    ("sky", &["common.wgsl", "sky.wgsl"]),
-    ("tonemap", &["common.wgsl", "tonemap.wgsl"]),
+    ("sky", &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "sky.wgsl"]),
+    ("tonemap", &["common.wgsl", "fullscreen.wgsl", "tonemap.wgsl"]),
+    (
+        "occlusion",
+        &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "occlusion.wgsl"],
+    ),
+    ("radial_blur", &["fullscreen.wgsl", "radial_blur.wgsl"]),
+    ("gauss5", &["fullscreen.wgsl", "gauss5.wgsl"]),
+    ("composite_add", &["fullscreen.wgsl", "composite_add.wgsl"]),
 ];
 
 /// The concatenated source of one module.

@@ -71,6 +71,7 @@ fn linear_depth_dump_matches_ground_plane_geometry() {
 #[test]
 fn trunk_shadow_on_ground_is_darker_than_lit_ground_beside_it() {
     let overrides = [
+        "technique=none",
         "scene.leaves_per_tree=0",
         "sun.elevation_deg=35",
         "sun.azimuth_deg=15",

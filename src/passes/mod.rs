@@ -1,8 +1,14 @@
 //! One module per pass. Each names its inputs and outputs in its doc comment and owns
 //! its pipelines; [`crate::render::Renderer`] runs them in order.
 
+pub mod composite_add;
 pub mod forward;
+pub mod fullscreen;
+pub mod gauss5;
+pub mod occlusion;
+pub mod radial_blur;
 pub mod shadow;
+pub mod targets;
 pub mod tonemap;
 
 /// Bind group 0, shared by every pass: the frame uniforms.

@@ -154,9 +154,9 @@ impl ShadowPass {
             pass.set_pipeline(&self.opaque);
             m.draw(&mut pass);
         }
-        if let Some(m) = &scene.foliage {
+        if let (Some(m), Some(order)) = (&scene.foliage, &scene.foliage_shadow_order) {
             pass.set_pipeline(&self.foliage);
-            m.draw(&mut pass);
+            m.draw_with(&mut pass, order);
         }
     }
 }

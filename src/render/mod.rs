@@ -12,7 +12,8 @@ pub use frame::{FrameInfo, FrameUniforms};
 use crate::gpu::{GpuContext, GpuError, GpuProfiler};
 use crate::passes::{forward, shadow::ShadowPass, tonemap::TonemapPass, FrameBindings};
 use crate::scene::Scene;
-use crate::settings::Settings;
+use crate::settings::{DebugView, Settings, Technique};
+use crate::shafts::radial::{RadialFrame, RadialShafts};
 use scene_gpu::SceneGpu;
 
 /// Textures sized to the output.
@@ -66,6 +67,9 @@ pub struct Renderer {
     pub shadow: ShadowPass,
     forward: forward::ForwardPass,
     tonemap: TonemapPass,
+    pub radial: RadialShafts,
+    /// What the radial blur used last frame (when it ran).
+    pub last_radial: Option<RadialFrame>,
     pub targets: FrameTargets,
     pub profiler: GpuProfiler,
     /// Seconds of animation time and wind strength (0 = still), set by the viewer.
@@ -99,6 +103,8 @@ impl Renderer {
         let targets = FrameTargets::new(device, width, height);
         let mut tonemap = TonemapPass::new(device, &frame, output);
         tonemap.bind(device, &targets.hdr_view);
+        let mut radial = RadialShafts::new(device, &frame.layout, forward::HDR_FORMAT);
+        radial.configure(device, settings, &targets.depth_view, (width, height));
         Ok(Renderer {
             settings: settings.clone(),
             scene,
@@ -107,6 +113,8 @@ impl Renderer {
             shadow,
             forward,
             tonemap,
+            radial,
+            last_radial: None,
             targets,
             profiler: GpuProfiler::new(device, &ctx.queue, ctx.caps.timestamps),
             time_s: 0.0,
@@ -139,6 +147,8 @@ impl Renderer {
             );
             self.forward.bind(device, &self.scene_gpu, &self.shadow.view);
         }
+        self.radial
+            .configure(device, settings, &self.targets.depth_view, (w, h));
         self.settings = settings.clone();
         Ok(())
     }
@@ -148,6 +158,8 @@ impl Renderer {
         if self.targets.size() != (width, height) {
             self.targets = FrameTargets::new(&ctx.device, width, height);
             self.tonemap.bind(&ctx.device, &self.targets.hdr_view);
+            self.radial
+                .configure(&ctx.device, &self.settings, &self.targets.depth_view, (width, height));
         }
         Ok(())
     }
@@ -166,6 +178,8 @@ impl Renderer {
         let mut enc = ctx
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        self.scene_gpu
+            .sort_foliage_for_sun(&ctx.queue, &self.scene, info.sun_direction);
         self.profiler.begin_frame();
         self.shadow.record(
             &mut enc,
@@ -181,6 +195,21 @@ impl Renderer {
             &self.targets.depth_view,
             self.profiler.render_pass("forward"),
         );
+        self.last_radial = None;
+        // Diagnostic views show the forward pass's raw output.
+        let technique = match self.settings.shading.debug_view {
+            DebugView::None => self.settings.technique,
+            _ => Technique::None,
+        };
+        match technique {
+            Technique::None => {}
+            Technique::RadialBlur => {
+                self.last_radial = Some(self.radial.prepare(&ctx.queue, &self.settings, &info));
+                let hdr = &self.targets.hdr_view;
+                self.radial
+                    .record(&mut enc, &self.frame.group, hdr, &self.settings, &mut self.profiler);
+            }
+        }
         self.tonemap
             .record(&mut enc, &self.frame, output, self.profiler.render_pass("tonemap"));
         self.profiler.resolve(&mut enc);

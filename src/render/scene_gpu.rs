@@ -30,8 +30,13 @@ impl MeshBuffers {
     }
 
     pub fn draw<'a>(&'a self, pass: &mut wgpu::RenderPass<'a>) {
+        self.draw_with(pass, &self.indices);
+    }
+
+    /// Draws with another ordering of the same indices.
+    pub fn draw_with<'a>(&'a self, pass: &mut wgpu::RenderPass<'a>, indices: &'a wgpu::Buffer) {
         pass.set_vertex_buffer(0, self.vertices.slice(..));
-        pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
+        pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
         pass.draw_indexed(0..self.index_count, 0, 0..1);
     }
 }
@@ -39,6 +44,10 @@ impl MeshBuffers {
 pub struct SceneGpu {
     pub opaque: Option<MeshBuffers>,
     pub foliage: Option<MeshBuffers>,
+    /// Foliage indices sorted nearest-to-the-sun first, for the shadow pass.
+    pub foliage_shadow_order: Option<wgpu::Buffer>,
+    /// The sun direction that order was made for.
+    sorted_for: glam::Vec3,
     pub materials: wgpu::TextureView,
     pub material_sampler: wgpu::Sampler,
 }
@@ -48,9 +57,34 @@ impl SceneGpu {
         SceneGpu {
             opaque: MeshBuffers::new(device, &scene.opaque, "opaque"),
             foliage: MeshBuffers::new(device, &scene.foliage, "foliage"),
+            foliage_shadow_order: (!scene.foliage.indices.is_empty()).then(|| {
+                device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("foliage shadow order"),
+                    size: (scene.foliage.indices.len() * 4) as u64,
+                    usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                })
+            }),
+            sorted_for: glam::Vec3::ZERO,
             materials,
             material_sampler: material_sampler(device),
         }
+    }
+}
+
+impl SceneGpu {
+    /// Re-sorts the shadow pass's leaf order when the sun has moved by more than a few
+    /// degrees since the last sort; the order only steers early depth rejection, so it
+    /// need not be exact.
+    pub fn sort_foliage_for_sun(&mut self, queue: &wgpu::Queue, scene: &Scene, to_sun: glam::Vec3) {
+        let Some(buffer) = &self.foliage_shadow_order else {
+            return;
+        };
+        if self.sorted_for.dot(to_sun) > 3f32.to_radians().cos() {
+            return;
+        }
+        queue.write_buffer(buffer, 0, bytemuck::cast_slice(&scene.foliage_indices_toward(to_sun)));
+        self.sorted_for = to_sun;
     }
 }
 

@@ -61,6 +61,22 @@ impl Scene {
         scene
     }
 
+    /// Foliage indices ordered nearest-to-the-sun first. Drawn in this order, the shadow
+    /// pass's depth test rejects hidden leaf fragments before their alpha test runs.
+    pub fn foliage_indices_toward(&self, to_sun: glam::Vec3) -> Vec<u32> {
+        let quads = self.foliage.indices.chunks_exact(6);
+        let mut keyed: Vec<(f32, &[u32])> = quads
+            .map(|q| {
+                (
+                    glam::Vec3::from(self.foliage.vertices[q[0] as usize].position).dot(to_sun),
+                    q,
+                )
+            })
+            .collect();
+        keyed.sort_by(|a, b| b.0.total_cmp(&a.0));
+        keyed.into_iter().flat_map(|(_, q)| q.iter().copied()).collect()
+    }
+
     /// Number of leaf cards (each a quad).
     pub fn leaf_cards(&self) -> usize {
         self.foliage.indices.len() / 6

@@ -1,14 +1,14 @@
 //! The interactive window: a fly camera over the live renderer.
 //!
 //! WASD moves, Q/E go down/up, dragging with the left mouse button looks around, Shift
-//! moves faster, Esc quits. Resizing and minimizing (0×0) are handled by skipping
+//! moves faster, 1–2 pick the technique (none, radial blur), Esc quits. Resizing and minimizing (0×0) are handled by skipping
 //! frames until the window has an area again.
 
 mod fly;
 
 use crate::gpu::GpuContext;
 use crate::render::Renderer;
-use crate::settings::Settings;
+use crate::settings::{Settings, Technique};
 use fly::FlyCamera;
 use std::sync::Arc;
 use std::time::Instant;
@@ -89,7 +89,23 @@ struct State {
     minimized: bool,
 }
 
+/// Keys 1–9 pick a technique, in the order of [`Technique`]'s variants.
+const TECHNIQUE_KEYS: [(KeyCode, Technique); 2] = [
+    (KeyCode::Digit1, Technique::None),
+    (KeyCode::Digit2, Technique::RadialBlur),
+];
+
 impl State {
+    fn technique_key(&mut self, code: KeyCode) {
+        if let Some((_, t)) = TECHNIQUE_KEYS.iter().find(|(k, _)| *k == code) {
+            let mut s = self.renderer.settings.clone();
+            s.technique = *t;
+            if self.renderer.set_settings(&self.ctx, &s).is_ok() {
+                log::info!("technique: {}", t.name());
+                self.window.set_title(&format!("Komorebi — {}", t.name()));
+            }
+        }
+    }
     /// Renders the current view offscreen in the surface's format and saves it as PNG.
     fn screenshot(&mut self, path: &std::path::Path) -> anyhow::Result<()> {
         let size = self.window.inner_size();
@@ -256,6 +272,9 @@ impl ApplicationHandler for App {
                 if let PhysicalKey::Code(code) = event.physical_key {
                     if code == KeyCode::Escape && event.state == ElementState::Pressed {
                         event_loop.exit();
+                    }
+                    if event.state == ElementState::Pressed {
+                        state.technique_key(code);
                     }
                     state.fly.key(code, event.state == ElementState::Pressed);
                 }

@@ -1,0 +1,30 @@
+// Upsamples the low-resolution shafts bilinearly, scales them by the view-angle fade,
+// and writes them twice: added into the HDR frame (blend One + One) and, unblended,
+// into the `shafts` buffer that `--dump-buffers` and the tests read.
+
+struct CompositeParams {
+    scale: f32,
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
+};
+
+@group(0) @binding(0) var shafts_low: texture_2d<f32>;
+@group(0) @binding(1) var linear_clamp: sampler;
+@group(0) @binding(2) var<uniform> params: CompositeParams;
+
+
+
+struct Targets {
+    @location(0) hdr: vec4<f32>,
+    @location(1) shafts: vec4<f32>,
+};
+
+@fragment
+fn fs_main(in: FullscreenOut) -> Targets {
+    let c = textureSampleLevel(shafts_low, linear_clamp, in.uv, 0.0).rgb * params.scale;
+    var out: Targets;
+    out.hdr = vec4<f32>(c, 0.0);
+    out.shafts = vec4<f32>(c, 1.0);
+    return out;
+}

@@ -1,0 +1,56 @@
+// The radial blur's occlusion image (Mitchell 2007), built from the frame's depth
+// buffer instead of a second geometry pass: geometry black (leaves included, exactly
+// as alpha-tested in the forward pass), the sky in its own colour, the sun a white
+// disk. Each texel averages its full-resolution footprint, so leaf edges are
+// antialiased rather than aliased at the lower resolution.
+
+struct OcclusionParams {
+    // Angular radius of the enlarged disk and angular size of one texel, radians.
+    disk_radius: f32,
+    texel_angle: f32,
+    // Disk radiance (already faded near the screen border), border fade width.
+    disk_brightness: f32,
+    edge_fade: f32,
+    // Full-resolution footprint taps per axis.
+    taps: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+};
+
+@group(1) @binding(0) var scene_depth: texture_depth_2d;
+@group(1) @binding(1) var<uniform> params: OcclusionParams;
+
+
+// 1 inside, falling smoothly to 0 at the image border.
+fn edge_window(uv: vec2<f32>, width: f32) -> f32 {
+    if (width <= 0.0) {
+        return 1.0;
+    }
+    let d = min(uv, 1.0 - uv);
+    let w = smoothstep(vec2<f32>(0.0), vec2<f32>(width), d);
+    return w.x * w.y;
+}
+
+@fragment
+fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
+    let full = vec2<f32>(textureDimensions(scene_depth));
+    let n = max(params.taps, 1u);
+    let origin = in.uv * full - 0.5 * f32(n);
+    var sky = 0.0;
+    for (var y = 0u; y < n; y++) {
+        for (var x = 0u; x < n; x++) {
+            let p = clamp(vec2<i32>(origin + vec2<f32>(f32(x), f32(y)) + 0.5), vec2<i32>(0), vec2<i32>(full) - 1);
+            sky += select(0.0, 1.0, textureLoad(scene_depth, p, 0) <= 0.0);
+        }
+    }
+    let coverage = sky / f32(n * n);
+    let dir = normalize(view_ray(in.uv));
+    // Analytic coverage of the disk over this texel: a one-texel ramp at its rim keeps
+    // the disk's total energy constant as it moves by fractions of a texel.
+    let angle = acos(clamp(dot(dir, frame.sun_dir.xyz), -1.0, 1.0));
+    let cover = clamp((params.disk_radius - angle) / params.texel_angle + 0.5, 0.0, 1.0);
+    let disk = cover * params.disk_brightness * frame.sun_color.w;
+    let color = (sky_base(dir) + vec3<f32>(disk)) * coverage * edge_window(in.uv, params.edge_fade);
+    return vec4<f32>(color, 1.0);
+}

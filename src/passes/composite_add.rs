@@ -1,0 +1,96 @@
+//! Additive composite. In: low-resolution shafts, a scale (the view-angle fade).
+//! Out: added into `hdr` (before the tonemap), and written to the full-resolution
+//! `shafts` buffer.
+
+use super::entry;
+use super::fullscreen::{FullscreenDesc, FullscreenPass};
+use super::targets::{uniform_entry, Uniform};
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct CompositeParams {
+    pub scale: f32,
+    pub _pad: [f32; 3],
+}
+
+pub struct CompositeAddPass {
+    pass: FullscreenPass,
+    pub params: Uniform<CompositeParams>,
+}
+
+impl CompositeAddPass {
+    pub fn new(device: &wgpu::Device, hdr: wgpu::TextureFormat, shafts: wgpu::TextureFormat) -> Self {
+        let add = wgpu::BlendComponent {
+            src_factor: wgpu::BlendFactor::One,
+            dst_factor: wgpu::BlendFactor::One,
+            operation: wgpu::BlendOperation::Add,
+        };
+        let pass = FullscreenPass::new(
+            device,
+            &FullscreenDesc {
+                label: "composite add",
+                module: "composite_add",
+                entries: &[
+                    entry::float_texture(0),
+                    entry::sampler(1, wgpu::SamplerBindingType::Filtering),
+                    uniform_entry(2),
+                ],
+                targets: &[
+                    Some(wgpu::ColorTargetState {
+                        format: hdr,
+                        blend: Some(wgpu::BlendState { color: add, alpha: add }),
+                        write_mask: wgpu::ColorWrites::COLOR,
+                    }),
+                    Some(shafts.into()),
+                ],
+                frame: None,
+            },
+        );
+        CompositeAddPass {
+            pass,
+            params: Uniform::new(device, "composite params"),
+        }
+    }
+
+    pub fn bind(&mut self, device: &wgpu::Device, source: &wgpu::TextureView, linear_clamp: &wgpu::Sampler) {
+        let resources = [
+            wgpu::BindingResource::TextureView(source),
+            wgpu::BindingResource::Sampler(linear_clamp),
+            self.params.buffer.as_entire_binding(),
+        ];
+        self.pass.bind(device, &resources);
+    }
+
+    /// Records the pass: loads `hdr` and adds into it, overwrites `shafts`.
+    pub fn record(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        hdr: &wgpu::TextureView,
+        shafts: &wgpu::TextureView,
+        ts: Option<wgpu::RenderPassTimestampWrites>,
+    ) {
+        let attachment = |view, load| {
+            Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load,
+                    store: wgpu::StoreOp::Store,
+                },
+            })
+        };
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("composite add"),
+            color_attachments: &[
+                attachment(hdr, wgpu::LoadOp::Load),
+                attachment(shafts, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)),
+            ],
+            depth_stencil_attachment: None,
+            timestamp_writes: ts,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        self.pass.draw(&mut pass, None);
+    }
+}

@@ -1,0 +1,88 @@
+//! The shape every screen-space pass shares: one full-screen triangle, one bind group
+//! of inputs, one or more colour outputs.
+
+use super::pipeline_layout;
+
+pub struct FullscreenPass {
+    pub pipeline: wgpu::RenderPipeline,
+    pub layout: wgpu::BindGroupLayout,
+    pub group: Option<wgpu::BindGroup>,
+    /// Whether the frame uniforms are bound at group 0 (inputs then at group 1).
+    uses_frame: bool,
+}
+
+pub struct FullscreenDesc<'a> {
+    pub label: &'a str,
+    pub module: &'a str,
+    pub entries: &'a [wgpu::BindGroupLayoutEntry],
+    pub targets: &'a [Option<wgpu::ColorTargetState>],
+    /// The frame uniforms' layout, for passes whose shader includes common.wgsl.
+    pub frame: Option<&'a wgpu::BindGroupLayout>,
+}
+
+impl FullscreenPass {
+    pub fn new(device: &wgpu::Device, d: &FullscreenDesc) -> Self {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some(d.label),
+            entries: d.entries,
+        });
+        let groups: Vec<&wgpu::BindGroupLayout> = d.frame.into_iter().chain([&layout]).collect();
+        let pl = pipeline_layout(device, d.label, &groups);
+        let module = crate::shaders::create(device, d.module);
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(d.label),
+            layout: Some(&pl),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                buffers: &[],
+                compilation_options: Default::default(),
+            },
+            primitive: Default::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                targets: d.targets,
+                compilation_options: Default::default(),
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        FullscreenPass {
+            pipeline,
+            layout,
+            group: None,
+            uses_frame: d.frame.is_some(),
+        }
+    }
+
+    pub fn bind(&mut self, device: &wgpu::Device, resources: &[wgpu::BindingResource]) {
+        let entries: Vec<wgpu::BindGroupEntry> = resources
+            .iter()
+            .enumerate()
+            .map(|(i, r)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: r.clone(),
+            })
+            .collect();
+        self.group = Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &self.layout,
+            entries: &entries,
+        }));
+    }
+
+    /// Draws into an already begun pass.
+    pub fn draw(&self, pass: &mut wgpu::RenderPass, frame: Option<&wgpu::BindGroup>) {
+        pass.set_pipeline(&self.pipeline);
+        let mut index = 0;
+        if self.uses_frame {
+            pass.set_bind_group(0, frame.expect("this pass reads the frame uniforms"), &[]);
+            index = 1;
+        }
+        pass.set_bind_group(index, self.group.as_ref().expect("bind the pass's inputs first"), &[]);
+        pass.draw(0..3, 0..1);
+    }
+}

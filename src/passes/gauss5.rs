@@ -1,0 +1,42 @@
+//! The paper's 5×5 Gaussian (step 3). In: any Rgba16Float image. Out: its blur, same
+//! size. Kernel: [`KERNEL_273`] over 273; CPU reference [`crate::shafts::reference::gauss5`].
+
+use super::entry;
+use super::fullscreen::{FullscreenDesc, FullscreenPass};
+
+/// The paper's kernel, integers; divide by 273. Must match shaders/gauss5.wgsl.
+pub const KERNEL_273: [[u32; 5]; 5] = [
+    [1, 4, 7, 4, 1],
+    [4, 16, 26, 16, 4],
+    [7, 26, 41, 26, 7],
+    [4, 16, 26, 16, 4],
+    [1, 4, 7, 4, 1],
+];
+
+pub struct Gauss5Pass {
+    pass: FullscreenPass,
+}
+
+impl Gauss5Pass {
+    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
+        let pass = FullscreenPass::new(
+            device,
+            &FullscreenDesc {
+                label: "gauss 5x5",
+                module: "gauss5",
+                entries: &[entry::float_texture(0)],
+                targets: &[Some(format.into())],
+                frame: None,
+            },
+        );
+        Gauss5Pass { pass }
+    }
+
+    pub fn bind(&mut self, device: &wgpu::Device, source: &wgpu::TextureView) {
+        self.pass.bind(device, &[wgpu::BindingResource::TextureView(source)]);
+    }
+
+    pub fn draw(&self, pass: &mut wgpu::RenderPass) {
+        self.pass.draw(pass, None);
+    }
+}

@@ -1,0 +1,62 @@
+//! Radial blur pass (step 2). In: `occlusion`. Out: `radial_blur`, same size:
+//! Mitchell's loop toward `sun_uv`, times exposure. CPU reference:
+//! [`crate::shafts::reference::radial_blur`].
+
+use super::entry;
+use super::fullscreen::{FullscreenDesc, FullscreenPass};
+use super::targets::{uniform_entry, Uniform};
+
+/// Mirrors `RadialParams` in shaders/radial_blur.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct RadialParams {
+    pub sun_uv: [f32; 2],
+    pub density: f32,
+    pub weight: f32,
+    pub decay: f32,
+    pub exposure: f32,
+    pub samples: u32,
+    /// 0 skips the loop (the fade has removed the effect).
+    pub enabled: f32,
+}
+
+pub struct RadialBlurPass {
+    pass: FullscreenPass,
+    pub params: Uniform<RadialParams>,
+}
+
+impl RadialBlurPass {
+    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
+        let pass = FullscreenPass::new(
+            device,
+            &FullscreenDesc {
+                label: "radial blur",
+                module: "radial_blur",
+                entries: &[
+                    entry::float_texture(0),
+                    entry::sampler(1, wgpu::SamplerBindingType::Filtering),
+                    uniform_entry(2),
+                ],
+                targets: &[Some(format.into())],
+                frame: None,
+            },
+        );
+        RadialBlurPass {
+            pass,
+            params: Uniform::new(device, "radial params"),
+        }
+    }
+
+    pub fn bind(&mut self, device: &wgpu::Device, occlusion: &wgpu::TextureView, linear_clamp: &wgpu::Sampler) {
+        let resources = [
+            wgpu::BindingResource::TextureView(occlusion),
+            wgpu::BindingResource::Sampler(linear_clamp),
+            self.params.buffer.as_entire_binding(),
+        ];
+        self.pass.bind(device, &resources);
+    }
+
+    pub fn draw(&self, pass: &mut wgpu::RenderPass) {
+        self.pass.draw(pass, None);
+    }
+}

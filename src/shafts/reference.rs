@@ -1,0 +1,173 @@
+//! CPU references in f64: the same algorithms as the shaders, written for clarity.
+
+/// A float image with `channels` values per texel, rows top to bottom.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImageF64 {
+    pub width: usize,
+    pub height: usize,
+    pub channels: usize,
+    pub data: Vec<f64>,
+}
+
+impl ImageF64 {
+    pub fn new(width: usize, height: usize, channels: usize) -> Self {
+        ImageF64 {
+            width,
+            height,
+            channels,
+            data: vec![0.0; width * height * channels],
+        }
+    }
+
+    pub fn at(&self, x: usize, y: usize) -> &[f64] {
+        let i = (y * self.width + x) * self.channels;
+        &self.data[i..i + self.channels]
+    }
+
+    pub fn at_mut(&mut self, x: usize, y: usize) -> &mut [f64] {
+        let i = (y * self.width + x) * self.channels;
+        &mut self.data[i..i + self.channels]
+    }
+
+    /// Texel at integer coordinates clamped to the image: clamp-to-edge addressing.
+    fn clamped(&self, x: i64, y: i64) -> &[f64] {
+        let x = x.clamp(0, self.width as i64 - 1) as usize;
+        let y = y.clamp(0, self.height as i64 - 1) as usize;
+        self.at(x, y)
+    }
+
+    /// Bilinear sample at texture coordinates `uv` (0..1, texel centres at (i+0.5)/n),
+    /// clamp-to-edge, as a GPU sampler with linear filtering does.
+    pub fn sample_bilinear(&self, u: f64, v: f64, out: &mut [f64]) {
+        let x = u * self.width as f64 - 0.5;
+        let y = v * self.height as f64 - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let (x0, y0) = (x0 as i64, y0 as i64);
+        for (c, o) in out.iter_mut().enumerate() {
+            let t = |dx, dy| self.clamped(x0 + dx, y0 + dy)[c];
+            let top = t(0, 0) * (1.0 - fx) + t(1, 0) * fx;
+            let bottom = t(0, 1) * (1.0 - fx) + t(1, 1) * fx;
+            *o = top * (1.0 - fy) + bottom * fy;
+        }
+    }
+}
+
+/// Mitchell's radial blur parameters (GPU Gems 3, ch. 13).
+#[derive(Clone, Copy, Debug)]
+pub struct RadialBlurParams {
+    pub sun_uv: [f64; 2],
+    pub samples: u32,
+    pub density: f64,
+    pub weight: f64,
+    pub decay: f64,
+    pub exposure: f64,
+}
+
+/// The radial blur loop, per texel, exactly as in shaders/radial_blur.wgsl.
+pub fn radial_blur(occlusion: &ImageF64, p: &RadialBlurParams) -> ImageF64 {
+    let mut out = ImageF64::new(occlusion.width, occlusion.height, occlusion.channels);
+    let mut s = vec![0.0; occlusion.channels];
+    for y in 0..occlusion.height {
+        for x in 0..occlusion.width {
+            let mut uv = [
+                (x as f64 + 0.5) / occlusion.width as f64,
+                (y as f64 + 0.5) / occlusion.height as f64,
+            ];
+            let n = p.samples as f64;
+            let delta = [
+                (uv[0] - p.sun_uv[0]) * p.density / n,
+                (uv[1] - p.sun_uv[1]) * p.density / n,
+            ];
+            let mut color = vec![0.0; occlusion.channels];
+            occlusion.sample_bilinear(uv[0], uv[1], &mut color);
+            let mut decay_acc = 1.0;
+            for _ in 0..p.samples {
+                uv = [uv[0] - delta[0], uv[1] - delta[1]];
+                occlusion.sample_bilinear(uv[0], uv[1], &mut s);
+                for (c, v) in color.iter_mut().zip(&s) {
+                    *c += v * decay_acc * p.weight;
+                }
+                decay_acc *= p.decay;
+            }
+            for (o, c) in out.at_mut(x, y).iter_mut().zip(&color) {
+                *o = c * p.exposure;
+            }
+        }
+    }
+    out
+}
+
+/// The paper's 5×5 Gaussian with clamp-to-edge.
+pub fn gauss5(img: &ImageF64) -> ImageF64 {
+    let k = crate::passes::gauss5::KERNEL_273;
+    let mut out = ImageF64::new(img.width, img.height, img.channels);
+    for y in 0..img.height {
+        for x in 0..img.width {
+            for c in 0..img.channels {
+                let mut sum = 0.0;
+                for (j, row) in k.iter().enumerate() {
+                    for (i, &w) in row.iter().enumerate() {
+                        sum += img.clamped(x as i64 + i as i64 - 2, y as i64 + j as i64 - 2)[c] * w as f64;
+                    }
+                }
+                out.at_mut(x, y)[c] = sum / 273.0;
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_kernel_sums_to_one_and_matches_the_integers() {
+        let k = crate::passes::gauss5::KERNEL_273;
+        let paper = [
+            [1, 4, 7, 4, 1],
+            [4, 16, 26, 16, 4],
+            [7, 26, 41, 26, 7],
+            [4, 16, 26, 16, 4],
+            [1, 4, 7, 4, 1],
+        ];
+        assert_eq!(k, paper);
+        let sum: u32 = k.iter().flatten().sum();
+        assert_eq!(sum, 273);
+        let shader = include_str!("../../shaders/gauss5.wgsl");
+        let flat: Vec<String> = paper.iter().flatten().map(|v| format!("{v}.0")).collect();
+        let joined = flat.join(", ");
+        assert!(
+            shader.replace(",\n    ", ", ").contains(&joined),
+            "gauss5.wgsl's kernel differs from the paper's"
+        );
+    }
+
+    #[test]
+    fn gauss_preserves_a_constant_image_and_blurs_an_impulse() {
+        let mut img = ImageF64::new(9, 9, 1);
+        img.data.iter_mut().for_each(|v| *v = 2.5);
+        assert!(gauss5(&img).data.iter().all(|v| (v - 2.5).abs() < 1e-12));
+        let mut imp = ImageF64::new(9, 9, 1);
+        imp.at_mut(4, 4)[0] = 273.0;
+        let g = gauss5(&imp);
+        assert!((g.at(4, 4)[0] - 41.0).abs() < 1e-12 && (g.at(2, 2)[0] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn radial_blur_of_constant_image_is_the_geometric_sum() {
+        let mut img = ImageF64::new(8, 8, 1);
+        img.data.iter_mut().for_each(|v| *v = 1.0);
+        let p = RadialBlurParams {
+            sun_uv: [0.3, 0.7],
+            samples: 10,
+            density: 0.8,
+            weight: 0.5,
+            decay: 0.9,
+            exposure: 0.2,
+        };
+        let expect = (1.0 + 0.5 * (1.0 - 0.9f64.powi(10)) / (1.0 - 0.9)) * 0.2;
+        assert!(radial_blur(&img, &p).data.iter().all(|v| (v - expect).abs() < 1e-12));
+    }
+}

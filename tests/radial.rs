@@ -1,0 +1,260 @@
+//! Radial-blur light shafts: GPU against the f64 CPU reference, streaks where the
+//! canopy breaks the light, zero behind the camera, and no popping or border streaks
+//! as the sun leaves the screen.
+
+mod common;
+
+use common::*;
+use komorebi::gpu::readback::{read_texture, Image};
+use komorebi::passes::radial_blur::RadialParams;
+use komorebi::passes::targets::ColorTarget;
+use komorebi::shafts::radial::{blur_image, FORMAT};
+use komorebi::shafts::reference::{gauss5, radial_blur, ImageF64, RadialBlurParams};
+
+/// A bright disk behind a comb of vertical bars, on a dim background: f16-exact values.
+fn synthetic_occlusion(w: usize, h: usize) -> ImageF64 {
+    let mut img = ImageF64::new(w, h, 4);
+    for y in 0..h {
+        for x in 0..w {
+            let (u, v) = ((x as f64 + 0.5) / w as f64, (y as f64 + 0.5) / h as f64);
+            let d = ((u - 0.55) * w as f64).hypot((v - 0.4) * h as f64);
+            let mut c = if d < 12.0 { 8.0 } else { 0.25 + 0.25 * v };
+            // The comb: bars 3 px wide every 8 px across the middle band.
+            if (20..60).contains(&y) && x % 8 < 3 {
+                c = 0.0;
+            }
+            let c = half::f16::from_f64(c).to_f64();
+            img.at_mut(x, y).copy_from_slice(&[c, c * 0.75, c * 0.5, 1.0]);
+        }
+    }
+    img
+}
+
+fn upload(h: &komorebi::headless::Headless, img: &ImageF64) -> ColorTarget {
+    let t = ColorTarget::new(&h.ctx.device, "synthetic", img.width as u32, img.height as u32, FORMAT);
+    let bytes: Vec<u8> = img
+        .data
+        .iter()
+        .flat_map(|v| half::f16::from_f64(*v).to_le_bytes())
+        .collect();
+    h.ctx.queue.write_texture(
+        t.texture.as_image_copy(),
+        &bytes,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(img.width as u32 * 8),
+            rows_per_image: Some(img.height as u32),
+        },
+        t.texture.size(),
+    );
+    t
+}
+
+/// Mean and max relative error over RGB, relative to the reference's scale.
+fn compare(gpu: &Image, cpu: &ImageF64) -> (f64, f64) {
+    let scale = cpu.data.iter().cloned().fold(0.0, f64::max);
+    let (mut sum, mut max, mut n) = (0.0, 0.0f64, 0);
+    for (i, (g, c)) in gpu.data.iter().zip(&cpu.data).enumerate() {
+        if i % 4 == 3 {
+            continue;
+        }
+        // Relative error per texel, floored at 1% of the image's peak so near-black
+        // texels do not divide by almost zero.
+        let e = (*g as f64 - c).abs() / c.abs().max(0.01 * scale);
+        sum += e;
+        max = max.max(e);
+        n += 1;
+    }
+    (sum / n as f64, max)
+}
+
+#[test]
+fn gpu_radial_blur_and_gauss_match_the_cpu_reference() {
+    let h = headless(&["shadow.resolution=256", "scene.kind=open"], 16, 16);
+    let (w, ht) = (160, 90);
+    let occ = synthetic_occlusion(w, ht);
+    let target = upload(&h, &occ);
+    let p = RadialBlurParams {
+        sun_uv: [0.55, 0.4],
+        samples: 64,
+        density: 0.9,
+        weight: 0.4,
+        decay: 0.97,
+        exposure: 0.05,
+    };
+    let params = RadialParams {
+        sun_uv: [p.sun_uv[0] as f32, p.sun_uv[1] as f32],
+        density: p.density as f32,
+        weight: p.weight as f32,
+        decay: p.decay as f32,
+        exposure: p.exposure as f32,
+        samples: p.samples,
+        enabled: 1.0,
+    };
+    let (radial, blurred) = blur_image(&h.ctx.device, &h.ctx.queue, &target, &params);
+    let gpu_radial = read_texture(&h.ctx.device, &h.ctx.queue, &radial.texture);
+    let gpu_gauss = read_texture(&h.ctx.device, &h.ctx.queue, &blurred.texture);
+    let cpu_radial = radial_blur(&occ, &p);
+    // The Gaussian is checked on its own: its input is the GPU's f16 loop output.
+    let gpu_radial_f64 = ImageF64 {
+        width: w,
+        height: ht,
+        channels: 4,
+        data: gpu_radial.data.iter().map(|v| *v as f64).collect(),
+    };
+    let cpu_gauss = gauss5(&gpu_radial_f64);
+    let (mean_r, max_r) = compare(&gpu_radial, &cpu_radial);
+    let (mean_g, max_g) = compare(&gpu_gauss, &cpu_gauss);
+    println!("radial: mean {mean_r:.2e} max {max_r:.2e}; gauss: mean {mean_g:.2e} max {max_g:.2e}");
+    // Mean within 1e-3. The max allows 1e-2: the loop sums 65 bilinear taps of an image with
+    // hard edges, where the GPU's fixed-point filter weights (8 bits of sub-texel
+    // position) differ most from exact f64 weights, and the result is stored as f16
+    // (relative step 1e-3).
+    assert!(mean_r < 1e-3 && max_r < 1e-2, "radial: mean {mean_r} max {max_r}");
+    assert!(mean_g < 1e-3 && max_g < 1e-2, "gauss: mean {mean_g} max {max_g}");
+}
+
+fn shafts_for(h: &mut komorebi::headless::Headless) -> Image {
+    h.render();
+    read_texture(&h.ctx.device, &h.ctx.queue, &h.renderer.radial.shafts.texture)
+}
+
+/// Brightness along a circle of `radius` (in screen heights) around the sun.
+fn ring(img: &Image, sun_uv: glam::Vec2, radius: f32) -> Vec<f32> {
+    (0..360)
+        .filter_map(|deg| {
+            let a = (deg as f32).to_radians();
+            let x = sun_uv.x * img.width as f32 + a.cos() * radius * img.height as f32;
+            let y = sun_uv.y * img.height as f32 + a.sin() * radius * img.height as f32;
+            let (x, y) = (x as i32, y as i32);
+            ((0..img.width as i32).contains(&x) && (0..img.height as i32).contains(&y))
+                .then(|| luminance(img.at(x as u32, y as u32)))
+        })
+        .collect()
+}
+
+fn coefficient_of_variation(v: &[f32]) -> f32 {
+    variance(v).sqrt() / mean(v).max(1e-9)
+}
+
+#[test]
+fn canopy_breaks_the_light_into_streaks_that_open_ground_lacks() {
+    let mut avenue = headless(&["shadow.resolution=1024"], 320, 180);
+    let shafts_avenue = shafts_for(&mut avenue);
+    let sun_uv = avenue.last.as_ref().unwrap().sun_uv;
+    let mut open = headless(&["scene.kind=open", "shadow.resolution=256"], 320, 180);
+    let shafts_open = shafts_for(&mut open);
+    let (a, o) = (ring(&shafts_avenue, sun_uv, 0.15), ring(&shafts_open, sun_uv, 0.15));
+    assert!(a.len() > 200 && o.len() > 200);
+    let (cv_a, cv_o) = (coefficient_of_variation(&a), coefficient_of_variation(&o));
+    assert!(mean(&a) > 0.0 && mean(&o) > 0.0);
+    assert!(cv_a > 5.0 * cv_o, "avenue ring variation {cv_a}, open {cv_o}");
+}
+
+#[test]
+fn composite_adds_exactly_the_shafts_buffer() {
+    let o = ["shadow.resolution=512", "scene.leaves_per_tree=400"];
+    let mut with = headless(&o, 160, 90);
+    let shafts = shafts_for(&mut with);
+    let hdr_with = with.read_hdr();
+    let mut without = headless(&[&o[..], &["technique=none"]].concat(), 160, 90);
+    without.render();
+    let hdr_without = without.read_hdr();
+    let mut max_err = 0.0f32;
+    for (i, ((a, b), s)) in hdr_with
+        .data
+        .iter()
+        .zip(&hdr_without.data)
+        .zip(&shafts.data)
+        .enumerate()
+    {
+        if i % 4 != 3 {
+            max_err = max_err.max((a - b - s).abs() / (1.0 + a.abs()));
+        }
+    }
+    assert!(mean(&shafts.data) > 0.01);
+    assert!(
+        max_err < 4e-3,
+        "hdr(radial) - hdr(none) differs from shafts by {max_err}"
+    );
+}
+
+#[test]
+fn sun_behind_the_camera_gives_exactly_zero() {
+    let mut h = headless(
+        &["shadow.resolution=512", "sun.azimuth_deg=180", "sun.elevation_deg=20"],
+        160,
+        90,
+    );
+    let shafts = shafts_for(&mut h);
+    assert!(!h.last.as_ref().unwrap().sun_in_front);
+    assert!(
+        shafts.data.iter().enumerate().all(|(i, v)| i % 4 == 3 || *v == 0.0),
+        "shafts with the sun behind"
+    );
+}
+
+/// Renders the sun at azimuths 0..=80 degrees and returns the shafts' total energy per
+/// step, asserting on the way that no border row or column outshines its neighbours.
+fn sweep(base: &[&str]) -> Vec<f32> {
+    let mut h = headless(base, 160, 90);
+    let mut energy = Vec::new();
+    for az in 0..=80 {
+        let s = settings(base)
+            .with_override("sun.azimuth_deg", &az.to_string())
+            .unwrap();
+        h.set_settings(&s).unwrap();
+        let img = shafts_for(&mut h);
+        energy.push(img.texels().map(luminance).sum::<f32>());
+        let col = |x: u32| mean(&(0..img.height).map(|y| luminance(img.at(x, y))).collect::<Vec<_>>());
+        let row = |y: u32| mean(&(0..img.width).map(|x| luminance(img.at(x, y))).collect::<Vec<_>>());
+        let (w, ht) = (img.width, img.height);
+        for (edge, inner) in [
+            (col(0), col(3)),
+            (col(w - 1), col(w - 4)),
+            (row(0), row(3)),
+            (row(ht - 1), row(ht - 4)),
+        ] {
+            assert!(
+                edge <= inner * 1.05 + 1e-4,
+                "{base:?} azimuth {az}: border {edge} vs inside {inner}"
+            );
+        }
+    }
+    energy
+}
+
+#[test]
+fn sweeping_the_sun_off_screen_is_smooth_and_leaves_no_border_streaks() {
+    // On open ground nothing but the technique changes the energy as the sun moves, so
+    // any jump is the technique's (the disk popping out at the screen edge).
+    let energy = sweep(&["scene.kind=open", "shadow.resolution=256", "sun.elevation_deg=10"]);
+    let peak = energy.iter().cloned().fold(0.0, f32::max);
+    assert!(peak > 0.0);
+    // A smooth fade may slope, but no single degree may change it by a tenth of its
+    // peak, and the slope itself must not kink (a pop shows as a spike in the second
+    // difference).
+    for (i, w) in energy.windows(3).enumerate() {
+        let step = (w[2] - w[1]).abs() / peak;
+        let kink = (w[2] - 2.0 * w[1] + w[0]).abs() / peak;
+        assert!(
+            step < 0.1,
+            "azimuth {}->{}: energy jumps by {step:.3} of its peak ({energy:?})",
+            i + 1,
+            i + 2
+        );
+        assert!(
+            kink < 0.03,
+            "azimuth {}: the energy curve kinks by {kink:.3} ({energy:?})",
+            i + 1
+        );
+    }
+    assert!(energy[80] < 0.02 * peak, "the effect must have faded by 80 degrees");
+    // Under the canopy the energy varies with what the sun hides behind, but the
+    // border must stay clean all the same.
+    sweep(&[
+        "shadow.resolution=512",
+        "scene.leaves_per_tree=400",
+        "sun.elevation_deg=10",
+    ]);
+}
