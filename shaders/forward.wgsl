@@ -6,6 +6,9 @@
 @group(1) @binding(2) var shadow_map: texture_depth_2d;
 @group(1) @binding(3) var shadow_sampler: sampler_comparison;
 
+// Must match scene::layer::WALL.
+const WALL_LAYER: u32 = 4u;
+
 struct VertexIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
@@ -67,7 +70,7 @@ fn sun_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
     return sum / count;
 }
 
-fn shade(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f32) -> vec3<f32> {
+fn shade(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f32, sky_view: f32) -> vec3<f32> {
     let l = frame.sun_dir.xyz;
     let v = normalize(frame.camera_pos.xyz - world);
     let vis = sun_visibility(world, n);
@@ -91,7 +94,7 @@ fn shade(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f32) -
     // Hemisphere ambient from the sky above and the ground below.
     let sky_up = mix(frame.sky_horizon.rgb, frame.sky_zenith.rgb, 0.5);
     let ground = frame.sky_horizon.rgb * 0.25;
-    let ambient = mix(ground, sky_up, n.y * 0.5 + 0.5) * frame.shading.x;
+    let ambient = mix(ground, sky_up, n.y * 0.5 + 0.5) * frame.shading.x * sky_view;
     c += albedo * ambient;
     return c;
 }
@@ -99,7 +102,9 @@ fn shade(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f32) -
 @fragment
 fn fs_opaque(in: SurfaceOut) -> @location(0) vec4<f32> {
     let albedo = textureSample(materials, material_sampler, in.uv, in.layer).rgb;
-    return vec4<f32>(shade(in.world, normalize(in.normal), albedo, 0.0), 1.0);
+    // Walls belong to the closed room: its inside sees almost no sky.
+    let sky_view = select(1.0, 0.08, in.layer == WALL_LAYER);
+    return vec4<f32>(shade(in.world, normalize(in.normal), albedo, 0.0, sky_view), 1.0);
 }
 
 @fragment
@@ -109,5 +114,5 @@ fn fs_foliage(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0
         discard;
     }
     let n = normalize(in.normal) * select(-1.0, 1.0, front);
-    return vec4<f32>(shade(in.world, n, texel.rgb, 0.6), 1.0);
+    return vec4<f32>(shade(in.world, n, texel.rgb, 0.6, 1.0), 1.0);
 }

@@ -25,15 +25,11 @@ impl Headless {
     }
 
     pub fn with_context(ctx: GpuContext, settings: &Settings, width: u32, height: u32) -> Result<Self, GpuError> {
-        let renderer = Renderer::new(&ctx, settings, width, height, OUTPUT_FORMAT)?;
+        let mut renderer = Renderer::new(&ctx, settings, width, height, OUTPUT_FORMAT)?;
+        // Headless frames are inspected: keep every intermediate buffer filled.
+        renderer.capture_buffers = true;
         let (output, output_view) = output_texture(&ctx.device, width, height);
-        Ok(Headless {
-            ctx,
-            renderer,
-            output,
-            output_view,
-            last: None,
-        })
+        Ok(Headless { ctx, renderer, output, output_view, last: None })
     }
 
     pub fn set_settings(&mut self, settings: &Settings) -> Result<(), GpuError> {
@@ -78,10 +74,8 @@ impl Headless {
 
     /// `color.exr`, `depth.exr`, `shadow_map.exr` with PNG previews, and `frame.json`.
     pub fn dump_buffers(&self, dir: &Path) -> Result<(), OutputError> {
-        std::fs::create_dir_all(dir).map_err(|e| OutputError::Write {
-            path: dir.to_path_buf(),
-            message: e.to_string(),
-        })?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| OutputError::Write { path: dir.to_path_buf(), message: e.to_string() })?;
         let color = self.read_hdr();
         output::write_exr(&dir.join("color.exr"), &color)?;
         self.save_png(&dir.join("color.png"))?;
@@ -96,11 +90,17 @@ impl Headless {
         output::write_preview(&dir.join("shadow_map.png"), &shadow, |t| [t[0]; 3])?;
         if self.renderer.last_radial.is_some() {
             let r = &self.renderer.radial;
-            for (name, target) in [
-                ("occlusion", &r.occlusion),
-                ("radial_blur", &r.radial),
-                ("shafts", &r.shafts),
-            ] {
+            for (name, target) in [("occlusion", &r.occlusion), ("radial_blur", &r.radial), ("shafts", &r.shafts)] {
+                let img = read_texture(&self.ctx.device, &self.ctx.queue, &target.texture);
+                output::write_exr(&dir.join(format!("{name}.exr")), &img)?;
+                output::write_preview(&dir.join(format!("{name}.png")), &img, |t| [t[0], t[1], t[2]])?;
+            }
+        }
+        if self.renderer.last_volumetric.is_some() {
+            let v = &self.renderer.volumetric;
+            for (name, target) in
+                [("inscatter_raw", &v.raw), ("inscatter", &v.inscatter), ("transmittance", &v.transmittance)]
+            {
                 let img = read_texture(&self.ctx.device, &self.ctx.queue, &target.texture);
                 output::write_exr(&dir.join(format!("{name}.exr")), &img)?;
                 output::write_preview(&dir.join(format!("{name}.png")), &img, |t| [t[0], t[1], t[2]])?;
@@ -154,6 +154,14 @@ impl Headless {
                 "loop_sun_uv": r.sun_uv,
                 "fade": r.fade,
             })),
+            "volumetric": self.renderer.last_volumetric.map(|v| serde_json::json!({
+                "beta_rayleigh": v.coefficients.beta_rayleigh.to_array(),
+                "beta_mie": v.coefficients.beta_mie.to_array(),
+                "mie_g": v.coefficients.mie_g,
+                "sun_intensity": s.atmosphere.sun_intensity,
+                "samples": s.volumetric.samples,
+                "march_size": v.march_size,
+            })),
             "settings": serde_json::to_value(s).unwrap(),
         })
     }
@@ -162,11 +170,7 @@ impl Headless {
 fn output_texture(device: &wgpu::Device, width: u32, height: u32) -> (wgpu::Texture, wgpu::TextureView) {
     let t = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("output"),
-        size: wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
+        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,

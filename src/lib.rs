@@ -4,6 +4,7 @@
 //! renderer, and as a library of passes ([`render::Renderer`], [`passes`]) for any
 //! wgpu application.
 
+pub mod atmosphere;
 pub mod bench;
 pub mod gpu;
 pub mod headless;

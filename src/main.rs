@@ -150,37 +150,19 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     let mut h = Headless::new(&settings, args.width, args.height)?;
     let t = komorebi::bench::time_frames(&mut h, 3, args.frames);
     let adapter = &h.ctx.caps.adapter;
-    println!(
-        "adapter: {} ({:?}, {:?})",
-        adapter.name, adapter.backend, adapter.device_type
-    );
-    komorebi::bench::print_table(
-        &format!("{}x{}, {} frames, medians", args.width, args.height, args.frames),
-        &t,
-    );
+    println!("adapter: {} ({:?}, {:?})", adapter.name, adapter.backend, adapter.device_type);
+    komorebi::bench::print_table(&format!("{}x{}, {} frames, medians", args.width, args.height, args.frames), &t);
     Ok(())
 }
 
 fn view_or_fallback(args: &ViewArgs, script: komorebi::viewer::Script) -> anyhow::Result<()> {
     let settings = args.settings()?;
-    let fallback = script
-        .screenshot
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("komorebi.png"));
+    let fallback = script.screenshot.clone().unwrap_or_else(|| PathBuf::from("komorebi.png"));
     match komorebi::viewer::run_script(settings, script) {
         Err(komorebi::viewer::ViewerError::NoDisplay(why)) => {
             let out = fallback;
-            eprintln!(
-                "komorebi: no display ({why}); rendering a still to {} instead",
-                out.display()
-            );
-            render(&RenderArgs {
-                out,
-                width: 1280,
-                height: 720,
-                dump_buffers: None,
-                view: args.clone(),
-            })
+            eprintln!("komorebi: no display ({why}); rendering a still to {} instead", out.display());
+            render(&RenderArgs { out, width: 1280, height: 720, dump_buffers: None, view: args.clone() })
         }
         other => other.context("viewer failed"),
     }
@@ -193,11 +175,7 @@ fn main() -> ExitCode {
         Some(Command::Render(args)) => render(args),
         Some(Command::View(a)) => view_or_fallback(
             &a.view,
-            komorebi::viewer::Script {
-                frames: a.frames,
-                screenshot: a.screenshot.clone(),
-                resizes: a.resize.clone(),
-            },
+            komorebi::viewer::Script { frames: a.frames, screenshot: a.screenshot.clone(), resizes: a.resize.clone() },
         ),
         Some(Command::Bench(args)) => bench(args),
         None => view_or_fallback(&cli.view, Default::default()),

@@ -12,15 +12,9 @@ pub enum OutputError {
 
 /// Writes via a temporary sibling and renames it over `path` once complete.
 pub fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> Result<(), String>) -> Result<(), OutputError> {
-    let err = |message: String| OutputError::Write {
-        path: path.to_path_buf(),
-        message,
-    };
+    let err = |message: String| OutputError::Write { path: path.to_path_buf(), message };
     let name = path.file_name().ok_or_else(|| err("not a file name".into()))?;
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_string())
-        .unwrap_or_default();
+    let ext = path.extension().map(|e| e.to_string_lossy().to_string()).unwrap_or_default();
     // Keep the extension last: image encoders pick the format from it.
     let tmp = path.with_file_name(format!(".{}.partial.{}", name.to_string_lossy(), ext));
     let result = write(&tmp).and_then(|_| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
@@ -33,15 +27,8 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> Result<(), String>
 /// An 8-bit sRGB RGBA image (already encoded) as PNG.
 pub fn write_png_rgba8(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<(), OutputError> {
     write_atomic(path, |tmp| {
-        image::save_buffer_with_format(
-            tmp,
-            rgba,
-            width,
-            height,
-            image::ColorType::Rgba8,
-            image::ImageFormat::Png,
-        )
-        .map_err(|e| e.to_string())
+        image::save_buffer_with_format(tmp, rgba, width, height, image::ColorType::Rgba8, image::ImageFormat::Png)
+            .map_err(|e| e.to_string())
     })
 }
 

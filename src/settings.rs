@@ -16,21 +16,9 @@ pub enum SettingsError {
     #[error("`{key}` expects {expected}, got `{got}`")]
     WrongType { key: String, expected: String, got: String },
     #[error("`{key}` = {value} is out of range; valid range is {min} to {max} {unit}")]
-    OutOfRange {
-        key: String,
-        value: String,
-        min: f64,
-        max: f64,
-        unit: &'static str,
-    },
+    OutOfRange { key: String, value: String, min: f64, max: f64, unit: &'static str },
     #[error("`{key}` must be a finite number (got {value}); valid range is {min} to {max} {unit}")]
-    NotFinite {
-        key: String,
-        value: String,
-        min: f64,
-        max: f64,
-        unit: &'static str,
-    },
+    NotFinite { key: String, value: String, min: f64, max: f64, unit: &'static str },
     #[error("`{key}`: {message}")]
     Invalid { key: String, message: String },
     #[error("override `{0}` must have the form key=value, e.g. sun.elevation_deg=12")]
@@ -63,8 +51,10 @@ pub enum Technique {
     /// The plain shaded frame.
     None,
     /// Screen-space radial blur of an occlusion image (Mitchell, GPU Gems 3 ch. 13).
-    #[default]
     RadialBlur,
+    /// Per-pixel ray marching through the shadow map with Rayleigh + Mie in-scattering.
+    #[default]
+    Volumetric,
 }
 
 impl Technique {
@@ -72,8 +62,36 @@ impl Technique {
         match self {
             Technique::None => "none",
             Technique::RadialBlur => "radial-blur",
+            Technique::Volumetric => "volumetric",
         }
     }
+}
+
+/// Per-pixel offset of the ray march's first sample along the ray.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Jitter {
+    /// Every ray samples at the step midpoints: banding, but no noise.
+    None,
+    /// Independent random offsets per pixel.
+    White,
+    /// A blue-noise dither array: noise with no low frequencies, which the blur removes best.
+    #[default]
+    Blue,
+    /// Interleaved sampling (Keller & Heidrich 2001, Tóth 2009): a 4×4 tile of 16 offsets.
+    Interleaved,
+}
+
+/// Filter that removes the jitter's noise at the march resolution.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Blur {
+    None,
+    /// Separable Gaussian.
+    Gauss,
+    /// Separable Gaussian weighted by depth similarity to the centre: edges stay sharp.
+    #[default]
+    Bilateral,
 }
 
 /// Optional diagnostic output of the forward pass.
@@ -94,7 +112,7 @@ pub enum DebugView {
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct Settings {
-    /// Light-shaft technique: `none` or `radial-blur`.
+    /// Light-shaft technique: `none`, `radial-blur` or `volumetric`.
     pub technique: Technique,
     pub scene: SceneSettings,
     pub sun: SunSettings,
@@ -103,6 +121,46 @@ pub struct Settings {
     pub shading: ShadingSettings,
     pub atmosphere: AtmosphereSettings,
     pub radial: RadialSettings,
+    pub volumetric: VolumetricSettings,
+}
+
+/// The volumetric ray march (Tóth & Umenhoffer 2009) as the paper's main method.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct VolumetricSettings {
+    /// Samples per ray. Range 1 to 1024.
+    pub samples: u32,
+    /// Length of rays that hit nothing (sky), and the longest any ray marches, metres. Range 1 to 5000.
+    pub max_distance: f32,
+    /// March buffer size relative to the frame; depth-aware upsampling restores edges. Range 0.1 to 1.
+    pub resolution_scale: f32,
+    /// Start offset per pixel: none, white, blue, interleaved.
+    pub jitter: Jitter,
+    /// Noise removal: none, gauss, bilateral.
+    pub blur: Blur,
+    /// Blur radius in march-resolution texels (taps = 2r+1 per axis). Range 0 to 8.
+    pub blur_radius: u32,
+    /// Bilateral depth tolerance, relative: weights fall off over this fraction of the
+    /// centre's depth. Range 0.001 to 1.
+    pub depth_sigma: f32,
+    /// Extra weight of shadowed samples (the paper's trick to make shafts stand out):
+    /// each sample adds (v − c·(1 − v)) instead of v. 0 is the physical integral. Range 0 to 1.
+    pub shadow_contrast: f32,
+}
+
+impl Default for VolumetricSettings {
+    fn default() -> Self {
+        Self {
+            samples: 32,
+            max_distance: 150.0,
+            resolution_scale: 0.5,
+            jitter: Jitter::Blue,
+            blur: Blur::Bilateral,
+            blur_radius: 3,
+            depth_sigma: 0.05,
+            shadow_contrast: 0.15,
+        }
+    }
 }
 
 /// Radial blur (Mitchell 2007) as the paper built it, plus the fade that keeps it
@@ -150,7 +208,7 @@ impl Default for RadialSettings {
             density: 0.9,
             weight: 0.6,
             decay: 0.96,
-            exposure: 0.03,
+            exposure: 0.02,
             gauss: true,
             fade_start_deg: 30.0,
             fade_end_deg: 75.0,
@@ -237,38 +295,33 @@ pub struct AtmosphereSettings {
     pub sun_intensity: f32,
     /// Sky radiance at the zenith for a high sun, same units. Range 0 to 100.
     pub sky_intensity: f32,
+    /// Preetham turbidity T: 2 is clear, 10 hazy. Drives the clear-air Mie coefficient. Range 1.7 to 10.
+    pub turbidity: f32,
+    /// Henyey–Greenstein asymmetry g of Mie scattering. Range -0.99 to 0.99.
+    pub mie_g: f32,
+    /// Multiplier of the clear-air Rayleigh coefficients (eq (8)). Range 0 to 10000.
+    pub rayleigh_scale: f32,
+    /// Multiplier of the clear-air Mie coefficients (eq (6), scaled to clear air). Range 0 to 10000.
+    pub mie_scale: f32,
+    /// Grey Mie scattering of forest haze added on top, m⁻¹; morning mist is 1e-3 to 1e-2. Range 0 to 0.5.
+    pub haze: f32,
 }
 
 impl Default for SceneSettings {
     fn default() -> Self {
-        Self {
-            kind: SceneKind::Avenue,
-            seed: 7,
-            trees_per_row: 8,
-            leaves_per_tree: 1600,
-        }
+        Self { kind: SceneKind::Avenue, seed: 7, trees_per_row: 8, leaves_per_tree: 1300 }
     }
 }
 
 impl Default for SunSettings {
     fn default() -> Self {
-        Self {
-            elevation_deg: 14.0,
-            azimuth_deg: 0.0,
-            angular_diameter_deg: 0.53,
-        }
+        Self { elevation_deg: 20.0, azimuth_deg: 0.0, angular_diameter_deg: 0.53 }
     }
 }
 
 impl Default for CameraSettings {
     fn default() -> Self {
-        Self {
-            position: [0.6, 1.7, 34.0],
-            target: [0.0, 4.5, 0.0],
-            fov_deg: 60.0,
-            near: 0.1,
-            far: 1000.0,
-        }
+        Self { position: [0.4, 1.7, 18.0], target: [0.0, 4.5, -20.0], fov_deg: 60.0, near: 0.1, far: 1000.0 }
     }
 }
 
@@ -287,12 +340,7 @@ impl Default for ShadowSettings {
 
 impl Default for ShadingSettings {
     fn default() -> Self {
-        Self {
-            exposure_ev: 0.5,
-            ambient: 0.4,
-            shininess: 24.0,
-            debug_view: DebugView::None,
-        }
+        Self { exposure_ev: 0.5, ambient: 0.4, shininess: 24.0, debug_view: DebugView::None }
     }
 }
 
@@ -301,6 +349,11 @@ impl Default for AtmosphereSettings {
         Self {
             sun_intensity: 10.0,
             sky_intensity: 1.0,
+            turbidity: 2.5,
+            mie_g: 0.76,
+            rayleigh_scale: 1.0,
+            mie_scale: 1.0,
+            haze: 6e-3,
         }
     }
 }
@@ -341,6 +394,17 @@ pub const RANGES: &[KeyRange] = &[
     r("shading.shininess", 1.0, 1024.0, ""),
     r("atmosphere.sun_intensity", 0.0, 1000.0, "HDR units"),
     r("atmosphere.sky_intensity", 0.0, 100.0, "HDR units"),
+    r("atmosphere.turbidity", 1.7, 10.0, ""),
+    r("atmosphere.mie_g", -0.99, 0.99, ""),
+    r("atmosphere.rayleigh_scale", 0.0, 10000.0, ""),
+    r("atmosphere.mie_scale", 0.0, 10000.0, ""),
+    r("atmosphere.haze", 0.0, 0.5, "1/m"),
+    r("volumetric.samples", 1.0, 1024.0, "samples"),
+    r("volumetric.max_distance", 1.0, 5000.0, "metres"),
+    r("volumetric.resolution_scale", 0.1, 1.0, ""),
+    r("volumetric.blur_radius", 0.0, 8.0, "texels"),
+    r("volumetric.depth_sigma", 0.001, 1.0, ""),
+    r("volumetric.shadow_contrast", 0.0, 1.0, ""),
     r("radial.resolution_scale", 0.1, 1.0, ""),
     r("radial.sun_scale", 1.0, 50.0, "sun diameters"),
     r("radial.sun_brightness", 0.0, 1000.0, "HDR units"),
@@ -355,10 +419,8 @@ pub const RANGES: &[KeyRange] = &[
     r("radial.disk_fade", 0.0, 0.5, ""),
 ];
 
-const BUILTIN_PRESETS: &[(&str, &str)] = &[
-    ("day", include_str!("../presets/day.toml")),
-    ("sunset", include_str!("../presets/sunset.toml")),
-];
+const BUILTIN_PRESETS: &[(&str, &str)] =
+    &[("day", include_str!("../presets/day.toml")), ("sunset", include_str!("../presets/sunset.toml"))];
 
 pub fn builtin_preset_names() -> Vec<&'static str> {
     BUILTIN_PRESETS.iter().map(|(n, _)| *n).collect()
@@ -370,16 +432,12 @@ impl Settings {
         let mut tree = toml::Value::try_from(Settings::default()).expect("defaults serialize");
         if let Some(preset) = preset {
             let (name, text) = read_preset(preset)?;
-            let table: toml::Table = toml::from_str(&text).map_err(|e| SettingsError::BadPresetToml {
-                path: name.clone(),
-                message: e.message().to_string(),
-            })?;
+            let table: toml::Table = toml::from_str(&text)
+                .map_err(|e| SettingsError::BadPresetToml { path: name.clone(), message: e.message().to_string() })?;
             merge_table(&mut tree, &table, "")?;
         }
         for ov in overrides {
-            let (key, value) = ov
-                .split_once('=')
-                .ok_or_else(|| SettingsError::BadOverride(ov.clone()))?;
+            let (key, value) = ov.split_once('=').ok_or_else(|| SettingsError::BadOverride(ov.clone()))?;
             set_dotted(&mut tree, key.trim(), parse_override_value(value.trim()))?;
         }
         Self::from_tree(tree)
@@ -393,13 +451,10 @@ impl Settings {
     }
 
     fn from_tree(tree: toml::Value) -> Result<Self, SettingsError> {
-        let settings: Settings = tree
-            .clone()
-            .try_into()
-            .map_err(|e: toml::de::Error| SettingsError::Invalid {
-                key: "settings".into(),
-                message: e.message().to_string(),
-            })?;
+        let settings: Settings = tree.clone().try_into().map_err(|e: toml::de::Error| SettingsError::Invalid {
+            key: "settings".into(),
+            message: e.message().to_string(),
+        })?;
         settings.validate()?;
         Ok(settings)
     }
@@ -420,10 +475,7 @@ impl Settings {
         if self.radial.fade_end_deg <= self.radial.fade_start_deg {
             return Err(SettingsError::Invalid {
                 key: "radial.fade_end_deg".into(),
-                message: format!(
-                    "must be greater than radial.fade_start_deg ({})",
-                    self.radial.fade_start_deg
-                ),
+                message: format!("must be greater than radial.fade_start_deg ({})", self.radial.fade_start_deg),
             });
         }
         let cam = &self.camera;
@@ -480,10 +532,8 @@ fn read_preset(preset: &str) -> Result<(String, String), SettingsError> {
     if !looks_like_path {
         return Err(SettingsError::UnknownPreset(preset.to_string()));
     }
-    let text = std::fs::read_to_string(path).map_err(|source| SettingsError::UnreadablePreset {
-        path: preset.to_string(),
-        source,
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| SettingsError::UnreadablePreset { path: preset.to_string(), source })?;
     Ok((preset.to_string(), text))
 }
 
@@ -530,11 +580,7 @@ fn set_dotted(tree: &mut toml::Value, key: &str, value: toml::Value) -> Result<(
             return Err(SettingsError::UnknownKey {
                 key: key.into(),
                 valid: table.keys().cloned().collect::<Vec<_>>().join(", "),
-                parent: if parent.is_empty() {
-                    "(top level)".into()
-                } else {
-                    parent
-                },
+                parent: if parent.is_empty() { "(top level)".into() } else { parent },
             });
         }
         node = table.get_mut(*part).expect("checked above");
@@ -552,11 +598,7 @@ fn set_dotted(tree: &mut toml::Value, key: &str, value: toml::Value) -> Result<(
 
 fn merge_table(tree: &mut toml::Value, table: &toml::Table, prefix: &str) -> Result<(), SettingsError> {
     for (k, v) in table {
-        let key = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
+        let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
         match v {
             toml::Value::Table(sub) => merge_table(tree, sub, &key)?,
             _ => set_dotted(tree, &key, v.clone())?,
@@ -591,11 +633,7 @@ fn coerce(key: &str, old: &toml::Value, new: toml::Value) -> Result<toml::Value,
             if a.len() != b.len() {
                 return Err(wrong(&format!("an array of {} numbers", a.len()), &V::Array(b)));
             }
-            let items = a
-                .iter()
-                .zip(b)
-                .map(|(o, n)| coerce(key, o, n))
-                .collect::<Result<Vec<_>, _>>()?;
+            let items = a.iter().zip(b).map(|(o, n)| coerce(key, o, n)).collect::<Result<Vec<_>, _>>()?;
             Ok(V::Array(items))
         }
         (old, v) => Err(wrong(kind_name(old), &v)),
@@ -619,11 +657,7 @@ pub fn numeric_keys() -> Vec<String> {
         match v {
             toml::Value::Table(t) => {
                 for (k, sub) in t {
-                    let key = if prefix.is_empty() {
-                        k.clone()
-                    } else {
-                        format!("{prefix}.{k}")
-                    };
+                    let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
                     walk(sub, &key, out);
                 }
             }
@@ -692,9 +726,7 @@ mod tests {
             let err = Settings::load(None, &[ov.into()]).unwrap_err().to_string();
             assert!(err.contains(key), "{ov}: {err}");
         }
-        let err = Settings::load(None, &["sun.elevation_deg=95".into()])
-            .unwrap_err()
-            .to_string();
+        let err = Settings::load(None, &["sun.elevation_deg=95".into()]).unwrap_err().to_string();
         assert!(err.contains("-90") && err.contains("90"), "{err}");
     }
 
@@ -704,9 +736,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("bad.toml");
         std::fs::write(&path, "[sun]\nelevation_deg = 10\nbrightness = 3\n").unwrap();
-        let err = Settings::load(Some(path.to_str().unwrap()), &[])
-            .unwrap_err()
-            .to_string();
+        let err = Settings::load(Some(path.to_str().unwrap()), &[]).unwrap_err().to_string();
         assert!(err.contains("sun.brightness"), "{err}");
     }
 }

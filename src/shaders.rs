@@ -16,6 +16,9 @@ const FILES: &[(&str, &str)] = &[
     wgsl!("radial_blur.wgsl"),
     wgsl!("gauss5.wgsl"),
     wgsl!("composite_add.wgsl"),
+    wgsl!("volumetric.wgsl"),
+    wgsl!("bilateral.wgsl"),
+    wgsl!("composite_volumetric.wgsl"),
     wgsl!("wind.wgsl"),
     wgsl!("shadow.wgsl"),
     wgsl!("forward.wgsl"),
@@ -29,30 +32,22 @@ pub const MODULES: &[(&str, &[&str])] = &[
     ("forward", &["common.wgsl", "wind.wgsl", "forward.wgsl"]),
     ("sky", &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "sky.wgsl"]),
     ("tonemap", &["common.wgsl", "fullscreen.wgsl", "tonemap.wgsl"]),
-    (
-        "occlusion",
-        &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "occlusion.wgsl"],
-    ),
+    ("occlusion", &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "occlusion.wgsl"]),
     ("radial_blur", &["fullscreen.wgsl", "radial_blur.wgsl"]),
     ("gauss5", &["fullscreen.wgsl", "gauss5.wgsl"]),
     ("composite_add", &["fullscreen.wgsl", "composite_add.wgsl"]),
+    ("volumetric", &["common.wgsl", "fullscreen.wgsl", "volumetric.wgsl"]),
+    ("bilateral", &["fullscreen.wgsl", "bilateral.wgsl"]),
+    ("composite_volumetric", &["common.wgsl", "fullscreen.wgsl", "composite_volumetric.wgsl"]),
 ];
 
 /// The concatenated source of one module.
 pub fn source(module: &str) -> String {
-    let (_, files) = MODULES
-        .iter()
-        .find(|(m, _)| *m == module)
-        .unwrap_or_else(|| panic!("unknown shader module {module}"));
+    let (_, files) =
+        MODULES.iter().find(|(m, _)| *m == module).unwrap_or_else(|| panic!("unknown shader module {module}"));
     files
         .iter()
-        .map(|f| {
-            FILES
-                .iter()
-                .find(|(n, _)| n == f)
-                .unwrap_or_else(|| panic!("unknown shader file {f}"))
-                .1
-        })
+        .map(|f| FILES.iter().find(|(n, _)| n == f).unwrap_or_else(|| panic!("unknown shader file {f}")).1)
         .collect::<Vec<_>>()
         .join("\n")
 }

@@ -49,15 +49,7 @@ fn render_writes_png_buffers_and_frame_json() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let png = image::open(&out).unwrap();
     assert_eq!((png.width(), png.height()), (160, 90));
-    for f in [
-        "color.exr",
-        "depth.exr",
-        "shadow_map.exr",
-        "color.png",
-        "depth.png",
-        "shadow_map.png",
-        "frame.json",
-    ] {
+    for f in ["color.exr", "depth.exr", "shadow_map.exr", "color.png", "depth.png", "shadow_map.png", "frame.json"] {
         assert!(dump.join(f).is_file(), "missing {f}");
     }
     let depth = exr::prelude::read_first_rgba_layer_from_file(
@@ -126,15 +118,7 @@ fn help_and_version_explain_the_cli() {
     assert!(String::from_utf8_lossy(&v.stdout).contains(env!("CARGO_PKG_VERSION")));
     let h = komorebi(&["render", "--help"], &[]);
     let text = String::from_utf8_lossy(&h.stdout);
-    for opt in [
-        "--out",
-        "--width",
-        "--height",
-        "--preset",
-        "--scene",
-        "--set",
-        "--dump-buffers",
-    ] {
+    for opt in ["--out", "--width", "--height", "--preset", "--scene", "--set", "--dump-buffers"] {
         assert!(text.contains(opt), "render --help lacks {opt}");
     }
 }

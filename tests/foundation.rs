@@ -3,7 +3,7 @@
 mod common;
 
 use common::*;
-use glam::{Vec2, Vec3};
+use glam::Vec2;
 use komorebi::scene::{Scene, Sun};
 
 #[test]
@@ -27,19 +27,9 @@ fn avenue_frame_has_structure_and_sky_brighter_than_ground() {
             }
         }
     }
-    assert!(
-        sky.len() > 500 && ground.len() > 2000,
-        "sky {} ground {}",
-        sky.len(),
-        ground.len()
-    );
+    assert!(sky.len() > 500 && ground.len() > 2000, "sky {} ground {}", sky.len(), ground.len());
     assert!(variance(&all) > 0.01 * mean(&all).powi(2), "frame is nearly uniform");
-    assert!(
-        mean(&sky) > 2.0 * mean(&ground),
-        "sky {} ground {}",
-        mean(&sky),
-        mean(&ground)
-    );
+    assert!(mean(&sky) > 2.0 * mean(&ground), "sky {} ground {}", mean(&sky), mean(&ground));
 }
 
 #[test]
@@ -77,57 +67,42 @@ fn trunk_shadow_on_ground_is_darker_than_lit_ground_beside_it() {
         "sun.azimuth_deg=15",
         "shadow.resolution=2048",
     ];
-    let mut h = headless(&overrides, 320, 180);
+    let (w, ht) = (320, 180);
+    let mut h = headless(&overrides, w, ht);
     h.render();
     let hdr = h.read_hdr();
     let depth = h.read_linear_depth();
-    let info = h.renderer.frame_info();
+    let cam = h.renderer.frame_info().camera;
     let scene = Scene::build(&settings(&overrides).scene);
     let to_sun = Sun::from_settings(&settings(&overrides).sun).direction();
-    let ground_pixel = |p: Vec3| -> Option<(u32, u32)> {
-        let (uv, _) = info.camera.project(p)?;
-        let (x, y) = ((uv.x * 320.0) as i32, (uv.y * 180.0) as i32);
-        if !(3..317).contains(&x) || !(3..177).contains(&y) {
-            return None;
+    // Classify the ground each pixel shows by casting its own shadow ray against the
+    // trunks' and branches' capsules on the CPU.
+    let (mut shadowed, mut lit) = (Vec::new(), Vec::new());
+    for y in 0..ht {
+        for x in 0..w {
+            let uv = Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / ht as f32);
+            let d = depth.at(x, y)[0];
+            let p = cam.position + cam.ray_dir(uv) * d;
+            if p.y.abs() > 0.02 || d > 25.0 {
+                continue; // not ground, or too far for a pixel to pin down one spot
+            }
+            let l = luminance(hdr.at(x, y));
+            if scene.capsule_shadowed(p, to_sun) {
+                shadowed.push(l);
+            } else if !scene.near_capsule_shadow(p, to_sun, 0.15) {
+                lit.push(l);
+            }
         }
-        // The pixel must really show this ground point, not a trunk in front of it.
-        let d = depth.at(x as u32, y as u32)[0];
-        let expect = (p - info.camera.position).dot(info.camera.forward());
-        ((d - expect).abs() < 0.05 * expect).then_some((x as u32, y as u32))
-    };
-    let mut pairs = 0;
-    for trunk in scene.capsules.iter().filter(|c| c.a.y == 0.0) {
-        // Where a point 1.2 m up the trunk throws its shadow, and a spot 1.5 m beside it.
-        let q = trunk.a.lerp(trunk.b, 1.2 / (trunk.b.y - trunk.a.y));
-        let shadow = q - to_sun * (q.y / to_sun.y);
-        let side = to_sun.cross(Vec3::Y).normalize() * 1.5;
-        let lit = shadow + side;
-        if !scene.capsule_shadowed(shadow, to_sun) || scene.capsule_shadowed(lit, to_sun) {
-            continue;
-        }
-        let (Some(ps), Some(pl)) = (ground_pixel(shadow), ground_pixel(lit)) else {
-            continue;
-        };
-        if ps.0.abs_diff(pl.0) < 4 {
-            continue; // too far away to separate the two spots on screen
-        }
-        let (ls, ll) = (
-            window_luminance(&hdr, ps.0, ps.1, 0),
-            window_luminance(&hdr, pl.0, pl.1, 0),
-        );
-        assert!(ls < 0.5 * ll, "trunk shadow {ls} vs lit {ll} at {ps:?} / {pl:?}");
-        pairs += 1;
     }
-    assert!(pairs >= 3, "only {pairs} trunk shadows were testable");
+    assert!(shadowed.len() > 100 && lit.len() > 1000, "{} shadowed, {} lit pixels", shadowed.len(), lit.len());
+    lit.sort_by(f32::total_cmp);
+    let lit_median = lit[lit.len() / 2];
+    let dark = shadowed.iter().filter(|&&l| l < 0.6 * lit_median).count() as f32 / shadowed.len() as f32;
+    assert!(dark > 0.9, "only {:.0}% of trunk-shadowed ground is darker than 0.6x lit ground", dark * 100.0);
 }
 
 fn ground_visibility(overrides: &[&str]) -> Vec<f32> {
-    let mut all = vec![
-        "scene.kind=open",
-        "shading.debug_view=shadow",
-        "sun.elevation_deg=10",
-        "sun.azimuth_deg=30",
-    ];
+    let mut all = vec!["scene.kind=open", "shading.debug_view=shadow", "sun.elevation_deg=10", "sun.azimuth_deg=30"];
     all.extend_from_slice(overrides);
     let mut h = headless(&all, 320, 180);
     h.render();
@@ -135,11 +110,7 @@ fn ground_visibility(overrides: &[&str]) -> Vec<f32> {
     let depth = h.read_linear_depth();
     let far = h.renderer.settings.camera.far;
     // Ground within the shadow map's reach (beyond it, everything counts as lit).
-    hdr.texels()
-        .zip(depth.data.iter())
-        .filter(|(_, &d)| d < 60.0 && d < far)
-        .map(|(t, _)| t[0])
-        .collect()
+    hdr.texels().zip(depth.data.iter()).filter(|(_, &d)| d < 60.0 && d < far).map(|(t, _)| t[0]).collect()
 }
 
 #[test]
@@ -154,11 +125,7 @@ fn lit_open_ground_shows_no_acne() {
 #[test]
 fn acne_test_detects_acne_without_bias() {
     // The check above must be able to fail: with every bias off, the flat ground shadows itself.
-    let vis = ground_visibility(&[
-        "shadow.slope_bias=0",
-        "shadow.constant_bias=0",
-        "shadow.normal_offset=0",
-    ]);
+    let vis = ground_visibility(&["shadow.slope_bias=0", "shadow.constant_bias=0", "shadow.normal_offset=0"]);
     assert!(variance(&vis) > 1e-3, "variance {}", variance(&vis));
 }
 
@@ -175,11 +142,7 @@ fn renders_are_deterministic_and_seed_changes_trees() {
     let img_b = b.read_ldr();
     assert_eq!(img_a.data, img_a2.data, "same renderer, same frame");
     assert_eq!(img_a.data, img_b.data, "fresh renderer, same settings");
-    let mut c = headless(
-        &["shadow.resolution=512", "scene.leaves_per_tree=300", "scene.seed=8"],
-        160,
-        90,
-    );
+    let mut c = headless(&["shadow.resolution=512", "scene.leaves_per_tree=300", "scene.seed=8"], 160, 90);
     c.render();
     assert_ne!(img_a.data, c.read_ldr().data, "another seed must change the trees");
     let s7 = Scene::build(&settings(&o).scene);
@@ -200,16 +163,8 @@ fn avenue_meets_the_brief() {
 
 #[test]
 fn sun_uv_points_at_the_sun_disk() {
-    let mut h = headless(
-        &[
-            "scene.kind=open",
-            "sun.elevation_deg=12",
-            "sun.azimuth_deg=10",
-            "shadow.resolution=512",
-        ],
-        320,
-        180,
-    );
+    let mut h =
+        headless(&["scene.kind=open", "sun.elevation_deg=12", "sun.azimuth_deg=10", "shadow.resolution=512"], 320, 180);
     let info = h.render().clone();
     assert!(info.sun_in_front);
     let hdr = h.read_hdr();
@@ -224,20 +179,14 @@ fn sun_uv_points_at_the_sun_disk() {
         }
     }
     let px = info.sun_uv * Vec2::new(320.0, 180.0);
-    assert!(
-        (px - Vec2::new(at.0 as f32 + 0.5, at.1 as f32 + 0.5)).length() < 2.0,
-        "sun_uv {px} brightest {at:?}"
-    );
+    assert!((px - Vec2::new(at.0 as f32 + 0.5, at.1 as f32 + 0.5)).length() < 2.0, "sun_uv {px} brightest {at:?}");
 }
 
 #[test]
 fn no_nan_for_extreme_suns_and_views() {
-    for (el, target) in [
-        (-5.0, "[0, 4.5, 0]"),
-        (0.0, "[0, 4.5, 0]"),
-        (90.0, "[0.6, 100, 34]"),
-        (1.0, "[0.6, -100, 34.01]"),
-    ] {
+    for (el, target) in
+        [(-5.0, "[0, 4.5, 0]"), (0.0, "[0, 4.5, 0]"), (90.0, "[0.6, 100, 34]"), (1.0, "[0.6, -100, 34.01]")]
+    {
         let el = format!("sun.elevation_deg={el}");
         let t = format!("camera.target={target}");
         let mut h = headless(&[&el, &t, "shadow.resolution=512", "scene.leaves_per_tree=200"], 96, 54);

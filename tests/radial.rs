@@ -32,11 +32,7 @@ fn synthetic_occlusion(w: usize, h: usize) -> ImageF64 {
 
 fn upload(h: &komorebi::headless::Headless, img: &ImageF64) -> ColorTarget {
     let t = ColorTarget::new(&h.ctx.device, "synthetic", img.width as u32, img.height as u32, FORMAT);
-    let bytes: Vec<u8> = img
-        .data
-        .iter()
-        .flat_map(|v| half::f16::from_f64(*v).to_le_bytes())
-        .collect();
+    let bytes: Vec<u8> = img.data.iter().flat_map(|v| half::f16::from_f64(*v).to_le_bytes()).collect();
     h.ctx.queue.write_texture(
         t.texture.as_image_copy(),
         &bytes,
@@ -74,14 +70,8 @@ fn gpu_radial_blur_and_gauss_match_the_cpu_reference() {
     let (w, ht) = (160, 90);
     let occ = synthetic_occlusion(w, ht);
     let target = upload(&h, &occ);
-    let p = RadialBlurParams {
-        sun_uv: [0.55, 0.4],
-        samples: 64,
-        density: 0.9,
-        weight: 0.4,
-        decay: 0.97,
-        exposure: 0.05,
-    };
+    let p =
+        RadialBlurParams { sun_uv: [0.55, 0.4], samples: 64, density: 0.9, weight: 0.4, decay: 0.97, exposure: 0.05 };
     let params = RadialParams {
         sun_uv: [p.sun_uv[0] as f32, p.sun_uv[1] as f32],
         density: p.density as f32,
@@ -96,12 +86,8 @@ fn gpu_radial_blur_and_gauss_match_the_cpu_reference() {
     let gpu_gauss = read_texture(&h.ctx.device, &h.ctx.queue, &blurred.texture);
     let cpu_radial = radial_blur(&occ, &p);
     // The Gaussian is checked on its own: its input is the GPU's f16 loop output.
-    let gpu_radial_f64 = ImageF64 {
-        width: w,
-        height: ht,
-        channels: 4,
-        data: gpu_radial.data.iter().map(|v| *v as f64).collect(),
-    };
+    let gpu_radial_f64 =
+        ImageF64 { width: w, height: ht, channels: 4, data: gpu_radial.data.iter().map(|v| *v as f64).collect() };
     let cpu_gauss = gauss5(&gpu_radial_f64);
     let (mean_r, max_r) = compare(&gpu_radial, &cpu_radial);
     let (mean_g, max_g) = compare(&gpu_gauss, &cpu_gauss);
@@ -139,10 +125,10 @@ fn coefficient_of_variation(v: &[f32]) -> f32 {
 
 #[test]
 fn canopy_breaks_the_light_into_streaks_that_open_ground_lacks() {
-    let mut avenue = headless(&["shadow.resolution=1024"], 320, 180);
+    let mut avenue = headless(&["technique=radial-blur", "shadow.resolution=1024"], 320, 180);
     let shafts_avenue = shafts_for(&mut avenue);
     let sun_uv = avenue.last.as_ref().unwrap().sun_uv;
-    let mut open = headless(&["scene.kind=open", "shadow.resolution=256"], 320, 180);
+    let mut open = headless(&["technique=radial-blur", "scene.kind=open", "shadow.resolution=256"], 320, 180);
     let shafts_open = shafts_for(&mut open);
     let (a, o) = (ring(&shafts_avenue, sun_uv, 0.15), ring(&shafts_open, sun_uv, 0.15));
     assert!(a.len() > 200 && o.len() > 200);
@@ -153,7 +139,7 @@ fn canopy_breaks_the_light_into_streaks_that_open_ground_lacks() {
 
 #[test]
 fn composite_adds_exactly_the_shafts_buffer() {
-    let o = ["shadow.resolution=512", "scene.leaves_per_tree=400"];
+    let o = ["technique=radial-blur", "shadow.resolution=512", "scene.leaves_per_tree=400"];
     let mut with = headless(&o, 160, 90);
     let shafts = shafts_for(&mut with);
     let hdr_with = with.read_hdr();
@@ -161,37 +147,25 @@ fn composite_adds_exactly_the_shafts_buffer() {
     without.render();
     let hdr_without = without.read_hdr();
     let mut max_err = 0.0f32;
-    for (i, ((a, b), s)) in hdr_with
-        .data
-        .iter()
-        .zip(&hdr_without.data)
-        .zip(&shafts.data)
-        .enumerate()
-    {
+    for (i, ((a, b), s)) in hdr_with.data.iter().zip(&hdr_without.data).zip(&shafts.data).enumerate() {
         if i % 4 != 3 {
             max_err = max_err.max((a - b - s).abs() / (1.0 + a.abs()));
         }
     }
     assert!(mean(&shafts.data) > 0.01);
-    assert!(
-        max_err < 4e-3,
-        "hdr(radial) - hdr(none) differs from shafts by {max_err}"
-    );
+    assert!(max_err < 4e-3, "hdr(radial) - hdr(none) differs from shafts by {max_err}");
 }
 
 #[test]
 fn sun_behind_the_camera_gives_exactly_zero() {
     let mut h = headless(
-        &["shadow.resolution=512", "sun.azimuth_deg=180", "sun.elevation_deg=20"],
+        &["technique=radial-blur", "shadow.resolution=512", "sun.azimuth_deg=180", "sun.elevation_deg=20"],
         160,
         90,
     );
     let shafts = shafts_for(&mut h);
     assert!(!h.last.as_ref().unwrap().sun_in_front);
-    assert!(
-        shafts.data.iter().enumerate().all(|(i, v)| i % 4 == 3 || *v == 0.0),
-        "shafts with the sun behind"
-    );
+    assert!(shafts.data.iter().enumerate().all(|(i, v)| i % 4 == 3 || *v == 0.0), "shafts with the sun behind");
 }
 
 /// Renders the sun at azimuths 0..=80 degrees and returns the shafts' total energy per
@@ -200,25 +174,16 @@ fn sweep(base: &[&str]) -> Vec<f32> {
     let mut h = headless(base, 160, 90);
     let mut energy = Vec::new();
     for az in 0..=80 {
-        let s = settings(base)
-            .with_override("sun.azimuth_deg", &az.to_string())
-            .unwrap();
+        let s = settings(base).with_override("sun.azimuth_deg", &az.to_string()).unwrap();
         h.set_settings(&s).unwrap();
         let img = shafts_for(&mut h);
         energy.push(img.texels().map(luminance).sum::<f32>());
         let col = |x: u32| mean(&(0..img.height).map(|y| luminance(img.at(x, y))).collect::<Vec<_>>());
         let row = |y: u32| mean(&(0..img.width).map(|x| luminance(img.at(x, y))).collect::<Vec<_>>());
         let (w, ht) = (img.width, img.height);
-        for (edge, inner) in [
-            (col(0), col(3)),
-            (col(w - 1), col(w - 4)),
-            (row(0), row(3)),
-            (row(ht - 1), row(ht - 4)),
-        ] {
-            assert!(
-                edge <= inner * 1.05 + 1e-4,
-                "{base:?} azimuth {az}: border {edge} vs inside {inner}"
-            );
+        for (edge, inner) in [(col(0), col(3)), (col(w - 1), col(w - 4)), (row(0), row(3)), (row(ht - 1), row(ht - 4))]
+        {
+            assert!(edge <= inner * 1.05 + 1e-4, "{base:?} azimuth {az}: border {edge} vs inside {inner}");
         }
     }
     energy
@@ -228,7 +193,7 @@ fn sweep(base: &[&str]) -> Vec<f32> {
 fn sweeping_the_sun_off_screen_is_smooth_and_leaves_no_border_streaks() {
     // On open ground nothing but the technique changes the energy as the sun moves, so
     // any jump is the technique's (the disk popping out at the screen edge).
-    let energy = sweep(&["scene.kind=open", "shadow.resolution=256", "sun.elevation_deg=10"]);
+    let energy = sweep(&["technique=radial-blur", "scene.kind=open", "shadow.resolution=256", "sun.elevation_deg=10"]);
     let peak = energy.iter().cloned().fold(0.0, f32::max);
     assert!(peak > 0.0);
     // A smooth fade may slope, but no single degree may change it by a tenth of its
@@ -237,24 +202,11 @@ fn sweeping_the_sun_off_screen_is_smooth_and_leaves_no_border_streaks() {
     for (i, w) in energy.windows(3).enumerate() {
         let step = (w[2] - w[1]).abs() / peak;
         let kink = (w[2] - 2.0 * w[1] + w[0]).abs() / peak;
-        assert!(
-            step < 0.1,
-            "azimuth {}->{}: energy jumps by {step:.3} of its peak ({energy:?})",
-            i + 1,
-            i + 2
-        );
-        assert!(
-            kink < 0.03,
-            "azimuth {}: the energy curve kinks by {kink:.3} ({energy:?})",
-            i + 1
-        );
+        assert!(step < 0.1, "azimuth {}->{}: energy jumps by {step:.3} of its peak ({energy:?})", i + 1, i + 2);
+        assert!(kink < 0.03, "azimuth {}: the energy curve kinks by {kink:.3} ({energy:?})", i + 1);
     }
     assert!(energy[80] < 0.02 * peak, "the effect must have faded by 80 degrees");
     // Under the canopy the energy varies with what the sun hides behind, but the
     // border must stay clean all the same.
-    sweep(&[
-        "shadow.resolution=512",
-        "scene.leaves_per_tree=400",
-        "sun.elevation_deg=10",
-    ]);
+    sweep(&["technique=radial-blur", "shadow.resolution=512", "scene.leaves_per_tree=400", "sun.elevation_deg=10"]);
 }

@@ -20,14 +20,9 @@ fn every_shader_file_is_in_a_module() {
         if !name.ends_with(".wgsl") {
             continue;
         }
+        assert!(komorebi::shaders::files().any(|f| f == name), "{name} is not registered in src/shaders.rs");
         assert!(
-            komorebi::shaders::files().any(|f| f == name),
-            "{name} is not registered in src/shaders.rs"
-        );
-        assert!(
-            komorebi::shaders::MODULES
-                .iter()
-                .any(|(_, files)| files.contains(&name.as_str())),
+            komorebi::shaders::MODULES.iter().any(|(_, files)| files.contains(&name.as_str())),
             "{name} is in no module"
         );
     }

@@ -31,13 +31,8 @@ fn display() -> Display {
         .spawn()
         .unwrap_or_else(|e| panic!("no DISPLAY and cannot start Xvfb ({e}): sudo apt-get install xvfb"));
     let mut line = String::new();
-    BufReader::new(server.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    Display {
-        name: format!(":{}", line.trim()),
-        server: Some(server),
-    }
+    BufReader::new(server.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    Display { name: format!(":{}", line.trim()), server: Some(server) }
 }
 
 fn view(display: &Display, args: &[&str]) -> std::process::Output {

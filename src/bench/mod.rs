@@ -33,6 +33,8 @@ pub fn median(mut v: Vec<f64>) -> f64 {
 
 /// Renders `warmup` frames untimed, then `frames` timed ones.
 pub fn time_frames(h: &mut Headless, warmup: u32, frames: u32) -> Timings {
+    // Time what an application pays: no debug-only buffers.
+    h.renderer.capture_buffers = false;
     for _ in 0..warmup {
         h.render();
     }
@@ -56,18 +58,8 @@ pub fn time_frames(h: &mut Headless, warmup: u32, frames: u32) -> Timings {
         }
     }
     Timings {
-        source: if per_pass.is_empty() {
-            "cpu-wall"
-        } else {
-            "gpu-timestamps"
-        },
-        passes: per_pass
-            .into_iter()
-            .map(|(n, v)| PassTiming {
-                pass: n.to_string(),
-                median_ms: median(v),
-            })
-            .collect(),
+        source: if per_pass.is_empty() { "cpu-wall" } else { "gpu-timestamps" },
+        passes: per_pass.into_iter().map(|(n, v)| PassTiming { pass: n.to_string(), median_ms: median(v) }).collect(),
         total_ms: median(totals),
     }
 }

@@ -12,17 +12,9 @@ pub enum GpuError {
     )]
     NoAdapter { details: String },
     #[error("the GPU adapter `{adapter}` refused to open a device: {source}")]
-    RequestDevice {
-        adapter: String,
-        source: wgpu::RequestDeviceError,
-    },
+    RequestDevice { adapter: String, source: wgpu::RequestDeviceError },
     #[error("{what} = {value} exceeds this device's limit of {limit} (adapter `{adapter}`); choose a value of at most {limit}")]
-    TooLarge {
-        what: String,
-        value: u32,
-        limit: u32,
-        adapter: String,
-    },
+    TooLarge { what: String, value: u32, limit: u32, adapter: String },
 }
 
 /// What the rest of the code may rely on, decided once at start-up.
@@ -79,23 +71,14 @@ impl GpuContext {
                 trace: wgpu::Trace::Off,
             })
             .await
-            .map_err(|source| GpuError::RequestDevice {
-                adapter: info.name.clone(),
-                source,
-            })?;
+            .map_err(|source| GpuError::RequestDevice { adapter: info.name.clone(), source })?;
         log::info!("adapter: {} ({:?}, {:?})", info.name, info.backend, info.device_type);
         let caps = Capabilities {
             timestamps: features.contains(wanted),
             max_texture_2d: device.limits().max_texture_dimension_2d,
             adapter: info,
         };
-        Ok(GpuContext {
-            instance,
-            adapter,
-            device,
-            queue,
-            caps,
-        })
+        Ok(GpuContext { instance, adapter, device, queue, caps })
     }
 
     /// Rejects a texture size the device cannot allocate, naming what asked for it.

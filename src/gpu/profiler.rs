@@ -23,12 +23,7 @@ impl GpuProfiler {
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, enabled: bool) -> Self {
         let size = (MAX_PASSES * 2 * 8) as u64;
         let make = |usage, label| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage,
-                mapped_at_creation: false,
-            })
+            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
         };
         GpuProfiler {
             queries: enabled.then(|| {
@@ -38,18 +33,9 @@ impl GpuProfiler {
                     count: MAX_PASSES * 2,
                 })
             }),
-            resolve: enabled.then(|| {
-                make(
-                    wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-                    "ts resolve",
-                )
-            }),
-            readback: enabled.then(|| {
-                make(
-                    wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                    "ts readback",
-                )
-            }),
+            resolve: enabled
+                .then(|| make(wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC, "ts resolve")),
+            readback: enabled.then(|| make(wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ, "ts readback")),
             names: Vec::with_capacity(MAX_PASSES as usize),
             period_ns: queue.get_timestamp_period(),
         }
@@ -119,10 +105,7 @@ impl GpuProfiler {
             return Vec::new();
         }
         let ticks: Vec<u64> = match slice.get_mapped_range() {
-            Ok(view) => view
-                .chunks_exact(8)
-                .map(|b| u64::from_le_bytes(b.try_into().unwrap()))
-                .collect(),
+            Ok(view) => view.chunks_exact(8).map(|b| u64::from_le_bytes(b.try_into().unwrap())).collect(),
             Err(_) => return Vec::new(),
         };
         rb.unmap();

@@ -45,39 +45,21 @@ pub fn read_texture(device: &wgpu::Device, queue: &wgpu::Queue, texture: &wgpu::
         usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
         mapped_at_creation: false,
     });
-    let aspect = if format.is_depth_stencil_format() {
-        wgpu::TextureAspect::DepthOnly
-    } else {
-        wgpu::TextureAspect::All
-    };
+    let aspect =
+        if format.is_depth_stencil_format() { wgpu::TextureAspect::DepthOnly } else { wgpu::TextureAspect::All };
     let mut enc = device.create_command_encoder(&Default::default());
     enc.copy_texture_to_buffer(
-        wgpu::TexelCopyTextureInfo {
-            texture,
-            mip_level: 0,
-            origin: wgpu::Origin3d::ZERO,
-            aspect,
-        },
+        wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect },
         wgpu::TexelCopyBufferInfo {
             buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(padded),
-                rows_per_image: Some(h),
-            },
+            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(h) },
         },
-        wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
+        wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
     );
     queue.submit([enc.finish()]);
     let slice = buffer.slice(..);
     slice.map_async(wgpu::MapMode::Read, |r| r.expect("readback map failed"));
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .expect("device lost during readback");
+    device.poll(wgpu::PollType::wait_indefinitely()).expect("device lost during readback");
     let mapped = slice.get_mapped_range().expect("mapped range");
     let mut data = Vec::with_capacity((w * h * channels) as usize);
     for row in 0..h {
@@ -86,27 +68,18 @@ pub fn read_texture(device: &wgpu::Device, queue: &wgpu::Queue, texture: &wgpu::
     }
     drop(mapped);
     buffer.unmap();
-    Image {
-        width: w,
-        height: h,
-        channels,
-        data,
-    }
+    Image { width: w, height: h, channels, data }
 }
 
 fn decode_row(format: wgpu::TextureFormat, bytes: &[u8], out: &mut Vec<f32>) {
     use wgpu::TextureFormat as F;
     match format {
-        F::Rgba16Float | F::R16Float => out.extend(
-            bytes
-                .chunks_exact(2)
-                .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32()),
-        ),
-        F::Rgba32Float | F::Depth32Float | F::R32Float => out.extend(
-            bytes
-                .chunks_exact(4)
-                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
-        ),
+        F::Rgba16Float | F::R16Float => {
+            out.extend(bytes.chunks_exact(2).map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32()))
+        }
+        F::Rgba32Float | F::Depth32Float | F::R32Float => {
+            out.extend(bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])))
+        }
         F::Bgra8Unorm | F::Bgra8UnormSrgb => {
             for px in bytes.chunks_exact(4) {
                 out.extend([px[2], px[1], px[0], px[3]].map(|c| c as f32 / 255.0));

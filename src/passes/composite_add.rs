@@ -44,12 +44,10 @@ impl CompositeAddPass {
                     Some(shafts.into()),
                 ],
                 frame: None,
+                fragment: "fs_main",
             },
         );
-        CompositeAddPass {
-            pass,
-            params: Uniform::new(device, "composite params"),
-        }
+        CompositeAddPass { pass, params: Uniform::new(device, "composite params") }
     }
 
     pub fn bind(&mut self, device: &wgpu::Device, source: &wgpu::TextureView, linear_clamp: &wgpu::Sampler) {
@@ -74,10 +72,7 @@ impl CompositeAddPass {
                 view,
                 depth_slice: None,
                 resolve_target: None,
-                ops: wgpu::Operations {
-                    load,
-                    store: wgpu::StoreOp::Store,
-                },
+                ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
             })
         };
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {

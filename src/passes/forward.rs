@@ -47,10 +47,7 @@ impl ForwardPass {
                     buffers: &[Some(Vertex::layout())],
                     compilation_options: Default::default(),
                 },
-                primitive: wgpu::PrimitiveState {
-                    cull_mode: cull,
-                    ..Default::default()
-                },
+                primitive: wgpu::PrimitiveState { cull_mode: cull, ..Default::default() },
                 depth_stencil: Some(depth_state(true, wgpu::CompareFunction::Greater)),
                 multisample: Default::default(),
                 fragment: Some(wgpu::FragmentState {
@@ -95,14 +92,7 @@ impl ForwardPass {
             compare: Some(wgpu::CompareFunction::LessEqual),
             ..Default::default()
         });
-        ForwardPass {
-            opaque,
-            foliage,
-            sky,
-            layout,
-            shadow_sampler,
-            group: None,
-        }
+        ForwardPass { opaque, foliage, sky, layout, shadow_sampler, group: None }
     }
 
     /// Binds the materials and the current shadow map; call again when either changes.
@@ -111,22 +101,10 @@ impl ForwardPass {
             label: Some("forward"),
             layout: &self.layout,
             entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&scene.materials),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::Sampler(&scene.material_sampler),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(shadow_map),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::Sampler(&self.shadow_sampler),
-                },
+                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&scene.materials) },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&scene.material_sampler) },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(shadow_map) },
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(&self.shadow_sampler) },
             ],
         }));
     }
@@ -146,10 +124,7 @@ impl ForwardPass {
                 view: hdr,
                 depth_slice: None,
                 resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                    store: wgpu::StoreOp::Store,
-                },
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: depth,

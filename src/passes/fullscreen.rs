@@ -16,16 +16,16 @@ pub struct FullscreenDesc<'a> {
     pub module: &'a str,
     pub entries: &'a [wgpu::BindGroupLayoutEntry],
     pub targets: &'a [Option<wgpu::ColorTargetState>],
+    /// Fragment entry point; `fs_main` unless a module has several.
+    pub fragment: &'a str,
     /// The frame uniforms' layout, for passes whose shader includes common.wgsl.
     pub frame: Option<&'a wgpu::BindGroupLayout>,
 }
 
 impl FullscreenPass {
     pub fn new(device: &wgpu::Device, d: &FullscreenDesc) -> Self {
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some(d.label),
-            entries: d.entries,
-        });
+        let layout = device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(d.label), entries: d.entries });
         let groups: Vec<&wgpu::BindGroupLayout> = d.frame.into_iter().chain([&layout]).collect();
         let pl = pipeline_layout(device, d.label, &groups);
         let module = crate::shaders::create(device, d.module);
@@ -43,29 +43,21 @@ impl FullscreenPass {
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
                 module: &module,
-                entry_point: Some("fs_main"),
+                entry_point: Some(d.fragment),
                 targets: d.targets,
                 compilation_options: Default::default(),
             }),
             multiview_mask: None,
             cache: None,
         });
-        FullscreenPass {
-            pipeline,
-            layout,
-            group: None,
-            uses_frame: d.frame.is_some(),
-        }
+        FullscreenPass { pipeline, layout, group: None, uses_frame: d.frame.is_some() }
     }
 
     pub fn bind(&mut self, device: &wgpu::Device, resources: &[wgpu::BindingResource]) {
         let entries: Vec<wgpu::BindGroupEntry> = resources
             .iter()
             .enumerate()
-            .map(|(i, r)| wgpu::BindGroupEntry {
-                binding: i as u32,
-                resource: r.clone(),
-            })
+            .map(|(i, r)| wgpu::BindGroupEntry { binding: i as u32, resource: r.clone() })
             .collect();
         self.group = Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: None,

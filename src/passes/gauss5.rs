@@ -5,13 +5,8 @@ use super::entry;
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
 
 /// The paper's kernel, integers; divide by 273. Must match shaders/gauss5.wgsl.
-pub const KERNEL_273: [[u32; 5]; 5] = [
-    [1, 4, 7, 4, 1],
-    [4, 16, 26, 16, 4],
-    [7, 26, 41, 26, 7],
-    [4, 16, 26, 16, 4],
-    [1, 4, 7, 4, 1],
-];
+pub const KERNEL_273: [[u32; 5]; 5] =
+    [[1, 4, 7, 4, 1], [4, 16, 26, 16, 4], [7, 26, 41, 26, 7], [4, 16, 26, 16, 4], [1, 4, 7, 4, 1]];
 
 pub struct Gauss5Pass {
     pass: FullscreenPass,
@@ -27,6 +22,7 @@ impl Gauss5Pass {
                 entries: &[entry::float_texture(0)],
                 targets: &[Some(format.into())],
                 frame: None,
+                fragment: "fs_main",
             },
         );
         Gauss5Pass { pass }

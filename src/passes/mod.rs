@@ -1,7 +1,9 @@
 //! One module per pass. Each names its inputs and outputs in its doc comment and owns
 //! its pipelines; [`crate::render::Renderer`] runs them in order.
 
+pub mod bilateral;
 pub mod composite_add;
+pub mod composite_volumetric;
 pub mod forward;
 pub mod fullscreen;
 pub mod gauss5;
@@ -10,6 +12,7 @@ pub mod radial_blur;
 pub mod shadow;
 pub mod targets;
 pub mod tonemap;
+pub mod volumetric;
 
 /// Bind group 0, shared by every pass: the frame uniforms.
 pub struct FrameBindings {
@@ -42,10 +45,7 @@ impl FrameBindings {
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("frame"),
             layout: &layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: buffer.as_entire_binding(),
-            }],
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
         });
         FrameBindings { layout, group, buffer }
     }
@@ -61,21 +61,13 @@ pub mod entry {
         wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Texture {
-                sample_type,
-                view_dimension: dim,
-                multisampled: false,
-            },
+            ty: wgpu::BindingType::Texture { sample_type, view_dimension: dim, multisampled: false },
             count: None,
         }
     }
 
     pub fn float_texture(binding: u32) -> wgpu::BindGroupLayoutEntry {
-        texture(
-            binding,
-            wgpu::TextureSampleType::Float { filterable: true },
-            wgpu::TextureViewDimension::D2,
-        )
+        texture(binding, wgpu::TextureSampleType::Float { filterable: true }, wgpu::TextureViewDimension::D2)
     }
 
     pub fn sampler(binding: u32, ty: wgpu::SamplerBindingType) -> wgpu::BindGroupLayoutEntry {
@@ -122,11 +114,7 @@ pub fn fullscreen_pipeline(
         fragment: Some(wgpu::FragmentState {
             module,
             entry_point: Some(fragment),
-            targets: &[Some(wgpu::ColorTargetState {
-                format,
-                blend,
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
+            targets: &[Some(wgpu::ColorTargetState { format, blend, write_mask: wgpu::ColorWrites::ALL })],
             compilation_options: Default::default(),
         }),
         multiview_mask: None,

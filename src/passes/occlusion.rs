@@ -35,19 +35,14 @@ impl OcclusionPass {
                 ],
                 targets: &[Some(format.into())],
                 frame: Some(frame),
+                fragment: "fs_main",
             },
         );
-        OcclusionPass {
-            pass,
-            params: Uniform::new(device, "occlusion params"),
-        }
+        OcclusionPass { pass, params: Uniform::new(device, "occlusion params") }
     }
 
     pub fn bind(&mut self, device: &wgpu::Device, depth: &wgpu::TextureView) {
-        let resources = [
-            wgpu::BindingResource::TextureView(depth),
-            self.params.buffer.as_entire_binding(),
-        ];
+        let resources = [wgpu::BindingResource::TextureView(depth), self.params.buffer.as_entire_binding()];
         self.pass.bind(device, &resources);
     }
 

@@ -39,12 +39,10 @@ impl RadialBlurPass {
                 ],
                 targets: &[Some(format.into())],
                 frame: None,
+                fragment: "fs_main",
             },
         );
-        RadialBlurPass {
-            pass,
-            params: Uniform::new(device, "radial params"),
-        }
+        RadialBlurPass { pass, params: Uniform::new(device, "radial params") }
     }
 
     pub fn bind(&mut self, device: &wgpu::Device, occlusion: &wgpu::TextureView, linear_clamp: &wgpu::Sampler) {

@@ -43,14 +43,8 @@ impl ShadowPass {
             label: Some("shadow materials"),
             layout: &layout,
             entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&scene.materials),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::Sampler(&scene.material_sampler),
-                },
+                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&scene.materials) },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&scene.material_sampler) },
             ],
         });
         let pl = pipeline_layout(device, "shadow", &[&frame.layout, &layout]);
@@ -65,20 +59,13 @@ impl ShadowPass {
                     buffers: &[Some(Vertex::layout())],
                     compilation_options: Default::default(),
                 },
-                primitive: wgpu::PrimitiveState {
-                    cull_mode: cull,
-                    ..Default::default()
-                },
+                primitive: wgpu::PrimitiveState { cull_mode: cull, ..Default::default() },
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: FORMAT,
                     depth_write_enabled: Some(true),
                     depth_compare: Some(wgpu::CompareFunction::Less),
                     stencil: Default::default(),
-                    bias: wgpu::DepthBiasState {
-                        constant: 0,
-                        slope_scale: slope_bias,
-                        clamp: 0.0,
-                    },
+                    bias: wgpu::DepthBiasState { constant: 0, slope_scale: slope_bias, clamp: 0.0 },
                 }),
                 multisample: Default::default(),
                 fragment: fragment.map(|f| wgpu::FragmentState {
@@ -96,11 +83,7 @@ impl ShadowPass {
         let foliage = make("shadow foliage", Some("fs_alpha_test"), None);
         let map = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("shadow map"),
-            size: wgpu::Extent3d {
-                width: resolution,
-                height: resolution,
-                depth_or_array_layers: 1,
-            },
+            size: wgpu::Extent3d { width: resolution, height: resolution, depth_or_array_layers: 1 },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -111,14 +94,7 @@ impl ShadowPass {
             view_formats: &[],
         });
         let view = map.create_view(&Default::default());
-        ShadowPass {
-            opaque,
-            foliage,
-            materials,
-            map,
-            view,
-            slope_bias,
-        }
+        ShadowPass { opaque, foliage, materials, map, view, slope_bias }
     }
 
     /// Whether this pass was built for these settings (else rebuild it).
@@ -138,10 +114,7 @@ impl ShadowPass {
             color_attachments: &[],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &self.view,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Store,
-                }),
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
                 stencil_ops: None,
             }),
             timestamp_writes: ts,

@@ -19,22 +19,14 @@ impl TonemapPass {
         let pl = pipeline_layout(device, "tonemap", &[&frame.layout, &layout]);
         let module = crate::shaders::create(device, "tonemap");
         let pipeline = fullscreen_pipeline(device, "tonemap", &module, &pl, "fs_main", format, None);
-        TonemapPass {
-            pipeline,
-            layout,
-            group: None,
-            format,
-        }
+        TonemapPass { pipeline, layout, group: None, format }
     }
 
     pub fn bind(&mut self, device: &wgpu::Device, hdr: &wgpu::TextureView) {
         self.group = Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("tonemap"),
             layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(hdr),
-            }],
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(hdr) }],
         }));
     }
 
@@ -51,10 +43,7 @@ impl TonemapPass {
                 view: target,
                 depth_slice: None,
                 resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                    store: wgpu::StoreOp::Store,
-                },
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
             })],
             depth_stencil_attachment: None,
             timestamp_writes: ts,

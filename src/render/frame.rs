@@ -101,12 +101,7 @@ impl FrameInfo {
                 2f32.powf(settings.shading.exposure_ev),
                 debug,
             ],
-            viewport: [
-                self.width as f32,
-                self.height as f32,
-                1.0 / self.width as f32,
-                1.0 / self.height as f32,
-            ],
+            viewport: [self.width as f32, self.height as f32, 1.0 / self.width as f32, 1.0 / self.height as f32],
             time: [time_s, wind, 0.0, 0.0],
         }
     }
@@ -153,10 +148,7 @@ pub fn fit_shadow(
     let up = if to_sun.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
     let light_view = glam::camera::rh::view::look_to_mat4(Vec3::ZERO, -to_sun, up);
     let slice = view_slice_bounds(camera, max_distance.min(camera.far));
-    let clipped = Aabb {
-        min: slice.min.max(bounds.min),
-        max: slice.max.min(bounds.max),
-    };
+    let clipped = Aabb { min: slice.min.max(bounds.min), max: slice.max.min(bounds.max) };
     let region = if clipped.is_empty() { *bounds } else { clipped };
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for c in region.corners() {
@@ -194,18 +186,12 @@ pub fn fit_shadow(
     // Looking down -z: near/far are distances, with a margin so nothing clips.
     let (near, far) = (-zhi - 1.0, -zlo + 1.0);
     let proj = glam::camera::rh::proj::directx::orthographic(left, right, bottom, top, near, far);
-    ShadowFrustum {
-        view_proj: proj * light_view,
-        texel_size: texel,
-        depth_range: far - near,
-    }
+    ShadowFrustum { view_proj: proj * light_view, texel_size: texel, depth_range: far - near }
 }
 
 fn view_slice_bounds(camera: &Camera, distance: f32) -> Aabb {
     let inv = camera.view_proj().inverse();
-    let far_depth = camera
-        .project(camera.position + camera.forward() * distance)
-        .map_or(0.0, |p| p.1);
+    let far_depth = camera.project(camera.position + camera.forward() * distance).map_or(0.0, |p| p.1);
     let mut b = Aabb::EMPTY;
     for z in [1.0, far_depth] {
         for (x, y) in [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {

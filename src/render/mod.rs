@@ -14,6 +14,8 @@ use crate::passes::{forward, shadow::ShadowPass, tonemap::TonemapPass, FrameBind
 use crate::scene::Scene;
 use crate::settings::{DebugView, Settings, Technique};
 use crate::shafts::radial::{RadialFrame, RadialShafts};
+use crate::shafts::volumetric::{VolumetricFrame, VolumetricShafts};
+use crate::shafts::FrameInputs;
 use scene_gpu::SceneGpu;
 
 /// Textures sized to the output.
@@ -29,11 +31,7 @@ impl FrameTargets {
         let make = |label, format| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -70,11 +68,19 @@ pub struct Renderer {
     pub radial: RadialShafts,
     /// What the radial blur used last frame (when it ran).
     pub last_radial: Option<RadialFrame>,
+    pub volumetric: VolumetricShafts,
+    pub last_volumetric: Option<VolumetricFrame>,
+    /// Bumped whenever the shadow map texture is replaced, so techniques rebind it.
+    shadow_generation: u64,
+    /// Whether the tonemap currently reads the volumetric composite instead of `hdr`.
+    tonemap_reads_volumetric: bool,
     pub targets: FrameTargets,
     pub profiler: GpuProfiler,
     /// Seconds of animation time and wind strength (0 = still), set by the viewer.
     pub time_s: f32,
     pub wind: f32,
+    /// Fill the intermediate buffers that only dumps and tests read (costs a little).
+    pub capture_buffers: bool,
 }
 
 impl Renderer {
@@ -91,13 +97,8 @@ impl Renderer {
         let materials = scene_gpu::upload_materials(device, &ctx.queue);
         let scene_gpu = SceneGpu::new(device, &scene, materials);
         let frame = FrameBindings::new(device);
-        let shadow = ShadowPass::new(
-            device,
-            &frame,
-            &scene_gpu,
-            settings.shadow.resolution,
-            settings.shadow.slope_bias,
-        );
+        let shadow =
+            ShadowPass::new(device, &frame, &scene_gpu, settings.shadow.resolution, settings.shadow.slope_bias);
         let mut forward = forward::ForwardPass::new(device, &frame);
         forward.bind(device, &scene_gpu, &shadow.view);
         let targets = FrameTargets::new(device, width, height);
@@ -105,6 +106,8 @@ impl Renderer {
         tonemap.bind(device, &targets.hdr_view);
         let mut radial = RadialShafts::new(device, &frame.layout, forward::HDR_FORMAT);
         radial.configure(device, settings, &targets.depth_view, (width, height));
+        let mut volumetric = VolumetricShafts::new(device, &ctx.queue, &frame.layout);
+        volumetric.configure(device, settings, &frame_inputs(&targets, &shadow, 0));
         Ok(Renderer {
             settings: settings.clone(),
             scene,
@@ -115,10 +118,15 @@ impl Renderer {
             tonemap,
             radial,
             last_radial: None,
+            volumetric,
+            last_volumetric: None,
+            shadow_generation: 0,
+            tonemap_reads_volumetric: false,
             targets,
             profiler: GpuProfiler::new(device, &ctx.queue, ctx.caps.timestamps),
             time_s: 0.0,
             wind: 0.0,
+            capture_buffers: false,
         })
     }
 
@@ -133,11 +141,7 @@ impl Renderer {
             let materials = std::mem::replace(&mut self.scene_gpu.materials, placeholder_view(device));
             self.scene_gpu = SceneGpu::new(device, &self.scene, materials);
         }
-        if scene_changed
-            || !self
-                .shadow
-                .matches(settings.shadow.resolution, settings.shadow.slope_bias)
-        {
+        if scene_changed || !self.shadow.matches(settings.shadow.resolution, settings.shadow.slope_bias) {
             self.shadow = ShadowPass::new(
                 device,
                 &self.frame,
@@ -146,9 +150,9 @@ impl Renderer {
                 settings.shadow.slope_bias,
             );
             self.forward.bind(device, &self.scene_gpu, &self.shadow.view);
+            self.shadow_generation += 1;
         }
-        self.radial
-            .configure(device, settings, &self.targets.depth_view, (w, h));
+        self.radial.configure(device, settings, &self.targets.depth_view, (w, h));
         self.settings = settings.clone();
         Ok(())
     }
@@ -158,8 +162,7 @@ impl Renderer {
         if self.targets.size() != (width, height) {
             self.targets = FrameTargets::new(&ctx.device, width, height);
             self.tonemap.bind(&ctx.device, &self.targets.hdr_view);
-            self.radial
-                .configure(&ctx.device, &self.settings, &self.targets.depth_view, (width, height));
+            self.radial.configure(&ctx.device, &self.settings, &self.targets.depth_view, (width, height));
         }
         Ok(())
     }
@@ -173,20 +176,11 @@ impl Renderer {
     pub fn render(&mut self, ctx: &GpuContext, output: &wgpu::TextureView) -> FrameInfo {
         let info = self.frame_info();
         let uniforms = info.uniforms(&self.settings, self.time_s, self.wind);
-        ctx.queue
-            .write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
-        let mut enc = ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-        self.scene_gpu
-            .sort_foliage_for_sun(&ctx.queue, &self.scene, info.sun_direction);
+        ctx.queue.write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
+        let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        self.scene_gpu.sort_foliage_for_sun(&ctx.queue, &self.scene, info.sun_direction);
         self.profiler.begin_frame();
-        self.shadow.record(
-            &mut enc,
-            &self.frame,
-            &self.scene_gpu,
-            self.profiler.render_pass("shadow"),
-        );
+        self.shadow.record(&mut enc, &self.frame, &self.scene_gpu, self.profiler.render_pass("shadow"));
         self.forward.record(
             &mut enc,
             &self.frame,
@@ -196,6 +190,7 @@ impl Renderer {
             self.profiler.render_pass("forward"),
         );
         self.last_radial = None;
+        self.last_volumetric = None;
         // Diagnostic views show the forward pass's raw output.
         let technique = match self.settings.shading.debug_view {
             DebugView::None => self.settings.technique,
@@ -206,15 +201,34 @@ impl Renderer {
             Technique::RadialBlur => {
                 self.last_radial = Some(self.radial.prepare(&ctx.queue, &self.settings, &info));
                 let hdr = &self.targets.hdr_view;
-                self.radial
-                    .record(&mut enc, &self.frame.group, hdr, &self.settings, &mut self.profiler);
+                self.radial.record(&mut enc, &self.frame.group, hdr, &self.settings, &mut self.profiler);
+            }
+            Technique::Volumetric => {
+                self.last_volumetric = Some(self.volumetric.prepare(&ctx.queue, &self.settings, &info));
+                let capture = self.capture_buffers;
+                self.volumetric.record(&mut enc, &self.frame.group, &self.settings, capture, &mut self.profiler);
             }
         }
-        self.tonemap
-            .record(&mut enc, &self.frame, output, self.profiler.render_pass("tonemap"));
+        let reads_volumetric = technique == Technique::Volumetric;
+        if reads_volumetric != self.tonemap_reads_volumetric {
+            let source = if reads_volumetric { &self.volumetric.composited.view } else { &self.targets.hdr_view };
+            self.tonemap.bind(&ctx.device, source);
+            self.tonemap_reads_volumetric = reads_volumetric;
+        }
+        self.tonemap.record(&mut enc, &self.frame, output, self.profiler.render_pass("tonemap"));
         self.profiler.resolve(&mut enc);
         ctx.queue.submit([enc.finish()]);
         info
+    }
+}
+
+fn frame_inputs<'a>(targets: &'a FrameTargets, shadow: &'a ShadowPass, shadow_generation: u64) -> FrameInputs<'a> {
+    FrameInputs {
+        size: targets.size(),
+        hdr: &targets.hdr_view,
+        depth: &targets.depth_view,
+        shadow_map: &shadow.view,
+        shadow_generation,
     }
 }
 
@@ -222,11 +236,7 @@ fn placeholder_view(device: &wgpu::Device) -> wgpu::TextureView {
     device
         .create_texture(&wgpu::TextureDescriptor {
             label: Some("placeholder"),
-            size: wgpu::Extent3d {
-                width: 1,
-                height: 1,
-                depth_or_array_layers: 1,
-            },
+            size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,

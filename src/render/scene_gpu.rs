@@ -107,11 +107,7 @@ pub fn upload_materials(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::Tex
     let layers = set.layers.len() as u32;
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("materials"),
-        size: wgpu::Extent3d {
-            width: set.size,
-            height: set.size,
-            depth_or_array_layers: layers,
-        },
+        size: wgpu::Extent3d { width: set.size, height: set.size, depth_or_array_layers: layers },
         mip_level_count: set.mip_count(),
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
@@ -126,24 +122,12 @@ pub fn upload_materials(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::Tex
                 wgpu::TexelCopyTextureInfo {
                     texture: &texture,
                     mip_level: mip as u32,
-                    origin: wgpu::Origin3d {
-                        x: 0,
-                        y: 0,
-                        z: layer as u32,
-                    },
+                    origin: wgpu::Origin3d { x: 0, y: 0, z: layer as u32 },
                     aspect: wgpu::TextureAspect::All,
                 },
                 bytemuck::cast_slice(texels),
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(size * 4),
-                    rows_per_image: Some(size),
-                },
-                wgpu::Extent3d {
-                    width: size,
-                    height: size,
-                    depth_or_array_layers: 1,
-                },
+                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(size * 4), rows_per_image: Some(size) },
+                wgpu::Extent3d { width: size, height: size, depth_or_array_layers: 1 },
             );
         }
     }

@@ -31,25 +31,10 @@ pub fn build(s: &SceneSettings) -> Scene {
                 0.0,
                 z0 + i as f32 * TREE_SPACING + rng.random_range(-1.2..1.2),
             );
-            add_tree(
-                &mut rng,
-                base,
-                row,
-                s.leaves_per_tree,
-                &mut opaque,
-                &mut foliage,
-                &mut capsules,
-            );
+            add_tree(&mut rng, base, row, s.leaves_per_tree, &mut opaque, &mut foliage, &mut capsules);
         }
     }
-    Scene {
-        kind: SceneKind::Avenue,
-        opaque,
-        foliage,
-        capsules,
-        bounds: Aabb::EMPTY,
-        casters: Aabb::EMPTY,
-    }
+    Scene { kind: SceneKind::Avenue, opaque, foliage, capsules, bounds: Aabb::EMPTY, casters: Aabb::EMPTY }
 }
 
 /// Grass either side of a gravel path: three strips so the path is its own material.
@@ -82,12 +67,10 @@ fn add_tree(
     // Trees lean slightly toward the path, as avenue trees grow toward the open light.
     let lean = Vec3::new(-row * rng.random_range(0.4..1.0), 0.0, rng.random_range(-0.3..0.3));
     let top = base + Vec3::Y * height + lean;
-    opaque.add_cylinder(base - Vec3::Y * 0.3, top, radius * 1.15, radius * 0.5, 12, layer::BARK);
-    capsules.push(Capsule {
-        a: base,
-        b: top,
-        radius: radius * 0.8,
-    });
+    let (r_base, r_top) = (radius * 1.15, radius * 0.5);
+    opaque.add_cylinder(base - Vec3::Y * 0.3, top, r_base, r_top, 12, layer::BARK);
+    // A 12-sided prism's inradius is cos(15°) of its radius.
+    capsules.push(Capsule { a: base, b: top, radius: r_top * 0.96, outer_radius: r_base });
 
     let branch_count = rng.random_range(5..8);
     let mut tips = vec![top];
@@ -102,27 +85,15 @@ fn add_tree(
         let end = start + out * len;
         let r0 = radius * rng.random_range(0.3..0.45);
         opaque.add_cylinder(start, end, r0, r0 * 0.4, 6, layer::BARK);
-        capsules.push(Capsule {
-            a: start,
-            b: end,
-            radius: r0 * 0.7,
-        });
+        capsules.push(Capsule { a: start, b: end, radius: r0 * 0.4 * 0.86, outer_radius: r0 });
         tips.push(end);
     }
 
     // Leaves cluster around branch tips and fill an ellipsoidal crown around the top.
     let crown_centre = top + Vec3::new(-row * 0.8, 0.2, 0.0);
     for i in 0..leaves {
-        let centre = if i % 3 == 0 {
-            crown_centre
-        } else {
-            tips[rng.random_range(0..tips.len())]
-        };
-        let spread = if i % 3 == 0 {
-            Vec3::new(3.4, 2.0, 3.4)
-        } else {
-            Vec3::splat(1.4)
-        };
+        let centre = if i % 3 == 0 { crown_centre } else { tips[rng.random_range(0..tips.len())] };
+        let spread = if i % 3 == 0 { Vec3::new(3.4, 2.0, 3.4) } else { Vec3::splat(1.4) };
         let offset = random_in_ball(rng) * spread;
         add_leaf(rng, centre + offset, foliage);
     }
@@ -130,11 +101,7 @@ fn add_tree(
 
 fn random_in_ball(rng: &mut Pcg32) -> Vec3 {
     loop {
-        let p = Vec3::new(
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-        );
+        let p = Vec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
         if p.length_squared() <= 1.0 {
             return p;
         }
@@ -142,7 +109,7 @@ fn random_in_ball(rng: &mut Pcg32) -> Vec3 {
 }
 
 fn add_leaf(rng: &mut Pcg32, centre: Vec3, foliage: &mut Mesh) {
-    let size = rng.random_range(0.28..0.42);
+    let size = rng.random_range(0.22..0.34);
     let n = random_in_ball(rng).normalize_or(Vec3::Y);
     // Leaves tend to face up toward the sky.
     let n = (n + Vec3::Y * 0.6).normalize();

@@ -34,23 +34,14 @@ pub struct Aabb {
 }
 
 impl Aabb {
-    pub const EMPTY: Aabb = Aabb {
-        min: Vec3::splat(f32::INFINITY),
-        max: Vec3::splat(f32::NEG_INFINITY),
-    };
+    pub const EMPTY: Aabb = Aabb { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
 
     pub fn union(&self, o: &Aabb) -> Aabb {
-        Aabb {
-            min: self.min.min(o.min),
-            max: self.max.max(o.max),
-        }
+        Aabb { min: self.min.min(o.min), max: self.max.max(o.max) }
     }
 
     pub fn grow(&self, p: Vec3) -> Aabb {
-        Aabb {
-            min: self.min.min(p),
-            max: self.max.max(p),
-        }
+        Aabb { min: self.min.min(p), max: self.max.max(p) }
     }
 
     pub fn is_empty(&self) -> bool {
@@ -77,19 +68,27 @@ impl Aabb {
 pub struct Capsule {
     pub a: Vec3,
     pub b: Vec3,
+    /// Inscribed in the (tapered) mesh everywhere: a ray within it surely hits.
     pub radius: f32,
+    /// Encloses the mesh everywhere: a ray beyond it surely misses.
+    pub outer_radius: f32,
 }
 
 impl Capsule {
     /// Whether the ray `p + t*dir` (t > 0, `dir` unit) passes within `radius` of the segment.
     pub fn ray_hits(&self, p: Vec3, dir: Vec3) -> bool {
+        self.ray_passes_within(p, dir, self.radius)
+    }
+
+    /// Whether the ray passes within `radius` of the segment.
+    pub fn ray_passes_within(&self, p: Vec3, dir: Vec3, radius: f32) -> bool {
         // Closest approach between the ray and the segment, by sampling the segment
         // parameter densely: exact enough for a test oracle and free of special cases.
         let steps = 64;
         (0..=steps).any(|i| {
             let q = self.a.lerp(self.b, i as f32 / steps as f32);
             let t = (q - p).dot(dir);
-            t > 0.0 && (p + dir * t - q).length() < self.radius
+            t > 0.0 && (p + dir * t - q).length() < radius
         })
     }
 }
@@ -102,19 +101,11 @@ pub struct Mesh {
 
 impl Mesh {
     pub fn bounds(&self) -> Aabb {
-        self.vertices
-            .iter()
-            .fold(Aabb::EMPTY, |b, v| b.grow(Vec3::from(v.position)))
+        self.vertices.iter().fold(Aabb::EMPTY, |b, v| b.grow(Vec3::from(v.position)))
     }
 
     fn push(&mut self, p: Vec3, n: Vec3, uv: Vec2, layer: u32, sway: f32) -> u32 {
-        self.vertices.push(Vertex {
-            position: p.to_array(),
-            normal: n.to_array(),
-            uv: uv.to_array(),
-            layer,
-            sway,
-        });
+        self.vertices.push(Vertex { position: p.to_array(), normal: n.to_array(), uv: uv.to_array(), layer, sway });
         self.vertices.len() as u32 - 1
     }
 
@@ -130,8 +121,7 @@ impl Mesh {
         self.push(o + u, n, Vec2::new(uv_scale.x, 0.0), layer, sway[1]);
         self.push(o + u + v, n, uv_scale, layer, sway[2]);
         self.push(o + v, n, Vec2::new(0.0, uv_scale.y), layer, sway[3]);
-        self.indices
-            .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+        self.indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
     }
 
     /// An axis-aligned box with outward faces, textured in metres / `tile`.
@@ -192,10 +182,7 @@ mod tests {
         let mut m = Mesh::default();
         m.add_cylinder(Vec3::ZERO, Vec3::Y * 2.0, 0.5, 0.4, 8, 0);
         for tri in m.indices.chunks(3) {
-            let p: Vec<Vec3> = tri
-                .iter()
-                .map(|&i| Vec3::from(m.vertices[i as usize].position))
-                .collect();
+            let p: Vec<Vec3> = tri.iter().map(|&i| Vec3::from(m.vertices[i as usize].position)).collect();
             let face_n = (p[1] - p[0]).cross(p[2] - p[0]);
             let vn = Vec3::from(m.vertices[tri[0] as usize].normal);
             assert!(face_n.dot(vn) > 0.0, "inward triangle {tri:?}");
@@ -208,10 +195,7 @@ mod tests {
         m.add_box(Vec3::ZERO, Vec3::new(1.0, 2.0, 3.0), 1.0, 0);
         let centre = Vec3::new(0.5, 1.0, 1.5);
         for tri in m.indices.chunks(3) {
-            let p: Vec<Vec3> = tri
-                .iter()
-                .map(|&i| Vec3::from(m.vertices[i as usize].position))
-                .collect();
+            let p: Vec<Vec3> = tri.iter().map(|&i| Vec3::from(m.vertices[i as usize].position)).collect();
             let face_n = (p[1] - p[0]).cross(p[2] - p[0]);
             assert!(face_n.dot(p[0] - centre) > 0.0);
         }
@@ -219,11 +203,7 @@ mod tests {
 
     #[test]
     fn capsule_ray_test() {
-        let c = Capsule {
-            a: Vec3::ZERO,
-            b: Vec3::Y * 5.0,
-            radius: 0.3,
-        };
+        let c = Capsule { a: Vec3::ZERO, b: Vec3::Y * 5.0, radius: 0.3, outer_radius: 0.3 };
         assert!(c.ray_hits(Vec3::new(-3.0, 0.1, 0.0), Vec3::new(1.0, 0.2, 0.0).normalize()));
         assert!(!c.ray_hits(Vec3::new(-3.0, 0.1, 2.0), Vec3::new(1.0, 0.2, 0.0).normalize()));
         assert!(!c.ray_hits(Vec3::new(3.0, 0.1, 0.0), Vec3::new(1.0, 0.2, 0.0).normalize()));

@@ -9,7 +9,7 @@ pub mod textures;
 
 mod avenue;
 mod open;
-mod window_room;
+pub mod window_room;
 
 pub use camera::Camera;
 pub use mesh::{Aabb, Capsule, Mesh, Vertex};
@@ -65,14 +65,8 @@ impl Scene {
     /// pass's depth test rejects hidden leaf fragments before their alpha test runs.
     pub fn foliage_indices_toward(&self, to_sun: glam::Vec3) -> Vec<u32> {
         let quads = self.foliage.indices.chunks_exact(6);
-        let mut keyed: Vec<(f32, &[u32])> = quads
-            .map(|q| {
-                (
-                    glam::Vec3::from(self.foliage.vertices[q[0] as usize].position).dot(to_sun),
-                    q,
-                )
-            })
-            .collect();
+        let mut keyed: Vec<(f32, &[u32])> =
+            quads.map(|q| (glam::Vec3::from(self.foliage.vertices[q[0] as usize].position).dot(to_sun), q)).collect();
         keyed.sort_by(|a, b| b.0.total_cmp(&a.0));
         keyed.into_iter().flat_map(|(_, q)| q.iter().copied()).collect()
     }
@@ -85,5 +79,11 @@ impl Scene {
     /// True if a ray from `p` toward the sun hits a trunk or branch (ignores leaves).
     pub fn capsule_shadowed(&self, p: glam::Vec3, to_sun: glam::Vec3) -> bool {
         self.capsules.iter().any(|c| c.ray_hits(p, to_sun))
+    }
+
+    /// True if the ray comes within `margin` metres of any trunk or branch surface: a
+    /// conservative "might be shadowed", since the capsules sit inside the meshes.
+    pub fn near_capsule_shadow(&self, p: glam::Vec3, to_sun: glam::Vec3, margin: f32) -> bool {
+        self.capsules.iter().any(|c| c.ray_passes_within(p, to_sun, c.outer_radius + margin))
     }
 }

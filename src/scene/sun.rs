@@ -12,11 +12,7 @@ pub struct Sun {
 
 impl Sun {
     pub fn from_settings(s: &SunSettings) -> Self {
-        Sun {
-            elevation_deg: s.elevation_deg,
-            azimuth_deg: s.azimuth_deg,
-            angular_diameter_deg: s.angular_diameter_deg,
-        }
+        Sun { elevation_deg: s.elevation_deg, azimuth_deg: s.azimuth_deg, angular_diameter_deg: s.angular_diameter_deg }
     }
 
     /// Unit vector toward the sun. Azimuth runs clockwise from north (-Z) to east (+X).

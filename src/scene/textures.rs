@@ -43,10 +43,7 @@ fn value_noise(u: f32, v: f32, period: i32, seed: u32) -> f32 {
 }
 
 fn fbm(u: f32, v: f32, base: i32, seed: u32) -> f32 {
-    (0..4)
-        .map(|o| value_noise(u, v, base << o, seed + o as u32) / (1 << o) as f32)
-        .sum::<f32>()
-        / 1.875
+    (0..4).map(|o| value_noise(u, v, base << o, seed + o as u32) / (1 << o) as f32).sum::<f32>() / 1.875
 }
 
 fn rgb(c: [f32; 3], a: f32) -> [u8; 4] {
@@ -55,11 +52,7 @@ fn rgb(c: [f32; 3], a: f32) -> [u8; 4] {
 }
 
 fn mix(a: [f32; 3], b: [f32; 3], t: f32) -> [f32; 3] {
-    [
-        a[0] + (b[0] - a[0]) * t,
-        a[1] + (b[1] - a[1]) * t,
-        a[2] + (b[2] - a[2]) * t,
-    ]
+    [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t, a[2] + (b[2] - a[2]) * t]
 }
 
 fn texel(layer_id: u32, u: f32, v: f32) -> [u8; 4] {
@@ -117,10 +110,7 @@ fn downsample(src: &[[u8; 4]], size: u32, keep_coverage: Option<f32>) -> Vec<[u8
                 Some(_) => acc[3],
                 None => 1.0,
             };
-            out.push(rgb(
-                [acc[0].powf(1.0 / 2.2), acc[1].powf(1.0 / 2.2), acc[2].powf(1.0 / 2.2)],
-                a,
-            ));
+            out.push(rgb([acc[0].powf(1.0 / 2.2), acc[1].powf(1.0 / 2.2), acc[2].powf(1.0 / 2.2)], a));
         }
     }
     if let Some(target) = keep_coverage {

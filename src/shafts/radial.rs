@@ -133,9 +133,7 @@ impl RadialShafts {
         let sun_uv = loop_sun_uv(info);
         let (full_w, _) = self.shafts.size();
         let (low_w, low_h) = self.occlusion.size();
-        let radius = (info.sun.angular_diameter_deg * 0.5 * s.sun_scale)
-            .min(89.0)
-            .to_radians();
+        let radius = (info.sun.angular_diameter_deg * 0.5 * s.sun_scale).min(89.0).to_radians();
         self.occlusion_pass.params.write(
             queue,
             &OcclusionParams {
@@ -159,18 +157,8 @@ impl RadialShafts {
                 enabled: if fade > 0.0 { 1.0 } else { 0.0 },
             },
         );
-        self.composite.params.write(
-            queue,
-            &CompositeParams {
-                scale: fade,
-                _pad: [0.0; 3],
-            },
-        );
-        RadialFrame {
-            sun_uv: sun_uv.to_array(),
-            fade,
-            occlusion_size: [low_w, low_h],
-        }
+        self.composite.params.write(queue, &CompositeParams { scale: fade, _pad: [0.0; 3] });
+        RadialFrame { sun_uv: sun_uv.to_array(), fade, occlusion_size: [low_w, low_h] }
     }
 
     pub fn record(
@@ -183,37 +171,18 @@ impl RadialShafts {
     ) {
         let clear = wgpu::LoadOp::Clear(wgpu::Color::BLACK);
         {
-            let mut p = color_pass(
-                enc,
-                "occlusion",
-                &self.occlusion.view,
-                clear,
-                profiler.render_pass("occlusion"),
-            );
+            let mut p = color_pass(enc, "occlusion", &self.occlusion.view, clear, profiler.render_pass("occlusion"));
             self.occlusion_pass.draw(&mut p, frame);
         }
         {
-            let mut p = color_pass(
-                enc,
-                "radial blur",
-                &self.radial.view,
-                clear,
-                profiler.render_pass("radial blur"),
-            );
+            let mut p = color_pass(enc, "radial blur", &self.radial.view, clear, profiler.render_pass("radial blur"));
             self.blur_pass.draw(&mut p);
         }
         if settings.radial.gauss {
-            let mut p = color_pass(
-                enc,
-                "gauss 5x5",
-                &self.blurred.view,
-                clear,
-                profiler.render_pass("gauss 5x5"),
-            );
+            let mut p = color_pass(enc, "gauss 5x5", &self.blurred.view, clear, profiler.render_pass("gauss 5x5"));
             self.gauss_pass.draw(&mut p);
         }
-        self.composite
-            .record(enc, hdr, &self.shafts.view, profiler.render_pass("composite"));
+        self.composite.record(enc, hdr, &self.shafts.view, profiler.render_pass("composite"));
     }
 }
 

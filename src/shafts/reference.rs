@@ -11,12 +11,7 @@ pub struct ImageF64 {
 
 impl ImageF64 {
     pub fn new(width: usize, height: usize, channels: usize) -> Self {
-        ImageF64 {
-            width,
-            height,
-            channels,
-            data: vec![0.0; width * height * channels],
-        }
+        ImageF64 { width, height, channels, data: vec![0.0; width * height * channels] }
     }
 
     pub fn at(&self, x: usize, y: usize) -> &[f64] {
@@ -70,15 +65,9 @@ pub fn radial_blur(occlusion: &ImageF64, p: &RadialBlurParams) -> ImageF64 {
     let mut s = vec![0.0; occlusion.channels];
     for y in 0..occlusion.height {
         for x in 0..occlusion.width {
-            let mut uv = [
-                (x as f64 + 0.5) / occlusion.width as f64,
-                (y as f64 + 0.5) / occlusion.height as f64,
-            ];
+            let mut uv = [(x as f64 + 0.5) / occlusion.width as f64, (y as f64 + 0.5) / occlusion.height as f64];
             let n = p.samples as f64;
-            let delta = [
-                (uv[0] - p.sun_uv[0]) * p.density / n,
-                (uv[1] - p.sun_uv[1]) * p.density / n,
-            ];
+            let delta = [(uv[0] - p.sun_uv[0]) * p.density / n, (uv[1] - p.sun_uv[1]) * p.density / n];
             let mut color = vec![0.0; occlusion.channels];
             occlusion.sample_bilinear(uv[0], uv[1], &mut color);
             let mut decay_acc = 1.0;
@@ -125,23 +114,14 @@ mod tests {
     #[test]
     fn paper_kernel_sums_to_one_and_matches_the_integers() {
         let k = crate::passes::gauss5::KERNEL_273;
-        let paper = [
-            [1, 4, 7, 4, 1],
-            [4, 16, 26, 16, 4],
-            [7, 26, 41, 26, 7],
-            [4, 16, 26, 16, 4],
-            [1, 4, 7, 4, 1],
-        ];
+        let paper = [[1, 4, 7, 4, 1], [4, 16, 26, 16, 4], [7, 26, 41, 26, 7], [4, 16, 26, 16, 4], [1, 4, 7, 4, 1]];
         assert_eq!(k, paper);
         let sum: u32 = k.iter().flatten().sum();
         assert_eq!(sum, 273);
         let shader = include_str!("../../shaders/gauss5.wgsl");
         let flat: Vec<String> = paper.iter().flatten().map(|v| format!("{v}.0")).collect();
         let joined = flat.join(", ");
-        assert!(
-            shader.replace(",\n    ", ", ").contains(&joined),
-            "gauss5.wgsl's kernel differs from the paper's"
-        );
+        assert!(shader.replace(",\n    ", ", ").contains(&joined), "gauss5.wgsl's kernel differs from the paper's");
     }
 
     #[test]
@@ -159,14 +139,8 @@ mod tests {
     fn radial_blur_of_constant_image_is_the_geometric_sum() {
         let mut img = ImageF64::new(8, 8, 1);
         img.data.iter_mut().for_each(|v| *v = 1.0);
-        let p = RadialBlurParams {
-            sun_uv: [0.3, 0.7],
-            samples: 10,
-            density: 0.8,
-            weight: 0.5,
-            decay: 0.9,
-            exposure: 0.2,
-        };
+        let p =
+            RadialBlurParams { sun_uv: [0.3, 0.7], samples: 10, density: 0.8, weight: 0.5, decay: 0.9, exposure: 0.2 };
         let expect = (1.0 + 0.5 * (1.0 - 0.9f64.powi(10)) / (1.0 - 0.9)) * 0.2;
         assert!(radial_blur(&img, &p).data.iter().all(|v| (v - expect).abs() < 1e-12));
     }

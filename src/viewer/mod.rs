@@ -1,7 +1,7 @@
 //! The interactive window: a fly camera over the live renderer.
 //!
 //! WASD moves, Q/E go down/up, dragging with the left mouse button looks around, Shift
-//! moves faster, 1–2 pick the technique (none, radial blur), Esc quits. Resizing and minimizing (0×0) are handled by skipping
+//! moves faster, 1–3 pick the technique (none, radial blur, volumetric), Esc quits. Resizing and minimizing (0×0) are handled by skipping
 //! frames until the window has an area again.
 
 mod fly;
@@ -52,13 +52,7 @@ pub fn run_script(settings: Settings, script: Script) -> Result<(), ViewerError>
         return Err(ViewerError::NoDisplay("DISPLAY and WAYLAND_DISPLAY are unset".into()));
     }
     let event_loop = EventLoop::new().map_err(|e| ViewerError::NoDisplay(e.to_string()))?;
-    let mut app = App {
-        settings,
-        script,
-        state: None,
-        error: None,
-        ticks: 0,
-    };
+    let mut app = App { settings, script, state: None, error: None, ticks: 0 };
     event_loop.run_app(&mut app).map_err(|e| ViewerError::Other(e.into()))?;
     match app.error {
         Some(e) => Err(ViewerError::Other(e)),
@@ -90,9 +84,10 @@ struct State {
 }
 
 /// Keys 1–9 pick a technique, in the order of [`Technique`]'s variants.
-const TECHNIQUE_KEYS: [(KeyCode, Technique); 2] = [
+const TECHNIQUE_KEYS: [(KeyCode, Technique); 3] = [
     (KeyCode::Digit1, Technique::None),
     (KeyCode::Digit2, Technique::RadialBlur),
+    (KeyCode::Digit3, Technique::Volumetric),
 ];
 
 impl State {
@@ -113,11 +108,7 @@ impl State {
         self.renderer.resize(&self.ctx, w, h)?;
         let texture = self.ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("screenshot"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
+            size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -125,8 +116,7 @@ impl State {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
         });
-        self.renderer
-            .render(&self.ctx, &texture.create_view(&Default::default()));
+        self.renderer.render(&self.ctx, &texture.create_view(&Default::default()));
         let img = crate::gpu::readback::read_texture(&self.ctx.device, &self.ctx.queue, &texture);
         crate::output::write_png_rgba8(path, w, h, &crate::output::to_rgba8(&img))?;
         log::info!("screenshot written to {}", path.display());
@@ -211,8 +201,7 @@ impl State {
             _ => return Ok(()), // timeout or occluded: try again next frame
         };
         if (frame.texture.width(), frame.texture.height()) != self.renderer.targets.size() {
-            self.renderer
-                .resize(&self.ctx, frame.texture.width(), frame.texture.height())?;
+            self.renderer.resize(&self.ctx, frame.texture.width(), frame.texture.height())?;
         }
         let view = frame.texture.create_view(&Default::default());
         self.renderer.render(&self.ctx, &view);
@@ -280,11 +269,7 @@ impl ApplicationHandler for App {
                 }
                 Ok(())
             }
-            WindowEvent::MouseInput {
-                state: s,
-                button: MouseButton::Left,
-                ..
-            } => {
+            WindowEvent::MouseInput { state: s, button: MouseButton::Left, .. } => {
                 state.fly.drag(s == ElementState::Pressed);
                 Ok(())
             }

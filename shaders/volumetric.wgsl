@@ -1,0 +1,104 @@
+// Volumetric light shafts: per pixel, march from the camera to the surface rebuilt from
+// depth (paper eqs (1)-(3)), testing sun visibility in the shadow map at each sample and
+// summing single scattering as a Riemann integral:
+//   L_in = Σ β(θ)·E_sun·V(t_i)·exp(−β_ext·t_i)·Δt,   t_i = (i + j)·Δt
+// with β(θ) = β_R·P_R(θ) + β_M·P_HG(θ). j is 0.5 (midpoint rule) without jitter, else a
+// per-pixel noise value. CPU reference: src/atmosphere/scattering.rs.
+
+struct VolumetricParams {
+    beta_rayleigh: vec4<f32>,
+    beta_mie: vec4<f32>,
+    // x: mie g; y: max distance (m); z: shadow contrast; w: volume shadow bias (shadow NDC depth).
+    medium: vec4<f32>,
+    // x: samples; y: jitter mode (0 none, 1 white, 2 blue, 3 interleaved).
+    march: vec4<u32>,
+};
+
+@group(1) @binding(0) var scene_depth: texture_depth_2d;
+@group(1) @binding(1) var shadow_map: texture_depth_2d;
+@group(1) @binding(2) var shadow_sampler: sampler_comparison;
+@group(1) @binding(3) var noise: texture_2d_array<f32>;
+@group(1) @binding(4) var<uniform> params: VolumetricParams;
+
+fn rayleigh_phase(c: f32) -> f32 {
+    return 3.0 / (16.0 * PI) * (1.0 + c * c);
+}
+
+// Normalised Henyey–Greenstein, (1 − g²) in the numerator (the paper's eq (5) prints (1 − g)²).
+fn hg_phase(c: f32, g: f32) -> f32 {
+    let d = max(1.0 + g * g - 2.0 * g * c, 1e-6);
+    return (1.0 - g * g) / (4.0 * PI * d * sqrt(d));
+}
+
+// Sun visibility at a point given in shadow-map space (uv, depth).
+fn sun_visible(l: vec3<f32>) -> f32 {
+    if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
+        return 1.0;
+    }
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, l.z - params.medium.w);
+}
+
+// World point to shadow-map space (uv with y down, depth). The sun's projection is
+// orthographic, so this is affine and a ray maps to a straight line.
+fn to_shadow_space(p: vec3<f32>) -> vec3<f32> {
+    let l = frame.light_view_proj * vec4<f32>(p, 1.0);
+    return vec3<f32>(l.x * 0.5 + 0.5, 0.5 - l.y * 0.5, l.z);
+}
+
+fn start_offset(pixel: vec2<u32>) -> f32 {
+    let mode = params.march.y;
+    if (mode == 0u) {
+        return 0.5;
+    }
+    let size = textureDimensions(noise).xy;
+    return textureLoad(noise, pixel % size, mode - 1u, 0).r;
+}
+
+struct MarchOut {
+    // rgb: in-scattered radiance; a: linear view depth of the sample used (m), for the
+    // depth-aware blur and upsampling.
+    @location(0) inscatter: vec4<f32>,
+};
+
+@fragment
+fn fs_main(in: FullscreenOut) -> MarchOut {
+    let full = vec2<f32>(textureDimensions(scene_depth));
+    let texel = vec2<i32>(min(in.uv * full, full - 1.0));
+    let depth = textureLoad(scene_depth, texel, 0);
+    // The ray through this full-resolution texel's centre, so upsampling can compare depths.
+    let uv = (vec2<f32>(texel) + 0.5) / full;
+    let ray = view_ray(uv);
+    let max_distance = params.medium.y;
+    var z = frame.camera_fwd.w;
+    var s = max_distance;
+    if (depth > 0.0) {
+        z = linearize_depth(depth);
+        s = min(z * length(ray), max_distance);
+    }
+    let dir = normalize(ray);
+    let cos_theta = dot(dir, frame.sun_dir.xyz);
+    let beta = params.beta_rayleigh.rgb * rayleigh_phase(cos_theta) + params.beta_mie.rgb * hg_phase(cos_theta, params.medium.x);
+    let ext = params.beta_rayleigh.rgb + params.beta_mie.rgb;
+    let n = max(params.march.x, 1u);
+    let dt = s / f32(n);
+    let j = start_offset(vec2<u32>(in.clip.xy));
+    let contrast = params.medium.z;
+    // Both the shadow-space position and the transmittance advance by a constant step:
+    // no matrix product and no exp() inside the loop.
+    let l0 = to_shadow_space(frame.camera_pos.xyz + dir * (j * dt));
+    let l_step = to_shadow_space(frame.camera_pos.xyz + dir * ((j + 1.0) * dt)) - l0;
+    var transmittance = exp(-ext * (j * dt));
+    let t_step = exp(-ext * dt);
+    var sum = vec3<f32>(0.0);
+    for (var i = 0u; i < n; i++) {
+        let v = sun_visible(l0 + l_step * f32(i));
+        // Shadow emphasis: shadowed samples count against the lit ones.
+        let w = v - contrast * (1.0 - v);
+        sum += transmittance * w;
+        transmittance *= t_step;
+    }
+    let l_in = max(beta * frame.sun_color.rgb * sum * dt, vec3<f32>(0.0));
+    var out: MarchOut;
+    out.inscatter = vec4<f32>(l_in, z);
+    return out;
+}

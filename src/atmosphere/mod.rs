@@ -1,0 +1,9 @@
+//! Scattering physics in f64: coefficients, phase functions and the single-scattering
+//! integral. These are the references the shaders are tested against; the GPU gets
+//! their values as uniforms, computed once per frame here.
+
+pub mod coefficients;
+pub mod phase;
+pub mod scattering;
+
+pub use coefficients::Coefficients;

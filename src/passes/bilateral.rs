@@ -1,0 +1,53 @@
+//! Separable blur pass, one axis per instance. In: `inscatter` (a = linear depth).
+//! Out: the same, blurred along one axis; Gaussian or bilateral by depth.
+
+use super::entry;
+use super::fullscreen::{FullscreenDesc, FullscreenPass};
+use super::targets::{uniform_entry, Uniform};
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct BlurParams {
+    /// Step (1,0) or (0,1), sigma in texels, relative depth sigma.
+    pub axis_sigma: [f32; 4],
+    /// Radius in texels, 1 for bilateral.
+    pub mode: [u32; 4],
+}
+
+pub struct BlurAxisPass {
+    pass: FullscreenPass,
+    pub params: Uniform<BlurParams>,
+}
+
+impl BlurAxisPass {
+    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
+        let pass = FullscreenPass::new(
+            device,
+            &FullscreenDesc {
+                label: "volumetric blur",
+                module: "bilateral",
+                entries: &[
+                    entry::texture(
+                        0,
+                        wgpu::TextureSampleType::Float { filterable: false },
+                        wgpu::TextureViewDimension::D2,
+                    ),
+                    uniform_entry(1),
+                ],
+                targets: &[Some(format.into())],
+                frame: None,
+                fragment: "fs_main",
+            },
+        );
+        BlurAxisPass { pass, params: Uniform::new(device, "blur params") }
+    }
+
+    pub fn bind(&mut self, device: &wgpu::Device, source: &wgpu::TextureView) {
+        let resources = [wgpu::BindingResource::TextureView(source), self.params.buffer.as_entire_binding()];
+        self.pass.bind(device, &resources);
+    }
+
+    pub fn draw(&self, pass: &mut wgpu::RenderPass) {
+        self.pass.draw(pass, None);
+    }
+}

@@ -1,0 +1,74 @@
+//! Ray-march pass. In: scene `depth`, `shadow_map`, the jitter noise, the medium's
+//! coefficients. Out: `inscatter_raw` at `volumetric.resolution_scale`: rgb = L_in,
+//! a = linear view depth of the texel it marched.
+
+use super::entry;
+use super::fullscreen::{FullscreenDesc, FullscreenPass};
+use super::targets::{uniform_entry, Uniform};
+
+/// Mirrors `VolumetricParams` in shaders/volumetric.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct VolumetricParams {
+    pub beta_rayleigh: [f32; 4],
+    pub beta_mie: [f32; 4],
+    /// mie g, max distance, shadow contrast, volume shadow bias.
+    pub medium: [f32; 4],
+    /// samples, jitter mode.
+    pub march: [u32; 4],
+}
+
+pub struct MarchPass {
+    pass: FullscreenPass,
+    pub params: Uniform<VolumetricParams>,
+}
+
+impl MarchPass {
+    pub fn new(device: &wgpu::Device, frame: &wgpu::BindGroupLayout, format: wgpu::TextureFormat) -> Self {
+        let depth = wgpu::TextureSampleType::Depth;
+        let pass = FullscreenPass::new(
+            device,
+            &FullscreenDesc {
+                label: "volumetric march",
+                module: "volumetric",
+                entries: &[
+                    entry::texture(0, depth, wgpu::TextureViewDimension::D2),
+                    entry::texture(1, depth, wgpu::TextureViewDimension::D2),
+                    entry::sampler(2, wgpu::SamplerBindingType::Comparison),
+                    entry::texture(
+                        3,
+                        wgpu::TextureSampleType::Float { filterable: false },
+                        wgpu::TextureViewDimension::D2Array,
+                    ),
+                    uniform_entry(4),
+                ],
+                targets: &[Some(format.into())],
+                frame: Some(frame),
+                fragment: "fs_main",
+            },
+        );
+        MarchPass { pass, params: Uniform::new(device, "volumetric params") }
+    }
+
+    pub fn bind(
+        &mut self,
+        device: &wgpu::Device,
+        depth: &wgpu::TextureView,
+        shadow_map: &wgpu::TextureView,
+        shadow_sampler: &wgpu::Sampler,
+        noise: &wgpu::TextureView,
+    ) {
+        let resources = [
+            wgpu::BindingResource::TextureView(depth),
+            wgpu::BindingResource::TextureView(shadow_map),
+            wgpu::BindingResource::Sampler(shadow_sampler),
+            wgpu::BindingResource::TextureView(noise),
+            self.params.buffer.as_entire_binding(),
+        ];
+        self.pass.bind(device, &resources);
+    }
+
+    pub fn draw(&self, pass: &mut wgpu::RenderPass, frame: &wgpu::BindGroup) {
+        self.pass.draw(pass, Some(frame));
+    }
+}

@@ -1,0 +1,269 @@
+//! Volumetric shafts against the closed-form integral, the shadowed case, the blur, the
+//! paper's Figure 9 claim, and the degenerate cases.
+
+mod common;
+
+use common::*;
+use glam::{DVec3, Vec2, Vec3};
+use komorebi::atmosphere::scattering::{inscatter_closed_form, inscatter_interval};
+use komorebi::atmosphere::Coefficients;
+use komorebi::gpu::readback::{read_texture, Image};
+use komorebi::headless::Headless;
+
+fn march(h: &mut Headless) -> Image {
+    h.render();
+    read_texture(&h.ctx.device, &h.ctx.queue, &h.renderer.volumetric.raw.texture)
+}
+
+/// Mean and max relative error of every pixel's L_in against the closed form for its
+/// ray length, on open ground (nothing occludes the sun).
+fn analytic_error(samples: u32) -> (f64, f64) {
+    let s = format!("volumetric.samples={samples}");
+    let o = [
+        "scene.kind=open",
+        "technique=volumetric",
+        "volumetric.jitter=none",
+        "volumetric.blur=none",
+        "volumetric.resolution_scale=1",
+        "volumetric.shadow_contrast=0",
+        "shadow.resolution=1024",
+        "atmosphere.haze=0.01",
+        &s,
+    ];
+    let mut h = headless(&o, 160, 90);
+    let raw = march(&mut h);
+    let info = h.last.clone().unwrap();
+    let c = Coefficients::from_settings(&h.renderer.settings.atmosphere);
+    let e_sun = info.sun_color.as_dvec3();
+    let max_d = h.renderer.settings.volumetric.max_distance as f64;
+    let (mut sum, mut max, mut n) = (0.0, 0.0f64, 0);
+    for y in 0..raw.height {
+        for x in 0..raw.width {
+            let t = raw.at(x, y);
+            let uv = Vec2::new((x as f32 + 0.5) / 160.0, (y as f32 + 0.5) / 90.0);
+            let ray = info.camera.ray_dir(uv).as_dvec3();
+            let z = t[3] as f64;
+            let s = if z >= info.camera.far as f64 * 0.999 { max_d } else { (z * ray.length()).min(max_d) };
+            let expect = inscatter_closed_form(&c, ray.normalize().dot(info.sun_direction.as_dvec3()), e_sun, s);
+            for k in 0..3 {
+                let e = (t[k] as f64 - expect[k]).abs() / expect[k];
+                sum += e;
+                max = max.max(e);
+                n += 1;
+            }
+        }
+    }
+    (sum / n as f64, max)
+}
+
+#[test]
+fn open_ground_matches_the_closed_form_integral() {
+    let (mean, max) = analytic_error(512);
+    println!("512 samples: mean {mean:.2e} max {max:.2e}");
+    assert!(max < 0.01, "max relative error {max}");
+}
+
+#[test]
+fn error_falls_as_samples_rise() {
+    let e: Vec<f64> = [8, 32, 128].iter().map(|&n| analytic_error(n).0).collect();
+    println!("mean relative error at 8/32/128 samples: {e:?}");
+    assert!(e[0] > e[1] && e[1] > e[2], "{e:?}");
+}
+
+/// Whether the sun reaches `p` inside the window room: the ray toward the sun must
+/// leave through the window opening in the north wall (the door faces east, and with
+/// the sun due north no light enters there).
+fn lit_in_room(p: Vec3, to_sun: Vec3) -> bool {
+    use komorebi::scene::window_room::{ROOM_MAX, ROOM_MIN, WINDOW_X, WINDOW_Y};
+    let inside = p.cmpgt(ROOM_MIN).all() && p.cmplt(ROOM_MAX).all();
+    if !inside {
+        return true; // outside the room the air is lit (nothing else casts a shadow)
+    }
+    let t = (ROOM_MIN.z - p.z) / to_sun.z; // to the wall's inner face
+    let q = p + to_sun * t;
+    t > 0.0 && (WINDOW_X.0..WINDOW_X.1).contains(&q.x) && (WINDOW_Y.0..WINDOW_Y.1).contains(&q.y)
+}
+
+#[test]
+fn shaft_through_the_window_matches_the_integral_over_its_lit_part() {
+    let o = [
+        "scene.kind=window",
+        "technique=volumetric",
+        "volumetric.jitter=none",
+        "volumetric.blur=none",
+        "volumetric.resolution_scale=1",
+        "volumetric.shadow_contrast=0",
+        "volumetric.samples=512",
+        "shadow.resolution=4096",
+        "sun.azimuth_deg=0",
+        "sun.elevation_deg=25",
+        "atmosphere.haze=0.02",
+    ];
+    let mut h = headless(&o, 96, 54);
+    let raw = march(&mut h);
+    let info = h.last.clone().unwrap();
+    let c = Coefficients::from_settings(&h.renderer.settings.atmosphere);
+    let e_sun = info.sun_color.as_dvec3();
+    let (mut sum_gpu, mut sum_cpu, mut lit_pixels) = (0.0, 0.0, 0);
+    for y in 0..raw.height {
+        for x in 0..raw.width {
+            let t = raw.at(x, y);
+            let uv = Vec2::new((x as f32 + 0.5) / 96.0, (y as f32 + 0.5) / 54.0);
+            let ray = info.camera.ray_dir(uv);
+            let s = (t[3] * ray.length()).min(150.0) as f64;
+            let dir = ray.normalize();
+            // The exact integral over the ray's lit intervals, found by fine stepping.
+            let steps = 4000;
+            let mut expect = DVec3::ZERO;
+            let cos = dir.as_dvec3().dot(info.sun_direction.as_dvec3());
+            for i in 0..steps {
+                let (a, b) = (s * i as f64 / steps as f64, s * (i + 1) as f64 / steps as f64);
+                let mid = info.camera.position + dir * (0.5 * (a + b)) as f32;
+                if lit_in_room(mid, info.sun_direction) {
+                    expect += inscatter_interval(&c, cos, e_sun, a, b);
+                }
+            }
+            // Only rays that are lit for part of their length: the interesting case.
+            let full = inscatter_closed_form(&c, cos, e_sun, s);
+            if expect.y > 0.05 * full.y && expect.y < 0.95 * full.y {
+                sum_gpu += t[1] as f64;
+                sum_cpu += expect.y;
+                lit_pixels += 1;
+            }
+        }
+    }
+    assert!(lit_pixels > 50, "only {lit_pixels} rays cross the shaft's edge");
+    let rel = (sum_gpu - sum_cpu).abs() / sum_cpu;
+    println!("{lit_pixels} partly lit rays, total in-scatter GPU {sum_gpu:.4} vs exact {sum_cpu:.4} ({rel:.2e})");
+    assert!(rel < 0.03, "march {sum_gpu} vs analytic {sum_cpu}");
+}
+
+/// A synthetic in-scatter image: bright in front (left, 5 m) and dark behind (right,
+/// 50 m), with a hard depth edge at x = 32.
+fn edge_image(h: &Headless) -> komorebi::passes::targets::ColorTarget {
+    let (w, ht) = (64u32, 16u32);
+    let t =
+        komorebi::passes::targets::ColorTarget::new(&h.ctx.device, "edge", w, ht, komorebi::shafts::volumetric::FORMAT);
+    let mut bytes = Vec::new();
+    for _y in 0..ht {
+        for x in 0..w {
+            let (c, z) = if x < 32 { (1.0f32, 5.0f32) } else { (0.0, 50.0) };
+            for v in [c, c, c, z] {
+                bytes.extend(half::f16::from_f32(v).to_le_bytes());
+            }
+        }
+    }
+    h.ctx.queue.write_texture(
+        t.texture.as_image_copy(),
+        &bytes,
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(w * 8), rows_per_image: Some(ht) },
+        t.texture.size(),
+    );
+    t
+}
+
+#[test]
+fn bilateral_blur_keeps_a_depth_edge_that_the_gaussian_bleeds() {
+    let mut h = headless(&["scene.kind=open", "shadow.resolution=256"], 16, 16);
+    let src = edge_image(&h);
+    let mut blurred = |mode: &str| {
+        let s = settings(&[&format!("volumetric.blur={mode}"), "volumetric.blur_radius=4"]);
+        let out = h.renderer.volumetric.blur_image(&h.ctx.device, &h.ctx.queue, &src, &s);
+        read_texture(&h.ctx.device, &h.ctx.queue, &out.texture)
+    };
+    let (bilateral, gauss) = (blurred("bilateral"), blurred("gauss"));
+    let just_behind = |img: &Image| img.at(33, 8)[0];
+    let just_in_front = |img: &Image| img.at(30, 8)[0];
+    println!("behind the edge: bilateral {} gauss {}", just_behind(&bilateral), just_behind(&gauss));
+    assert!(just_behind(&bilateral) < 0.01 && just_in_front(&bilateral) > 0.99);
+    assert!(just_behind(&gauss) > 0.1, "the plain Gaussian must bleed across the edge");
+}
+
+/// RMSE of the full-resolution in-scatter against a converged render.
+fn rmse(a: &Image, b: &Image) -> f64 {
+    let se: f64 = a
+        .data
+        .iter()
+        .zip(&b.data)
+        .enumerate()
+        .filter(|(i, _)| i % 4 != 3)
+        .map(|(_, (x, y))| ((x - y) as f64).powi(2))
+        .sum();
+    (se / (a.data.len() as f64 * 0.75)).sqrt()
+}
+
+#[test]
+fn figure9_jitter_and_bilateral_beat_plain_sampling_at_10_samples() {
+    let base = ["technique=volumetric", "shadow.resolution=1024", "scene.leaves_per_tree=1300"];
+    let inscatter = |extra: &[&str]| {
+        let mut h = headless(&[&base[..], extra].concat(), 160, 90);
+        h.render();
+        read_texture(&h.ctx.device, &h.ctx.queue, &h.renderer.volumetric.inscatter.texture)
+    };
+    let reference = inscatter(&["volumetric.samples=512", "volumetric.jitter=none", "volumetric.blur=none"]);
+    let plain = inscatter(&["volumetric.samples=10", "volumetric.jitter=none", "volumetric.blur=none"]);
+    let noise = inscatter(&["volumetric.samples=10", "volumetric.jitter=blue", "volumetric.blur=none"]);
+    let filtered = inscatter(&["volumetric.samples=10", "volumetric.jitter=blue", "volumetric.blur=bilateral"]);
+    let (p, n, f) = (rmse(&plain, &reference), rmse(&noise, &reference), rmse(&filtered, &reference));
+    println!("RMSE at 10 samples: plain {p:.4}, noise {n:.4}, noise + bilateral {f:.4}");
+    assert!(f < p, "jitter + bilateral ({f}) must beat plain sampling ({p})");
+}
+
+#[test]
+fn no_nan_or_inf_in_any_buffer() {
+    let cases: [&[&str]; 6] = [
+        &["camera.target=[0, 4.5, -20]"],
+        &["camera.position=[0, 1.7, 18]", "camera.target=[0, 1.7, 19]"],
+        &["sun.elevation_deg=-5"],
+        &["sun.elevation_deg=0"],
+        &["sun.elevation_deg=1"],
+        &["sun.elevation_deg=90"],
+    ];
+    for (i, extra) in cases.iter().enumerate() {
+        let mut o = vec!["technique=volumetric", "shadow.resolution=512", "scene.leaves_per_tree=300"];
+        o.extend_from_slice(extra);
+        let mut h = headless(&o, 96, 54);
+        if i == 0 {
+            // Straight at the sun: aim the camera along the sun direction.
+            let to_sun = h.renderer.frame_info().sun_direction;
+            let target = Vec3::new(0.4, 1.7, 18.0) + to_sun * 10.0;
+            let s = h
+                .renderer
+                .settings
+                .with_override("camera.target", &format!("[{}, {}, {}]", target.x, target.y, target.z))
+                .unwrap();
+            h.set_settings(&s).unwrap();
+        }
+        h.render();
+        let v = &h.renderer.volumetric;
+        for (name, t) in [
+            ("raw", &v.raw),
+            ("blurred", &v.blurred),
+            ("inscatter", &v.inscatter),
+            ("transmittance", &v.transmittance),
+            ("composited", &v.composited),
+        ] {
+            let img = read_texture(&h.ctx.device, &h.ctx.queue, &t.texture);
+            assert!(all_finite(&img), "{extra:?}: {name} has NaN or Inf");
+        }
+        assert!(all_finite(&h.read_ldr()), "{extra:?}: output");
+    }
+}
+
+#[test]
+fn zero_scattering_adds_nothing_and_changes_nothing() {
+    let zero = [
+        "atmosphere.haze=0",
+        "atmosphere.rayleigh_scale=0",
+        "atmosphere.mie_scale=0",
+        "shadow.resolution=512",
+        "scene.leaves_per_tree=300",
+    ];
+    let mut v = headless(&[&zero[..], &["technique=volumetric"]].concat(), 96, 54);
+    v.render();
+    let inscatter = read_texture(&v.ctx.device, &v.ctx.queue, &v.renderer.volumetric.inscatter.texture);
+    assert!(inscatter.data.iter().enumerate().all(|(i, x)| i % 4 == 3 || *x == 0.0));
+    let mut n = headless(&[&zero[..], &["technique=none"]].concat(), 96, 54);
+    n.render();
+    assert_eq!(v.read_ldr().data, n.read_ldr().data, "the image must equal the one without a technique");
+}
