@@ -24,6 +24,14 @@ struct Frame {
     viewport: vec4<f32>,
     // x: seconds; y: wind strength (0 = still).
     time: vec4<f32>,
+    // Preetham's Perez coefficients A..E, each for (Y, x, y).
+    sky_perez: array<vec4<f32>, 5>,
+    // Zenith value / F(0, θs) for (Y, x, y); w: twilight scale.
+    sky_norm: vec4<f32>,
+    // Clear-air Rayleigh β (1/m); w: distance where forward aerial perspective starts (m).
+    aerial_rayleigh: vec4<f32>,
+    // Clear-air Mie β (1/m); w: Henyey–Greenstein g.
+    aerial_mie: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -47,4 +55,14 @@ fn view_ray(uv: vec2<f32>) -> vec3<f32> {
 
 fn luminance(c: vec3<f32>) -> f32 {
     return dot(c, vec3<f32>(0.2126, 0.7152, 0.0722));
+}
+
+fn rayleigh_phase(c: f32) -> f32 {
+    return 3.0 / (16.0 * PI) * (1.0 + c * c);
+}
+
+// Normalised Henyey–Greenstein, (1 − g²) in the numerator (the paper's eq (5) prints (1 − g)²).
+fn hg_phase(c: f32, g: f32) -> f32 {
+    let d = max(1.0 + g * g - 2.0 * g * c, 1e-6);
+    return (1.0 - g * g) / (4.0 * PI * d * sqrt(d));
 }

@@ -99,12 +99,33 @@ fn shade(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f32, s
     return c;
 }
 
+// Aerial perspective (Hoffman & Preetham 2002) over the clear air from
+// `aerial_rayleigh.w` metres to the surface: L = L0·F_ex + L_in, closed form, unshadowed.
+// The volumetric technique covers the near part itself, with shadows and haze.
+fn aerial_perspective(color: vec3<f32>, world: vec3<f32>) -> vec3<f32> {
+    let to_surface = world - frame.camera_pos.xyz;
+    let s = length(to_surface);
+    let a = frame.aerial_rayleigh.w;
+    if (s <= a || u32(frame.shading.w) != 0u) {
+        return color; // near the camera, or a diagnostic view
+    }
+    let br = frame.aerial_rayleigh.rgb;
+    let bm = frame.aerial_mie.rgb;
+    let ext = br + bm;
+    let c = dot(to_surface / s, frame.sun_dir.xyz);
+    let beta = br * rayleigh_phase(c) + bm * hg_phase(c, frame.aerial_mie.w);
+    let f_ex = exp(-ext * (s - a));
+    let l_in = select(beta * frame.sun_color.rgb * (s - a), beta / ext * frame.sun_color.rgb * (1.0 - f_ex), ext > vec3<f32>(0.0));
+    return color * f_ex + l_in;
+}
+
 @fragment
 fn fs_opaque(in: SurfaceOut) -> @location(0) vec4<f32> {
     let albedo = textureSample(materials, material_sampler, in.uv, in.layer).rgb;
     // Walls belong to the closed room: its inside sees almost no sky.
     let sky_view = select(1.0, 0.08, in.layer == WALL_LAYER);
-    return vec4<f32>(shade(in.world, normalize(in.normal), albedo, 0.0, sky_view), 1.0);
+    let c = shade(in.world, normalize(in.normal), albedo, 0.0, sky_view);
+    return vec4<f32>(aerial_perspective(c, in.world), 1.0);
 }
 
 @fragment
@@ -114,5 +135,5 @@ fn fs_foliage(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0
         discard;
     }
     let n = normalize(in.normal) * select(-1.0, 1.0, front);
-    return vec4<f32>(shade(in.world, n, texel.rgb, 0.6, 1.0), 1.0);
+    return vec4<f32>(aerial_perspective(shade(in.world, n, texel.rgb, 0.6, 1.0), in.world), 1.0);
 }

@@ -50,7 +50,9 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     // the disk's total energy constant as it moves by fractions of a texel.
     let angle = acos(clamp(dot(dir, frame.sun_dir.xyz), -1.0, 1.0));
     let cover = clamp((params.disk_radius - angle) / params.texel_angle + 0.5, 0.0, 1.0);
-    let disk = cover * params.disk_brightness * frame.sun_color.w;
-    let color = (sky_base(dir) + vec3<f32>(disk)) * coverage * edge_window(in.uv, params.edge_fade);
+    // The disk takes the sunlight's colour: white at noon, orange-red at sunset.
+    let tint = frame.sun_color.rgb / max(max(frame.sun_color.r, max(frame.sun_color.g, frame.sun_color.b)), 1e-6);
+    let disk = tint * cover * params.disk_brightness * frame.sun_color.w;
+    let color = (sky_base(dir) + disk) * coverage * edge_window(in.uv, params.edge_fade);
     return vec4<f32>(color, 1.0);
 }

@@ -6,7 +6,8 @@ fn sky_radiance(dir: vec3<f32>) -> vec3<f32> {
     var sky = sky_base(dir);
     if (dot(dir, frame.sun_dir.xyz) > frame.sun_dir.w && dir.y > -0.01) {
         let solid_angle = 2.0 * PI * (1.0 - frame.sun_dir.w);
-        sky += frame.sun_color.rgb / solid_angle;
+        // The disk's true radiance (~1e6 kcd/m²) would overflow the f16 target.
+        sky += min(frame.sun_color.rgb / solid_angle, vec3<f32>(30000.0));
     }
     return sky;
 }

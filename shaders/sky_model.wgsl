@@ -1,14 +1,41 @@
-// Sky radiance without the sun disk: shared by the sky pass and the radial blur's
-// occlusion image. A placeholder gradient until the Preetham model replaces it.
+// The Preetham (1999) daylight sky, evaluated per pixel from coefficients the CPU
+// computes once per frame. CPU reference: src/atmosphere/preetham.rs. Radiance is in
+// kcd/m², Komorebi's HDR unit.
 
+fn perez(k: u32, cos_theta: f32, gamma: f32) -> f32 {
+    let a = frame.sky_perez[0][k];
+    let b = frame.sky_perez[1][k];
+    let c = frame.sky_perez[2][k];
+    let d = frame.sky_perez[3][k];
+    let e = frame.sky_perez[4][k];
+    let cg = cos(gamma);
+    return (1.0 + a * exp(b / cos_theta)) * (1.0 + c * exp(d * gamma) + e * cg * cg);
+}
+
+fn yxy_to_linear_srgb(yxy: vec3<f32>) -> vec3<f32> {
+    if (yxy.z <= 0.0) {
+        return vec3<f32>(0.0);
+    }
+    let xyz = vec3<f32>(yxy.y / yxy.z * yxy.x, yxy.x, (1.0 - yxy.y - yxy.z) / yxy.z * yxy.x);
+    return vec3<f32>(
+        3.2404542 * xyz.x - 1.5371385 * xyz.y - 0.4985314 * xyz.z,
+        -0.9692660 * xyz.x + 1.8760108 * xyz.y + 0.0415560 * xyz.z,
+        0.0556434 * xyz.x - 0.2040259 * xyz.y + 1.0572252 * xyz.z,
+    );
+}
+
+// Sky radiance without the sun disk: shared by the sky pass and the radial blur's
+// occlusion image. Views below the horizon reuse the horizon's value, darkened as if
+// seeing distant ground; a faint night floor keeps the sky from going fully black.
 fn sky_base(dir: vec3<f32>) -> vec3<f32> {
-    let up = clamp(dir.y, -1.0, 1.0);
-    let t = pow(max(up, 0.0), 0.45);
-    var sky = mix(frame.sky_horizon.rgb, frame.sky_zenith.rgb, t);
-    // Below the horizon the view meets distant ground: darker and bluish-grey.
-    sky = select(sky, frame.sky_horizon.rgb * 0.35, up < 0.0);
-    let cos_sun = dot(dir, frame.sun_dir.xyz);
-    // Forward-scattering glow around the sun.
-    let glow = pow(max(cos_sun, 0.0), 48.0) * 0.25 + pow(max(cos_sun, 0.0), 600.0) * 2.0;
-    return sky + frame.sun_color.rgb * glow;
+    let cos_theta = max(dir.y, 0.01);
+    let gamma = acos(clamp(dot(dir, frame.sun_dir.xyz), -1.0, 1.0));
+    let yxy = vec3<f32>(
+        frame.sky_norm.x * perez(0u, cos_theta, gamma) * frame.sky_norm.w,
+        frame.sky_norm.y * perez(1u, cos_theta, gamma),
+        frame.sky_norm.z * perez(2u, cos_theta, gamma),
+    );
+    var sky = max(yxy_to_linear_srgb(yxy), vec3<f32>(0.0));
+    sky = select(sky, sky * 0.35, dir.y < 0.0);
+    return sky + vec3<f32>(0.0004, 0.0006, 0.0012);
 }

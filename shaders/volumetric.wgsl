@@ -20,16 +20,6 @@ struct VolumetricParams {
 @group(1) @binding(3) var noise: texture_2d_array<f32>;
 @group(1) @binding(4) var<uniform> params: VolumetricParams;
 
-fn rayleigh_phase(c: f32) -> f32 {
-    return 3.0 / (16.0 * PI) * (1.0 + c * c);
-}
-
-// Normalised Henyey–Greenstein, (1 − g²) in the numerator (the paper's eq (5) prints (1 − g)²).
-fn hg_phase(c: f32, g: f32) -> f32 {
-    let d = max(1.0 + g * g - 2.0 * g * c, 1e-6);
-    return (1.0 - g * g) / (4.0 * PI * d * sqrt(d));
-}
-
 // Sun visibility at a point given in shadow-map space (uv, depth).
 fn sun_visible(l: vec3<f32>) -> f32 {
     if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {

@@ -131,6 +131,13 @@ impl Headless {
             "sun_uv": info.sun_uv.to_array(),
             "sun_in_front": info.sun_in_front,
             "sun_color": info.sun_color.to_array(),
+            "sky": {
+                "model": "preetham-1999",
+                "turbidity": info.sky.turbidity,
+                "zenith_Yxy": info.sky.zenith,
+                "sun_color": info.sun_transmittance.to_array(),
+                "unit": "kcd/m^2 (1 HDR unit); sun illuminance in klx",
+            },
             "shadow": {
                 "resolution": s.shadow.resolution,
                 "texel_size_m": info.shadow.texel_size,

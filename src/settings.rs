@@ -290,11 +290,10 @@ pub struct ShadingSettings {
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct AtmosphereSettings {
-    /// Sun irradiance E_sun in Komorebi's linear HDR units: a white Lambertian surface
-    /// facing the sun reflects radiance E_sun/pi. Range 0 to 1000.
+    /// Sun illuminance E_sun above the atmosphere, klx. HDR radiance is in kcd/m² (the
+    /// Preetham sky's unit), so a white Lambertian surface facing the sun reflects
+    /// E_sun·T/π HDR units, T the atmosphere's transmittance. Range 0 to 1000.
     pub sun_intensity: f32,
-    /// Sky radiance at the zenith for a high sun, same units. Range 0 to 100.
-    pub sky_intensity: f32,
     /// Preetham turbidity T: 2 is clear, 10 hazy. Drives the clear-air Mie coefficient. Range 1.7 to 10.
     pub turbidity: f32,
     /// Henyey–Greenstein asymmetry g of Mie scattering. Range -0.99 to 0.99.
@@ -340,21 +339,13 @@ impl Default for ShadowSettings {
 
 impl Default for ShadingSettings {
     fn default() -> Self {
-        Self { exposure_ev: 0.5, ambient: 0.4, shininess: 24.0, debug_view: DebugView::None }
+        Self { exposure_ev: -3.0, ambient: 0.4, shininess: 24.0, debug_view: DebugView::None }
     }
 }
 
 impl Default for AtmosphereSettings {
     fn default() -> Self {
-        Self {
-            sun_intensity: 10.0,
-            sky_intensity: 1.0,
-            turbidity: 2.5,
-            mie_g: 0.76,
-            rayleigh_scale: 1.0,
-            mie_scale: 1.0,
-            haze: 6e-3,
-        }
+        Self { sun_intensity: 120.0, turbidity: 2.5, mie_g: 0.76, rayleigh_scale: 1.0, mie_scale: 1.0, haze: 6e-3 }
     }
 }
 
@@ -392,8 +383,7 @@ pub const RANGES: &[KeyRange] = &[
     r("shading.exposure_ev", -16.0, 16.0, "stops"),
     r("shading.ambient", 0.0, 10.0, ""),
     r("shading.shininess", 1.0, 1024.0, ""),
-    r("atmosphere.sun_intensity", 0.0, 1000.0, "HDR units"),
-    r("atmosphere.sky_intensity", 0.0, 100.0, "HDR units"),
+    r("atmosphere.sun_intensity", 0.0, 1000.0, "klx"),
     r("atmosphere.turbidity", 1.7, 10.0, ""),
     r("atmosphere.mie_g", -0.99, 0.99, ""),
     r("atmosphere.rayleigh_scale", 0.0, 10000.0, ""),

@@ -69,6 +69,13 @@ fn render_writes_png_buffers_and_frame_json() {
     assert!((sun.iter().map(|v| v * v).sum::<f64>() - 1.0).abs() < 1e-5);
     assert!(json["sun_uv"].as_array().unwrap().len() == 2);
     assert_eq!(json["settings"]["scene"]["kind"], "open");
+    assert_eq!(json["sky"]["turbidity"], 2.5);
+    assert_eq!(json["sky"]["zenith_Yxy"].as_array().unwrap().len(), 3);
+    assert_eq!(json["sky"]["sun_color"].as_array().unwrap().len(), 3);
+    for key in ["beta_rayleigh", "beta_mie"] {
+        assert_eq!(json["volumetric"][key].as_array().unwrap().len(), 3, "{key}");
+    }
+    assert_eq!(json["volumetric"]["mie_g"], 0.7599999904632568);
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name())

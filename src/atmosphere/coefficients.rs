@@ -67,6 +67,12 @@ impl Coefficients {
         }
     }
 
+    /// The clear atmosphere without the forest's haze: what aerial perspective over
+    /// kilometres sees.
+    pub fn clear_air(a: &AtmosphereSettings) -> Self {
+        Self::from_settings(&AtmosphereSettings { haze: 0.0, ..a.clone() })
+    }
+
     pub fn extinction(&self) -> DVec3 {
         self.beta_rayleigh + self.beta_mie
     }

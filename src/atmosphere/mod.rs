@@ -4,6 +4,8 @@
 
 pub mod coefficients;
 pub mod phase;
+pub mod preetham;
 pub mod scattering;
+pub mod sunlight;
 
 pub use coefficients::Coefficients;

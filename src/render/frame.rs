@@ -1,9 +1,11 @@
 //! Per-frame inputs derived on the CPU: cameras, the sun, the fitted shadow frustum,
 //! and the uniform block every shader reads.
 
+use crate::atmosphere::preetham::PreethamSky;
+use crate::atmosphere::{sunlight, Coefficients};
 use crate::scene::{Aabb, Camera, Sun};
 use crate::settings::{DebugView, Settings};
-use glam::{Mat4, Vec2, Vec3, Vec4};
+use glam::{DVec3, Mat4, Vec2, Vec3, Vec4};
 
 /// Mirrors `struct Frame` in shaders/common.wgsl.
 #[repr(C)]
@@ -22,6 +24,14 @@ pub struct FrameUniforms {
     pub shading: [f32; 4],
     pub viewport: [f32; 4],
     pub time: [f32; 4],
+    /// Preetham's Perez coefficients A..E, each for (Y, x, y).
+    pub sky_perez: [[f32; 4]; 5],
+    /// Per channel zenith value / F(0, θs) for (Y, x, y); w: twilight scale.
+    pub sky_norm: [f32; 4],
+    /// Clear-air Rayleigh β (m⁻¹); w: distance where aerial perspective starts (m).
+    pub aerial_rayleigh: [f32; 4],
+    /// Clear-air Mie β (m⁻¹); w: Henyey–Greenstein g.
+    pub aerial_mie: [f32; 4],
 }
 
 /// The orthographic sun camera covering what the main camera sees.
@@ -47,6 +57,9 @@ pub struct FrameInfo {
     /// Whether the sun is in front of the camera (`sun_uv` is meaningful).
     pub sun_in_front: bool,
     pub sun_color: Vec3,
+    /// Linear RGB transmittance of direct sunlight through the atmosphere.
+    pub sun_transmittance: Vec3,
+    pub sky: PreethamSky,
     pub shadow: ShadowFrustum,
 }
 
@@ -55,6 +68,7 @@ impl FrameInfo {
         let camera = Camera::from_settings(&settings.camera, width, height);
         let sun = Sun::from_settings(&settings.sun);
         let dir = sun.direction();
+        let sun_transmittance = sunlight::sun_transmittance(&settings.atmosphere, sun.elevation_deg as f64).as_vec3();
         FrameInfo {
             width,
             height,
@@ -63,15 +77,24 @@ impl FrameInfo {
             sun_direction: dir,
             sun_uv: camera.project_direction(dir),
             sun_in_front: camera.forward().dot(dir) > 0.0,
-            sun_color: sun_irradiance(settings, &sun),
+            sun_color: sun_transmittance * settings.atmosphere.sun_intensity * sun.above_horizon(),
+            sun_transmittance,
+            sky: PreethamSky::new(settings.atmosphere.turbidity as f64, sun.elevation_deg as f64),
             shadow: fit_shadow(&camera, dir, bounds, casters, &settings.shadow),
         }
     }
 
-    pub fn uniforms(&self, settings: &Settings, time_s: f32, wind: f32) -> FrameUniforms {
+    /// `aerial_start`: distance (m) from which the forward pass applies aerial perspective;
+    /// 0, or the volumetric march's reach when that technique covers the near part.
+    pub fn uniforms(&self, settings: &Settings, time_s: f32, wind: f32, aerial_start: f32) -> FrameUniforms {
         let vp = self.camera.view_proj();
         let sh = &settings.shadow;
-        let (zenith, horizon) = sky_colors(settings, &self.sun);
+        let (zenith, horizon) = self.ambient_sky();
+        let clear = Coefficients::clear_air(&settings.atmosphere);
+        let f = |v: f64| v as f32;
+        let c = &self.sky.coefficients;
+        let perez = |i: usize| [f(c[0][i]), f(c[1][i]), f(c[2][i]), 0.0];
+        let norm = self.sky.normalisation();
         let cos_radius = (self.sun.angular_diameter_deg.to_radians() * 0.5).cos();
         let debug = match settings.shading.debug_view {
             DebugView::None => 0.0,
@@ -103,33 +126,28 @@ impl FrameInfo {
             ],
             viewport: [self.width as f32, self.height as f32, 1.0 / self.width as f32, 1.0 / self.height as f32],
             time: [time_s, wind, 0.0, 0.0],
+            sky_perez: [perez(0), perez(1), perez(2), perez(3), perez(4)],
+            sky_norm: [f(norm[0]), f(norm[1]), f(norm[2]), f(self.sky.twilight)],
+            aerial_rayleigh: clear.beta_rayleigh.as_vec3().extend(aerial_start).to_array(),
+            aerial_mie: clear.beta_mie.as_vec3().extend(f(clear.mie_g)).to_array(),
         }
     }
-}
 
-/// Direct sunlight at the ground. A stand-in for the atmosphere model: Rayleigh and a
-/// little aerosol extinction along a plane-parallel air mass, so the sun reddens and
-/// fades toward the horizon. Zero once the disk has set.
-pub fn sun_irradiance(settings: &Settings, sun: &Sun) -> Vec3 {
-    let el = sun.elevation_deg.max(0.0).to_radians();
-    // Kasten-Young style air mass, finite at the horizon (about 38).
-    let air_mass = 1.0 / (el.sin() + 0.50572 * (el.to_degrees() + 6.07995).powf(-1.6364));
-    // Optical depth at zenith: Rayleigh (8 km scale height) plus a light haze.
-    let tau = Vec3::new(5.8e-6, 13.56e-6, 33.1e-6) * 8000.0 + Vec3::splat(0.07);
-    let transmittance = (-tau * air_mass).exp();
-    transmittance * settings.atmosphere.sun_intensity * sun.above_horizon()
-}
-
-/// Zenith and horizon radiance of the placeholder sky, dimming through twilight.
-fn sky_colors(settings: &Settings, sun: &Sun) -> (Vec3, Vec3) {
-    let el = sun.elevation_deg;
-    let day = ((el + 6.0) / 12.0).clamp(0.0, 1.0);
-    let low = (1.0 - (el / 25.0).clamp(0.0, 1.0)) * day;
-    let k = settings.atmosphere.sky_intensity * day * day;
-    let zenith = Vec3::new(0.18, 0.34, 0.75).lerp(Vec3::new(0.2, 0.25, 0.5), low) * k;
-    let horizon = Vec3::new(0.6, 0.72, 0.9).lerp(Vec3::new(1.0, 0.62, 0.35), low) * k;
-    let night = Vec3::new(0.004, 0.006, 0.012);
-    (zenith + night, horizon + night)
+    /// Sky radiance at the zenith and averaged around the horizon: the ambient light's
+    /// hemisphere colours.
+    pub fn ambient_sky(&self) -> (Vec3, Vec3) {
+        let to_sun = self.sun_direction.as_dvec3();
+        let zenith = self.sky.radiance(DVec3::Y, to_sun);
+        let horizon = (0..8)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / 8.0;
+                self.sky.radiance(DVec3::new(a.cos(), 0.05, a.sin()).normalize(), to_sun)
+            })
+            .sum::<DVec3>()
+            / 8.0;
+        let night = DVec3::new(0.0004, 0.0006, 0.0012);
+        ((zenith + night).as_vec3(), (horizon + night).as_vec3())
+    }
 }
 
 /// Fits the sun's orthographic frustum to the camera's view out to `max_distance`,

@@ -172,10 +172,24 @@ impl Renderer {
         FrameInfo::new(&self.settings, w, h, &self.scene.bounds, &self.scene.casters)
     }
 
+    /// The technique that runs: diagnostic views show the forward pass's raw output.
+    pub fn active_technique(&self) -> Technique {
+        match self.settings.shading.debug_view {
+            DebugView::None => self.settings.technique,
+            _ => Technique::None,
+        }
+    }
+
     /// Records and submits one frame into `output` (a view of `output_format`).
     pub fn render(&mut self, ctx: &GpuContext, output: &wgpu::TextureView) -> FrameInfo {
         let info = self.frame_info();
-        let uniforms = info.uniforms(&self.settings, self.time_s, self.wind);
+        // The volumetric march covers aerial perspective out to its reach; beyond it (and
+        // for the other techniques, from the camera on) the forward pass applies it.
+        let aerial_start = match self.active_technique() {
+            Technique::Volumetric => self.settings.volumetric.max_distance,
+            _ => 0.0,
+        };
+        let uniforms = info.uniforms(&self.settings, self.time_s, self.wind, aerial_start);
         ctx.queue.write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
         let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         self.scene_gpu.sort_foliage_for_sun(&ctx.queue, &self.scene, info.sun_direction);
@@ -191,11 +205,7 @@ impl Renderer {
         );
         self.last_radial = None;
         self.last_volumetric = None;
-        // Diagnostic views show the forward pass's raw output.
-        let technique = match self.settings.shading.debug_view {
-            DebugView::None => self.settings.technique,
-            _ => Technique::None,
-        };
+        let technique = self.active_technique();
         match technique {
             Technique::None => {}
             Technique::RadialBlur => {
