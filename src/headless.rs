@@ -43,14 +43,21 @@ impl Headless {
         self.last.insert(info)
     }
 
+    /// Renders one frame with a second technique right of a divider, and waits for it.
+    pub fn render_split(&mut self, split: crate::render::Split) -> &FrameInfo {
+        let info = self.renderer.render_split(&self.ctx, &self.output_view, Some(split));
+        let _ = self.ctx.device.poll(wgpu::PollType::wait_indefinitely());
+        self.last.insert(info)
+    }
+
     /// The tonemapped frame, sRGB-encoded, 0..1.
     pub fn read_ldr(&self) -> Image {
         read_texture(&self.ctx.device, &self.ctx.queue, &self.output)
     }
 
-    /// Linear HDR radiance before the tonemap.
+    /// Linear HDR radiance before the tonemap, light shafts included.
     pub fn read_hdr(&self) -> Image {
-        read_texture(&self.ctx.device, &self.ctx.queue, &self.renderer.targets.hdr)
+        read_texture(&self.ctx.device, &self.ctx.queue, self.renderer.frame_hdr())
     }
 
     /// Linear view depth in metres (paper eq (3)); sky pixels hold the far-plane distance.

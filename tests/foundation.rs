@@ -195,3 +195,26 @@ fn no_nan_for_extreme_suns_and_views() {
         assert!(all_finite(&h.read_linear_depth()), "{el} {t}");
     }
 }
+
+#[test]
+fn split_screen_shows_each_technique_on_its_side() {
+    use komorebi::render::Split;
+    use komorebi::settings::Technique;
+    let o = ["shadow.resolution=512", "scene.leaves_per_tree=300"];
+    let full = |t: &str| {
+        let mut h = headless(&[&o[..], &[t]].concat(), 160, 90);
+        h.render();
+        h.read_ldr()
+    };
+    let (none, volumetric) = (full("technique=none"), full("technique=volumetric"));
+    let mut h = headless(&[&o[..], &["technique=none"]].concat(), 160, 90);
+    h.render_split(Split { right: Technique::Volumetric, x: 64 });
+    let split = h.read_ldr();
+    for y in 0..90 {
+        for x in 0..160 {
+            let expect = if x < 64 { none.at(x, y) } else { volumetric.at(x, y) };
+            assert_eq!(split.at(x, y), expect, "pixel ({x},{y})");
+        }
+    }
+    assert_ne!(none.data, volumetric.data);
+}

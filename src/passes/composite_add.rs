@@ -1,5 +1,6 @@
-//! Additive composite. In: low-resolution shafts, a scale (the view-angle fade).
-//! Out: added into `hdr` (before the tonemap), and written to the full-resolution
+//! Additive composite. In: `hdr`, low-resolution shafts, a scale (the view-angle fade).
+//! Out: `hdr` + shafts (before the tonemap) into the technique's own target, so `hdr`
+//! stays untouched for other techniques (split screen), and the full-resolution
 //! `shafts` buffer.
 
 use super::entry;
@@ -20,11 +21,6 @@ pub struct CompositeAddPass {
 
 impl CompositeAddPass {
     pub fn new(device: &wgpu::Device, hdr: wgpu::TextureFormat, shafts: wgpu::TextureFormat) -> Self {
-        let add = wgpu::BlendComponent {
-            src_factor: wgpu::BlendFactor::One,
-            dst_factor: wgpu::BlendFactor::One,
-            operation: wgpu::BlendOperation::Add,
-        };
         let pass = FullscreenPass::new(
             device,
             &FullscreenDesc {
@@ -34,15 +30,13 @@ impl CompositeAddPass {
                     entry::float_texture(0),
                     entry::sampler(1, wgpu::SamplerBindingType::Filtering),
                     uniform_entry(2),
+                    entry::texture(
+                        3,
+                        wgpu::TextureSampleType::Float { filterable: false },
+                        wgpu::TextureViewDimension::D2,
+                    ),
                 ],
-                targets: &[
-                    Some(wgpu::ColorTargetState {
-                        format: hdr,
-                        blend: Some(wgpu::BlendState { color: add, alpha: add }),
-                        write_mask: wgpu::ColorWrites::COLOR,
-                    }),
-                    Some(shafts.into()),
-                ],
+                targets: &[Some(hdr.into()), Some(shafts.into())],
                 frame: None,
                 fragment: "fs_main",
             },
@@ -50,20 +44,27 @@ impl CompositeAddPass {
         CompositeAddPass { pass, params: Uniform::new(device, "composite params") }
     }
 
-    pub fn bind(&mut self, device: &wgpu::Device, source: &wgpu::TextureView, linear_clamp: &wgpu::Sampler) {
+    pub fn bind(
+        &mut self,
+        device: &wgpu::Device,
+        source: &wgpu::TextureView,
+        linear_clamp: &wgpu::Sampler,
+        hdr: &wgpu::TextureView,
+    ) {
         let resources = [
             wgpu::BindingResource::TextureView(source),
             wgpu::BindingResource::Sampler(linear_clamp),
             self.params.buffer.as_entire_binding(),
+            wgpu::BindingResource::TextureView(hdr),
         ];
         self.pass.bind(device, &resources);
     }
 
-    /// Records the pass: loads `hdr` and adds into it, overwrites `shafts`.
+    /// Records the pass: writes `composited` = hdr + shafts, and `shafts`.
     pub fn record(
         &self,
         enc: &mut wgpu::CommandEncoder,
-        hdr: &wgpu::TextureView,
+        composited: &wgpu::TextureView,
         shafts: &wgpu::TextureView,
         ts: Option<wgpu::RenderPassTimestampWrites>,
     ) {
@@ -78,7 +79,7 @@ impl CompositeAddPass {
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("composite add"),
             color_attachments: &[
-                attachment(hdr, wgpu::LoadOp::Load),
+                attachment(composited, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)),
                 attachment(shafts, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)),
             ],
             depth_stencil_attachment: None,

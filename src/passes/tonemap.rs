@@ -1,12 +1,13 @@
-//! Tonemap pass. In: `hdr`, frame uniforms (exposure). Out: the display target
-//! (an sRGB format: a PNG's texture, or the window's surface).
+//! Tonemap pass. In: one of several HDR sources (the plain frame or a technique's
+//! output), frame uniforms (exposure). Out: the display target (an sRGB format: a PNG's
+//! texture, or the window's surface), optionally only a column range of it.
 
 use super::{entry, fullscreen_pipeline, pipeline_layout, FrameBindings};
 
 pub struct TonemapPass {
     pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
-    group: Option<wgpu::BindGroup>,
+    groups: Vec<wgpu::BindGroup>,
     pub format: wgpu::TextureFormat,
 }
 
@@ -19,15 +20,21 @@ impl TonemapPass {
         let pl = pipeline_layout(device, "tonemap", &[&frame.layout, &layout]);
         let module = crate::shaders::create(device, "tonemap");
         let pipeline = fullscreen_pipeline(device, "tonemap", &module, &pl, "fs_main", format, None);
-        TonemapPass { pipeline, layout, group: None, format }
+        TonemapPass { pipeline, layout, groups: Vec::new(), format }
     }
 
-    pub fn bind(&mut self, device: &wgpu::Device, hdr: &wgpu::TextureView) {
-        self.group = Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("tonemap"),
-            layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(hdr) }],
-        }));
+    /// One bind group per HDR source; `record` picks one by index.
+    pub fn bind<const N: usize>(&mut self, device: &wgpu::Device, sources: [&wgpu::TextureView; N]) {
+        self.groups = sources
+            .iter()
+            .map(|view| {
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("tonemap"),
+                    layout: &self.layout,
+                    entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(view) }],
+                })
+            })
+            .collect();
     }
 
     pub fn record(
@@ -35,24 +42,33 @@ impl TonemapPass {
         enc: &mut wgpu::CommandEncoder,
         frame: &FrameBindings,
         target: &wgpu::TextureView,
+        source: usize,
+        columns: std::ops::Range<u32>,
+        clear: bool,
         ts: Option<wgpu::RenderPassTimestampWrites>,
     ) {
+        let load = if clear { wgpu::LoadOp::Clear(wgpu::Color::BLACK) } else { wgpu::LoadOp::Load };
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("tonemap"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
                 view: target,
                 depth_slice: None,
                 resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+                ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
             })],
             depth_stencil_attachment: None,
             timestamp_writes: ts,
             occlusion_query_set: None,
             multiview_mask: None,
         });
+        if columns.is_empty() {
+            return;
+        }
+        let height = target.texture().height();
+        pass.set_scissor_rect(columns.start, 0, columns.end - columns.start, height);
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &frame.group, &[]);
-        pass.set_bind_group(1, self.group.as_ref().expect("TonemapPass::bind first"), &[]);
+        pass.set_bind_group(1, &self.groups[source], &[]);
         pass.draw(0..3, 0..1);
     }
 }

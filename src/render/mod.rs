@@ -72,8 +72,8 @@ pub struct Renderer {
     pub last_volumetric: Option<VolumetricFrame>,
     /// Bumped whenever the shadow map texture is replaced, so techniques rebind it.
     shadow_generation: u64,
-    /// Whether the tonemap currently reads the volumetric composite instead of `hdr`.
-    tonemap_reads_volumetric: bool,
+    /// Bumped whenever the frame targets are replaced.
+    target_generation: u64,
     pub targets: FrameTargets,
     pub profiler: GpuProfiler,
     /// Seconds of animation time and wind strength (0 = still), set by the viewer.
@@ -81,6 +81,13 @@ pub struct Renderer {
     pub wind: f32,
     /// Fill the intermediate buffers that only dumps and tests read (costs a little).
     pub capture_buffers: bool,
+}
+
+/// A second technique shown right of a vertical divider at `x` pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Split {
+    pub right: Technique,
+    pub x: u32,
 }
 
 impl Renderer {
@@ -102,13 +109,10 @@ impl Renderer {
         let mut forward = forward::ForwardPass::new(device, &frame);
         forward.bind(device, &scene_gpu, &shadow.view);
         let targets = FrameTargets::new(device, width, height);
-        let mut tonemap = TonemapPass::new(device, &frame, output);
-        tonemap.bind(device, &targets.hdr_view);
-        let mut radial = RadialShafts::new(device, &frame.layout, forward::HDR_FORMAT);
-        radial.configure(device, settings, &targets.depth_view, (width, height));
-        let mut volumetric = VolumetricShafts::new(device, &ctx.queue, &frame.layout);
-        volumetric.configure(device, settings, &frame_inputs(&targets, &shadow, 0));
-        Ok(Renderer {
+        let tonemap = TonemapPass::new(device, &frame, output);
+        let radial = RadialShafts::new(device, &frame.layout, forward::HDR_FORMAT);
+        let volumetric = VolumetricShafts::new(device, &ctx.queue, &frame.layout);
+        let mut r = Renderer {
             settings: settings.clone(),
             scene,
             scene_gpu,
@@ -121,13 +125,27 @@ impl Renderer {
             volumetric,
             last_volumetric: None,
             shadow_generation: 0,
-            tonemap_reads_volumetric: false,
+            target_generation: 0,
             targets,
             profiler: GpuProfiler::new(device, &ctx.queue, ctx.caps.timestamps),
             time_s: 0.0,
             wind: 0.0,
             capture_buffers: false,
-        })
+        };
+        r.configure_techniques(device, true);
+        Ok(r)
+    }
+
+    /// Lets each technique reallocate and rebind for the current targets and settings,
+    /// and points the tonemap at their outputs.
+    fn configure_techniques(&mut self, device: &wgpu::Device, force_tonemap: bool) {
+        let inputs = frame_inputs(&self.targets, &self.shadow, self.shadow_generation, self.target_generation);
+        let radial = self.radial.configure(device, &self.settings, &inputs);
+        let volumetric = self.volumetric.configure(device, &self.settings, &inputs);
+        if force_tonemap || radial || volumetric {
+            let sources = [&self.targets.hdr_view, &self.radial.composited.view, &self.volumetric.composited.view];
+            self.tonemap.bind(device, sources);
+        }
     }
 
     /// Applies new settings, rebuilding only what they invalidate.
@@ -152,8 +170,8 @@ impl Renderer {
             self.forward.bind(device, &self.scene_gpu, &self.shadow.view);
             self.shadow_generation += 1;
         }
-        self.radial.configure(device, settings, &self.targets.depth_view, (w, h));
         self.settings = settings.clone();
+        self.configure_techniques(device, false);
         Ok(())
     }
 
@@ -161,8 +179,8 @@ impl Renderer {
         check_sizes(ctx, &self.settings, width, height)?;
         if self.targets.size() != (width, height) {
             self.targets = FrameTargets::new(&ctx.device, width, height);
-            self.tonemap.bind(&ctx.device, &self.targets.hdr_view);
-            self.radial.configure(&ctx.device, &self.settings, &self.targets.depth_view, (width, height));
+            self.target_generation += 1;
+            self.configure_techniques(&ctx.device, true);
         }
         Ok(())
     }
@@ -180,65 +198,94 @@ impl Renderer {
         }
     }
 
+    /// The HDR image the tonemap shows for the active technique: the shaded frame with
+    /// the technique's light added.
+    pub fn frame_hdr(&self) -> &wgpu::Texture {
+        match self.active_technique() {
+            Technique::None => &self.targets.hdr,
+            Technique::RadialBlur => &self.radial.composited.texture,
+            Technique::Volumetric => &self.volumetric.composited.texture,
+        }
+    }
+
     /// Records and submits one frame into `output` (a view of `output_format`).
     pub fn render(&mut self, ctx: &GpuContext, output: &wgpu::TextureView) -> FrameInfo {
+        self.render_split(ctx, output, None)
+    }
+
+    /// One frame, optionally with a second technique right of a divider. The shadow and
+    /// forward passes run once; each technique writes its own target, so both halves
+    /// share every other input.
+    pub fn render_split(&mut self, ctx: &GpuContext, output: &wgpu::TextureView, split: Option<Split>) -> FrameInfo {
         let info = self.frame_info();
-        // The volumetric march covers aerial perspective out to its reach; beyond it (and
-        // for the other techniques, from the camera on) the forward pass applies it.
-        let aerial_start = match self.active_technique() {
-            Technique::Volumetric => self.settings.volumetric.max_distance,
-            _ => 0.0,
-        };
+        // Forward aerial perspective starts where the volumetric march stops, whichever
+        // technique runs, so both halves of a split agree on the shading.
+        let aerial_start = self.settings.volumetric.max_distance;
         let uniforms = info.uniforms(&self.settings, self.time_s, self.wind, aerial_start);
         ctx.queue.write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
         let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         self.scene_gpu.sort_foliage_for_sun(&ctx.queue, &self.scene, info.sun_direction);
         self.profiler.begin_frame();
         self.shadow.record(&mut enc, &self.frame, &self.scene_gpu, self.profiler.render_pass("shadow"));
-        self.forward.record(
-            &mut enc,
-            &self.frame,
-            &self.scene_gpu,
-            &self.targets.hdr_view,
-            &self.targets.depth_view,
-            self.profiler.render_pass("forward"),
-        );
+        let (hdr, depth) = (&self.targets.hdr_view, &self.targets.depth_view);
+        self.forward.record(&mut enc, &self.frame, &self.scene_gpu, hdr, depth, self.profiler.render_pass("forward"));
+        let left = self.active_technique();
+        let right = split.map(|s| if self.settings.shading.debug_view == DebugView::None { s.right } else { left });
         self.last_radial = None;
         self.last_volumetric = None;
-        let technique = self.active_technique();
-        match technique {
-            Technique::None => {}
-            Technique::RadialBlur => {
-                self.last_radial = Some(self.radial.prepare(&ctx.queue, &self.settings, &info));
-                let hdr = &self.targets.hdr_view;
-                self.radial.record(&mut enc, &self.frame.group, hdr, &self.settings, &mut self.profiler);
-            }
-            Technique::Volumetric => {
-                self.last_volumetric = Some(self.volumetric.prepare(&ctx.queue, &self.settings, &info));
-                let capture = self.capture_buffers;
-                self.volumetric.record(&mut enc, &self.frame.group, &self.settings, capture, &mut self.profiler);
-            }
+        for t in [Some(left), right.filter(|r| *r != left)].into_iter().flatten() {
+            self.record_technique(ctx, &mut enc, t, &info);
         }
-        let reads_volumetric = technique == Technique::Volumetric;
-        if reads_volumetric != self.tonemap_reads_volumetric {
-            let source = if reads_volumetric { &self.volumetric.composited.view } else { &self.targets.hdr_view };
-            self.tonemap.bind(&ctx.device, source);
-            self.tonemap_reads_volumetric = reads_volumetric;
+        let width = self.targets.size().0;
+        let divider = split.map_or(width, |s| s.x.min(width));
+        let ts = self.profiler.render_pass("tonemap");
+        self.tonemap.record(&mut enc, &self.frame, output, tonemap_source(left), 0..divider, true, ts);
+        if let Some(r) = right.filter(|_| divider < width) {
+            self.tonemap.record(&mut enc, &self.frame, output, tonemap_source(r), divider..width, false, None);
         }
-        self.tonemap.record(&mut enc, &self.frame, output, self.profiler.render_pass("tonemap"));
         self.profiler.resolve(&mut enc);
         ctx.queue.submit([enc.finish()]);
         info
     }
+
+    fn record_technique(&mut self, ctx: &GpuContext, enc: &mut wgpu::CommandEncoder, t: Technique, info: &FrameInfo) {
+        match t {
+            Technique::None => {}
+            Technique::RadialBlur => {
+                self.last_radial = Some(self.radial.prepare(&ctx.queue, &self.settings, info));
+                self.radial.record(enc, &self.frame.group, &self.settings, &mut self.profiler);
+            }
+            Technique::Volumetric => {
+                self.last_volumetric = Some(self.volumetric.prepare(&ctx.queue, &self.settings, info));
+                let capture = self.capture_buffers;
+                self.volumetric.record(enc, &self.frame.group, &self.settings, capture, &mut self.profiler);
+            }
+        }
+    }
 }
 
-fn frame_inputs<'a>(targets: &'a FrameTargets, shadow: &'a ShadowPass, shadow_generation: u64) -> FrameInputs<'a> {
+/// Which of the tonemap's sources (see [`Renderer::configure_techniques`]) shows `t`.
+fn tonemap_source(t: Technique) -> usize {
+    match t {
+        Technique::None => 0,
+        Technique::RadialBlur => 1,
+        Technique::Volumetric => 2,
+    }
+}
+
+fn frame_inputs<'a>(
+    targets: &'a FrameTargets,
+    shadow: &'a ShadowPass,
+    shadow_generation: u64,
+    target_generation: u64,
+) -> FrameInputs<'a> {
     FrameInputs {
         size: targets.size(),
         hdr: &targets.hdr_view,
         depth: &targets.depth_view,
         shadow_map: &shadow.view,
         shadow_generation,
+        target_generation,
     }
 }
 

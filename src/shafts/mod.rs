@@ -15,4 +15,6 @@ pub struct FrameInputs<'a> {
     pub shadow_map: &'a wgpu::TextureView,
     /// Increments whenever the shadow map texture is replaced.
     pub shadow_generation: u64,
+    /// Increments whenever `hdr` and `depth` are replaced.
+    pub target_generation: u64,
 }

@@ -26,11 +26,14 @@ pub struct RadialShafts {
     pub occlusion: ColorTarget,
     pub radial: ColorTarget,
     pub blurred: ColorTarget,
-    /// Full resolution: exactly what is added to the frame.
+    /// Full resolution: exactly what is added to the frame, and the frame with it.
     pub shafts: ColorTarget,
+    pub composited: ColorTarget,
     /// Which low-resolution image the composite reads (the Gaussian's or the loop's).
     composite_reads_gauss: bool,
     scale: f32,
+    /// The frame targets these bindings were made for.
+    depth_generation: Option<u64>,
 }
 
 /// Parameters derived for one frame, reported in `frame.json`.
@@ -93,37 +96,40 @@ impl RadialShafts {
             radial: tiny("radial blur"),
             blurred: tiny("radial gauss"),
             shafts: tiny("shafts"),
+            composited: tiny("radial composited"),
             composite_reads_gauss: false,
             scale: 0.0,
+            depth_generation: None,
         }
     }
 
     /// (Re)allocates the buffers for a frame size and rebinds; cheap when nothing changed.
-    pub fn configure(
-        &mut self,
-        device: &wgpu::Device,
-        settings: &Settings,
-        depth: &wgpu::TextureView,
-        size: (u32, u32),
-    ) {
-        let s = &settings.radial;
+    /// Returns whether `composited` was reallocated (whoever reads it must rebind).
+    pub fn configure(&mut self, device: &wgpu::Device, settings: &Settings, inputs: &super::FrameInputs) -> bool {
+        let (s, size) = (&settings.radial, inputs.size);
         let low = low_res_size(size.0, size.1, s.resolution_scale);
-        let resized = self.occlusion.size() != low || self.shafts.size() != size || self.scale != s.resolution_scale;
+        let resized = self.occlusion.size() != low
+            || self.shafts.size() != size
+            || self.scale != s.resolution_scale
+            || self.depth_generation != Some(inputs.target_generation);
         if resized {
             self.occlusion = ColorTarget::new(device, "occlusion", low.0, low.1, FORMAT);
             self.radial = ColorTarget::new(device, "radial blur", low.0, low.1, FORMAT);
             self.blurred = ColorTarget::new(device, "radial gauss", low.0, low.1, FORMAT);
             self.shafts = ColorTarget::new(device, "shafts", size.0, size.1, FORMAT);
+            self.composited = ColorTarget::new(device, "radial composited", size.0, size.1, FORMAT);
             self.scale = s.resolution_scale;
-            self.occlusion_pass.bind(device, depth);
+            self.depth_generation = Some(inputs.target_generation);
+            self.occlusion_pass.bind(device, inputs.depth);
             self.blur_pass.bind(device, &self.occlusion.view, &self.sampler);
             self.gauss_pass.bind(device, &self.radial.view);
         }
         if resized || self.composite_reads_gauss != s.gauss {
             let source = if s.gauss { &self.blurred.view } else { &self.radial.view };
-            self.composite.bind(device, source, &self.sampler);
+            self.composite.bind(device, source, &self.sampler, inputs.hdr);
             self.composite_reads_gauss = s.gauss;
         }
+        resized
     }
 
     /// Writes this frame's parameters.
@@ -165,7 +171,6 @@ impl RadialShafts {
         &self,
         enc: &mut wgpu::CommandEncoder,
         frame: &wgpu::BindGroup,
-        hdr: &wgpu::TextureView,
         settings: &Settings,
         profiler: &mut crate::gpu::GpuProfiler,
     ) {
@@ -182,7 +187,7 @@ impl RadialShafts {
             let mut p = color_pass(enc, "gauss 5x5", &self.blurred.view, clear, profiler.render_pass("gauss 5x5"));
             self.gauss_pass.draw(&mut p);
         }
-        self.composite.record(enc, hdr, &self.shafts.view, profiler.render_pass("composite"));
+        self.composite.record(enc, &self.composited.view, &self.shafts.view, profiler.render_pass("composite"));
     }
 }
 

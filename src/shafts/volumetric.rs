@@ -27,6 +27,7 @@ struct BindKey {
     scale: f32,
     blur: Blur,
     shadow_generation: u64,
+    target_generation: u64,
 }
 
 pub struct VolumetricShafts {
@@ -83,6 +84,7 @@ impl VolumetricShafts {
             scale: v.resolution_scale,
             blur: v.blur,
             shadow_generation: inputs.shadow_generation,
+            target_generation: inputs.target_generation,
         };
         if self.key == Some(key) {
             return false;
