@@ -37,6 +37,7 @@ impl TonemapPass {
             .collect();
     }
 
+    /// Draws `source` into the columns `columns` of `target`.
     pub fn record(
         &self,
         enc: &mut wgpu::CommandEncoder,
@@ -44,10 +45,10 @@ impl TonemapPass {
         target: &wgpu::TextureView,
         source: usize,
         columns: std::ops::Range<u32>,
-        clear: bool,
         ts: Option<wgpu::RenderPassTimestampWrites>,
     ) {
-        let load = if clear { wgpu::LoadOp::Clear(wgpu::Color::BLACK) } else { wgpu::LoadOp::Load };
+        // The leftmost range clears the target; ranges right of it draw over what is there.
+        let load = if columns.start == 0 { wgpu::LoadOp::Clear(wgpu::Color::BLACK) } else { wgpu::LoadOp::Load };
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("tonemap"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {

@@ -239,9 +239,9 @@ impl Renderer {
         let width = self.targets.size().0;
         let divider = split.map_or(width, |s| s.x.min(width));
         let ts = self.profiler.render_pass("tonemap");
-        self.tonemap.record(&mut enc, &self.frame, output, tonemap_source(left), 0..divider, true, ts);
+        self.tonemap.record(&mut enc, &self.frame, output, tonemap_source(left), 0..divider, ts);
         if let Some(r) = right.filter(|_| divider < width) {
-            self.tonemap.record(&mut enc, &self.frame, output, tonemap_source(r), divider..width, false, None);
+            self.tonemap.record(&mut enc, &self.frame, output, tonemap_source(r), divider..width, None);
         }
         self.profiler.resolve(&mut enc);
         ctx.queue.submit([enc.finish()]);
