@@ -41,6 +41,12 @@ struct ViewerArgs {
     /// Scripted mode: write the last frame to this PNG before exiting (needs --frames).
     #[arg(long, value_name = "FILE.png", requires = "frames")]
     screenshot: Option<PathBuf>,
+    /// Start in split screen: --technique on the left, this one right of a draggable divider.
+    #[arg(long, value_enum, value_name = "TECHNIQUE")]
+    split: Option<Technique>,
+    /// Initial window size in pixels, e.g. 960x540.
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    size: Option<(u32, u32)>,
     /// Scripted mode: window sizes to step through, e.g. 640x360,0x0,1280x720 (0x0 minimizes).
     #[arg(long, value_name = "WxH,...", value_delimiter = ',', value_parser = parse_size)]
     resize: Vec<(u32, u32)>,
@@ -175,10 +181,20 @@ fn main() -> ExitCode {
         Some(Command::Render(args)) => render(args),
         Some(Command::View(a)) => view_or_fallback(
             &a.view,
-            komorebi::viewer::Script { frames: a.frames, screenshot: a.screenshot.clone(), resizes: a.resize.clone() },
+            komorebi::viewer::Script {
+                frames: a.frames,
+                screenshot: a.screenshot.clone(),
+                resizes: a.resize.clone(),
+                size: a.size,
+                preset: a.view.preset.clone(),
+                split: a.split,
+            },
         ),
         Some(Command::Bench(args)) => bench(args),
-        None => view_or_fallback(&cli.view, Default::default()),
+        None => view_or_fallback(
+            &cli.view,
+            komorebi::viewer::Script { preset: cli.view.preset.clone(), ..Default::default() },
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

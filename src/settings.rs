@@ -65,6 +65,10 @@ impl Technique {
             Technique::Volumetric => "volumetric",
         }
     }
+
+    pub fn from_name(name: &str) -> Option<Technique> {
+        [Technique::None, Technique::RadialBlur, Technique::Volumetric].into_iter().find(|t| t.name() == name)
+    }
 }
 
 /// Per-pixel offset of the ray march's first sample along the ray.
@@ -409,6 +413,21 @@ pub const RANGES: &[KeyRange] = &[
     r("radial.disk_fade", 0.0, 0.5, ""),
 ];
 
+/// The keys that hold a name, and the names each accepts: for menus and for the tests
+/// that every name parses.
+pub const CHOICES: &[(&str, &[&str])] = &[
+    ("technique", &["none", "radial-blur", "volumetric"]),
+    ("scene.kind", &["avenue", "window", "open"]),
+    ("shading.debug_view", &["none", "shadow", "albedo", "normal"]),
+    ("volumetric.jitter", &["none", "white", "blue", "interleaved"]),
+    ("volumetric.blur", &["none", "gauss", "bilateral"]),
+];
+
+/// The valid range of a numeric key, if it has one.
+pub fn range_of(key: &str) -> Option<&'static KeyRange> {
+    RANGES.iter().find(|r| r.key == key)
+}
+
 const BUILTIN_PRESETS: &[(&str, &str)] =
     &[("day", include_str!("../presets/day.toml")), ("sunset", include_str!("../presets/sunset.toml"))];
 
@@ -485,9 +504,20 @@ impl Settings {
         Ok(())
     }
 
-    /// The effective settings as TOML (what `frame.json` and "save preset" write).
+    /// The effective settings as TOML (what "save preset" writes).
     pub fn to_toml(&self) -> String {
         toml::to_string_pretty(self).expect("settings serialize")
+    }
+
+    /// The settings as a TOML tree, for generic editors.
+    pub fn to_tree(&self) -> toml::Value {
+        toml::Value::try_from(self).expect("settings serialize")
+    }
+
+    /// Writes the settings as a preset file, atomically.
+    pub fn save(&self, path: &Path) -> Result<(), crate::output::OutputError> {
+        let text = self.to_toml();
+        crate::output::write_atomic(path, |tmp| std::fs::write(tmp, &text).map_err(|e| e.to_string()))
     }
 }
 
@@ -535,7 +565,7 @@ fn as_f64(v: &toml::Value) -> Option<f64> {
     }
 }
 
-fn lookup<'a>(tree: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
+pub fn lookup<'a>(tree: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
     key.split('.').try_fold(tree, |node, part| node.get(part))
 }
 
@@ -718,6 +748,45 @@ mod tests {
         }
         let err = Settings::load(None, &["sun.elevation_deg=95".into()]).unwrap_err().to_string();
         assert!(err.contains("-90") && err.contains("90"), "{err}");
+    }
+
+    #[test]
+    fn every_choice_parses_and_every_name_key_is_listed() {
+        for (key, names) in CHOICES {
+            for name in *names {
+                let s = Settings::default().with_override(key, name).unwrap_or_else(|e| panic!("{key}={name}: {e}"));
+                assert_eq!(lookup(&s.to_tree(), key).unwrap().as_str(), Some(&**name));
+            }
+        }
+        fn strings(v: &toml::Value, prefix: &str, out: &mut Vec<String>) {
+            if let toml::Value::Table(t) = v {
+                for (k, sub) in t {
+                    let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                    strings(sub, &key, out);
+                }
+            } else if v.is_str() {
+                out.push(prefix.to_string());
+            }
+        }
+        let mut keys = Vec::new();
+        strings(&Settings::default().to_tree(), "", &mut keys);
+        for k in keys {
+            assert!(CHOICES.iter().any(|(c, _)| *c == k), "{k} has no entry in CHOICES");
+        }
+    }
+
+    #[test]
+    fn saving_and_loading_a_preset_round_trips_every_value() {
+        let dir = std::env::temp_dir().join(format!("komorebi-roundtrip-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("saved.toml");
+        let mut s = Settings::load(Some("sunset"), &["volumetric.jitter=interleaved".into()]).unwrap();
+        s.camera.position = [1.25, 2.5, -3.125];
+        s.atmosphere.haze = 0.0123;
+        s.radial.gauss = false;
+        s.save(&path).unwrap();
+        let back = Settings::load(Some(path.to_str().unwrap()), &[]).unwrap();
+        assert_eq!(back, s);
     }
 
     #[test]

@@ -71,8 +71,59 @@ fn scripted_viewer_survives_resizes_and_writes_a_screenshot() {
     assert!(!err.contains("Validation Error") && !err.contains("panicked"), "{err}");
     let img = image::open(&shot).unwrap().to_rgba8();
     assert_eq!(img.dimensions(), (300, 170), "screenshot has the last window size");
-    let lum: Vec<f32> = img.pixels().map(|p| p[0] as f32 + p[1] as f32 + p[2] as f32).collect();
-    let mean = lum.iter().sum::<f32>() / lum.len() as f32;
-    let var = lum.iter().map(|l| (l - mean).powi(2)).sum::<f32>() / lum.len() as f32;
+    let (mean, var) = stats(&img, 0..300);
     assert!(mean > 30.0 && var > 100.0, "blank screenshot: mean {mean} var {var}");
+}
+
+/// Mean and variance of the summed RGB over a range of columns.
+fn stats(img: &image::RgbaImage, columns: std::ops::Range<u32>) -> (f32, f32) {
+    let lum: Vec<f32> = img
+        .enumerate_pixels()
+        .filter(|(x, _, _)| columns.contains(x))
+        .map(|(_, _, p)| p[0] as f32 + p[1] as f32 + p[2] as f32)
+        .collect();
+    let mean = lum.iter().sum::<f32>() / lum.len() as f32;
+    (mean, lum.iter().map(|l| (l - mean).powi(2)).sum::<f32>() / lum.len() as f32)
+}
+
+#[test]
+fn each_technique_runs_60_frames_with_the_panel_showing() {
+    let d = display();
+    let dir = std::env::temp_dir().join(format!("komorebi-viewer-tech-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for technique in ["none", "radial-blur", "volumetric"] {
+        let shot = dir.join(format!("{technique}.png"));
+        let o = view(
+            &d,
+            &[
+                "--frames",
+                "60",
+                "--size",
+                "640x360",
+                "--screenshot",
+                shot.to_str().unwrap(),
+                "--technique",
+                technique,
+                "--set",
+                "shadow.resolution=1024",
+                "--set",
+                "scene.leaves_per_tree=400",
+            ],
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{technique}: viewer failed:\n{err}");
+        let img = image::open(&shot).unwrap().to_rgba8();
+        assert_eq!(img.dimensions(), (640, 360));
+        // The panel: egui's dark panel fill covers most of the left columns, with text on it.
+        let panel_fill = img
+            .enumerate_pixels()
+            .filter(|(x, _, p)| *x < 200 && p[0].abs_diff(27) < 4 && p[1].abs_diff(27) < 4 && p[2].abs_diff(27) < 4)
+            .count();
+        assert!(panel_fill > 200 * 360 / 3, "{technique}: no settings panel in the screenshot ({panel_fill} px)");
+        let (_, panel_var) = stats(&img, 0..200);
+        assert!(panel_var > 200.0, "{technique}: the panel has no text");
+        // The 3D view right of the panel is a real frame, not a cleared target.
+        let (mean, var) = stats(&img, 420..640);
+        assert!(mean > 40.0 && var > 200.0, "{technique}: blank view (mean {mean}, var {var})");
+    }
 }

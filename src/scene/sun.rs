@@ -28,3 +28,29 @@ impl Sun {
         ((self.elevation_deg + r) / (2.0 * r)).clamp(0.0, 1.0)
     }
 }
+
+/// A simple day for the viewer's time-of-day slider: the sun rises in the east at 6:00,
+/// culminates at `max_elevation_deg` in the south at 12:00 and sets in the west at 18:00,
+/// moving 15° of azimuth per hour. Returns (elevation, azimuth) in degrees.
+pub fn sun_at_hour(hours: f32, max_elevation_deg: f32) -> (f32, f32) {
+    let phase = (hours - 6.0) / 12.0 * std::f32::consts::PI;
+    let elevation = max_elevation_deg * phase.sin();
+    let azimuth = 90.0 + (hours - 6.0) * 15.0;
+    (elevation.clamp(-90.0, 90.0), azimuth.rem_euclid(360.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_day_rises_east_peaks_south_and_sets_west() {
+        let (e6, a6) = sun_at_hour(6.0, 60.0);
+        let (e12, a12) = sun_at_hour(12.0, 60.0);
+        let (e18, a18) = sun_at_hour(18.0, 60.0);
+        assert!(e6.abs() < 1e-4 && (a6 - 90.0).abs() < 1e-4);
+        assert!((e12 - 60.0).abs() < 1e-4 && (a12 - 180.0).abs() < 1e-4);
+        assert!(e18.abs() < 1e-3 && (a18 - 270.0).abs() < 1e-4);
+        assert!(sun_at_hour(3.0, 60.0).0 < 0.0);
+    }
+}

@@ -187,7 +187,7 @@ impl RadialShafts {
             let mut p = color_pass(enc, "gauss 5x5", &self.blurred.view, clear, profiler.render_pass("gauss 5x5"));
             self.gauss_pass.draw(&mut p);
         }
-        self.composite.record(enc, &self.composited.view, &self.shafts.view, profiler.render_pass("composite"));
+        self.composite.record(enc, &self.composited.view, &self.shafts.view, profiler.render_pass("radial composite"));
     }
 }
 

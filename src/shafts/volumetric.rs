@@ -176,7 +176,7 @@ impl VolumetricShafts {
             self.blur_v.draw(&mut p);
         }
         let outputs = [&self.composited.view, &self.inscatter.view, &self.transmittance.view];
-        self.composite.record(enc, frame, outputs, capture, profiler.render_pass("composite"));
+        self.composite.record(enc, frame, outputs, capture, profiler.render_pass("vol composite"));
     }
 
     /// Runs only the two blur passes on a given march-resolution image (rgb, a = depth),

@@ -1,15 +1,26 @@
-//! The interactive window: a fly camera over the live renderer.
+//! The interactive window: the live renderer with an egui panel holding every setting,
+//! a technique switch and split-screen comparison, time of day and wind, a GPU timings
+//! overlay, screenshots and camera bookmarks.
 //!
-//! WASD moves, Q/E go down/up, dragging with the left mouse button looks around, Shift
-//! moves faster, 1–3 pick the technique (none, radial blur, volumetric), Esc quits. Resizing and minimizing (0×0) are handled by skipping
-//! frames until the window has an area again.
+//! Keys: WASD move, Q/E down/up, Shift faster, drag with the left mouse button to look;
+//! 1–3 pick the technique (none, radial blur, volumetric); F1–F4 camera bookmarks; F12
+//! screenshot; Tab hides the panel; Esc quits. Resizing and minimizing (0×0) are safe:
+//! frames are skipped until the window has an area again, and a lost or outdated
+//! surface is reconfigured.
 
+mod bookmarks;
 mod fly;
+mod gui;
+mod overlay;
+mod panel;
 
 use crate::gpu::GpuContext;
-use crate::render::Renderer;
+use crate::render::{Renderer, Split};
+use crate::scene::sun::sun_at_hour;
 use crate::settings::{Settings, Technique};
 use fly::FlyCamera;
+use gui::Gui;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 use winit::application::ApplicationHandler;
@@ -37,10 +48,16 @@ pub fn display_available() -> bool {
 pub struct Script {
     /// Exit after this many presented frames.
     pub frames: Option<u32>,
-    /// Write the last frame here as PNG before exiting.
-    pub screenshot: Option<std::path::PathBuf>,
+    /// Write the last frame, panel included, here as PNG before exiting.
+    pub screenshot: Option<PathBuf>,
     /// Window sizes to step through, one every few frames; 0×0 acts like minimizing.
     pub resizes: Vec<(u32, u32)>,
+    /// Initial window size in physical pixels (default 1280×720).
+    pub size: Option<(u32, u32)>,
+    /// The preset the settings came from, for "reset to preset".
+    pub preset: Option<String>,
+    /// Start in split screen with this technique on the right.
+    pub split: Option<Technique>,
 }
 
 pub fn run(settings: Settings) -> Result<(), ViewerError> {
@@ -72,65 +89,60 @@ struct App {
 /// Frames between scripted resizes.
 const RESIZE_EVERY: u32 = 4;
 
-struct State {
-    window: Arc<Window>,
-    surface: wgpu::Surface<'static>,
-    config: wgpu::SurfaceConfiguration,
-    ctx: GpuContext,
-    renderer: Renderer,
-    fly: FlyCamera,
-    last_frame: Instant,
-    minimized: bool,
-}
-
-/// Keys 1–9 pick a technique, in the order of [`Technique`]'s variants.
+/// Keys 1–9 pick a technique, in this order.
 const TECHNIQUE_KEYS: [(KeyCode, Technique); 3] = [
     (KeyCode::Digit1, Technique::None),
     (KeyCode::Digit2, Technique::RadialBlur),
     (KeyCode::Digit3, Technique::Volumetric),
 ];
 
-impl State {
-    fn technique_key(&mut self, code: KeyCode) {
-        if let Some((_, t)) = TECHNIQUE_KEYS.iter().find(|(k, _)| *k == code) {
-            let mut s = self.renderer.settings.clone();
-            s.technique = *t;
-            if self.renderer.set_settings(&self.ctx, &s).is_ok() {
-                log::info!("technique: {}", t.name());
-                self.window.set_title(&format!("Komorebi — {}", t.name()));
-            }
-        }
-    }
-    /// Renders the current view offscreen in the surface's format and saves it as PNG.
-    fn screenshot(&mut self, path: &std::path::Path) -> anyhow::Result<()> {
-        let size = self.window.inner_size();
-        let (w, h) = (size.width.max(1), size.height.max(1));
-        self.renderer.resize(&self.ctx, w, h)?;
-        let texture = self.ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("screenshot"),
-            size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: self.config.format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
-        self.renderer.render(&self.ctx, &texture.create_view(&Default::default()));
-        let img = crate::gpu::readback::read_texture(&self.ctx.device, &self.ctx.queue, &texture);
-        crate::output::write_png_rgba8(path, w, h, &crate::output::to_rgba8(&img))?;
-        log::info!("screenshot written to {}", path.display());
-        Ok(())
-    }
+/// What the panel holds besides the settings themselves.
+struct UiState {
+    preset: Option<String>,
+    preset_path: String,
+    message: String,
+    show_panel: bool,
+    split: bool,
+    split_right: Technique,
+    /// Divider position as a fraction of the window width.
+    split_at: f32,
+    hours: f32,
+    playing: bool,
+    wind: bool,
+    timings: overlay::Timings,
+}
 
-    fn new(event_loop: &ActiveEventLoop, settings: &Settings) -> anyhow::Result<Self> {
-        let window = Arc::new(
-            event_loop.create_window(
-                Window::default_attributes()
-                    .with_title("Komorebi")
-                    .with_inner_size(winit::dpi::LogicalSize::new(1280.0, 720.0)),
-            )?,
-        );
+/// Requests from the panel that are not plain settings edits.
+#[derive(Default)]
+struct Actions {
+    edits: Vec<panel::Edit>,
+    reset: bool,
+    load: bool,
+    save: bool,
+    screenshot: bool,
+    bookmark: Option<usize>,
+}
+
+struct State {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    ctx: GpuContext,
+    renderer: Renderer,
+    gui: Gui,
+    ui: UiState,
+    fly: FlyCamera,
+    last_frame: Instant,
+    minimized: bool,
+    pending: Actions,
+}
+
+impl State {
+    fn new(event_loop: &ActiveEventLoop, settings: &Settings, script: &Script) -> anyhow::Result<Self> {
+        let (w, h) = script.size.unwrap_or((1280, 720));
+        let window = Arc::new(event_loop.create_window(
+            Window::default_attributes().with_title("Komorebi").with_inner_size(winit::dpi::PhysicalSize::new(w, h)),
+        )?);
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(Box::new(
             event_loop.owned_display_handle(),
         )));
@@ -152,11 +164,26 @@ impl State {
             present_mode: wgpu::PresentMode::Fifo,
             desired_maximum_frame_latency: 2,
             alpha_mode: caps.alpha_modes[0],
-            view_formats: vec![],
+            // egui blends in gamma space: it draws through a non-sRGB view of the surface.
+            view_formats: vec![format.remove_srgb_suffix()],
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
         surface.configure(&ctx.device, &config);
         let renderer = Renderer::new(&ctx, settings, config.width, config.height, format)?;
+        let gui = Gui::new(&window, &ctx.device, format.remove_srgb_suffix());
+        let ui = UiState {
+            preset: script.preset.clone(),
+            preset_path: "komorebi-preset.toml".into(),
+            message: String::new(),
+            show_panel: true,
+            split: script.split.is_some(),
+            split_right: script.split.unwrap_or(Technique::None),
+            split_at: 0.5,
+            hours: 17.0,
+            playing: false,
+            wind: false,
+            timings: Default::default(),
+        };
         Ok(State {
             fly: FlyCamera::from_settings(&settings.camera),
             window,
@@ -164,8 +191,11 @@ impl State {
             config,
             ctx,
             renderer,
+            gui,
+            ui,
             last_frame: Instant::now(),
             minimized: false,
+            pending: Actions::default(),
         })
     }
 
@@ -181,6 +211,89 @@ impl State {
         Ok(())
     }
 
+    fn key(&mut self, code: KeyCode) {
+        if let Some((_, t)) = TECHNIQUE_KEYS.iter().find(|(k, _)| *k == code) {
+            self.pending.edits.push(("technique".into(), t.name().into()));
+        }
+        if let Some(i) = bookmarks::BOOKMARKS.iter().position(|b| b.key == code) {
+            self.pending.bookmark = Some(i);
+        }
+        match code {
+            KeyCode::F12 => self.pending.screenshot = true,
+            KeyCode::Tab => self.ui.show_panel = !self.ui.show_panel,
+            _ => {}
+        }
+    }
+
+    /// Applies edits from the panel, keys, bookmarks and the time of day.
+    fn apply(&mut self, actions: Actions, dt: f32) -> anyhow::Result<()> {
+        let mut settings = self.renderer.settings.clone();
+        let camera_before = settings.camera.clone();
+        let mut edits = actions.edits;
+        if let Some(b) = actions.bookmark.and_then(|i| bookmarks::BOOKMARKS.get(i)) {
+            edits.extend(b.overrides.iter().map(|(k, v)| (k.to_string(), v.to_string())));
+            self.ui.message = format!("bookmark: {}", b.name);
+        }
+        if self.ui.playing {
+            self.ui.hours = 4.0 + (self.ui.hours - 4.0 + dt) % 18.0; // one hour per second
+            edits.extend(time_of_day_edits(self.ui.hours));
+        }
+        for (key, value) in edits {
+            match settings.with_override(&key, &value) {
+                Ok(s) => settings = s,
+                Err(e) => self.ui.message = e.to_string(),
+            }
+        }
+        if actions.reset {
+            settings = self.load_preset(self.ui.preset.clone(), &settings);
+        }
+        if actions.load {
+            settings = self.load_preset(Some(self.ui.preset_path.clone()), &settings);
+        }
+        if settings.camera != camera_before {
+            self.fly = FlyCamera::from_settings(&settings.camera);
+        }
+        self.fly.update(dt, &mut settings.camera);
+        if actions.save {
+            self.ui.message = match settings.save(Path::new(&self.ui.preset_path)) {
+                Ok(()) => format!("saved {}", self.ui.preset_path),
+                Err(e) => e.to_string(),
+            };
+        }
+        self.renderer.set_settings(&self.ctx, &settings)?;
+        self.renderer.time_s += dt;
+        self.renderer.wind = if self.ui.wind { 1.0 } else { 0.0 };
+        Ok(())
+    }
+
+    fn load_preset(&mut self, preset: Option<String>, current: &Settings) -> Settings {
+        match Settings::load(preset.as_deref(), &[]) {
+            Ok(s) => {
+                self.ui.message = format!("loaded {}", preset.as_deref().unwrap_or("defaults"));
+                s
+            }
+            Err(e) => {
+                self.ui.message = e.to_string();
+                current.clone()
+            }
+        }
+    }
+
+    fn split(&self) -> Option<Split> {
+        let x = (self.ui.split_at * self.config.width as f32) as u32;
+        self.ui.split.then_some(Split { right: self.ui.split_right, x })
+    }
+
+    /// Runs the UI for this frame and returns what it asked for.
+    fn run_ui(&mut self) -> (Actions, Vec<egui::ClippedPrimitive>, egui::TexturesDelta, f32) {
+        let mut actions = std::mem::take(&mut self.pending);
+        let settings = self.renderer.settings.clone();
+        let ui = &mut self.ui;
+        let width = self.config.width as f32;
+        let out = self.gui.run(&self.window, |root| draw_ui(root, ui, &settings, &mut actions, width));
+        (actions, out.0, out.1, out.2)
+    }
+
     fn redraw(&mut self) -> anyhow::Result<()> {
         let size = self.window.inner_size();
         if size.width == 0 || size.height == 0 || self.minimized {
@@ -189,26 +302,184 @@ impl State {
         let now = Instant::now();
         let dt = (now - self.last_frame).as_secs_f32().min(0.1);
         self.last_frame = now;
-        let mut settings = self.renderer.settings.clone();
-        self.fly.update(dt, &mut settings.camera);
-        self.renderer.set_settings(&self.ctx, &settings)?;
+        let (actions, jobs, textures, ppp) = self.run_ui();
+        let screenshot = actions.screenshot;
+        self.apply(actions, dt)?;
         let frame = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
                 self.surface.configure(&self.ctx.device, &self.config);
+                self.gui.free(textures);
                 return Ok(());
             }
-            _ => return Ok(()), // timeout or occluded: try again next frame
+            _ => {
+                self.gui.free(textures);
+                return Ok(()); // timeout or occluded: try again next frame
+            }
         };
         if (frame.texture.width(), frame.texture.height()) != self.renderer.targets.size() {
             self.renderer.resize(&self.ctx, frame.texture.width(), frame.texture.height())?;
         }
-        let view = frame.texture.create_view(&Default::default());
-        self.renderer.render(&self.ctx, &view);
+        self.draw(&frame.texture, &jobs, textures, ppp);
         self.window.pre_present_notify();
         self.ctx.queue.present(frame);
+        let cpu_ms = now.elapsed().as_secs_f64() * 1e3;
+        let passes = self.renderer.profiler.read(&self.ctx.device);
+        let gpu = !passes.is_empty();
+        self.ui.timings.update(passes, cpu_ms, gpu);
+        if screenshot {
+            let path = PathBuf::from(format!("komorebi-{}.png", timestamp()));
+            self.screenshot(&path, &jobs, ppp)?;
+        }
         Ok(())
     }
+
+    /// The 3D frame through an sRGB view of `target`, then the UI on top through a
+    /// linear one.
+    fn draw(
+        &mut self,
+        target: &wgpu::Texture,
+        jobs: &[egui::ClippedPrimitive],
+        textures: egui::TexturesDelta,
+        ppp: f32,
+    ) {
+        let split = self.split();
+        let view =
+            |format| target.create_view(&wgpu::TextureViewDescriptor { format: Some(format), ..Default::default() });
+        self.renderer.render_split(&self.ctx, &view(self.config.format), split);
+        let size = [target.width(), target.height()];
+        self.gui.paint(&self.ctx, &view(self.config.format.remove_srgb_suffix()), jobs, textures, size, ppp);
+    }
+
+    /// Renders the current view, panel included, offscreen in the surface's format and
+    /// saves it as PNG.
+    fn screenshot(&mut self, path: &Path, jobs: &[egui::ClippedPrimitive], ppp: f32) -> anyhow::Result<()> {
+        let (w, h) = (self.config.width, self.config.height);
+        let texture = self.ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("screenshot"),
+            size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: self.config.format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[self.config.format.remove_srgb_suffix()],
+        });
+        self.draw(&texture, jobs, Default::default(), ppp);
+        let img = crate::gpu::readback::read_texture(&self.ctx.device, &self.ctx.queue, &texture);
+        crate::output::write_png_rgba8(path, w, h, &crate::output::to_rgba8(&img))?;
+        log::info!("screenshot written to {}", path.display());
+        eprintln!("komorebi: screenshot written to {}", path.display());
+        self.ui.message = format!("screenshot: {}", path.display());
+        Ok(())
+    }
+}
+
+fn time_of_day_edits(hours: f32) -> Vec<panel::Edit> {
+    let (el, az) = sun_at_hour(hours, 62.0);
+    vec![("sun.elevation_deg".into(), format!("{el}")), ("sun.azimuth_deg".into(), format!("{az}"))]
+}
+
+/// The whole UI: the settings panel on the left, the timings top right, the split divider.
+fn draw_ui(root: &mut egui::Ui, ui: &mut UiState, settings: &Settings, actions: &mut Actions, width: f32) {
+    if ui.show_panel {
+        egui::Panel::left("settings").resizable(true).default_size(330.0).show(root, |p| {
+            egui::ScrollArea::vertical().show(p, |p| controls_ui(p, ui, settings, actions));
+        });
+    }
+    egui::Window::new("GPU timings")
+        .anchor(egui::Align2::RIGHT_TOP, [-8.0, 8.0])
+        .resizable(false)
+        .collapsible(true)
+        .show(root.ctx(), |w| ui.timings.ui(w));
+    if ui.split {
+        divider_ui(root, ui, width);
+    }
+}
+
+fn controls_ui(p: &mut egui::Ui, ui: &mut UiState, settings: &Settings, actions: &mut Actions) {
+    p.heading("Komorebi");
+    if let Some(t) = panel::choice_ui(p, "technique", "technique (1–3)", settings.technique.name()) {
+        actions.edits.push(("technique".into(), t));
+    }
+    p.horizontal(|p| {
+        p.checkbox(&mut ui.split, "split screen, right:");
+        if let Some(t) = panel::choice_ui(p, "technique", "", ui.split_right.name()) {
+            ui.split_right = Technique::from_name(&t).unwrap_or(Technique::None);
+        }
+    });
+    p.horizontal(|p| {
+        let day = p.add(egui::Slider::new(&mut ui.hours, 4.0..=22.0).text("time of day (h)"));
+        if day.changed() {
+            actions.edits.extend(time_of_day_edits(ui.hours));
+        }
+        let label = if ui.playing { "pause" } else { "play" };
+        p.toggle_value(&mut ui.playing, label);
+    });
+    p.checkbox(&mut ui.wind, "wind (leaves sway; the shadow map follows every frame)");
+    p.horizontal(|p| {
+        for (i, b) in bookmarks::BOOKMARKS.iter().enumerate() {
+            if p.button(format!("F{}", i + 1)).on_hover_text(b.name).clicked() {
+                actions.bookmark = Some(i);
+            }
+        }
+        if p.button("screenshot (F12)").clicked() {
+            actions.screenshot = true;
+        }
+    });
+    p.separator();
+    p.horizontal(|p| {
+        if p.button("reset to preset").clicked() {
+            actions.reset = true;
+        }
+        p.label(ui.preset.as_deref().unwrap_or("defaults"));
+    });
+    p.horizontal(|p| {
+        p.text_edit_singleline(&mut ui.preset_path);
+        actions.load |= p.button("load").clicked();
+        actions.save |= p.button("save").clicked();
+    });
+    if !ui.message.is_empty() {
+        p.label(&ui.message);
+    }
+    p.separator();
+    actions.edits.extend(panel::settings_ui(p, settings));
+}
+
+/// A vertical line at the split, draggable anywhere along its height.
+fn divider_ui(root: &mut egui::Ui, ui: &mut UiState, width: f32) {
+    let ctx = root.ctx().clone();
+    let ppp = ctx.pixels_per_point();
+    let x = ui.split_at * width / ppp;
+    let screen = ctx.content_rect();
+    let handle = egui::Rect::from_min_max(egui::pos2(x - 6.0, screen.top()), egui::pos2(x + 6.0, screen.bottom()));
+    let response = root.interact(handle, egui::Id::unique("split divider"), egui::Sense::drag());
+    if response.dragged() {
+        let dx = response.drag_delta().x * ppp / width.max(1.0);
+        ui.split_at = (ui.split_at + dx).clamp(0.0, 1.0);
+    }
+    let painter = ctx.layer_painter(egui::LayerId::new(egui::Order::Foreground, egui::Id::unique("divider")));
+    painter.line_segment([egui::pos2(x, screen.top()), egui::pos2(x, screen.bottom())], (2.0, egui::Color32::WHITE));
+    if response.hovered() || response.dragged() {
+        ctx.set_cursor_icon(egui::CursorIcon::ResizeHorizontal);
+    }
+}
+
+/// UTC date and time for file names, e.g. 20261213-235959.
+fn timestamp() -> String {
+    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+    let (days, rem) = (secs / 86400, secs % 86400);
+    // Civil-from-days (Howard Hinnant's algorithm).
+    let z = days as i64 + 719468;
+    let era = z.div_euclid(146097);
+    let doe = z - era * 146097;
+    let yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}{m:02}{d:02}-{:02}{:02}{:02}", rem / 3600, rem % 3600 / 60, rem % 60)
 }
 
 fn step_script(script: &Script, ticks: u32, state: &mut State, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
@@ -228,7 +499,9 @@ fn step_script(script: &Script, ticks: u32, state: &mut State, event_loop: &Acti
     if let Some(n) = script.frames {
         if ticks >= n && resizes_done {
             if let Some(path) = &script.screenshot {
-                state.screenshot(path)?;
+                let (_, jobs, textures, ppp) = state.run_ui();
+                state.gui.free(textures);
+                state.screenshot(path, &jobs, ppp)?;
             }
             event_loop.exit();
         }
@@ -241,7 +514,7 @@ impl ApplicationHandler for App {
         if self.state.is_some() {
             return;
         }
-        match State::new(event_loop, &self.settings) {
+        match State::new(event_loop, &self.settings, &self.script) {
             Ok(s) => self.state = Some(s),
             Err(e) => {
                 self.error = Some(e);
@@ -252,25 +525,27 @@ impl ApplicationHandler for App {
 
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
         let Some(state) = self.state.as_mut() else { return };
+        let consumed = state.gui.on_event(&state.window, &event);
         let result = match event {
             WindowEvent::CloseRequested => {
                 event_loop.exit();
                 Ok(())
             }
-            WindowEvent::KeyboardInput { event, .. } => {
+            WindowEvent::KeyboardInput { event, .. } if !consumed => {
                 if let PhysicalKey::Code(code) = event.physical_key {
-                    if code == KeyCode::Escape && event.state == ElementState::Pressed {
+                    let pressed = event.state == ElementState::Pressed;
+                    if code == KeyCode::Escape && pressed {
                         event_loop.exit();
                     }
-                    if event.state == ElementState::Pressed {
-                        state.technique_key(code);
+                    if pressed && !event.repeat {
+                        state.key(code);
                     }
-                    state.fly.key(code, event.state == ElementState::Pressed);
+                    state.fly.key(code, pressed);
                 }
                 Ok(())
             }
             WindowEvent::MouseInput { state: s, button: MouseButton::Left, .. } => {
-                state.fly.drag(s == ElementState::Pressed);
+                state.fly.drag(s == ElementState::Pressed && !state.gui.wants_pointer());
                 Ok(())
             }
             WindowEvent::CursorMoved { position, .. } => {
@@ -294,5 +569,15 @@ impl ApplicationHandler for App {
         if let Some(state) = &self.state {
             state.window.request_redraw();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn timestamps_are_sortable_file_names() {
+        let t = super::timestamp();
+        assert_eq!(t.len(), 15, "{t}");
+        assert!(t.starts_with("20") && t.as_bytes()[8] == b'-');
     }
 }
