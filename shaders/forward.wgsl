@@ -9,14 +9,6 @@
 // Must match scene::layer::WALL.
 const WALL_LAYER: u32 = 4u;
 
-struct VertexIn {
-    @location(0) position: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) uv: vec2<f32>,
-    @location(3) layer: u32,
-    @location(4) sway: f32,
-};
-
 struct SurfaceOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,

@@ -5,14 +5,6 @@
 @group(1) @binding(0) var materials: texture_2d_array<f32>;
 @group(1) @binding(1) var material_sampler: sampler;
 
-struct VertexIn {
-    @location(0) position: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) uv: vec2<f32>,
-    @location(3) layer: u32,
-    @location(4) sway: f32,
-};
-
 struct ShadowOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) uv: vec2<f32>,

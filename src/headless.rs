@@ -94,7 +94,10 @@ impl Headless {
         })?;
         let shadow = self.read_shadow_map();
         output::write_exr(&dir.join("shadow_map.exr"), &shadow)?;
-        output::write_preview(&dir.join("shadow_map.png"), &shadow, |t| [t[0]; 3])?;
+        let (lo, hi) = output::depth_range(&shadow);
+        output::write_preview(&dir.join("shadow_map.png"), &shadow, |t| {
+            [((t[0] - lo) / (hi - lo).max(1e-9)).powf(2.2); 3]
+        })?;
         if self.renderer.last_radial.is_some() {
             let r = &self.renderer.radial;
             for (name, target) in [("occlusion", &r.occlusion), ("radial_blur", &r.radial), ("shafts", &r.shafts)] {

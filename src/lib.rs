@@ -6,6 +6,7 @@
 
 pub mod atmosphere;
 pub mod bench;
+pub mod figures;
 pub mod gpu;
 pub mod headless;
 pub mod output;

@@ -29,8 +29,44 @@ enum Command {
     Render(RenderArgs),
     /// Open the interactive viewer window (the default with no subcommand).
     View(ViewerArgs),
-    /// Time the frame: median GPU milliseconds per pass over many frames.
+    /// Sweep every technique and quality setting: GPU ms per pass, FLIP and PSNR against
+    /// the converged reference, a table, a JSON report and a Pareto plot.
     Bench(BenchArgs),
+    /// Write the paper's comparison figures (fig5, fig8, fig9, fig10) as labelled PNG grids.
+    Compare(CompareArgs),
+    /// Render the converged reference of a view (1024 samples, no jitter, full resolution,
+    /// 4096² shadow map) as 32-bit float EXR, with a PNG preview beside it.
+    Reference(ReferenceArgs),
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// Folder for the figures.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Panel width in pixels.
+    #[arg(long, default_value_t = 640, value_parser = clap::value_parser!(u32).range(16..=8192))]
+    width: u32,
+    /// Panel height in pixels.
+    #[arg(long, default_value_t = 360, value_parser = clap::value_parser!(u32).range(16..=8192))]
+    height: u32,
+    #[command(flatten)]
+    view: ViewArgs,
+}
+
+#[derive(Args)]
+struct ReferenceArgs {
+    /// Output EXR file.
+    #[arg(long, value_name = "FILE.exr")]
+    out: PathBuf,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 1280, value_parser = clap::value_parser!(u32).range(1..=65536))]
+    width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=65536))]
+    height: u32,
+    #[command(flatten)]
+    view: ViewArgs,
 }
 
 #[derive(Args)]
@@ -72,9 +108,21 @@ struct BenchArgs {
     /// Image height in pixels.
     #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=65536))]
     height: u32,
-    /// Timed frames (after 3 warm-up frames).
-    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=10000))]
+    /// Timed frames per configuration (after 2 warm-up frames).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=10000))]
     frames: u32,
+    /// Write the report as JSON here (default bench.json).
+    #[arg(long, value_name = "FILE", default_value = "bench.json")]
+    json: PathBuf,
+    /// Write the Pareto plot here (default: beside the JSON, *-pareto.png).
+    #[arg(long, value_name = "FILE.png")]
+    plot: Option<PathBuf>,
+    /// A short sweep: fewer configurations and small resolutions.
+    #[arg(long)]
+    quick: bool,
+    /// Time only the current settings, per pass, without the sweep.
+    #[arg(long)]
+    single: bool,
     #[command(flatten)]
     view: ViewArgs,
 }
@@ -153,11 +201,63 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
 
 fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     let settings = args.view.settings()?;
+    if args.single {
+        let mut h = Headless::new(&settings, args.width, args.height)?;
+        let t = komorebi::bench::time_frames(&mut h, 3, args.frames);
+        let adapter = &h.ctx.caps.adapter;
+        println!("adapter: {} ({:?}, {:?})", adapter.name, adapter.backend, adapter.device_type);
+        komorebi::bench::print_table(&format!("{}x{}, {} frames, medians", args.width, args.height, args.frames), &t);
+        return Ok(());
+    }
+    let resolutions =
+        if args.quick { vec![(160, 90), (320, 180)] } else { vec![(640, 360), (1280, 720), (1920, 1080)] };
+    let options = komorebi::bench::sweep::SweepOptions {
+        width: args.width,
+        height: args.height,
+        frames: args.frames,
+        quick: args.quick,
+        resolutions,
+    };
+    let bar = indicatif::ProgressBar::new(1);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed}]")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let report = komorebi::bench::sweep::run(&settings, &options, |done, total, label| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+        bar.set_message(label.to_string());
+    })?;
+    bar.finish_and_clear();
+    print!("{}", komorebi::bench::sweep::table(&report));
+    let json = serde_json::to_string_pretty(&report)?;
+    komorebi::output::write_atomic(&args.json, |tmp| std::fs::write(tmp, &json).map_err(|e| e.to_string()))?;
+    let plot_path = args.plot.clone().unwrap_or_else(|| {
+        let stem = args.json.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "bench".into());
+        args.json.with_file_name(format!("{stem}-pareto.png"))
+    });
+    let plot = komorebi::bench::sweep::pareto_plot(&report);
+    komorebi::output::write_png_rgba8(&plot_path, plot.width(), plot.height(), plot.as_raw())?;
+    println!("wrote {} and {}", args.json.display(), plot_path.display());
+    Ok(())
+}
+
+fn compare(args: &CompareArgs) -> anyhow::Result<()> {
+    let settings = args.view.settings()?;
+    for path in komorebi::figures::compare(&settings, &args.out, args.width, args.height)? {
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn reference(args: &ReferenceArgs) -> anyhow::Result<()> {
+    let base = args.view.settings()?;
+    let settings = komorebi::bench::sweep::apply(&base, komorebi::bench::sweep::REFERENCE_OVERRIDES)?;
     let mut h = Headless::new(&settings, args.width, args.height)?;
-    let t = komorebi::bench::time_frames(&mut h, 3, args.frames);
-    let adapter = &h.ctx.caps.adapter;
-    println!("adapter: {} ({:?}, {:?})", adapter.name, adapter.backend, adapter.device_type);
-    komorebi::bench::print_table(&format!("{}x{}, {} frames, medians", args.width, args.height, args.frames), &t);
+    h.render();
+    komorebi::output::write_exr(&args.out, &h.read_hdr())?;
+    h.save_png(&args.out.with_extension("png"))?;
+    println!("wrote {} (and a .png preview)", args.out.display());
     Ok(())
 }
 
@@ -191,6 +291,8 @@ fn main() -> ExitCode {
             },
         ),
         Some(Command::Bench(args)) => bench(args),
+        Some(Command::Compare(args)) => compare(args),
+        Some(Command::Reference(args)) => reference(args),
         None => view_or_fallback(
             &cli.view,
             komorebi::viewer::Script { preset: cli.view.preset.clone(), ..Default::default() },

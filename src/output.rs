@@ -70,3 +70,9 @@ pub fn write_preview(path: &Path, img: &Image, f: impl Fn(&[f32]) -> [f32; 3]) -
         .collect();
     write_png_rgba8(path, img.width, img.height, &bytes)
 }
+
+/// Smallest and largest value of a depth image, ignoring cleared texels (1.0): the
+/// range a preview should stretch to be readable.
+pub fn depth_range(img: &Image) -> (f32, f32) {
+    img.data.iter().filter(|v| **v < 1.0).fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)))
+}

@@ -19,7 +19,7 @@ const FILES: &[(&str, &str)] = &[
     wgsl!("volumetric.wgsl"),
     wgsl!("bilateral.wgsl"),
     wgsl!("composite_volumetric.wgsl"),
-    wgsl!("wind.wgsl"),
+    wgsl!("mesh.wgsl"),
     wgsl!("shadow.wgsl"),
     wgsl!("forward.wgsl"),
     wgsl!("sky.wgsl"),
@@ -28,8 +28,8 @@ const FILES: &[(&str, &str)] = &[
 
 /// Each shader module: its name and the files it is made of, in order.
 pub const MODULES: &[(&str, &[&str])] = &[
-    ("shadow", &["common.wgsl", "wind.wgsl", "shadow.wgsl"]),
-    ("forward", &["common.wgsl", "wind.wgsl", "forward.wgsl"]),
+    ("shadow", &["common.wgsl", "mesh.wgsl", "shadow.wgsl"]),
+    ("forward", &["common.wgsl", "mesh.wgsl", "forward.wgsl"]),
     ("sky", &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "sky.wgsl"]),
     ("tonemap", &["common.wgsl", "fullscreen.wgsl", "tonemap.wgsl"]),
     ("occlusion", &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "occlusion.wgsl"]),

@@ -1,6 +1,9 @@
 //! Timing: median GPU milliseconds per pass over many frames, from timestamp queries,
 //! or CPU wall time per frame where the device has no timestamps.
 
+pub mod metrics;
+pub mod sweep;
+
 use crate::headless::Headless;
 use std::time::Instant;
 

@@ -49,19 +49,7 @@ impl TonemapPass {
     ) {
         // The leftmost range clears the target; ranges right of it draw over what is there.
         let load = if columns.start == 0 { wgpu::LoadOp::Clear(wgpu::Color::BLACK) } else { wgpu::LoadOp::Load };
-        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("tonemap"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: target,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: ts,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = super::targets::color_pass(enc, "tonemap", target, load, ts);
         if columns.is_empty() {
             return;
         }

@@ -1,9 +1,0 @@
-// Leaf sway: the same displacement in the shadow and forward passes, so shadows and
-// leaves never disagree.
-fn wind_offset(p: vec3<f32>, sway: f32) -> vec3<f32> {
-    let strength = frame.time.y * sway;
-    let t = frame.time.x;
-    let phase = dot(p.xz, vec2<f32>(0.37, 0.21));
-    let gust = sin(t * 1.3 + phase) * 0.6 + sin(t * 3.1 + phase * 2.7) * 0.4;
-    return p + vec3<f32>(gust, 0.3 * sin(t * 2.3 + phase * 1.9), gust * 0.5) * 0.06 * strength;
-}

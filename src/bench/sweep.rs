@@ -1,0 +1,243 @@
+//! The benchmark sweep: every technique over a range of quality settings, each timed
+//! per pass and scored against the converged reference; plus a resolution sweep.
+
+use super::{metrics, time_frames, Timings};
+use crate::gpu::GpuContext;
+use crate::headless::Headless;
+use crate::settings::{Settings, SettingsError};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// The converged reference: the same physics as `volumetric`, brute force.
+pub const REFERENCE_OVERRIDES: &[(&str, &str)] = &[
+    ("technique", "volumetric"),
+    ("volumetric.samples", "1024"),
+    ("volumetric.jitter", "none"),
+    ("volumetric.blur", "none"),
+    ("volumetric.resolution_scale", "1"),
+    ("shadow.resolution", "4096"),
+];
+
+/// One configuration of the sweep: a technique and the keys that differ from the preset.
+#[derive(Clone, Debug)]
+pub struct Config {
+    pub technique: &'static str,
+    pub label: String,
+    pub overrides: Vec<(String, String)>,
+}
+
+fn config(technique: &'static str, pairs: &[(&str, String)]) -> Config {
+    let label = if pairs.is_empty() {
+        "default".to_string()
+    } else {
+        pairs.iter().map(|(k, v)| format!("{}={v}", k.rsplit('.').next().unwrap())).collect::<Vec<_>>().join(" ")
+    };
+    let mut overrides = vec![("technique".to_string(), technique.to_string())];
+    overrides.extend(pairs.iter().map(|(k, v)| (k.to_string(), v.clone())));
+    Config { technique, label, overrides }
+}
+
+/// The sweep: radial blur over its sample count, volumetric over samples and
+/// resolution scale; `quick` keeps a few.
+pub fn configs(quick: bool) -> Vec<Config> {
+    let mut out = vec![config("none", &[])];
+    let radial: &[u32] = if quick { &[32] } else { &[32, 64, 128] };
+    for &n in radial {
+        out.push(config("radial-blur", &[("radial.samples", n.to_string())]));
+    }
+    let (samples, scales): (&[u32], &[f32]) = if quick { (&[8, 32], &[0.5]) } else { (&[8, 16, 32, 64], &[0.5, 1.0]) };
+    for &s in scales {
+        for &n in samples {
+            out.push(config(
+                "volumetric",
+                &[("volumetric.samples", n.to_string()), ("volumetric.resolution_scale", s.to_string())],
+            ));
+        }
+    }
+    out
+}
+
+pub fn apply(base: &Settings, overrides: &[(impl AsRef<str>, impl AsRef<str>)]) -> Result<Settings, SettingsError> {
+    overrides.iter().try_fold(base.clone(), |s, (k, v)| s.with_override(k.as_ref(), v.as_ref()))
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct DeviceInfo {
+    pub adapter: String,
+    pub backend: String,
+    pub device_type: String,
+    pub driver: String,
+}
+
+impl DeviceInfo {
+    pub fn of(ctx: &GpuContext) -> Self {
+        let a = &ctx.caps.adapter;
+        DeviceInfo {
+            adapter: a.name.clone(),
+            backend: format!("{:?}", a.backend),
+            device_type: format!("{:?}", a.device_type),
+            driver: format!("{} {}", a.driver, a.driver_info).trim().to_string(),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchResult {
+    pub technique: String,
+    pub label: String,
+    pub settings: BTreeMap<String, String>,
+    pub gpu_ms: BTreeMap<String, f64>,
+    pub flip_mean: f64,
+    /// Null where the image equals the reference exactly.
+    pub psnr_db: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct ResolutionPoint {
+    pub technique: String,
+    pub width: u32,
+    pub height: u32,
+    pub total_ms: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    pub device: DeviceInfo,
+    pub width: u32,
+    pub height: u32,
+    pub frames: u32,
+    pub timing: &'static str,
+    pub results: Vec<BenchResult>,
+    pub base_frame_ms: f64,
+    pub resolution_sweep: Vec<ResolutionPoint>,
+}
+
+fn gpu_ms(t: &Timings) -> BTreeMap<String, f64> {
+    let mut m: BTreeMap<String, f64> = t.passes.iter().map(|p| (p.pass.clone(), p.median_ms)).collect();
+    m.insert("total".into(), t.total_ms);
+    m
+}
+
+/// Renders the reference's tonemapped frame at the headless renderer's size.
+pub fn reference_image(h: &mut Headless, base: &Settings) -> anyhow::Result<crate::gpu::readback::Image> {
+    h.set_settings(&apply(base, REFERENCE_OVERRIDES)?)?;
+    h.render();
+    Ok(h.read_ldr())
+}
+
+pub struct SweepOptions {
+    pub width: u32,
+    pub height: u32,
+    pub frames: u32,
+    pub quick: bool,
+    pub resolutions: Vec<(u32, u32)>,
+}
+
+/// Runs the sweep; `progress` is called after each step with (done, total, label).
+pub fn run(base: &Settings, o: &SweepOptions, mut progress: impl FnMut(usize, usize, &str)) -> anyhow::Result<Report> {
+    let configs = configs(o.quick);
+    let techniques = ["none", "radial-blur", "volumetric"];
+    let total = configs.len() + 1 + o.resolutions.len() * techniques.len();
+    let mut h = Headless::new(base, o.width, o.height)?;
+    let reference = reference_image(&mut h, base)?;
+    progress(1, total, "reference");
+    let mut results = Vec::new();
+    let mut timing = "gpu-timestamps";
+    for (i, c) in configs.iter().enumerate() {
+        h.set_settings(&apply(base, &c.overrides)?)?;
+        let t = time_frames(&mut h, 2, o.frames);
+        timing = t.source;
+        h.renderer.capture_buffers = true;
+        h.render();
+        let image = h.read_ldr();
+        results.push(BenchResult {
+            technique: c.technique.to_string(),
+            label: c.label.clone(),
+            settings: c.overrides.iter().skip(1).cloned().collect(),
+            gpu_ms: gpu_ms(&t),
+            flip_mean: metrics::flip_mean(&reference, &image),
+            psnr_db: metrics::psnr_db(&reference, &image),
+        });
+        progress(i + 2, total, &c.label);
+    }
+    let base_frame_ms = results.iter().find(|r| r.technique == "none").map_or(f64::NAN, |r| r.gpu_ms["total"]);
+    let mut resolution_sweep = Vec::new();
+    for (k, &(w, ht)) in o.resolutions.iter().enumerate() {
+        let mut hr = Headless::new(base, w, ht)?;
+        for (j, t) in techniques.iter().enumerate() {
+            hr.set_settings(&apply(base, &[("technique", *t)])?)?;
+            let tm = time_frames(&mut hr, 2, o.frames.min(5));
+            resolution_sweep.push(ResolutionPoint {
+                technique: t.to_string(),
+                width: w,
+                height: ht,
+                total_ms: tm.total_ms,
+            });
+            progress(configs.len() + 2 + k * techniques.len() + j, total, &format!("{t} at {w}x{ht}"));
+        }
+    }
+    Ok(Report {
+        device: DeviceInfo::of(&h.ctx),
+        width: o.width,
+        height: o.height,
+        frames: o.frames,
+        timing,
+        results,
+        base_frame_ms,
+        resolution_sweep,
+    })
+}
+
+/// The table printed on stdout.
+pub fn table(r: &Report) -> String {
+    let mut s = format!(
+        "{} ({}, {}), {}x{}, {} frames, medians, {}\n",
+        r.device.adapter, r.device.backend, r.device.device_type, r.width, r.height, r.frames, r.timing
+    );
+    s += &format!(
+        "{:<12} {:<28} {:>10} {:>10} {:>9} {:>9}\n",
+        "technique", "settings", "total ms", "shafts ms", "FLIP", "PSNR dB"
+    );
+    for x in &r.results {
+        // The technique's own passes: everything but the shared base frame's.
+        let shafts: f64 = x
+            .gpu_ms
+            .iter()
+            .filter(|(k, _)| !matches!(k.as_str(), "shadow" | "forward" | "tonemap" | "total"))
+            .map(|(_, v)| v)
+            .sum();
+        s += &format!(
+            "{:<12} {:<28} {:>10.2} {:>10.2} {:>9.4} {:>9.2}\n",
+            x.technique, x.label, x.gpu_ms["total"], shafts, x.flip_mean, x.psnr_db
+        );
+    }
+    if !r.resolution_sweep.is_empty() {
+        s += "\nresolution sweep (total ms per frame, default settings)\n";
+        for p in &r.resolution_sweep {
+            s += &format!("{:<12} {:>5}x{:<5} {:>10.2}\n", p.technique, p.width, p.height, p.total_ms);
+        }
+    }
+    s
+}
+
+/// The Pareto chart: FLIP against total frame milliseconds.
+pub fn pareto_plot(r: &Report) -> image::RgbaImage {
+    use crate::figures::plot::{scatter, Point};
+    let series = |t: &str| match t {
+        "none" => 0,
+        "radial-blur" => 1,
+        _ => 2,
+    };
+    let points: Vec<Point> = r
+        .results
+        .iter()
+        .map(|x| Point {
+            x_ms: x.gpu_ms["total"],
+            y_error: x.flip_mean,
+            label: x.label.clone(),
+            series: series(&x.technique),
+        })
+        .collect();
+    let title = format!("Error against frame time, {}x{}, {}", r.width, r.height, r.device.adapter);
+    scatter(&title, "frame time, ms (log)", "mean FLIP vs reference", &["none", "radial-blur", "volumetric"], &points)
+}
