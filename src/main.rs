@@ -123,6 +123,9 @@ struct BenchArgs {
     /// Time only the current settings, per pass, without the sweep.
     #[arg(long)]
     single: bool,
+    /// Print the table and draw the plot of a saved report instead of running the sweep.
+    #[arg(long, value_name = "FILE.json")]
+    from_json: Option<PathBuf>,
     #[command(flatten)]
     view: ViewArgs,
 }
@@ -218,6 +221,17 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         quick: args.quick,
         resolutions,
     };
+    if let Some(path) = &args.from_json {
+        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+        let report: komorebi::bench::sweep::Report =
+            serde_json::from_str(&text).with_context(|| format!("{} is not a bench report", path.display()))?;
+        print!("{}", komorebi::bench::sweep::table(&report));
+        let plot_path = args.plot.clone().unwrap_or_else(|| path.with_extension("png"));
+        let plot = komorebi::bench::sweep::pareto_plot(&report);
+        komorebi::output::write_png_rgba8(&plot_path, plot.width(), plot.height(), plot.as_raw())?;
+        println!("wrote {}", plot_path.display());
+        return Ok(());
+    }
     let bar = indicatif::ProgressBar::new(1);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed}]")

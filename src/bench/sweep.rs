@@ -5,7 +5,7 @@ use super::{metrics, time_frames, Timings};
 use crate::gpu::GpuContext;
 use crate::headless::Headless;
 use crate::settings::{Settings, SettingsError};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// The converged reference: the same physics as `volumetric`, brute force.
@@ -61,7 +61,7 @@ pub fn apply(base: &Settings, overrides: &[(impl AsRef<str>, impl AsRef<str>)]) 
     overrides.iter().try_fold(base.clone(), |s, (k, v)| s.with_override(k.as_ref(), v.as_ref()))
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct DeviceInfo {
     pub adapter: String,
     pub backend: String,
@@ -81,7 +81,7 @@ impl DeviceInfo {
     }
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct BenchResult {
     pub technique: String,
     pub label: String,
@@ -92,7 +92,7 @@ pub struct BenchResult {
     pub psnr_db: f64,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ResolutionPoint {
     pub technique: String,
     pub width: u32,
@@ -100,13 +100,13 @@ pub struct ResolutionPoint {
     pub total_ms: f64,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Report {
     pub device: DeviceInfo,
     pub width: u32,
     pub height: u32,
     pub frames: u32,
-    pub timing: &'static str,
+    pub timing: String,
     pub results: Vec<BenchResult>,
     pub base_frame_ms: f64,
     pub resolution_sweep: Vec<ResolutionPoint>,
@@ -181,7 +181,7 @@ pub fn run(base: &Settings, o: &SweepOptions, mut progress: impl FnMut(usize, us
         width: o.width,
         height: o.height,
         frames: o.frames,
-        timing,
+        timing: timing.to_string(),
         results,
         base_frame_ms,
         resolution_sweep,
@@ -205,7 +205,8 @@ pub fn table(r: &Report) -> String {
             .iter()
             .filter(|(k, _)| !matches!(k.as_str(), "shadow" | "forward" | "tonemap" | "total"))
             .map(|(_, v)| v)
-            .sum();
+            .sum::<f64>()
+            + 0.0; // an empty f64 sum is -0.0
         s += &format!(
             "{:<12} {:<28} {:>10.2} {:>10.2} {:>9.4} {:>9.2}\n",
             x.technique, x.label, x.gpu_ms["total"], shafts, x.flip_mean, x.psnr_db
@@ -234,7 +235,7 @@ pub fn pareto_plot(r: &Report) -> image::RgbaImage {
         .map(|x| Point {
             x_ms: x.gpu_ms["total"],
             y_error: x.flip_mean,
-            label: x.label.clone(),
+            label: x.label.replace("samples=", "n=").replace("resolution_scale=", "s="),
             series: series(&x.technique),
         })
         .collect();

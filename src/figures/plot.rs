@@ -41,7 +41,7 @@ pub fn pareto_front(points: &[Point]) -> Vec<usize> {
 
 pub fn scatter(title: &str, x_label: &str, y_label: &str, legend: &[&str], points: &[Point]) -> RgbaImage {
     let (w, h) = (900u32, 560u32);
-    let (left, right, top, bottom) = (80.0f32, 20.0f32, 50.0f32, 60.0f32);
+    let (left, right, top, bottom) = (80.0f32, 20.0f32, 74.0f32, 60.0f32);
     let mut img = RgbaImage::new(w, h);
     fill(&mut img, 0, 0, w, h, [255, 255, 255]);
     draw_text(&mut img, left, 12.0, 22.0, [20, 20, 20], title);
@@ -55,7 +55,7 @@ pub fn scatter(title: &str, x_label: &str, y_label: &str, legend: &[&str], point
     line(&mut img, (left, top), (left, h as f32 - bottom), axis);
     // Ticks: powers of ten and their halves on x, quarters on y.
     for e in (lx0.floor() as i32)..=(lx1.ceil() as i32) {
-        for m in [1.0, 2.0, 5.0] {
+        for m in [1.0, 1.5, 2.0, 3.0, 5.0, 7.0] {
             let v = m * 10f64.powi(e);
             let x = px(v);
             if x >= left && x <= w as f32 - right {
@@ -72,7 +72,7 @@ pub fn scatter(title: &str, x_label: &str, y_label: &str, legend: &[&str], point
         draw_text(&mut img, 8.0, y - 8.0, 14.0, axis, &format!("{v:.3}"));
     }
     draw_text(&mut img, w as f32 / 2.0 - text_width(x_label, 16.0) / 2.0, h as f32 - 28.0, 16.0, [20, 20, 20], x_label);
-    draw_text(&mut img, 8.0, top - 24.0, 16.0, [20, 20, 20], y_label);
+    draw_text(&mut img, 8.0, top - 30.0, 16.0, [20, 20, 20], y_label);
     let front = pareto_front(points);
     for pair in front.windows(2) {
         let (a, b) = (&points[pair[0]], &points[pair[1]]);
