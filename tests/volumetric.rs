@@ -267,3 +267,55 @@ fn zero_scattering_adds_nothing_and_changes_nothing() {
     n.render();
     assert_eq!(v.read_ldr().data, n.read_ldr().data, "the image must equal the one without a technique");
 }
+
+#[test]
+fn depth_aware_upsampling_keeps_shafts_off_edges_that_bilinear_smears() {
+    use komorebi::shafts::reference::ImageF64;
+    let o = [
+        "technique=volumetric",
+        "volumetric.jitter=none",
+        "volumetric.blur=none",
+        "volumetric.samples=32",
+        "shadow.resolution=1024",
+    ];
+    let run = |scale: &str| {
+        let s = format!("volumetric.resolution_scale={scale}");
+        let mut h = headless(&[&o[..], &[&s]].concat(), 160, 90);
+        h.render();
+        let v = &h.renderer.volumetric;
+        let read = |t: &komorebi::passes::targets::ColorTarget| read_texture(&h.ctx.device, &h.ctx.queue, &t.texture);
+        (read(&v.raw), read(&v.inscatter), h.read_linear_depth())
+    };
+    let (_, full, depth) = run("1");
+    let (raw_half, upsampled, _) = run("0.5");
+    let low = ImageF64 {
+        width: raw_half.width as usize,
+        height: raw_half.height as usize,
+        channels: 4,
+        data: raw_half.data.iter().map(|v| *v as f64).collect(),
+    };
+    // Pixels at a depth edge: a neighbour within 2 px is at least 30% nearer or farther.
+    let (mut err_aware, mut err_bilinear, mut n) = (0.0, 0.0, 0);
+    for y in 2..88u32 {
+        for x in 2..158u32 {
+            let z = depth.at(x, y)[0];
+            let edge = (0..25).any(|k| {
+                let (dx, dy) = (k % 5, k / 5);
+                let zn = depth.at(x + dx - 2, y + dy - 2)[0];
+                (zn - z).abs() > 0.3 * z.min(zn)
+            });
+            if !edge {
+                continue;
+            }
+            let mut bilinear = [0.0; 4];
+            low.sample_bilinear((x as f64 + 0.5) / 160.0, (y as f64 + 0.5) / 90.0, &mut bilinear);
+            let truth = full.at(x, y)[1] as f64;
+            err_aware += (upsampled.at(x, y)[1] as f64 - truth).abs();
+            err_bilinear += (bilinear[1] - truth).abs();
+            n += 1;
+        }
+    }
+    println!("{n} edge pixels: depth-aware error {:.4}, bilinear {:.4}", err_aware / n as f64, err_bilinear / n as f64);
+    assert!(n > 300, "{n} edge pixels");
+    assert!(err_aware < 0.6 * err_bilinear, "depth-aware {err_aware} vs bilinear {err_bilinear}");
+}
