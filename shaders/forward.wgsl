@@ -6,15 +6,13 @@
 @group(1) @binding(2) var shadow_map: texture_depth_2d;
 @group(1) @binding(3) var shadow_sampler: sampler_comparison;
 
-// Must match scene::layer::WALL.
-const WALL_LAYER: u32 = 4u;
-
 struct SurfaceOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @location(3) @interpolate(flat) layer: u32,
+    @location(4) sky_view: f32,
 };
 
 @vertex
@@ -26,6 +24,7 @@ fn vs_main(v: VertexIn) -> SurfaceOut {
     out.normal = v.normal;
     out.uv = v.uv;
     out.layer = v.layer;
+    out.sky_view = v.sky_view;
     return out;
 }
 
@@ -114,9 +113,7 @@ fn aerial_perspective(color: vec3<f32>, world: vec3<f32>) -> vec3<f32> {
 @fragment
 fn fs_opaque(in: SurfaceOut) -> @location(0) vec4<f32> {
     let albedo = textureSample(materials, material_sampler, in.uv, in.layer).rgb;
-    // Walls belong to the closed room: its inside sees almost no sky.
-    let sky_view = select(1.0, 0.08, in.layer == WALL_LAYER);
-    let c = shade(in.world, normalize(in.normal), albedo, 0.0, sky_view);
+    let c = shade(in.world, normalize(in.normal), albedo, 0.0, in.sky_view);
     return vec4<f32>(aerial_perspective(c, in.world), 1.0);
 }
 
@@ -127,5 +124,5 @@ fn fs_foliage(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0
         discard;
     }
     let n = normalize(in.normal) * select(-1.0, 1.0, front);
-    return vec4<f32>(aerial_perspective(shade(in.world, n, texel.rgb, 0.6, 1.0), in.world), 1.0);
+    return vec4<f32>(aerial_perspective(shade(in.world, n, texel.rgb, 0.6, in.sky_view), in.world), 1.0);
 }

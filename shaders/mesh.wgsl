@@ -7,6 +7,7 @@ struct VertexIn {
     @location(2) uv: vec2<f32>,
     @location(3) layer: u32,
     @location(4) sway: f32,
+    @location(5) sky_view: f32,
 };
 
 fn wind_offset(p: vec3<f32>, sway: f32) -> vec3<f32> {

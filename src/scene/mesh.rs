@@ -12,11 +12,13 @@ pub struct Vertex {
     pub layer: u32,
     /// 0 on rigid geometry, up to 1 on leaf tips: how much wind may move this vertex.
     pub sway: f32,
+    /// Fraction of the sky this surface sees, scaling its ambient light: 1 outdoors,
+    /// near 0 inside the closed room.
+    pub sky_view: f32,
 }
 
 impl Vertex {
-    pub const ATTRIBUTES: [wgpu::VertexAttribute; 5] =
-        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Uint32, 4 => Float32];
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Uint32, 4 => Float32, 5 => Float32];
 
     pub fn layout() -> wgpu::VertexBufferLayout<'static> {
         wgpu::VertexBufferLayout {
@@ -93,10 +95,18 @@ impl Capsule {
     }
 }
 
-#[derive(Default, Clone)]
+#[derive(Clone)]
 pub struct Mesh {
     pub vertices: Vec<Vertex>,
     pub indices: Vec<u32>,
+    /// The `sky_view` given to vertices added from now on.
+    pub sky_view: f32,
+}
+
+impl Default for Mesh {
+    fn default() -> Self {
+        Mesh { vertices: Vec::new(), indices: Vec::new(), sky_view: 1.0 }
+    }
 }
 
 impl Mesh {
@@ -105,7 +115,15 @@ impl Mesh {
     }
 
     fn push(&mut self, p: Vec3, n: Vec3, uv: Vec2, layer: u32, sway: f32) -> u32 {
-        self.vertices.push(Vertex { position: p.to_array(), normal: n.to_array(), uv: uv.to_array(), layer, sway });
+        let sky_view = self.sky_view;
+        self.vertices.push(Vertex {
+            position: p.to_array(),
+            normal: n.to_array(),
+            uv: uv.to_array(),
+            layer,
+            sway,
+            sky_view,
+        });
         self.vertices.len() as u32 - 1
     }
 

@@ -22,6 +22,8 @@ pub fn build() -> Scene {
     let (a, b) = (ROOM_MIN, ROOM_MAX);
     let t = 1.0;
     let wall = layer::WALL;
+    // Inside the closed room almost no sky is seen: ambient light only through the openings.
+    m.sky_view = 0.08;
     // Floor slab just above the ground and the ceiling.
     m.add_box(Vec3::new(a.x, -0.01, a.z), Vec3::new(b.x, 0.01, b.z), t, wall);
     m.add_box(Vec3::new(a.x - WALL, b.y, a.z - WALL), Vec3::new(b.x + WALL, b.y + WALL, b.z + WALL), t, wall);
