@@ -8,7 +8,7 @@ use common::*;
 use komorebi::gpu::readback::{read_texture, Image};
 use komorebi::passes::radial_blur::RadialParams;
 use komorebi::passes::targets::ColorTarget;
-use komorebi::shafts::radial::{blur_image, FORMAT};
+use komorebi::shafts::radial::blur_image;
 use komorebi::shafts::reference::{gauss5, radial_blur, ImageF64, RadialBlurParams};
 
 /// A bright disk behind a comb of vertical bars, on a dim background: f16-exact values.
@@ -31,19 +31,8 @@ fn synthetic_occlusion(w: usize, h: usize) -> ImageF64 {
 }
 
 fn upload(h: &komorebi::headless::Headless, img: &ImageF64) -> ColorTarget {
-    let t = ColorTarget::new(&h.ctx.device, "synthetic", img.width as u32, img.height as u32, FORMAT);
-    let bytes: Vec<u8> = img.data.iter().flat_map(|v| half::f16::from_f64(*v).to_le_bytes()).collect();
-    h.ctx.queue.write_texture(
-        t.texture.as_image_copy(),
-        &bytes,
-        wgpu::TexelCopyBufferLayout {
-            offset: 0,
-            bytes_per_row: Some(img.width as u32 * 8),
-            rows_per_image: Some(img.height as u32),
-        },
-        t.texture.size(),
-    );
-    t
+    let rgba: Vec<f32> = img.data.iter().map(|v| *v as f32).collect();
+    ColorTarget::from_rgba(&h.ctx.device, &h.ctx.queue, "synthetic", img.width as u32, img.height as u32, &rgba)
 }
 
 /// Mean and max relative error over RGB, relative to the reference's scale.

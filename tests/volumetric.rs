@@ -142,24 +142,9 @@ fn shaft_through_the_window_matches_the_integral_over_its_lit_part() {
 /// 50 m), with a hard depth edge at x = 32.
 fn edge_image(h: &Headless) -> komorebi::passes::targets::ColorTarget {
     let (w, ht) = (64u32, 16u32);
-    let t =
-        komorebi::passes::targets::ColorTarget::new(&h.ctx.device, "edge", w, ht, komorebi::shafts::volumetric::FORMAT);
-    let mut bytes = Vec::new();
-    for _y in 0..ht {
-        for x in 0..w {
-            let (c, z) = if x < 32 { (1.0f32, 5.0f32) } else { (0.0, 50.0) };
-            for v in [c, c, c, z] {
-                bytes.extend(half::f16::from_f32(v).to_le_bytes());
-            }
-        }
-    }
-    h.ctx.queue.write_texture(
-        t.texture.as_image_copy(),
-        &bytes,
-        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(w * 8), rows_per_image: Some(ht) },
-        t.texture.size(),
-    );
-    t
+    let rgba: Vec<f32> =
+        (0..w * ht).flat_map(|i| if i % w < 32 { [1.0, 1.0, 1.0, 5.0] } else { [0.0, 0.0, 0.0, 50.0] }).collect();
+    komorebi::passes::targets::ColorTarget::from_rgba(&h.ctx.device, &h.ctx.queue, "edge", w, ht, &rgba)
 }
 
 #[test]

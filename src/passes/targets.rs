@@ -28,6 +28,32 @@ impl ColorTarget {
     pub fn size(&self) -> (u32, u32) {
         (self.texture.width(), self.texture.height())
     }
+
+    /// An Rgba16Float target filled from RGBA f32 values, rows top to bottom: how a
+    /// caller hands its own image (an occlusion mask, an in-scatter buffer) to a pass.
+    pub fn from_rgba(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        label: &str,
+        width: u32,
+        height: u32,
+        rgba: &[f32],
+    ) -> Self {
+        assert_eq!(
+            rgba.len(),
+            (width * height * 4) as usize,
+            "from_rgba: {width}x{height} needs that many RGBA texels"
+        );
+        let t = ColorTarget::new(device, label, width, height, wgpu::TextureFormat::Rgba16Float);
+        let bytes: Vec<u8> = rgba.iter().flat_map(|v| half::f16::from_f32(*v).to_le_bytes()).collect();
+        queue.write_texture(
+            t.texture.as_image_copy(),
+            &bytes,
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(width * 8), rows_per_image: Some(height) },
+            t.texture.size(),
+        );
+        t
+    }
 }
 
 pub fn linear_clamp_sampler(device: &wgpu::Device) -> wgpu::Sampler {
