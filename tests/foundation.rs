@@ -218,3 +218,21 @@ fn split_screen_shows_each_technique_on_its_side() {
     }
     assert_ne!(none.data, volumetric.data);
 }
+
+#[test]
+fn wind_moves_the_shadows_with_the_leaves_and_leaves_no_stale_state() {
+    let mut h = headless(&["shadow.resolution=512", "scene.leaves_per_tree=400", "technique=none"], 96, 54);
+    h.renderer.wind = 1.0;
+    let at = |h: &mut komorebi::headless::Headless, t: f32| {
+        h.renderer.time_s = t;
+        h.render();
+        (h.read_shadow_map().data, h.read_ldr().data)
+    };
+    let (shadow0, frame0) = at(&mut h, 0.0);
+    let (shadow1, frame1) = at(&mut h, 1.3);
+    assert_ne!(shadow0, shadow1, "swaying leaves must move their shadows");
+    assert_ne!(frame0, frame1);
+    let (shadow0_again, frame0_again) = at(&mut h, 0.0);
+    assert_eq!(shadow0, shadow0_again, "the shadow map is redrawn each frame from the current leaves");
+    assert_eq!(frame0, frame0_again);
+}
