@@ -236,3 +236,41 @@ fn wind_moves_the_shadows_with_the_leaves_and_leaves_no_stale_state() {
     assert_eq!(shadow0, shadow0_again, "the shadow map is redrawn each frame from the current leaves");
     assert_eq!(frame0, frame0_again);
 }
+
+#[test]
+fn shadows_touch_the_trunk_bases() {
+    // No peter-panning: ground right behind a trunk (seen from the sun) is in its shadow.
+    let o = [
+        "technique=none",
+        "scene.leaves_per_tree=0",
+        "sun.elevation_deg=35",
+        "sun.azimuth_deg=15",
+        "shading.debug_view=shadow",
+    ];
+    let (w, ht) = (320, 180);
+    let mut h = headless(&o, w, ht);
+    h.render();
+    let vis = h.read_hdr();
+    let depth = h.read_linear_depth();
+    let cam = h.renderer.frame_info().camera;
+    let scene = Scene::build(&settings(&o).scene);
+    let to_sun = Sun::from_settings(&settings(&o).sun).direction();
+    let away = glam::Vec3::new(-to_sun.x, 0.0, -to_sun.z).normalize();
+    let mut checked = 0;
+    for trunk in scene.capsules.iter().filter(|c| c.a.y == 0.0) {
+        // 5 cm beyond the trunk's widest radius, on the side away from the sun.
+        let p = trunk.a + away * (trunk.outer_radius + 0.05);
+        let Some((uv, _)) = cam.project(p) else { continue };
+        let (x, y) = ((uv.x * w as f32) as u32, (uv.y * ht as f32) as u32);
+        if x >= w || y >= ht {
+            continue;
+        }
+        let expect = (p - cam.position).dot(cam.forward());
+        if expect > 25.0 || (depth.at(x, y)[0] - expect).abs() > 0.03 * expect {
+            continue; // too far to resolve, or hidden behind the trunk itself
+        }
+        assert!(vis.at(x, y)[0] < 0.5, "ground 5 cm behind the trunk at {:?} is lit: {}", trunk.a, vis.at(x, y)[0]);
+        checked += 1;
+    }
+    assert!(checked >= 2, "only {checked} trunk bases were visible");
+}
