@@ -11,7 +11,7 @@ struct BlurParams {
 };
 
 @group(0) @binding(0) var source: texture_2d<f32>;
-@group(0) @binding(1) var<uniform> params: BlurParams;
+@group(0) @binding(1) var<storage, read> params: BlurParams;
 
 @fragment
 fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {

@@ -1,4 +1,5 @@
 // Shared by every pass: the frame's uniforms and the depth conventions.
+// The depth buffer is reversed Z; passes read linear depth from the `linear_depth` target.
 // The CPU reference for these formulas is src/scene/camera.rs.
 
 struct Frame {
@@ -34,15 +35,18 @@ struct Frame {
     aerial_mie: vec4<f32>,
 };
 
-@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(0) var<storage, read> frame: Frame;
 
 const PI: f32 = 3.14159265358979;
 
-// Paper eq (3) with near and far exchanged: the depth buffer is reversed Z (1 near, 0 far).
-fn linearize_depth(depth: f32) -> f32 {
-    let n = frame.camera_pos.w;
-    let f = frame.camera_fwd.w;
-    return ((-f * n) / (n - f)) / (depth - n / (n - f));
+// Linear view depth (m) at a texel of the `linear_depth` target, which holds f32 bits.
+fn load_linear_depth(t: texture_2d<u32>, p: vec2<i32>) -> f32 {
+    return bitcast<f32>(textureLoad(t, p, 0).r);
+}
+
+// Whether a linear depth (the `linear_depth` target) is the sky: sky pixels hold the far plane.
+fn is_sky(z: f32) -> bool {
+    return z >= frame.camera_fwd.w;
 }
 
 // Paper eq (2): direction through uv whose component along the view axis is 1.

@@ -11,7 +11,7 @@ struct CompositeParams {
 
 @group(0) @binding(0) var shafts_low: texture_2d<f32>;
 @group(0) @binding(1) var linear_clamp: sampler;
-@group(0) @binding(2) var<uniform> params: CompositeParams;
+@group(0) @binding(2) var<storage, read> params: CompositeParams;
 @group(0) @binding(3) var hdr: texture_2d<f32>;
 
 struct Targets {

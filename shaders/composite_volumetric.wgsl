@@ -11,9 +11,9 @@ struct CompositeParams {
 };
 
 @group(1) @binding(0) var hdr: texture_2d<f32>;
-@group(1) @binding(1) var scene_depth: texture_depth_2d;
+@group(1) @binding(1) var linear_depth: texture_2d<u32>;
 @group(1) @binding(2) var inscatter: texture_2d<f32>;
-@group(1) @binding(3) var<uniform> params: CompositeParams;
+@group(1) @binding(3) var<storage, read> params: CompositeParams;
 
 struct Targets {
     @location(0) color: vec4<f32>,
@@ -27,9 +27,10 @@ struct Composited {
     color: vec3<f32>,
 };
 
-fn upsample(uv: vec2<f32>, z: f32) -> vec3<f32> {
+// `pixel`: this pixel's centre in full-resolution pixels (exact, not interpolated).
+fn upsample(pixel: vec2<f32>, z: f32) -> vec3<f32> {
     let low = vec2<f32>(textureDimensions(inscatter));
-    let p = uv * low - 0.5;
+    let p = pixel * low / vec2<f32>(textureDimensions(linear_depth)) - 0.5;
     let base = vec2<i32>(floor(p));
     let f = p - floor(p);
     let tolerance = max(params.misc.y * z, 1e-3);
@@ -58,15 +59,10 @@ fn upsample(uv: vec2<f32>, z: f32) -> vec3<f32> {
 
 fn composite(in: FullscreenOut) -> Composited {
     let texel = vec2<i32>(in.clip.xy);
-    let depth = textureLoad(scene_depth, texel, 0);
+    let z = load_linear_depth(linear_depth, texel);
     let ray = view_ray(in.uv);
-    var z = frame.camera_fwd.w;
-    var s = params.misc.x;
-    if (depth > 0.0) {
-        z = linearize_depth(depth);
-        s = min(z * length(ray), params.misc.x);
-    }
-    let l_in = upsample(in.uv, z);
+    let s = select(min(z * length(ray), params.misc.x), params.misc.x, is_sky(z));
+    let l_in = upsample(floor(in.clip.xy) + 0.5, z);
     let f_ex = exp(-params.beta_ext.rgb * s);
     let surface = textureLoad(hdr, texel, 0).rgb;
     return Composited(l_in, f_ex, surface * f_ex + l_in);

@@ -110,19 +110,30 @@ fn aerial_perspective(color: vec3<f32>, world: vec3<f32>) -> vec3<f32> {
     return color * f_ex + l_in;
 }
 
-@fragment
-fn fs_opaque(in: SurfaceOut) -> @location(0) vec4<f32> {
-    let albedo = textureSample(materials, material_sampler, in.uv, in.layer).rgb;
-    let c = shade(in.world, normalize(in.normal), albedo, 0.0, in.sky_view);
-    return vec4<f32>(aerial_perspective(c, in.world), 1.0);
+// The shaded radiance, and the linear view depth (paper eq (3)'s z, exact here) that
+// every later pass reads instead of the depth buffer.
+struct ForwardOut {
+    @location(0) color: vec4<f32>,
+    @location(1) linear_depth: u32,
+};
+
+fn forward_out(c: vec3<f32>, world: vec3<f32>) -> ForwardOut {
+    let z = dot(world - frame.camera_pos.xyz, frame.camera_fwd.xyz);
+    return ForwardOut(vec4<f32>(aerial_perspective(c, world), 1.0), bitcast<u32>(z));
 }
 
 @fragment
-fn fs_foliage(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+fn fs_opaque(in: SurfaceOut) -> ForwardOut {
+    let albedo = textureSample(materials, material_sampler, in.uv, in.layer).rgb;
+    return forward_out(shade(in.world, normalize(in.normal), albedo, 0.0, in.sky_view), in.world);
+}
+
+@fragment
+fn fs_foliage(in: SurfaceOut, @builtin(front_facing) front: bool) -> ForwardOut {
     let texel = textureSample(materials, material_sampler, in.uv, in.layer);
     if (texel.a < 0.5) {
         discard;
     }
     let n = normalize(in.normal) * select(-1.0, 1.0, front);
-    return vec4<f32>(aerial_perspective(shade(in.world, n, texel.rgb, 0.6, in.sky_view), in.world), 1.0);
+    return forward_out(shade(in.world, n, texel.rgb, 0.6, in.sky_view), in.world);
 }

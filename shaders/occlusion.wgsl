@@ -13,13 +13,13 @@ struct OcclusionParams {
     edge_fade: f32,
     // Full-resolution footprint taps per axis.
     taps: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
+    _pad: u32,
+    // The occlusion target's size in texels.
+    target_size: vec2<u32>,
 };
 
-@group(1) @binding(0) var scene_depth: texture_depth_2d;
-@group(1) @binding(1) var<uniform> params: OcclusionParams;
+@group(1) @binding(0) var linear_depth: texture_2d<u32>;
+@group(1) @binding(1) var<storage, read> params: OcclusionParams;
 
 
 // 1 inside, falling smoothly to 0 at the image border.
@@ -34,14 +34,16 @@ fn edge_window(uv: vec2<f32>, width: f32) -> f32 {
 
 @fragment
 fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
-    let full = vec2<f32>(textureDimensions(scene_depth));
+    let full = vec2<f32>(textureDimensions(linear_depth));
     let n = max(params.taps, 1u);
-    let origin = in.uv * full - 0.5 * f32(n);
+    // From the exact pixel position, not the interpolated uv: the same taps on every backend.
+    let centre = (floor(in.clip.xy) + 0.5) * full / vec2<f32>(params.target_size);
+    let origin = centre - 0.5 * f32(n);
     var sky = 0.0;
     for (var y = 0u; y < n; y++) {
         for (var x = 0u; x < n; x++) {
             let p = clamp(vec2<i32>(origin + vec2<f32>(f32(x), f32(y)) + 0.5), vec2<i32>(0), vec2<i32>(full) - 1);
-            sky += select(0.0, 1.0, textureLoad(scene_depth, p, 0) <= 0.0);
+            sky += select(0.0, 1.0, is_sky(load_linear_depth(linear_depth, p)));
         }
     }
     let coverage = sky / f32(n * n);

@@ -18,7 +18,7 @@ struct RadialParams {
 
 @group(0) @binding(0) var occlusion: texture_2d<f32>;
 @group(0) @binding(1) var linear_clamp: sampler;
-@group(0) @binding(2) var<uniform> params: RadialParams;
+@group(0) @binding(2) var<storage, read> params: RadialParams;
 
 
 

@@ -12,11 +12,18 @@ fn sky_radiance(dir: vec3<f32>) -> vec3<f32> {
     return sky;
 }
 
+struct SkyOut {
+    @location(0) color: vec4<f32>,
+    // Sky pixels sit at the far plane.
+    @location(1) linear_depth: u32,
+};
+
 @fragment
-fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
+fn fs_main(in: FullscreenOut) -> SkyOut {
+    let far = frame.camera_fwd.w;
     if (u32(frame.shading.w) != 0u) {
-        return vec4<f32>(1.0);
+        return SkyOut(vec4<f32>(1.0), bitcast<u32>(far));
     }
     let dir = normalize(view_ray(in.uv));
-    return vec4<f32>(sky_radiance(dir), 1.0);
+    return SkyOut(vec4<f32>(sky_radiance(dir), 1.0), bitcast<u32>(far));
 }

@@ -10,15 +10,15 @@ struct VolumetricParams {
     beta_mie: vec4<f32>,
     // x: mie g; y: max distance (m); z: shadow contrast; w: volume shadow bias (shadow NDC depth).
     medium: vec4<f32>,
-    // x: samples; y: jitter mode (0 none, 1 white, 2 blue, 3 interleaved).
+    // x: samples; y: jitter mode (0 none, 1 white, 2 blue, 3 interleaved); zw: march target size.
     march: vec4<u32>,
 };
 
-@group(1) @binding(0) var scene_depth: texture_depth_2d;
+@group(1) @binding(0) var linear_depth: texture_2d<u32>;
 @group(1) @binding(1) var shadow_map: texture_depth_2d;
 @group(1) @binding(2) var shadow_sampler: sampler_comparison;
 @group(1) @binding(3) var noise: texture_2d_array<f32>;
-@group(1) @binding(4) var<uniform> params: VolumetricParams;
+@group(1) @binding(4) var<storage, read> params: VolumetricParams;
 
 // Sun visibility at a point given in shadow-map space (uv, depth).
 fn sun_visible(l: vec3<f32>) -> f32 {
@@ -52,19 +52,17 @@ struct MarchOut {
 
 @fragment
 fn fs_main(in: FullscreenOut) -> MarchOut {
-    let full = vec2<f32>(textureDimensions(scene_depth));
-    let texel = vec2<i32>(min(in.uv * full, full - 1.0));
-    let depth = textureLoad(scene_depth, texel, 0);
+    let full = vec2<f32>(textureDimensions(linear_depth));
+    // The full-resolution texel under this march texel's centre, from the exact pixel
+    // position rather than the interpolated uv, so that every backend picks the same one.
+    let ratio = full / vec2<f32>(params.march.zw);
+    let texel = vec2<i32>(min(floor((floor(in.clip.xy) + 0.5) * ratio), full - 1.0));
+    let z = load_linear_depth(linear_depth, texel);
     // The ray through this full-resolution texel's centre, so upsampling can compare depths.
     let uv = (vec2<f32>(texel) + 0.5) / full;
     let ray = view_ray(uv);
     let max_distance = params.medium.y;
-    var z = frame.camera_fwd.w;
-    var s = max_distance;
-    if (depth > 0.0) {
-        z = linearize_depth(depth);
-        s = min(z * length(ray), max_distance);
-    }
+    let s = select(min(z * length(ray), max_distance), max_distance, is_sky(z));
     let dir = normalize(ray);
     let cos_theta = dot(dir, frame.sun_dir.xyz);
     let beta = params.beta_rayleigh.rgb * rayleigh_phase(cos_theta) + params.beta_mie.rgb * hg_phase(cos_theta, params.medium.x);

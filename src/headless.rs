@@ -1,7 +1,7 @@
 //! Rendering without a window: to PNG, with optional float buffer dumps, and the
 //! entry point the tests use.
 
-use crate::gpu::readback::{read_texture, Image};
+use crate::gpu::readback::{read_rgba8, read_texture, try_read_texture, Image};
 use crate::gpu::{GpuContext, GpuError};
 use crate::output::{self, OutputError};
 use crate::render::{FrameInfo, Renderer};
@@ -36,18 +36,24 @@ impl Headless {
         self.renderer.set_settings(&self.ctx, settings)
     }
 
-    /// Renders one frame and waits for it.
-    pub fn render(&mut self) -> &FrameInfo {
+    /// Renders one frame and waits for it. Any error the GPU reported while recording
+    /// or running it is returned, not swallowed.
+    pub fn render(&mut self) -> Result<&FrameInfo, GpuError> {
         let info = self.renderer.render(&self.ctx, &self.output_view);
-        let _ = self.ctx.device.poll(wgpu::PollType::wait_indefinitely());
-        self.last.insert(info)
+        self.finish(info)
     }
 
     /// Renders one frame with a second technique right of a divider, and waits for it.
-    pub fn render_split(&mut self, split: crate::render::Split) -> &FrameInfo {
+    pub fn render_split(&mut self, split: crate::render::Split) -> Result<&FrameInfo, GpuError> {
         let info = self.renderer.render_split(&self.ctx, &self.output_view, Some(split));
-        let _ = self.ctx.device.poll(wgpu::PollType::wait_indefinitely());
-        self.last.insert(info)
+        self.finish(info)
+    }
+
+    fn finish(&mut self, info: FrameInfo) -> Result<&FrameInfo, GpuError> {
+        let polled = self.ctx.device.poll(wgpu::PollType::wait_indefinitely());
+        self.ctx.check("a frame")?;
+        polled.map_err(|e| GpuError::Device { what: "a frame".into(), message: e.to_string() })?;
+        Ok(self.last.insert(info))
     }
 
     /// The tonemapped frame, sRGB-encoded, 0..1.
@@ -60,8 +66,15 @@ impl Headless {
         read_texture(&self.ctx.device, &self.ctx.queue, self.renderer.frame_hdr())
     }
 
-    /// Linear view depth in metres (paper eq (3)); sky pixels hold the far-plane distance.
+    /// Linear view depth in metres (paper eq (3)'s z, the `linear_depth` target every
+    /// technique reads); sky pixels hold the far-plane distance.
     pub fn read_linear_depth(&self) -> Image {
+        read_texture(&self.ctx.device, &self.ctx.queue, &self.renderer.targets.linear_depth)
+    }
+
+    /// The depth buffer (reversed Z) linearised on the CPU with paper eq (3); sky pixels
+    /// hold the far plane. Equals [`Headless::read_linear_depth`] to f32 precision.
+    pub fn read_depth_buffer_linearized(&self) -> Image {
         let mut img = read_texture(&self.ctx.device, &self.ctx.queue, &self.renderer.targets.depth);
         let cam = self.renderer.frame_info().camera;
         for d in img.data.iter_mut() {
@@ -74,9 +87,21 @@ impl Headless {
         read_texture(&self.ctx.device, &self.ctx.queue, &self.renderer.shadow.map)
     }
 
-    pub fn save_png(&self, path: &Path) -> Result<(), OutputError> {
-        let img = self.read_ldr();
-        output::write_png_rgba8(path, img.width, img.height, &output::to_rgba8(&img))
+    /// Writes the frame as the format `path`'s extension names: the tonemapped image as
+    /// PNG or JPEG, or the HDR radiance before the tonemap as EXR.
+    pub fn save(&self, path: &Path) -> Result<(), OutputError> {
+        let (device, queue) = (&self.ctx.device, &self.ctx.queue);
+        match output::ImageKind::of(path)? {
+            output::ImageKind::Exr => {
+                output::write_exr(path, &try_read_texture(device, queue, self.renderer.frame_hdr())?)
+            }
+            _ => output::write_ldr(
+                path,
+                self.output.width(),
+                self.output.height(),
+                &read_rgba8(device, queue, &self.output)?,
+            ),
+        }
     }
 
     /// `color.exr`, `depth.exr`, `shadow_map.exr` with PNG previews, and `frame.json`.
@@ -85,7 +110,7 @@ impl Headless {
             .map_err(|e| OutputError::Write { path: dir.to_path_buf(), message: e.to_string() })?;
         let color = self.read_hdr();
         output::write_exr(&dir.join("color.exr"), &color)?;
-        self.save_png(&dir.join("color.png"))?;
+        self.save(&dir.join("color.png"))?;
         let depth = self.read_linear_depth();
         output::write_exr(&dir.join("depth.exr"), &depth)?;
         let far = self.renderer.settings.camera.far;

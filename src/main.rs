@@ -191,22 +191,40 @@ impl ViewArgs {
 }
 
 fn render(args: &RenderArgs) -> anyhow::Result<()> {
+    komorebi::output::ImageKind::of(&args.out)?;
     let settings = args.view.settings()?;
     let mut h = Headless::new(&settings, args.width, args.height)?;
-    h.render();
+    h.render()?;
     if let Some(dir) = &args.dump_buffers {
         h.dump_buffers(dir)?;
     }
-    h.save_png(&args.out)?;
+    h.save(&args.out)?;
     log::info!("wrote {}", args.out.display());
     Ok(())
 }
 
+/// Where the Pareto plot goes: `--plot`, else `<stem>-pareto.png` beside the report.
+fn plot_path(args: &BenchArgs) -> PathBuf {
+    let report = args.from_json.as_ref().unwrap_or(&args.json);
+    args.plot.clone().unwrap_or_else(|| {
+        let stem = report.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "bench".into());
+        report.with_file_name(format!("{stem}-pareto.png"))
+    })
+}
+
+fn write_plot(report: &komorebi::bench::sweep::Report, path: &std::path::Path) -> anyhow::Result<()> {
+    let plot = komorebi::bench::sweep::pareto_plot(report);
+    komorebi::output::write_ldr(path, plot.width(), plot.height(), plot.as_raw())?;
+    Ok(())
+}
+
 fn bench(args: &BenchArgs) -> anyhow::Result<()> {
+    let plot_path = plot_path(args);
+    komorebi::output::ImageKind::of_ldr(&plot_path)?;
     let settings = args.view.settings()?;
     if args.single {
         let mut h = Headless::new(&settings, args.width, args.height)?;
-        let t = komorebi::bench::time_frames(&mut h, 3, args.frames);
+        let t = komorebi::bench::time_frames(&mut h, 3, args.frames)?;
         let adapter = &h.ctx.caps.adapter;
         println!("adapter: {} ({:?}, {:?})", adapter.name, adapter.backend, adapter.device_type);
         komorebi::bench::print_table(&format!("{}x{}, {} frames, medians", args.width, args.height, args.frames), &t);
@@ -226,9 +244,7 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         let report: komorebi::bench::sweep::Report =
             serde_json::from_str(&text).with_context(|| format!("{} is not a bench report", path.display()))?;
         print!("{}", komorebi::bench::sweep::table(&report));
-        let plot_path = args.plot.clone().unwrap_or_else(|| path.with_extension("png"));
-        let plot = komorebi::bench::sweep::pareto_plot(&report);
-        komorebi::output::write_png_rgba8(&plot_path, plot.width(), plot.height(), plot.as_raw())?;
+        write_plot(&report, &plot_path)?;
         println!("wrote {}", plot_path.display());
         return Ok(());
     }
@@ -246,12 +262,7 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     print!("{}", komorebi::bench::sweep::table(&report));
     let json = serde_json::to_string_pretty(&report)?;
     komorebi::output::write_atomic(&args.json, |tmp| std::fs::write(tmp, &json).map_err(|e| e.to_string()))?;
-    let plot_path = args.plot.clone().unwrap_or_else(|| {
-        let stem = args.json.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "bench".into());
-        args.json.with_file_name(format!("{stem}-pareto.png"))
-    });
-    let plot = komorebi::bench::sweep::pareto_plot(&report);
-    komorebi::output::write_png_rgba8(&plot_path, plot.width(), plot.height(), plot.as_raw())?;
+    write_plot(&report, &plot_path)?;
     println!("wrote {} and {}", args.json.display(), plot_path.display());
     Ok(())
 }
@@ -265,17 +276,27 @@ fn compare(args: &CompareArgs) -> anyhow::Result<()> {
 }
 
 fn reference(args: &ReferenceArgs) -> anyhow::Result<()> {
+    let kind = komorebi::output::ImageKind::of(&args.out)?;
     let base = args.view.settings()?;
     let settings = komorebi::bench::sweep::apply(&base, komorebi::bench::sweep::REFERENCE_OVERRIDES)?;
     let mut h = Headless::new(&settings, args.width, args.height)?;
-    h.render();
-    komorebi::output::write_exr(&args.out, &h.read_hdr())?;
-    h.save_png(&args.out.with_extension("png"))?;
-    println!("wrote {} (and a .png preview)", args.out.display());
+    h.render()?;
+    h.save(&args.out)?;
+    if kind == komorebi::output::ImageKind::Exr {
+        // The float reference is for tools; a preview beside it is for people.
+        let preview = args.out.with_extension("png");
+        h.save(&preview)?;
+        println!("wrote {} and the preview {}", args.out.display(), preview.display());
+    } else {
+        println!("wrote {}", args.out.display());
+    }
     Ok(())
 }
 
 fn view_or_fallback(args: &ViewArgs, script: komorebi::viewer::Script) -> anyhow::Result<()> {
+    if let Some(path) = &script.screenshot {
+        komorebi::output::ImageKind::of_ldr(path)?;
+    }
     let settings = args.settings()?;
     let fallback = script.screenshot.clone().unwrap_or_else(|| PathBuf::from("komorebi.png"));
     match komorebi::viewer::run_script(settings, script) {
@@ -315,8 +336,25 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_report(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The error and its causes on one line, each said once: our messages often quote their
+/// cause already (`cannot read preset …: No such file or directory`), and anyhow's chain
+/// would repeat it.
+fn error_report(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let line = cause.to_string();
+        if !text.contains(line.trim()) {
+            if !text.is_empty() {
+                text.push_str(": ");
+            }
+            text.push_str(line.trim());
+        }
+    }
+    text
 }

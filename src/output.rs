@@ -8,6 +8,56 @@ use std::path::{Path, PathBuf};
 pub enum OutputError {
     #[error("cannot write `{path}`: {message}")]
     Write { path: PathBuf, message: String },
+    #[error("cannot write `{path}`: {reason}; Komorebi writes images as {kinds}")]
+    UnsupportedFormat { path: PathBuf, reason: String, kinds: &'static str },
+    #[error(transparent)]
+    Gpu(#[from] crate::gpu::GpuError),
+}
+
+/// The image files Komorebi writes, picked by the path's extension: what the name says
+/// is what the file holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageKind {
+    /// 8-bit sRGB with alpha.
+    Png,
+    /// 8-bit sRGB, quality 95, no alpha.
+    Jpeg,
+    /// 32-bit float linear radiance (OpenEXR).
+    Exr,
+}
+
+impl ImageKind {
+    const KINDS: &'static str = ".png, .jpg/.jpeg (8-bit sRGB) or .exr (32-bit float)";
+
+    /// The kind a path's extension names, or an error that lists the ones written.
+    pub fn of(path: &Path) -> Result<Self, OutputError> {
+        let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+        match ext.as_deref() {
+            Some("png") => Ok(ImageKind::Png),
+            Some("jpg" | "jpeg") => Ok(ImageKind::Jpeg),
+            Some("exr") => Ok(ImageKind::Exr),
+            other => Err(OutputError::UnsupportedFormat {
+                path: path.to_path_buf(),
+                reason: match other {
+                    Some(e) => format!("`.{e}` is not an image format Komorebi writes"),
+                    None => "the name has no extension".into(),
+                },
+                kinds: Self::KINDS,
+            }),
+        }
+    }
+
+    /// Like [`ImageKind::of`], for outputs that only have an 8-bit image (screenshots, plots).
+    pub fn of_ldr(path: &Path) -> Result<Self, OutputError> {
+        match Self::of(path)? {
+            ImageKind::Exr => Err(OutputError::UnsupportedFormat {
+                path: path.to_path_buf(),
+                reason: "this output is an 8-bit image, not a float one".into(),
+                kinds: ".png or .jpg/.jpeg",
+            }),
+            kind => Ok(kind),
+        }
+    }
 }
 
 /// Writes via a temporary sibling and renames it over `path` once complete.
@@ -30,6 +80,22 @@ pub fn write_png_rgba8(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Res
         image::save_buffer_with_format(tmp, rgba, width, height, image::ColorType::Rgba8, image::ImageFormat::Png)
             .map_err(|e| e.to_string())
     })
+}
+
+/// An 8-bit sRGB RGBA image as the PNG or JPEG its extension names (JPEG drops alpha).
+pub fn write_ldr(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<(), OutputError> {
+    match ImageKind::of_ldr(path)? {
+        ImageKind::Jpeg => write_atomic(path, |tmp| {
+            let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+            let file = std::fs::File::create(tmp).map_err(|e| e.to_string())?;
+            let mut writer = std::io::BufWriter::new(file);
+            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut writer, 95)
+                .encode(&rgb, width, height, image::ExtendedColorType::Rgb8)
+                .map_err(|e| e.to_string())?;
+            std::io::Write::flush(&mut writer).map_err(|e| e.to_string())
+        }),
+        _ => write_png_rgba8(path, width, height, rgba),
+    }
 }
 
 /// Quantizes a readback of an 8-bit texture (values 0..1) to bytes.

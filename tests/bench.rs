@@ -72,7 +72,7 @@ fn flip_of_the_reference_against_itself_is_zero() {
     assert_eq!(flip_mean(&reference, &reference), 0.0);
     assert!(psnr_db(&reference, &reference).is_infinite());
     h.set_settings(&apply(&base, &[("technique", "none")]).unwrap()).unwrap();
-    h.render();
+    h.render().unwrap();
     assert!(flip_mean(&reference, &h.read_ldr()) > 0.01, "no shafts must differ from the reference");
 }
 
@@ -92,7 +92,7 @@ fn volumetric_error_falls_as_samples_rise() {
             ("shadow.resolution", "4096"),
         ];
         h.set_settings(&apply(&base, &o).unwrap()).unwrap();
-        h.render();
+        h.render().unwrap();
         errors.push(flip_mean(&reference, &h.read_ldr()));
     }
     println!("FLIP at 4/16/64 samples: {errors:?}");

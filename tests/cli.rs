@@ -144,3 +144,77 @@ fn no_display_falls_back_to_a_still() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("no display"));
     assert!(dir.join("komorebi.png").is_file());
 }
+
+fn magic(path: &Path) -> Vec<u8> {
+    std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))[..4].to_vec()
+}
+
+const PNG: &[u8] = &[0x89, b'P', b'N', b'G'];
+const JPEG: &[u8] = &[0xFF, 0xD8, 0xFF];
+const EXR: &[u8] = &[0x76, 0x2f, 0x31, 0x01];
+
+#[test]
+fn outputs_are_written_in_the_format_their_extension_names() {
+    let dir = temp_dir("formats");
+    let small = ["--width", "48", "--height", "27", "--scene", "open", "--set", "shadow.resolution=256"];
+    for (name, expect) in [("a.png", PNG), ("b.jpg", JPEG), ("c.jpeg", JPEG), ("d.exr", EXR)] {
+        let out = dir.join(name);
+        let mut args = vec!["render", "--out", out.to_str().unwrap()];
+        args.extend(small);
+        let o = komorebi(&args, &[]);
+        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(magic(&out).starts_with(expect), "{name} holds {:02x?}", magic(&out));
+    }
+    let exr = dir.join("d.exr");
+    let image = exr::prelude::read_first_rgba_layer_from_file(
+        &exr,
+        |res, _| (res.width(), res.height()),
+        |_: &mut (usize, usize), _, (_r, _g, _b, _a): (f32, f32, f32, f32)| {},
+    )
+    .unwrap();
+    assert_eq!(image.layer_data.channel_data.pixels, (48, 27));
+    // The reference writes what its extension names, with a PNG preview beside an EXR.
+    let reference = |name: &str| {
+        let out = dir.join(name);
+        let mut args = vec!["reference", "--out", out.to_str().unwrap()];
+        args.extend(small);
+        let o = komorebi(&args, &[]);
+        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+    };
+    reference("ref.png");
+    assert!(magic(&dir.join("ref.png")).starts_with(PNG));
+    assert!(!dir.join("ref.exr").exists(), "a .png reference writes no EXR");
+    reference("full.exr");
+    assert!(magic(&dir.join("full.exr")).starts_with(EXR), "the EXR keeps its path");
+    assert!(magic(&dir.join("full.png")).starts_with(PNG), "the preview sits beside it");
+}
+
+#[test]
+fn unknown_extensions_are_refused_before_anything_is_rendered() {
+    let dir = temp_dir("badext");
+    for (command, name) in [("render", "x.bmp"), ("render", "noextension"), ("reference", "x.tiff")] {
+        let out = dir.join(name);
+        let o = komorebi(&[command, "--out", out.to_str().unwrap(), "--width", "32", "--height", "18"], &[]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{command} {name}: {err}");
+        assert!(err.contains(name) && err.contains(".png") && err.contains(".exr"), "{err}");
+    }
+    let shot = dir.join("shot.exr");
+    let o = komorebi(&["view", "--frames", "1", "--screenshot", shot.to_str().unwrap()], &[]);
+    assert_eq!(o.status.code(), Some(1), "an EXR screenshot is refused");
+    assert!(no_files_in(&dir), "a refused run left files behind");
+}
+
+#[test]
+fn each_cause_of_an_error_is_printed_once() {
+    let dir = temp_dir("causes");
+    let missing = dir.join("nonexistent.toml");
+    let out = dir.join("x.png");
+    let o = komorebi(&["render", "--preset", missing.to_str().unwrap(), "--out", out.to_str().unwrap()], &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err.contains("nonexistent.toml"), "{err}");
+    let cause = std::io::Error::from(std::io::ErrorKind::NotFound).to_string();
+    let os_cause = "No such file or directory";
+    assert_eq!(err.matches(os_cause).count(), 1, "the cause is repeated ({cause}):\n{err}");
+}

@@ -9,7 +9,7 @@ use komorebi::scene::{Scene, Sun};
 #[test]
 fn avenue_frame_has_structure_and_sky_brighter_than_ground() {
     let mut h = headless(&["shadow.resolution=1024"], 320, 180);
-    h.render();
+    h.render().unwrap();
     let hdr = h.read_hdr();
     let depth = h.read_linear_depth();
     let cam = h.renderer.frame_info().camera;
@@ -35,8 +35,9 @@ fn avenue_frame_has_structure_and_sky_brighter_than_ground() {
 #[test]
 fn linear_depth_dump_matches_ground_plane_geometry() {
     let mut h = headless(&["scene.kind=open", "shadow.resolution=512"], 160, 90);
-    h.render();
+    h.render().unwrap();
     let depth = h.read_linear_depth();
+    let eq3 = h.read_depth_buffer_linearized();
     let cam = h.renderer.frame_info().camera;
     let mut checked = 0;
     for y in 0..90 {
@@ -47,6 +48,8 @@ fn linear_depth_dump_matches_ground_plane_geometry() {
             // so t is exactly the expected linear view depth (paper eqs (1)-(3)).
             let t = -cam.position.y / dir.y;
             let d = depth.at(x, y)[0];
+            let from_buffer = eq3.at(x, y)[0];
+            assert!(((d - from_buffer) / d).abs() < 1e-3, "({x},{y}): target {d}, eq (3) of the buffer {from_buffer}");
             if dir.y < 0.0 && t < 300.0 {
                 assert!(((d - t) / t).abs() < 2e-3, "pixel ({x},{y}): depth {d}, geometry {t}");
                 checked += 1;
@@ -69,7 +72,7 @@ fn trunk_shadow_on_ground_is_darker_than_lit_ground_beside_it() {
     ];
     let (w, ht) = (320, 180);
     let mut h = headless(&overrides, w, ht);
-    h.render();
+    h.render().unwrap();
     let hdr = h.read_hdr();
     let depth = h.read_linear_depth();
     let cam = h.renderer.frame_info().camera;
@@ -105,7 +108,7 @@ fn ground_visibility(overrides: &[&str]) -> Vec<f32> {
     let mut all = vec!["scene.kind=open", "shading.debug_view=shadow", "sun.elevation_deg=10", "sun.azimuth_deg=30"];
     all.extend_from_slice(overrides);
     let mut h = headless(&all, 320, 180);
-    h.render();
+    h.render().unwrap();
     let hdr = h.read_hdr();
     let depth = h.read_linear_depth();
     let far = h.renderer.settings.camera.far;
@@ -133,17 +136,17 @@ fn acne_test_detects_acne_without_bias() {
 fn renders_are_deterministic_and_seed_changes_trees() {
     let o = ["shadow.resolution=512", "scene.leaves_per_tree=300"];
     let mut a = headless(&o, 160, 90);
-    a.render();
+    a.render().unwrap();
     let img_a = a.read_ldr();
-    a.render();
+    a.render().unwrap();
     let img_a2 = a.read_ldr();
     let mut b = headless(&o, 160, 90);
-    b.render();
+    b.render().unwrap();
     let img_b = b.read_ldr();
     assert_eq!(img_a.data, img_a2.data, "same renderer, same frame");
     assert_eq!(img_a.data, img_b.data, "fresh renderer, same settings");
     let mut c = headless(&["shadow.resolution=512", "scene.leaves_per_tree=300", "scene.seed=8"], 160, 90);
-    c.render();
+    c.render().unwrap();
     assert_ne!(img_a.data, c.read_ldr().data, "another seed must change the trees");
     let s7 = Scene::build(&settings(&o).scene);
     let s8 = Scene::build(&settings(&["scene.leaves_per_tree=300", "scene.seed=8"]).scene);
@@ -165,7 +168,7 @@ fn avenue_meets_the_brief() {
 fn sun_uv_points_at_the_sun_disk() {
     let mut h =
         headless(&["scene.kind=open", "sun.elevation_deg=12", "sun.azimuth_deg=10", "shadow.resolution=512"], 320, 180);
-    let info = h.render().clone();
+    let info = h.render().unwrap().clone();
     assert!(info.sun_in_front);
     let hdr = h.read_hdr();
     let (mut best, mut at) = (0.0, (0, 0));
@@ -190,7 +193,7 @@ fn no_nan_for_extreme_suns_and_views() {
         let el = format!("sun.elevation_deg={el}");
         let t = format!("camera.target={target}");
         let mut h = headless(&[&el, &t, "shadow.resolution=512", "scene.leaves_per_tree=200"], 96, 54);
-        h.render();
+        h.render().unwrap();
         assert!(all_finite(&h.read_hdr()), "{el} {t}");
         assert!(all_finite(&h.read_linear_depth()), "{el} {t}");
     }
@@ -203,12 +206,12 @@ fn split_screen_shows_each_technique_on_its_side() {
     let o = ["shadow.resolution=512", "scene.leaves_per_tree=300"];
     let full = |t: &str| {
         let mut h = headless(&[&o[..], &[t]].concat(), 160, 90);
-        h.render();
+        h.render().unwrap();
         h.read_ldr()
     };
     let (none, volumetric) = (full("technique=none"), full("technique=volumetric"));
     let mut h = headless(&[&o[..], &["technique=none"]].concat(), 160, 90);
-    h.render_split(Split { right: Technique::Volumetric, x: 64 });
+    h.render_split(Split { right: Technique::Volumetric, x: 64 }).unwrap();
     let split = h.read_ldr();
     for y in 0..90 {
         for x in 0..160 {
@@ -225,7 +228,7 @@ fn wind_moves_the_shadows_with_the_leaves_and_leaves_no_stale_state() {
     h.renderer.wind = 1.0;
     let at = |h: &mut komorebi::headless::Headless, t: f32| {
         h.renderer.time_s = t;
-        h.render();
+        h.render().unwrap();
         (h.read_shadow_map().data, h.read_ldr().data)
     };
     let (shadow0, frame0) = at(&mut h, 0.0);
@@ -249,7 +252,7 @@ fn shadows_touch_the_trunk_bases() {
     ];
     let (w, ht) = (320, 180);
     let mut h = headless(&o, w, ht);
-    h.render();
+    h.render().unwrap();
     let vis = h.read_hdr();
     let depth = h.read_linear_depth();
     let cam = h.renderer.frame_info().camera;

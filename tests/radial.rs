@@ -90,7 +90,7 @@ fn gpu_radial_blur_and_gauss_match_the_cpu_reference() {
 }
 
 fn shafts_for(h: &mut komorebi::headless::Headless) -> Image {
-    h.render();
+    h.render().unwrap();
     read_texture(&h.ctx.device, &h.ctx.queue, &h.renderer.radial.shafts.texture)
 }
 
@@ -133,7 +133,7 @@ fn composite_adds_exactly_the_shafts_buffer() {
     let shafts = shafts_for(&mut with);
     let hdr_with = with.read_hdr();
     let mut without = headless(&[&o[..], &["technique=none"]].concat(), 160, 90);
-    without.render();
+    without.render().unwrap();
     let hdr_without = without.read_hdr();
     let mut max_err = 0.0f32;
     for (i, ((a, b), s)) in hdr_with.data.iter().zip(&hdr_without.data).zip(&shafts.data).enumerate() {

@@ -11,7 +11,7 @@ fn sky_error(overrides: &[&str]) -> (f64, usize) {
     let mut o = vec!["scene.kind=open", "technique=none", "shadow.resolution=256", "camera.fov_deg=100"];
     o.extend_from_slice(overrides);
     let mut h = headless(&o, 96, 54);
-    let info = h.render().clone();
+    let info = h.render().unwrap().clone();
     let hdr = h.read_hdr();
     let depth = h.read_linear_depth();
     let to_sun = info.sun_direction.as_dvec3();
@@ -49,7 +49,7 @@ fn gpu_sky_matches_the_cpu_preetham_model() {
 fn redness(preset: &str) -> (f32, f32) {
     let s = komorebi::Settings::load(Some(preset), &["technique=none".into(), "shadow.resolution=512".into()]).unwrap();
     let mut h = komorebi::headless::Headless::new(&s, 160, 90).unwrap();
-    let info = h.render().clone();
+    let info = h.render().unwrap().clone();
     let hdr = h.read_hdr();
     let depth = h.read_linear_depth();
     let (mut r, mut b) = (0.0, 0.0);
@@ -82,7 +82,7 @@ fn night_is_dark_and_finite_for_every_technique() {
                 "scene.leaves_per_tree=300",
             ];
             let mut h = headless(&o, 96, 54);
-            let info = h.render().clone();
+            let info = h.render().unwrap().clone();
             let hdr = h.read_hdr();
             assert!(all_finite(&hdr) && all_finite(&h.read_ldr()), "sun {el} {technique}: NaN or Inf");
             if el == "-10" {

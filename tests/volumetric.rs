@@ -11,7 +11,7 @@ use komorebi::gpu::readback::{read_texture, Image};
 use komorebi::headless::Headless;
 
 fn march(h: &mut Headless) -> Image {
-    h.render();
+    h.render().unwrap();
     read_texture(&h.ctx.device, &h.ctx.queue, &h.renderer.volumetric.raw.texture)
 }
 
@@ -182,7 +182,7 @@ fn figure9_jitter_and_bilateral_beat_plain_sampling_at_10_samples() {
     let base = ["technique=volumetric", "shadow.resolution=1024", "scene.leaves_per_tree=1300"];
     let inscatter = |extra: &[&str]| {
         let mut h = headless(&[&base[..], extra].concat(), 160, 90);
-        h.render();
+        h.render().unwrap();
         read_texture(&h.ctx.device, &h.ctx.queue, &h.renderer.volumetric.inscatter.texture)
     };
     let reference = inscatter(&["volumetric.samples=512", "volumetric.jitter=none", "volumetric.blur=none"]);
@@ -219,7 +219,7 @@ fn no_nan_or_inf_in_any_buffer() {
                 .unwrap();
             h.set_settings(&s).unwrap();
         }
-        h.render();
+        h.render().unwrap();
         let v = &h.renderer.volumetric;
         for (name, t) in [
             ("raw", &v.raw),
@@ -245,11 +245,11 @@ fn zero_scattering_adds_nothing_and_changes_nothing() {
         "scene.leaves_per_tree=300",
     ];
     let mut v = headless(&[&zero[..], &["technique=volumetric"]].concat(), 96, 54);
-    v.render();
+    v.render().unwrap();
     let inscatter = read_texture(&v.ctx.device, &v.ctx.queue, &v.renderer.volumetric.inscatter.texture);
     assert!(inscatter.data.iter().enumerate().all(|(i, x)| i % 4 == 3 || *x == 0.0));
     let mut n = headless(&[&zero[..], &["technique=none"]].concat(), 96, 54);
-    n.render();
+    n.render().unwrap();
     assert_eq!(v.read_ldr().data, n.read_ldr().data, "the image must equal the one without a technique");
 }
 
@@ -266,7 +266,7 @@ fn depth_aware_upsampling_keeps_shafts_off_edges_that_bilinear_smears() {
     let run = |scale: &str| {
         let s = format!("volumetric.resolution_scale={scale}");
         let mut h = headless(&[&o[..], &[&s]].concat(), 160, 90);
-        h.render();
+        h.render().unwrap();
         let v = &h.renderer.volumetric;
         let read = |t: &komorebi::passes::targets::ColorTarget| read_texture(&h.ctx.device, &h.ctx.queue, &t.texture);
         (read(&v.raw), read(&v.inscatter), h.read_linear_depth())

@@ -35,17 +35,17 @@ pub fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// Renders `warmup` frames untimed, then `frames` timed ones.
-pub fn time_frames(h: &mut Headless, warmup: u32, frames: u32) -> Timings {
+pub fn time_frames(h: &mut Headless, warmup: u32, frames: u32) -> Result<Timings, crate::GpuError> {
     // Time what an application pays: no debug-only buffers.
     h.renderer.capture_buffers = false;
     for _ in 0..warmup {
-        h.render();
+        h.render()?;
     }
     let mut per_pass: Vec<(&'static str, Vec<f64>)> = Vec::new();
     let mut totals = Vec::new();
     for _ in 0..frames.max(1) {
         let t0 = Instant::now();
-        h.render();
+        h.render()?;
         let wall = t0.elapsed().as_secs_f64() * 1e3;
         let times = h.renderer.profiler.read(&h.ctx.device);
         if times.is_empty() {
@@ -60,11 +60,11 @@ pub fn time_frames(h: &mut Headless, warmup: u32, frames: u32) -> Timings {
             }
         }
     }
-    Timings {
+    Ok(Timings {
         source: if per_pass.is_empty() { "cpu-wall" } else { "gpu-timestamps" },
         passes: per_pass.into_iter().map(|(n, v)| PassTiming { pass: n.to_string(), median_ms: median(v) }).collect(),
         total_ms: median(totals),
-    }
+    })
 }
 
 pub fn print_table(label: &str, t: &Timings) {

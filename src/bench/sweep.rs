@@ -121,7 +121,7 @@ fn gpu_ms(t: &Timings) -> BTreeMap<String, f64> {
 /// Renders the reference's tonemapped frame at the headless renderer's size.
 pub fn reference_image(h: &mut Headless, base: &Settings) -> anyhow::Result<crate::gpu::readback::Image> {
     h.set_settings(&apply(base, REFERENCE_OVERRIDES)?)?;
-    h.render();
+    h.render()?;
     Ok(h.read_ldr())
 }
 
@@ -145,10 +145,10 @@ pub fn run(base: &Settings, o: &SweepOptions, mut progress: impl FnMut(usize, us
     let mut timing = "gpu-timestamps";
     for (i, c) in configs.iter().enumerate() {
         h.set_settings(&apply(base, &c.overrides)?)?;
-        let t = time_frames(&mut h, 2, o.frames);
+        let t = time_frames(&mut h, 2, o.frames)?;
         timing = t.source;
         h.renderer.capture_buffers = true;
-        h.render();
+        h.render()?;
         let image = h.read_ldr();
         results.push(BenchResult {
             technique: c.technique.to_string(),
@@ -166,7 +166,7 @@ pub fn run(base: &Settings, o: &SweepOptions, mut progress: impl FnMut(usize, us
         let mut hr = Headless::new(base, w, ht)?;
         for (j, t) in techniques.iter().enumerate() {
             hr.set_settings(&apply(base, &[("technique", *t)])?)?;
-            let tm = time_frames(&mut hr, 2, o.frames.min(5));
+            let tm = time_frames(&mut hr, 2, o.frames.min(5))?;
             resolution_sweep.push(ResolutionPoint {
                 technique: t.to_string(),
                 width: w,

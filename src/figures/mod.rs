@@ -29,14 +29,14 @@ fn to_rgba(img: &Image, map: impl Fn(&[f32]) -> [f32; 3], encode_srgb: bool) -> 
 
 fn frame(h: &mut Headless, base: &Settings, overrides: &[(&str, &str)]) -> anyhow::Result<RgbaImage> {
     h.set_settings(&apply(base, overrides)?)?;
-    h.render();
+    h.render()?;
     Ok(to_rgba(&h.read_ldr(), |t| [t[0], t[1], t[2]], false))
 }
 
 /// Fig. 5: the linear depth (log-scaled grey) and the sun's shadow map, letterboxed.
 fn fig5(h: &mut Headless, base: &Settings) -> anyhow::Result<RgbaImage> {
     h.set_settings(&apply(base, &[("technique", "none")])?)?;
-    h.render();
+    h.render()?;
     let far = h.renderer.settings.camera.far;
     let depth = to_rgba(&h.read_linear_depth(), |t| [(t[0].max(0.1).ln() / far.ln()).clamp(0.0, 1.0); 3], false);
     let (w, ht) = depth.dimensions();
@@ -107,7 +107,7 @@ pub fn compare(base: &Settings, dir: &Path, width: u32, height: u32) -> anyhow::
             ("shading.exposure_ev", ev.as_str()),
         ];
         h.set_settings(&apply(base, &keys)?)?;
-        h.render();
+        h.render()?;
         panels.push(Panel { image: to_rgba(&h.read_ldr(), |t| [t[0], t[1], t[2]], false), caption: caption.into() });
     }
     save("fig10.png", compose("Fig. 10: Preetham sky, day and sunset", &panels, 2))?;

@@ -1,5 +1,7 @@
 //! The one place where the adapter is chosen and its capabilities checked.
 
+use std::sync::{Arc, Mutex};
+
 /// Failures that stop Komorebi before it draws anything; each says what to do.
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
@@ -15,6 +17,10 @@ pub enum GpuError {
     RequestDevice { adapter: String, source: wgpu::RequestDeviceError },
     #[error("{what} = {value} exceeds this device's limit of {limit} (adapter `{adapter}`); choose a value of at most {limit}")]
     TooLarge { what: String, value: u32, limit: u32, adapter: String },
+    #[error("cannot create the {what} on the {backend} backend (adapter `{adapter}`): {message}\n{hint}")]
+    Creation { what: String, backend: String, adapter: String, message: String, hint: &'static str },
+    #[error("the GPU reported an error during {what}: {message}")]
+    Device { what: String, message: String },
 }
 
 /// What the rest of the code may rely on, decided once at start-up.
@@ -32,13 +38,26 @@ pub struct GpuContext {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     pub caps: Capabilities,
+    /// wgpu errors no error scope caught, in order. wgpu's default handler panics on
+    /// them; Komorebi collects them instead and turns them into [`GpuError::Device`]
+    /// at the next [`GpuContext::check`].
+    uncaptured: Arc<Mutex<Vec<String>>>,
 }
 
 impl GpuContext {
-    /// A device with no surface, for rendering to files and for tests.
+    /// A device with no surface, for rendering to files and for tests. `WGPU_BACKEND`
+    /// picks the backend, as everywhere in wgpu.
     pub fn headless() -> Result<Self, GpuError> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         pollster::block_on(Self::with_instance(instance, None))
+    }
+
+    /// A headless device on the given backends only, whatever `WGPU_BACKEND` says: how
+    /// tests compare the GL and Vulkan backends in one process.
+    pub fn headless_on(backends: wgpu::Backends) -> Result<Self, GpuError> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        desc.backends = backends;
+        pollster::block_on(Self::with_instance(wgpu::Instance::new(desc), None))
     }
 
     pub async fn with_instance(
@@ -64,6 +83,8 @@ impl GpuContext {
                 required_features: features,
                 required_limits: wgpu::Limits {
                     max_texture_dimension_2d: limits.max_texture_dimension_2d,
+                    // Readbacks go in bands of this size; larger bands mean fewer round trips.
+                    max_buffer_size: limits.max_buffer_size,
                     ..wgpu::Limits::downlevel_defaults()
                 },
                 experimental_features: wgpu::ExperimentalFeatures::disabled(),
@@ -78,7 +99,57 @@ impl GpuContext {
             max_texture_2d: device.limits().max_texture_dimension_2d,
             adapter: info,
         };
-        Ok(GpuContext { instance, adapter, device, queue, caps })
+        let uncaptured = Arc::new(Mutex::new(Vec::new()));
+        let sink = uncaptured.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            let message = describe(&e);
+            log::error!("wgpu: {message}");
+            if let Ok(mut v) = sink.lock() {
+                v.push(message);
+            }
+        }));
+        Ok(GpuContext { instance, adapter, device, queue, caps, uncaptured })
+    }
+
+    /// Runs `create` (pipelines, textures, a whole pass) inside error scopes, so that
+    /// a pipeline a backend cannot build or a texture it cannot allocate becomes a
+    /// [`GpuError::Creation`] that names `what` and the backend, never a panic.
+    pub fn creating<T>(&self, what: &str, create: impl FnOnce() -> T) -> Result<T, GpuError> {
+        let scopes = [wgpu::ErrorFilter::Validation, wgpu::ErrorFilter::OutOfMemory, wgpu::ErrorFilter::Internal]
+            .map(|f| self.device.push_error_scope(f));
+        let value = create();
+        let errors: Vec<wgpu::Error> =
+            scopes.into_iter().rev().filter_map(|scope| pollster::block_on(scope.pop())).collect();
+        if errors.is_empty() {
+            return Ok(value);
+        }
+        let out_of_memory = errors.iter().any(|e| matches!(e, wgpu::Error::OutOfMemory { .. }));
+        Err(GpuError::Creation {
+            what: what.into(),
+            backend: format!("{:?}", self.caps.adapter.backend),
+            adapter: self.caps.adapter.name.clone(),
+            message: errors.iter().map(describe).collect::<Vec<_>>().join("; "),
+            hint: if out_of_memory {
+                "The device ran out of memory: choose a smaller --width/--height or shadow.resolution."
+            } else {
+                "Another backend may work: WGPU_BACKEND=vulkan or WGPU_BACKEND=gl."
+            },
+        })
+    }
+
+    /// Errors the device reported since the last check, as one [`GpuError::Device`].
+    pub fn check(&self, what: &str) -> Result<(), GpuError> {
+        let errors = self.uncaptured.lock().map(|mut v| std::mem::take(&mut *v)).unwrap_or_default();
+        if errors.is_empty() {
+            return Ok(());
+        }
+        let what = format!("{what} on `{}`", self.caps.adapter.name);
+        Err(GpuError::Device { what, message: errors.join("; ") })
+    }
+
+    /// The backend in words, for reports.
+    pub fn backend_name(&self) -> String {
+        format!("{:?}", self.caps.adapter.backend)
     }
 
     /// Rejects a texture size the device cannot allocate, naming what asked for it.
@@ -93,4 +164,18 @@ impl GpuContext {
         }
         Ok(())
     }
+}
+
+/// One line per wgpu error: its description, then each source not already said.
+fn describe(e: &wgpu::Error) -> String {
+    let mut text = e.to_string().trim().to_string();
+    let mut source = std::error::Error::source(e);
+    while let Some(s) = source {
+        let line = s.to_string();
+        if !text.contains(line.trim()) {
+            text = format!("{text}: {}", line.trim());
+        }
+        source = s.source();
+    }
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
 }

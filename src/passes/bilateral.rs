@@ -3,7 +3,7 @@
 
 use super::entry;
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
-use super::targets::{uniform_entry, Uniform};
+use super::targets::{params_entry, Params};
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
@@ -16,7 +16,7 @@ pub struct BlurParams {
 
 pub struct BlurAxisPass {
     pass: FullscreenPass,
-    pub params: Uniform<BlurParams>,
+    pub params: Params<BlurParams>,
 }
 
 impl BlurAxisPass {
@@ -32,14 +32,14 @@ impl BlurAxisPass {
                         wgpu::TextureSampleType::Float { filterable: false },
                         wgpu::TextureViewDimension::D2,
                     ),
-                    uniform_entry(1),
+                    params_entry(1),
                 ],
                 targets: &[Some(format.into())],
                 frame: None,
                 fragment: "fs_main",
             },
         );
-        BlurAxisPass { pass, params: Uniform::new(device, "blur params") }
+        BlurAxisPass { pass, params: Params::new(device, "blur params") }
     }
 
     pub fn bind(&mut self, device: &wgpu::Device, source: &wgpu::TextureView) {

@@ -5,7 +5,7 @@
 
 use super::entry;
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
-use super::targets::{uniform_entry, Uniform};
+use super::targets::{params_entry, Params};
 
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -16,7 +16,7 @@ pub struct CompositeParams {
 
 pub struct CompositeAddPass {
     pass: FullscreenPass,
-    pub params: Uniform<CompositeParams>,
+    pub params: Params<CompositeParams>,
 }
 
 impl CompositeAddPass {
@@ -29,7 +29,7 @@ impl CompositeAddPass {
                 entries: &[
                     entry::float_texture(0),
                     entry::sampler(1, wgpu::SamplerBindingType::Filtering),
-                    uniform_entry(2),
+                    params_entry(2),
                     entry::texture(
                         3,
                         wgpu::TextureSampleType::Float { filterable: false },
@@ -41,7 +41,7 @@ impl CompositeAddPass {
                 fragment: "fs_main",
             },
         );
-        CompositeAddPass { pass, params: Uniform::new(device, "composite params") }
+        CompositeAddPass { pass, params: Params::new(device, "composite params") }
     }
 
     pub fn bind(

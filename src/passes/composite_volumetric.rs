@@ -1,10 +1,10 @@
-//! Volumetric composite. In: `hdr`, scene `depth`, (blurred) `inscatter`.
+//! Volumetric composite. In: `hdr`, `linear_depth`, (blurred) `inscatter`.
 //! Out: the composited frame L = L_surface·F_ex + L_in (a second HDR target), and,
 //! when capturing, full-resolution `inscatter` and `transmittance` buffers.
 
 use super::entry;
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
-use super::targets::{uniform_entry, Uniform};
+use super::targets::{params_entry, Params};
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
@@ -19,7 +19,7 @@ pub struct VolumetricCompositePass {
     plain: FullscreenPass,
     /// Also writes `inscatter` and `transmittance`.
     capture: FullscreenPass,
-    pub params: Uniform<VolumetricCompositeParams>,
+    pub params: Params<VolumetricCompositeParams>,
 }
 
 impl VolumetricCompositePass {
@@ -28,9 +28,9 @@ impl VolumetricCompositePass {
         let d2 = wgpu::TextureViewDimension::D2;
         let entries = [
             entry::texture(0, unfiltered, d2),
-            entry::texture(1, wgpu::TextureSampleType::Depth, d2),
+            entry::linear_depth(1),
             entry::texture(2, unfiltered, d2),
-            uniform_entry(3),
+            params_entry(3),
         ];
         let target = Some(wgpu::ColorTargetState::from(format));
         let desc = |fragment, targets| FullscreenDesc {
@@ -45,7 +45,7 @@ impl VolumetricCompositePass {
         VolumetricCompositePass {
             plain: FullscreenPass::new(device, &desc("fs_main", &one)),
             capture: FullscreenPass::new(device, &desc("fs_capture", &three)),
-            params: Uniform::new(device, "volumetric composite params"),
+            params: Params::new(device, "volumetric composite params"),
         }
     }
 
@@ -53,12 +53,12 @@ impl VolumetricCompositePass {
         &mut self,
         device: &wgpu::Device,
         hdr: &wgpu::TextureView,
-        depth: &wgpu::TextureView,
+        linear_depth: &wgpu::TextureView,
         inscatter: &wgpu::TextureView,
     ) {
         let resources = [
             wgpu::BindingResource::TextureView(hdr),
-            wgpu::BindingResource::TextureView(depth),
+            wgpu::BindingResource::TextureView(linear_depth),
             wgpu::BindingResource::TextureView(inscatter),
             self.params.buffer.as_entire_binding(),
         ];

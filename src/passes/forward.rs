@@ -1,5 +1,6 @@
 //! Forward pass. In: scene meshes, materials, `shadow_map`, frame uniforms.
-//! Out: `hdr` (Rgba16Float, linear radiance) and `depth` (Depth32Float, reversed Z: 1 near, 0 far).
+//! Out: `hdr` (Rgba16Float, linear radiance), `depth` (Depth32Float, reversed Z: 1 near,
+//! 0 far) and `linear_depth` (R32Float, view depth in metres, the far plane for sky).
 //!
 //! Opaque geometry first, then alpha-tested foliage, then the sky as one full-screen
 //! triangle at the far plane, so the sky is only shaded where nothing covers it.
@@ -10,6 +11,14 @@ use crate::scene::Vertex;
 
 pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// Linear depth is stored as the bits of an f32 in an integer target: R32Uint is
+/// renderable on every backend (GLES 3.0 has no R32Float colour attachments without
+/// EXT_color_buffer_float), is exact, and passes only ever load it texel by texel.
+pub const LINEAR_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
+const TARGETS: [Option<wgpu::ColorTargetState>; 2] = [
+    Some(wgpu::ColorTargetState { format: HDR_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL }),
+    Some(wgpu::ColorTargetState { format: LINEAR_DEPTH_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL }),
+];
 
 pub struct ForwardPass {
     opaque: wgpu::RenderPipeline,
@@ -53,7 +62,7 @@ impl ForwardPass {
                 fragment: Some(wgpu::FragmentState {
                     module: &module,
                     entry_point: Some(fragment),
-                    targets: &[Some(HDR_FORMAT.into())],
+                    targets: &TARGETS,
                     compilation_options: Default::default(),
                 }),
                 multiview_mask: None,
@@ -79,7 +88,7 @@ impl ForwardPass {
             fragment: Some(wgpu::FragmentState {
                 module: &sky_module,
                 entry_point: Some("fs_main"),
-                targets: &[Some(HDR_FORMAT.into())],
+                targets: &TARGETS,
                 compilation_options: Default::default(),
             }),
             multiview_mask: None,
@@ -114,20 +123,24 @@ impl ForwardPass {
         enc: &mut wgpu::CommandEncoder,
         frame: &FrameBindings,
         scene: &SceneGpu,
-        hdr: &wgpu::TextureView,
-        depth: &wgpu::TextureView,
+        targets: &crate::render::FrameTargets,
+        far: f32,
         ts: Option<wgpu::RenderPassTimestampWrites>,
     ) {
-        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("forward"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: hdr,
+        let color = |view, clear| {
+            Some(wgpu::RenderPassColorAttachment {
+                view,
                 depth_slice: None,
                 resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
-            })],
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(clear), store: wgpu::StoreOp::Store },
+            })
+        };
+        let far = wgpu::Color { r: far.to_bits() as f64, g: 0.0, b: 0.0, a: 0.0 };
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("forward"),
+            color_attachments: &[color(&targets.hdr_view, wgpu::Color::BLACK), color(&targets.linear_depth_view, far)],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: depth,
+                view: &targets.depth_view,
                 depth_ops: Some(wgpu::Operations {
                     load: wgpu::LoadOp::Clear(0.0), // reversed Z: 0 is the far plane
                     store: wgpu::StoreOp::Store,

@@ -14,7 +14,8 @@ pub mod targets;
 pub mod tonemap;
 pub mod volumetric;
 
-/// Bind group 0, shared by every pass: the frame uniforms.
+/// Bind group 0, shared by every pass: the frame uniforms, in a read-only storage buffer
+/// for the reason given on [`targets::Params`].
 pub struct FrameBindings {
     pub layout: wgpu::BindGroupLayout,
     pub group: wgpu::BindGroup,
@@ -26,7 +27,7 @@ impl FrameBindings {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniforms"),
             size: std::mem::size_of::<crate::render::FrameUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -35,7 +36,7 @@ impl FrameBindings {
                 binding: 0,
                 visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
                 ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
+                    ty: wgpu::BufferBindingType::Storage { read_only: true },
                     has_dynamic_offset: false,
                     min_binding_size: None,
                 },
@@ -64,6 +65,11 @@ pub mod entry {
             ty: wgpu::BindingType::Texture { sample_type, view_dimension: dim, multisampled: false },
             count: None,
         }
+    }
+
+    /// The `linear_depth` target (R32Uint holding f32 bits).
+    pub fn linear_depth(binding: u32) -> wgpu::BindGroupLayoutEntry {
+        texture(binding, wgpu::TextureSampleType::Uint, wgpu::TextureViewDimension::D2)
     }
 
     pub fn float_texture(binding: u32) -> wgpu::BindGroupLayoutEntry {

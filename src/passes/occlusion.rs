@@ -1,10 +1,10 @@
-//! Occlusion pass (radial blur, step 1). In: scene `depth`, frame uniforms.
+//! Occlusion pass (radial blur, step 1). In: `linear_depth`, frame uniforms.
 //! Out: `occlusion`, Rgba16Float at `radial.resolution_scale` — geometry black, sky in
 //! its colour, the sun a white disk of `sun_scale` times its size.
 
 use super::entry;
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
-use super::targets::{uniform_entry, Uniform};
+use super::targets::{params_entry, Params};
 
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -14,12 +14,14 @@ pub struct OcclusionParams {
     pub disk_brightness: f32,
     pub edge_fade: f32,
     pub taps: u32,
-    pub _pad: [u32; 3],
+    pub _pad: u32,
+    /// The occlusion target's size in texels.
+    pub target: [u32; 2],
 }
 
 pub struct OcclusionPass {
     pass: FullscreenPass,
-    pub params: Uniform<OcclusionParams>,
+    pub params: Params<OcclusionParams>,
 }
 
 impl OcclusionPass {
@@ -29,20 +31,17 @@ impl OcclusionPass {
             &FullscreenDesc {
                 label: "occlusion",
                 module: "occlusion",
-                entries: &[
-                    entry::texture(0, wgpu::TextureSampleType::Depth, wgpu::TextureViewDimension::D2),
-                    uniform_entry(1),
-                ],
+                entries: &[entry::linear_depth(0), params_entry(1)],
                 targets: &[Some(format.into())],
                 frame: Some(frame),
                 fragment: "fs_main",
             },
         );
-        OcclusionPass { pass, params: Uniform::new(device, "occlusion params") }
+        OcclusionPass { pass, params: Params::new(device, "occlusion params") }
     }
 
-    pub fn bind(&mut self, device: &wgpu::Device, depth: &wgpu::TextureView) {
-        let resources = [wgpu::BindingResource::TextureView(depth), self.params.buffer.as_entire_binding()];
+    pub fn bind(&mut self, device: &wgpu::Device, linear_depth: &wgpu::TextureView) {
+        let resources = [wgpu::BindingResource::TextureView(linear_depth), self.params.buffer.as_entire_binding()];
         self.pass.bind(device, &resources);
     }
 

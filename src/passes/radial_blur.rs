@@ -4,7 +4,7 @@
 
 use super::entry;
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
-use super::targets::{uniform_entry, Uniform};
+use super::targets::{params_entry, Params};
 
 /// Mirrors `RadialParams` in shaders/radial_blur.wgsl.
 #[repr(C)]
@@ -22,7 +22,7 @@ pub struct RadialParams {
 
 pub struct RadialBlurPass {
     pass: FullscreenPass,
-    pub params: Uniform<RadialParams>,
+    pub params: Params<RadialParams>,
 }
 
 impl RadialBlurPass {
@@ -35,14 +35,14 @@ impl RadialBlurPass {
                 entries: &[
                     entry::float_texture(0),
                     entry::sampler(1, wgpu::SamplerBindingType::Filtering),
-                    uniform_entry(2),
+                    params_entry(2),
                 ],
                 targets: &[Some(format.into())],
                 frame: None,
                 fragment: "fs_main",
             },
         );
-        RadialBlurPass { pass, params: Uniform::new(device, "radial params") }
+        RadialBlurPass { pass, params: Params::new(device, "radial params") }
     }
 
     pub fn bind(&mut self, device: &wgpu::Device, occlusion: &wgpu::TextureView, linear_clamp: &wgpu::Sampler) {

@@ -67,19 +67,28 @@ pub fn linear_clamp_sampler(device: &wgpu::Device) -> wgpu::Sampler {
     })
 }
 
-/// A uniform buffer holding one `T`, rewritten each frame.
-pub struct Uniform<T> {
+/// One `T` of per-pass parameters, rewritten each frame, in a small read-only storage
+/// buffer rather than a uniform buffer.
+///
+/// Why not a uniform buffer: lavapipe (Mesa 22.3, the CI's and many headless users'
+/// driver) "inlines" uniform-buffer values that reach a loop bound or a branch: at every
+/// draw it recompiles the fragment shader with the current values as constants and never
+/// frees the old one. The volumetric march (its sample count is a loop bound) leaked a
+/// new JIT-compiled shader, about 1.3 MB, per frame. Storage-buffer loads are never
+/// inlined; on GPUs they read through the same caches. `tests/shaders.rs` checks that
+/// no module declares a `var<uniform>`.
+pub struct Params<T> {
     pub buffer: wgpu::Buffer,
     _marker: std::marker::PhantomData<T>,
 }
 
-impl<T: bytemuck::Pod> Uniform<T> {
+impl<T: bytemuck::Pod> Params<T> {
     pub fn new(device: &wgpu::Device, label: &str) -> Self {
-        Uniform {
+        Params {
             buffer: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size: std::mem::size_of::<T>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
             _marker: std::marker::PhantomData,
@@ -114,12 +123,13 @@ pub fn color_pass<'a>(
     })
 }
 
-pub fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+/// The layout entry of a [`Params`] buffer.
+pub fn params_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE,
         ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
             has_dynamic_offset: false,
             min_binding_size: None,
         },

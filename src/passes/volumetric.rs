@@ -1,10 +1,10 @@
-//! Ray-march pass. In: scene `depth`, `shadow_map`, the jitter noise, the medium's
+//! Ray-march pass. In: `linear_depth`, `shadow_map`, the jitter noise, the medium's
 //! coefficients. Out: `inscatter_raw` at `volumetric.resolution_scale`: rgb = L_in,
 //! a = linear view depth of the texel it marched.
 
 use super::entry;
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
-use super::targets::{uniform_entry, Uniform};
+use super::targets::{params_entry, Params};
 
 /// Mirrors `VolumetricParams` in shaders/volumetric.wgsl.
 #[repr(C)]
@@ -14,13 +14,13 @@ pub struct VolumetricParams {
     pub beta_mie: [f32; 4],
     /// mie g, max distance, shadow contrast, volume shadow bias.
     pub medium: [f32; 4],
-    /// samples, jitter mode.
+    /// samples, jitter mode, march target width and height.
     pub march: [u32; 4],
 }
 
 pub struct MarchPass {
     pass: FullscreenPass,
-    pub params: Uniform<VolumetricParams>,
+    pub params: Params<VolumetricParams>,
 }
 
 impl MarchPass {
@@ -32,7 +32,7 @@ impl MarchPass {
                 label: "volumetric march",
                 module: "volumetric",
                 entries: &[
-                    entry::texture(0, depth, wgpu::TextureViewDimension::D2),
+                    entry::linear_depth(0),
                     entry::texture(1, depth, wgpu::TextureViewDimension::D2),
                     entry::sampler(2, wgpu::SamplerBindingType::Comparison),
                     entry::texture(
@@ -40,26 +40,26 @@ impl MarchPass {
                         wgpu::TextureSampleType::Float { filterable: false },
                         wgpu::TextureViewDimension::D2Array,
                     ),
-                    uniform_entry(4),
+                    params_entry(4),
                 ],
                 targets: &[Some(format.into())],
                 frame: Some(frame),
                 fragment: "fs_main",
             },
         );
-        MarchPass { pass, params: Uniform::new(device, "volumetric params") }
+        MarchPass { pass, params: Params::new(device, "volumetric params") }
     }
 
     pub fn bind(
         &mut self,
         device: &wgpu::Device,
-        depth: &wgpu::TextureView,
+        linear_depth: &wgpu::TextureView,
         shadow_map: &wgpu::TextureView,
         shadow_sampler: &wgpu::Sampler,
         noise: &wgpu::TextureView,
     ) {
         let resources = [
-            wgpu::BindingResource::TextureView(depth),
+            wgpu::BindingResource::TextureView(linear_depth),
             wgpu::BindingResource::TextureView(shadow_map),
             wgpu::BindingResource::Sampler(shadow_sampler),
             wgpu::BindingResource::TextureView(noise),

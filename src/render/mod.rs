@@ -24,6 +24,11 @@ pub struct FrameTargets {
     pub hdr_view: wgpu::TextureView,
     pub depth: wgpu::Texture,
     pub depth_view: wgpu::TextureView,
+    /// Linear view depth in metres (paper eq (3), exact from the forward pass), sky at
+    /// the far plane. Techniques read this instead of `depth`: GLSL (the GL backend)
+    /// cannot load from depth textures, and one convention serves every caller.
+    pub linear_depth: wgpu::Texture,
+    pub linear_depth_view: wgpu::TextureView,
 }
 
 impl FrameTargets {
@@ -44,11 +49,14 @@ impl FrameTargets {
         };
         let hdr = make("hdr", forward::HDR_FORMAT);
         let depth = make("depth", forward::DEPTH_FORMAT);
+        let linear_depth = make("linear depth", forward::LINEAR_DEPTH_FORMAT);
         FrameTargets {
             hdr_view: hdr.create_view(&Default::default()),
             depth_view: depth.create_view(&Default::default()),
+            linear_depth_view: linear_depth.create_view(&Default::default()),
             hdr,
             depth,
+            linear_depth,
         }
     }
 
@@ -101,17 +109,24 @@ impl Renderer {
         check_sizes(ctx, settings, width, height)?;
         let device = &ctx.device;
         let scene = Scene::build(&settings.scene);
-        let materials = scene_gpu::upload_materials(device, &ctx.queue);
-        let scene_gpu = SceneGpu::new(device, &scene, materials);
-        let frame = FrameBindings::new(device);
-        let shadow =
-            ShadowPass::new(device, &frame, &scene_gpu, settings.shadow.resolution, settings.shadow.slope_bias);
-        let mut forward = forward::ForwardPass::new(device, &frame);
-        forward.bind(device, &scene_gpu, &shadow.view);
-        let targets = FrameTargets::new(device, width, height);
-        let tonemap = TonemapPass::new(device, &frame, output);
-        let radial = RadialShafts::new(device, &frame.layout, forward::HDR_FORMAT);
-        let volumetric = VolumetricShafts::new(device, &ctx.queue, &frame.layout);
+        let (scene_gpu, frame) = ctx.creating("scene buffers", || {
+            let materials = scene_gpu::upload_materials(device, &ctx.queue);
+            (SceneGpu::new(device, &scene, materials), FrameBindings::new(device))
+        })?;
+        let shadow = ctx.creating("shadow pass", || {
+            ShadowPass::new(device, &frame, &scene_gpu, settings.shadow.resolution, settings.shadow.slope_bias)
+        })?;
+        let forward = ctx.creating("forward pass", || {
+            let mut forward = forward::ForwardPass::new(device, &frame);
+            forward.bind(device, &scene_gpu, &shadow.view);
+            forward
+        })?;
+        let targets = ctx.creating("frame targets", || FrameTargets::new(device, width, height))?;
+        let tonemap = ctx.creating("tonemap pass", || TonemapPass::new(device, &frame, output))?;
+        let radial =
+            ctx.creating("radial-blur technique", || RadialShafts::new(device, &frame.layout, forward::HDR_FORMAT))?;
+        let volumetric =
+            ctx.creating("volumetric technique", || VolumetricShafts::new(device, &ctx.queue, &frame.layout))?;
         let mut r = Renderer {
             settings: settings.clone(),
             scene,
@@ -132,7 +147,7 @@ impl Renderer {
             wind: 0.0,
             capture_buffers: false,
         };
-        r.configure_techniques(device, true);
+        ctx.creating("technique buffers", || r.configure_techniques(device, true))?;
         Ok(r)
     }
 
@@ -160,27 +175,22 @@ impl Renderer {
             self.scene_gpu = SceneGpu::new(device, &self.scene, materials);
         }
         if scene_changed || !self.shadow.matches(settings.shadow.resolution, settings.shadow.slope_bias) {
-            self.shadow = ShadowPass::new(
-                device,
-                &self.frame,
-                &self.scene_gpu,
-                settings.shadow.resolution,
-                settings.shadow.slope_bias,
-            );
+            let (resolution, slope) = (settings.shadow.resolution, settings.shadow.slope_bias);
+            self.shadow = ctx
+                .creating("shadow map", || ShadowPass::new(device, &self.frame, &self.scene_gpu, resolution, slope))?;
             self.forward.bind(device, &self.scene_gpu, &self.shadow.view);
             self.shadow_generation += 1;
         }
         self.settings = settings.clone();
-        self.configure_techniques(device, false);
-        Ok(())
+        ctx.creating("technique buffers", || self.configure_techniques(device, false))
     }
 
     pub fn resize(&mut self, ctx: &GpuContext, width: u32, height: u32) -> Result<(), GpuError> {
         check_sizes(ctx, &self.settings, width, height)?;
         if self.targets.size() != (width, height) {
-            self.targets = FrameTargets::new(&ctx.device, width, height);
+            self.targets = ctx.creating("frame targets", || FrameTargets::new(&ctx.device, width, height))?;
             self.target_generation += 1;
-            self.configure_techniques(&ctx.device, true);
+            ctx.creating("technique buffers", || self.configure_techniques(&ctx.device, true))?;
         }
         Ok(())
     }
@@ -227,8 +237,8 @@ impl Renderer {
         self.scene_gpu.sort_foliage_for_sun(&ctx.queue, &self.scene, info.sun_direction);
         self.profiler.begin_frame();
         self.shadow.record(&mut enc, &self.frame, &self.scene_gpu, self.profiler.render_pass("shadow"));
-        let (hdr, depth) = (&self.targets.hdr_view, &self.targets.depth_view);
-        self.forward.record(&mut enc, &self.frame, &self.scene_gpu, hdr, depth, self.profiler.render_pass("forward"));
+        let ts = self.profiler.render_pass("forward");
+        self.forward.record(&mut enc, &self.frame, &self.scene_gpu, &self.targets, info.camera.far, ts);
         let left = self.active_technique();
         let right = split.map(|s| if self.settings.shading.debug_view == DebugView::None { s.right } else { left });
         self.last_radial = None;
@@ -282,7 +292,7 @@ fn frame_inputs<'a>(
     FrameInputs {
         size: targets.size(),
         hdr: &targets.hdr_view,
-        depth: &targets.depth_view,
+        linear_depth: &targets.linear_depth_view,
         shadow_map: &shadow.view,
         shadow_generation,
         target_generation,

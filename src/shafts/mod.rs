@@ -11,7 +11,8 @@ pub mod volumetric;
 pub struct FrameInputs<'a> {
     pub size: (u32, u32),
     pub hdr: &'a wgpu::TextureView,
-    pub depth: &'a wgpu::TextureView,
+    /// Linear view depth (R32Float, metres, sky at the far plane).
+    pub linear_depth: &'a wgpu::TextureView,
     pub shadow_map: &'a wgpu::TextureView,
     /// Increments whenever the shadow map texture is replaced.
     pub shadow_generation: u64,

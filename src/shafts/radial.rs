@@ -120,7 +120,7 @@ impl RadialShafts {
             self.composited = ColorTarget::new(device, "radial composited", size.0, size.1, FORMAT);
             self.scale = s.resolution_scale;
             self.depth_generation = Some(inputs.target_generation);
-            self.occlusion_pass.bind(device, inputs.depth);
+            self.occlusion_pass.bind(device, inputs.linear_depth);
             self.blur_pass.bind(device, &self.occlusion.view, &self.sampler);
             self.gauss_pass.bind(device, &self.radial.view);
         }
@@ -148,7 +148,8 @@ impl RadialShafts {
                 disk_brightness: s.sun_brightness * disk_screen_fade(info.sun_uv, s.disk_fade),
                 edge_fade: s.edge_fade,
                 taps: (full_w as f32 / low_w as f32).ceil().clamp(1.0, 4.0) as u32,
-                _pad: [0; 3],
+                target: [low_w, low_h],
+                _pad: 0,
             },
         );
         self.blur_pass.params.write(

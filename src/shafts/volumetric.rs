@@ -100,11 +100,11 @@ impl VolumetricShafts {
             self.inscatter = ColorTarget::new(device, "inscatter", w, h, FORMAT);
             self.transmittance = ColorTarget::new(device, "transmittance", w, h, FORMAT);
         }
-        self.march.bind(device, inputs.depth, inputs.shadow_map, &self.shadow_sampler, &self.noise);
+        self.march.bind(device, inputs.linear_depth, inputs.shadow_map, &self.shadow_sampler, &self.noise);
         self.blur_h.bind(device, &self.raw.view);
         self.blur_v.bind(device, &self.tmp.view);
         let source = if v.blur == Blur::None { &self.raw.view } else { &self.blurred.view };
-        self.composite.bind(device, inputs.hdr, inputs.depth, source);
+        self.composite.bind(device, inputs.hdr, inputs.linear_depth, source);
         self.key = Some(key);
         reallocate
     }
@@ -120,13 +120,14 @@ impl VolumetricShafts {
             Jitter::Interleaved => 3,
         };
         let bias = 2.0 * info.shadow.texel_size / info.shadow.depth_range;
+        let (low_w, low_h) = self.raw.size();
         self.march.params.write(
             queue,
             &VolumetricParams {
                 beta_rayleigh: rgb(c.beta_rayleigh),
                 beta_mie: rgb(c.beta_mie),
                 medium: [c.mie_g as f32, v.max_distance, v.shadow_contrast, bias],
-                march: [v.samples, jitter, 0, 0],
+                march: [v.samples, jitter, low_w, low_h],
             },
         );
         self.write_blur_params(queue, v);

@@ -1,0 +1,74 @@
+//! The GL backend (llvmpipe through EGL), the fallback where Vulkan is missing: every
+//! technique renders there, finite and within a small FLIP of the Vulkan image, and a
+//! pipeline a backend cannot build is an error that names it, never a panic.
+
+mod common;
+
+use komorebi::bench::metrics::flip_mean;
+use komorebi::gpu::GpuContext;
+use komorebi::headless::Headless;
+use komorebi::settings::Technique;
+
+fn render_on(backends: wgpu::Backends, technique: Technique) -> komorebi::gpu::readback::Image {
+    let ctx = GpuContext::headless_on(backends).unwrap_or_else(|e| panic!("{backends:?}: {e}"));
+    let settings = common::settings(&[&format!("technique={}", technique.name()), "scene.leaves_per_tree=400"]);
+    let mut h = Headless::with_context(ctx, &settings, 64, 36).unwrap_or_else(|e| panic!("{backends:?}: {e}"));
+    h.render().unwrap();
+    h.read_ldr()
+}
+
+#[test]
+fn every_technique_renders_on_gl_like_on_vulkan() {
+    for technique in [Technique::None, Technique::RadialBlur, Technique::Volumetric] {
+        let gl = render_on(wgpu::Backends::GL, technique);
+        let vk = render_on(wgpu::Backends::VULKAN, technique);
+        assert!(common::all_finite(&gl), "{}: non-finite GL image", technique.name());
+        let mean = gl.data.iter().sum::<f32>() / gl.data.len() as f32;
+        assert!(mean > 0.05, "{}: GL image is black ({mean})", technique.name());
+        let flip = flip_mean(&vk, &gl);
+        println!("{}: FLIP(Vulkan, GL) = {flip:.4}", technique.name());
+        assert!(flip < 0.02, "{}: GL differs from Vulkan, FLIP {flip}", technique.name());
+    }
+}
+
+#[test]
+fn a_pipeline_the_backend_cannot_build_is_an_error_naming_it() {
+    let ctx = GpuContext::headless_on(wgpu::Backends::GL).unwrap_or_else(|e| panic!("GL: {e}"));
+    // GLSL cannot load from a depth texture: what the occlusion pass once did.
+    let src = "@group(0) @binding(0) var d: texture_depth_2d;
+        @fragment fn fs() -> @location(0) vec4<f32> { return vec4<f32>(textureLoad(d, vec2<i32>(0), 0)); }
+        @vertex fn vs() -> @builtin(position) vec4<f32> { return vec4<f32>(0.0); }";
+    let err = ctx
+        .creating("test occlusion pass", || {
+            let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("depth load"),
+                source: wgpu::ShaderSource::Wgsl(src.into()),
+            });
+            ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("depth load"),
+                layout: None,
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs"),
+                    buffers: &[],
+                    compilation_options: Default::default(),
+                },
+                primitive: Default::default(),
+                depth_stencil: None,
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs"),
+                    targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+                    compilation_options: Default::default(),
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        })
+        .map(|_| ())
+        .expect_err("GL cannot build this pipeline");
+    let text = err.to_string();
+    assert!(text.contains("test occlusion pass") && text.contains("Gl"), "{text}");
+    assert!(text.contains("textureLoad"), "the cause is named: {text}");
+}
