@@ -86,6 +86,10 @@ struct ViewerArgs {
     /// Scripted mode: window sizes to step through, e.g. 640x360,0x0,1280x720 (0x0 minimizes).
     #[arg(long, value_name = "WxH,...", value_delimiter = ',', value_parser = parse_size)]
     resize: Vec<(u32, u32)>,
+    /// Print each viewer event (technique, panel, screenshot, edits) as a `komorebi-event:`
+    /// line on stderr, for tests that drive the window with real input.
+    #[arg(long, hide = true)]
+    trace_events: bool,
     #[command(flatten)]
     view: ViewArgs,
 }
@@ -323,6 +327,7 @@ fn main() -> ExitCode {
                 size: a.size,
                 preset: a.view.preset.clone(),
                 split: a.split,
+                trace: a.trace_events,
             },
         ),
         Some(Command::Bench(args)) => bench(args),

@@ -1,10 +1,13 @@
-//! The viewer window under X: scripted frames, resizes (0×0 included) and screenshots.
+//! The viewer window under X: scripted frames, resizes (0×0 included), screenshots, and
+//! shortcuts driven by real key events (XTEST, through xdotool).
 //!
 //! Uses the session's display if there is one, else starts a private Xvfb. A missing
-//! Xvfb fails the test with the package to install; it never skips.
+//! Xvfb or xdotool fails the test with the package to install; it never skips.
 
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
 
 struct Display {
     name: String,
@@ -126,4 +129,154 @@ fn each_technique_runs_60_frames_with_the_panel_showing() {
         let (mean, var) = stats(&img, 420..640);
         assert!(mean > 40.0 && var > 200.0, "{technique}: blank view (mean {mean}, var {var})");
     }
+}
+
+/// A viewer process started with `--trace-events`, and its event lines.
+struct Driven {
+    child: Child,
+    events: mpsc::Receiver<String>,
+    seen: Vec<String>,
+    display: String,
+    window: String,
+    /// The time-of-day slider's x, y, width, height in window pixels.
+    slider: [f32; 4],
+}
+
+impl Drop for Driven {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Driven {
+    fn start(d: &Display, dir: &std::path::Path) -> Driven {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_komorebi"))
+            .current_dir(dir)
+            .env("DISPLAY", &d.name)
+            .env_remove("WAYLAND_DISPLAY")
+            .args(["view", "--size", "560x315", "--frames", "1000000", "--trace-events", "--technique", "none"])
+            .args(["--set", "scene.leaves_per_tree=100", "--set", "shadow.resolution=256"])
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let stderr = child.stderr.take().unwrap();
+        let (tx, events) = mpsc::channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let pid = child.id().to_string();
+        let mut v = Driven {
+            child,
+            events,
+            seen: Vec::new(),
+            display: d.name.clone(),
+            window: String::new(),
+            slider: [0.0; 4],
+        };
+        let widget = v.expect("widget time-of-day");
+        let numbers: Vec<f32> = widget.split_whitespace().skip(2).map(|t| t.parse().unwrap()).collect();
+        v.slider = numbers.try_into().expect("x y w h");
+        v.expect("ready");
+        let out = v.xdotool(&["search", "--sync", "--pid", &pid]);
+        v.window = String::from_utf8_lossy(&out.stdout).lines().next().expect("the viewer's window").to_string();
+        let w = v.window.clone();
+        v.xdotool(&["windowfocus", "--sync", &w]);
+        v
+    }
+
+    fn xdotool(&self, args: &[&str]) -> std::process::Output {
+        let o = Command::new("xdotool")
+            .env("DISPLAY", &self.display)
+            .args(args)
+            .output()
+            .unwrap_or_else(|e| panic!("cannot run xdotool ({e}): sudo apt-get install xdotool"));
+        assert!(o.status.success(), "xdotool {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        o
+    }
+
+    /// Waits for the next event line starting with `prefix`; returns its text.
+    fn expect(&mut self, prefix: &str) -> String {
+        let deadline = Instant::now() + Duration::from_secs(90);
+        while let Some(left) = deadline.checked_duration_since(Instant::now()) {
+            match self.events.recv_timeout(left) {
+                Ok(line) => {
+                    self.seen.push(line.clone());
+                    if let Some(event) = line.strip_prefix("komorebi-event: ") {
+                        if event.starts_with(prefix) {
+                            return event.to_string();
+                        }
+                    }
+                }
+                Err(_) => break,
+            }
+        }
+        panic!("no `{prefix}` event; the viewer said:\n{}", self.seen.join("\n"));
+    }
+
+    fn key(&mut self, key: &str, then: &str) -> String {
+        self.xdotool(&["key", key]);
+        self.expect(then)
+    }
+
+    fn mouse(&self, x: f32, y: f32) -> Vec<String> {
+        vec!["mousemove".into(), "--window".into(), self.window.clone(), format!("{x:.0}"), format!("{y:.0}")]
+    }
+}
+
+fn panel_fill(img: &image::RgbaImage) -> usize {
+    img.enumerate_pixels()
+        .filter(|(x, _, p)| *x < 200 && p[0].abs_diff(27) < 4 && p[1].abs_diff(27) < 4 && p[2].abs_diff(27) < 4)
+        .count()
+}
+
+#[test]
+fn shortcuts_work_with_real_key_events_even_after_a_slider_has_focus() {
+    let d = display();
+    let dir = std::env::temp_dir().join(format!("komorebi-viewer-keys-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut v = Driven::start(&d, &dir);
+    let [x, y, w, h] = v.slider;
+    // A click into the 3D view, right of the panel, then the shortcuts.
+    let click: Vec<String> = v.mouse(500.0, 200.0).into_iter().chain(["click".into(), "1".into()]).collect();
+    v.xdotool(&click.iter().map(String::as_str).collect::<Vec<_>>());
+    let shown = v.key("F12", "screenshot=");
+    v.key("Tab", "panel=hidden");
+    let hidden = v.key("F12", "screenshot=");
+    for (key, technique) in [("2", "radial-blur"), ("3", "volumetric"), ("1", "none")] {
+        v.key(key, &format!("technique={technique}"));
+    }
+    v.key("Tab", "panel=shown");
+    // Drag the time-of-day slider: it takes focus, which once swallowed every key.
+    // Each step in its own frame, as a hand would: press, move, release.
+    let (sx, sy) = (x + w * 0.3, y + h * 0.5);
+    let steps = [
+        v.mouse(sx, sy).into_iter().chain(["mousedown".into(), "1".into()]).collect::<Vec<_>>(),
+        v.mouse(sx + 20.0, sy),
+        v.mouse(sx + 40.0, sy).into_iter().chain(["mouseup".into(), "1".into()]).collect(),
+    ];
+    for step in steps {
+        v.xdotool(&step.iter().map(String::as_str).collect::<Vec<_>>());
+        std::thread::sleep(Duration::from_millis(600));
+    }
+    v.expect("sun elevation_deg=");
+    v.key("2", "technique=radial-blur");
+    v.key("Tab", "panel=hidden");
+    v.key("Tab", "panel=shown");
+    let after_drag = v.key("F12", "screenshot=");
+    v.xdotool(&["key", "Escape"]);
+    let status = v.child.wait().unwrap();
+    assert!(status.success(), "the viewer exited with {status}");
+    // Read the window back: the panel shows, then is hidden, then shows again.
+    let shot = |event: &str| image::open(dir.join(event.trim_start_matches("screenshot="))).unwrap().to_rgba8();
+    let (shown, hidden, after_drag) = (shot(&shown), shot(&hidden), shot(&after_drag));
+    let column = 200 * shown.height() as usize;
+    assert!(panel_fill(&shown) > column / 3, "the panel is missing before Tab");
+    assert!(panel_fill(&hidden) < column / 20, "Tab did not hide the panel ({} px of panel)", panel_fill(&hidden));
+    assert!(panel_fill(&after_drag) > column / 3, "the panel is missing after the second Tab");
 }

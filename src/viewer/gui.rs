@@ -26,6 +26,21 @@ impl Gui {
         self.ctx.egui_wants_pointer_input()
     }
 
+    /// Whether a text field (or a drag value typed into) has the keyboard: only then do
+    /// keys belong to egui rather than to the viewer's shortcuts.
+    pub fn text_edit_focused(&self) -> bool {
+        self.ctx.text_edit_focused()
+    }
+
+    /// Takes keyboard focus away from whatever widget holds it.
+    pub fn clear_focus(&self) {
+        self.ctx.memory_mut(|m| {
+            if let Some(id) = m.focused() {
+                m.surrender_focus(id);
+            }
+        });
+    }
+
     /// Runs one UI pass and tessellates it.
     pub fn run(
         &mut self,

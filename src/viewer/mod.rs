@@ -4,7 +4,9 @@
 //!
 //! Keys: WASD move, Q/E down/up, Shift faster, drag with the left mouse button to look;
 //! 1–3 pick the technique (none, radial blur, volumetric); F1–F4 camera bookmarks; F12
-//! screenshot; Tab hides the panel; Esc quits. Resizing and minimizing (0×0) are safe:
+//! screenshot; Tab hides the panel; Esc quits. The shortcuts work whenever no text field
+//! is being edited, even while a slider holds focus; Tab never moves widget focus, and a
+//! click into the 3D view clears it. Resizing and minimizing (0×0) are safe:
 //! frames are skipped until the window has an area again, and a lost or outdated
 //! surface is reconfigured.
 
@@ -58,6 +60,17 @@ pub struct Script {
     pub preset: Option<String>,
     /// Start in split screen with this technique on the right.
     pub split: Option<Technique>,
+    /// Print what the viewer does (technique and panel changes, screenshots, edits, the
+    /// time-of-day slider's position) to stderr, one `komorebi-event:` line each: how
+    /// the tests that drive the window with real key events see the result.
+    pub trace: bool,
+}
+
+/// One line of `--trace-events` output.
+fn trace(on: bool, what: std::fmt::Arguments) {
+    if on {
+        eprintln!("komorebi-event: {what}");
+    }
 }
 
 pub fn run(settings: Settings) -> Result<(), ViewerError> {
@@ -110,6 +123,8 @@ struct UiState {
     playing: bool,
     wind: bool,
     timings: overlay::Timings,
+    /// Where the time-of-day slider was drawn (physical pixels), for `--trace-events`.
+    day_slider: Option<egui::Rect>,
 }
 
 /// Requests from the panel that are not plain settings edits.
@@ -135,6 +150,8 @@ struct State {
     last_frame: Instant,
     minimized: bool,
     pending: Actions,
+    trace: bool,
+    frames: u64,
 }
 
 impl State {
@@ -183,6 +200,7 @@ impl State {
             playing: false,
             wind: false,
             timings: Default::default(),
+            day_slider: None,
         };
         Ok(State {
             fly: FlyCamera::from_settings(&settings.camera),
@@ -196,6 +214,8 @@ impl State {
             last_frame: Instant::now(),
             minimized: false,
             pending: Actions::default(),
+            trace: script.trace,
+            frames: 0,
         })
     }
 
@@ -211,6 +231,14 @@ impl State {
         Ok(())
     }
 
+    /// The viewer's own keys. They never reach egui, so a focused widget cannot swallow
+    /// them and Tab cannot move focus.
+    fn is_shortcut(code: KeyCode) -> bool {
+        matches!(code, KeyCode::Tab | KeyCode::F12 | KeyCode::Escape)
+            || TECHNIQUE_KEYS.iter().any(|(k, _)| *k == code)
+            || bookmarks::BOOKMARKS.iter().any(|b| b.key == code)
+    }
+
     fn key(&mut self, code: KeyCode) {
         if let Some((_, t)) = TECHNIQUE_KEYS.iter().find(|(k, _)| *k == code) {
             self.pending.edits.push(("technique".into(), t.name().into()));
@@ -220,9 +248,34 @@ impl State {
         }
         match code {
             KeyCode::F12 => self.pending.screenshot = true,
-            KeyCode::Tab => self.ui.show_panel = !self.ui.show_panel,
+            KeyCode::Tab => {
+                self.ui.show_panel = !self.ui.show_panel;
+                let shown = if self.ui.show_panel { "shown" } else { "hidden" };
+                trace(self.trace, format_args!("panel={shown}"));
+            }
             _ => {}
         }
+    }
+
+    /// Routes a key: shortcuts and flying unless a text field is being edited, in which
+    /// case egui gets it. Returns whether the key was the viewer's.
+    fn keyboard(&mut self, key: &winit::event::KeyEvent) -> bool {
+        let PhysicalKey::Code(code) = key.physical_key else { return false };
+        let pressed = key.state == ElementState::Pressed;
+        if self.gui.text_edit_focused() && code != KeyCode::Tab {
+            if !pressed {
+                self.fly.key(code, false); // a key held before typing began still lets go
+            }
+            return false;
+        }
+        if Self::is_shortcut(code) {
+            if pressed && !key.repeat {
+                self.key(code);
+            }
+            return true;
+        }
+        self.fly.key(code, pressed);
+        false
     }
 
     /// Applies edits from the panel, keys, bookmarks and the time of day.
@@ -243,6 +296,12 @@ impl State {
                 Ok(s) => settings = s,
                 Err(e) => self.ui.message = e.to_string(),
             }
+        }
+        if settings.technique != self.renderer.settings.technique {
+            trace(self.trace, format_args!("technique={}", settings.technique.name()));
+        }
+        if settings.sun != self.renderer.settings.sun {
+            trace(self.trace, format_args!("sun elevation_deg={}", settings.sun.elevation_deg));
         }
         if actions.reset {
             settings = self.load_preset(self.ui.preset.clone(), &settings);
@@ -323,13 +382,25 @@ impl State {
         self.draw(&frame.texture, &jobs, textures, ppp);
         self.window.pre_present_notify();
         self.ctx.queue.present(frame);
+        self.ctx.check("a viewer frame")?;
         let cpu_ms = now.elapsed().as_secs_f64() * 1e3;
         let passes = self.renderer.profiler.read(&self.ctx.device);
         let gpu = !passes.is_empty();
         self.ui.timings.update(passes, cpu_ms, gpu);
         if screenshot {
-            let path = PathBuf::from(format!("komorebi-{}.png", timestamp()));
-            self.screenshot(&path, &jobs, ppp)?;
+            self.screenshot(&unused_screenshot_path(), &jobs, ppp)?;
+        }
+        self.frames += 1;
+        if self.frames == 2 {
+            if let Some(r) = self.ui.day_slider {
+                let ppp = self.window.scale_factor() as f32;
+                let (x, y) = (r.min.x * ppp, r.min.y * ppp);
+                trace(
+                    self.trace,
+                    format_args!("widget time-of-day {x:.0} {y:.0} {:.0} {:.0}", r.width() * ppp, r.height() * ppp),
+                );
+            }
+            trace(self.trace, format_args!("ready"));
         }
         Ok(())
     }
@@ -366,10 +437,11 @@ impl State {
             view_formats: &[self.config.format.remove_srgb_suffix()],
         });
         self.draw(&texture, jobs, Default::default(), ppp);
-        let img = crate::gpu::readback::read_texture(&self.ctx.device, &self.ctx.queue, &texture);
-        crate::output::write_png_rgba8(path, w, h, &crate::output::to_rgba8(&img))?;
+        let rgba = crate::gpu::readback::read_rgba8(&self.ctx.device, &self.ctx.queue, &texture)?;
+        crate::output::write_ldr(path, w, h, &rgba)?;
         log::info!("screenshot written to {}", path.display());
         eprintln!("komorebi: screenshot written to {}", path.display());
+        trace(self.trace, format_args!("screenshot={}", path.display()));
         self.ui.message = format!("screenshot: {}", path.display());
         Ok(())
     }
@@ -410,6 +482,7 @@ fn controls_ui(p: &mut egui::Ui, ui: &mut UiState, settings: &Settings, actions:
     });
     p.horizontal(|p| {
         let day = p.add(egui::Slider::new(&mut ui.hours, 4.0..=22.0).text("time of day (h)"));
+        ui.day_slider = Some(day.rect);
         if day.changed() {
             actions.edits.extend(time_of_day_edits(ui.hours));
         }
@@ -463,6 +536,16 @@ fn divider_ui(root: &mut egui::Ui, ui: &mut UiState, width: f32) {
     if response.hovered() || response.dragged() {
         ctx.set_cursor_icon(egui::CursorIcon::ResizeHorizontal);
     }
+}
+
+/// `komorebi-<time>.png` in the working directory, with `-2`, `-3`… when F12 is pressed
+/// again within the same second, so no screenshot replaces another.
+fn unused_screenshot_path() -> PathBuf {
+    let stem = format!("komorebi-{}", timestamp());
+    (1..)
+        .map(|i| if i == 1 { PathBuf::from(format!("{stem}.png")) } else { PathBuf::from(format!("{stem}-{i}.png")) })
+        .find(|p| !p.exists())
+        .expect("some name is free")
 }
 
 /// UTC date and time for file names, e.g. 20261213-235959.
@@ -525,27 +608,26 @@ impl ApplicationHandler for App {
 
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
         let Some(state) = self.state.as_mut() else { return };
-        let consumed = state.gui.on_event(&state.window, &event);
+        if let WindowEvent::KeyboardInput { event: key, .. } = &event {
+            if state.keyboard(key) {
+                if key.physical_key == PhysicalKey::Code(KeyCode::Escape) && key.state == ElementState::Pressed {
+                    event_loop.exit();
+                }
+                return; // the viewer's key: egui never sees it
+            }
+        }
+        state.gui.on_event(&state.window, &event);
         let result = match event {
             WindowEvent::CloseRequested => {
                 event_loop.exit();
                 Ok(())
             }
-            WindowEvent::KeyboardInput { event, .. } if !consumed => {
-                if let PhysicalKey::Code(code) = event.physical_key {
-                    let pressed = event.state == ElementState::Pressed;
-                    if code == KeyCode::Escape && pressed {
-                        event_loop.exit();
-                    }
-                    if pressed && !event.repeat {
-                        state.key(code);
-                    }
-                    state.fly.key(code, pressed);
-                }
-                Ok(())
-            }
             WindowEvent::MouseInput { state: s, button: MouseButton::Left, .. } => {
-                state.fly.drag(s == ElementState::Pressed && !state.gui.wants_pointer());
+                let in_view = !state.gui.wants_pointer();
+                if in_view && s == ElementState::Pressed {
+                    state.gui.clear_focus();
+                }
+                state.fly.drag(s == ElementState::Pressed && in_view);
                 Ok(())
             }
             WindowEvent::CursorMoved { position, .. } => {
