@@ -8,7 +8,8 @@
 struct VolumetricParams {
     beta_rayleigh: vec4<f32>,
     beta_mie: vec4<f32>,
-    // x: mie g; y: max distance (m); z: shadow contrast; w: volume shadow bias (shadow NDC depth).
+    // x: mie g; y: max distance (m); z: shadow contrast; w: shadow bias, the offset toward
+    // the sun added to each sample's stored-depth reference (its sign follows the map's convention).
     medium: vec4<f32>,
     // x: samples; y: jitter mode (0 none, 1 white, 2 blue, 3 interleaved); zw: march target size.
     march: vec4<u32>,
@@ -25,7 +26,7 @@ fn sun_visible(l: vec3<f32>) -> f32 {
     if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
         return 1.0;
     }
-    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, l.z - params.medium.w);
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, l.z + params.medium.w);
 }
 
 // World point to shadow-map space (uv with y down, depth). The sun's projection is

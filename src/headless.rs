@@ -1,10 +1,11 @@
 //! Rendering without a window: to PNG, with optional float buffer dumps, and the
 //! entry point the tests use.
 
+use crate::frame::FrameInfo;
 use crate::gpu::readback::{read_rgba8, read_texture, try_read_texture, Image};
 use crate::gpu::{GpuContext, GpuError};
 use crate::output::{self, OutputError};
-use crate::render::{FrameInfo, Renderer};
+use crate::render::Renderer;
 use crate::settings::Settings;
 use std::path::Path;
 
@@ -39,13 +40,13 @@ impl Headless {
     /// Renders one frame and waits for it. Any error the GPU reported while recording
     /// or running it is returned, not swallowed.
     pub fn render(&mut self) -> Result<&FrameInfo, GpuError> {
-        let info = self.renderer.render(&self.ctx, &self.output_view);
+        let info = self.renderer.render(&self.ctx, &self.output_view)?;
         self.finish(info)
     }
 
     /// Renders one frame with a second technique right of a divider, and waits for it.
     pub fn render_split(&mut self, split: crate::render::Split) -> Result<&FrameInfo, GpuError> {
-        let info = self.renderer.render_split(&self.ctx, &self.output_view, Some(split));
+        let info = self.renderer.render_split(&self.ctx, &self.output_view, Some(split))?;
         self.finish(info)
     }
 
@@ -123,23 +124,11 @@ impl Headless {
         output::write_preview(&dir.join("shadow_map.png"), &shadow, |t| {
             [((t[0] - lo) / (hi - lo).max(1e-9)).powf(2.2); 3]
         })?;
-        if self.renderer.last_radial.is_some() {
-            let r = &self.renderer.radial;
-            for (name, target) in [("occlusion", &r.occlusion), ("radial_blur", &r.radial), ("shafts", &r.shafts)] {
-                let img = read_texture(&self.ctx.device, &self.ctx.queue, &target.texture);
-                output::write_exr(&dir.join(format!("{name}.exr")), &img)?;
-                output::write_preview(&dir.join(format!("{name}.png")), &img, |t| [t[0], t[1], t[2]])?;
-            }
-        }
-        if self.renderer.last_volumetric.is_some() {
-            let v = &self.renderer.volumetric;
-            for (name, target) in
-                [("inscatter_raw", &v.raw), ("inscatter", &v.inscatter), ("transmittance", &v.transmittance)]
-            {
-                let img = read_texture(&self.ctx.device, &self.ctx.queue, &target.texture);
-                output::write_exr(&dir.join(format!("{name}.exr")), &img)?;
-                output::write_preview(&dir.join(format!("{name}.png")), &img, |t| [t[0], t[1], t[2]])?;
-            }
+        // The technique's own buffers and what it added, named by the technique.
+        for (name, texture) in self.renderer.buffers() {
+            let img = try_read_texture(&self.ctx.device, &self.ctx.queue, texture)?;
+            output::write_exr(&dir.join(format!("{name}.exr")), &img)?;
+            output::write_preview(&dir.join(format!("{name}.png")), &img, |t| [t[0], t[1], t[2]])?;
         }
         let json = self.frame_json();
         output::write_atomic(&dir.join("frame.json"), |tmp| {
@@ -152,12 +141,12 @@ impl Headless {
         let info = self.last.clone().unwrap_or_else(|| self.renderer.frame_info());
         let cam = &info.camera;
         let s = &self.renderer.settings;
-        serde_json::json!({
+        let mut json = serde_json::json!({
             "width": info.width,
             "height": info.height,
             "camera": {
                 "position": cam.position.to_array(),
-                "target": cam.target.to_array(),
+                "target": s.camera.target,
                 "fov_deg": s.camera.fov_deg,
                 "near": cam.near,
                 "far": cam.far,
@@ -181,31 +170,14 @@ impl Headless {
                 "name": self.ctx.caps.adapter.name,
                 "backend": format!("{:?}", self.ctx.caps.adapter.backend),
             },
-            "technique": s.technique.name(),
-            "radial": self.renderer.last_radial.map(|r| serde_json::json!({
-                "samples": s.radial.samples,
-                "density": s.radial.density,
-                "weight": s.radial.weight,
-                "decay": s.radial.decay,
-                "exposure": s.radial.exposure,
-                "gauss": s.radial.gauss,
-                "sun_scale": s.radial.sun_scale,
-                "sun_brightness": s.radial.sun_brightness,
-                "resolution_scale": s.radial.resolution_scale,
-                "occlusion_size": r.occlusion_size,
-                "loop_sun_uv": r.sun_uv,
-                "fade": r.fade,
-            })),
-            "volumetric": self.renderer.last_volumetric.map(|v| serde_json::json!({
-                "beta_rayleigh": v.coefficients.beta_rayleigh.to_array(),
-                "beta_mie": v.coefficients.beta_mie.to_array(),
-                "mie_g": v.coefficients.mie_g,
-                "sun_intensity": s.atmosphere.sun_intensity,
-                "samples": s.volumetric.samples,
-                "march_size": v.march_size,
-            })),
+            "technique": s.technique,
             "settings": serde_json::to_value(s).unwrap(),
-        })
+        });
+        // The technique's own entries, under the keys it chooses.
+        if let (Some(t), Some(map)) = (self.renderer.technique(), json.as_object_mut()) {
+            map.extend(t.report(s));
+        }
+        json
     }
 }
 

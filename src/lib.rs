@@ -7,6 +7,7 @@
 pub mod atmosphere;
 pub mod bench;
 pub mod figures;
+pub mod frame;
 pub mod gpu;
 pub mod headless;
 pub mod output;

@@ -3,7 +3,7 @@
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use komorebi::headless::Headless;
-use komorebi::settings::{SceneKind, Settings, Technique};
+use komorebi::settings::{SceneKind, Settings};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -37,6 +37,19 @@ enum Command {
     /// Render the converged reference of a view (1024 samples, no jitter, full resolution,
     /// 4096² shadow map) as 32-bit float EXR, with a PNG preview beside it.
     Reference(ReferenceArgs),
+    /// Write every pass's shaders as GLSL, HLSL, MSL, SPIR-V or WGSL (naga's back ends),
+    /// one file per entry point, with an index.json of stages, bindings and sources.
+    ExportShaders(ExportArgs),
+}
+
+#[derive(Args)]
+struct ExportArgs {
+    /// Target language.
+    #[arg(long, value_enum)]
+    lang: komorebi::shaders::export::ShaderLang,
+    /// Folder for the files (created if missing).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
 }
 
 #[derive(Args)]
@@ -78,8 +91,8 @@ struct ViewerArgs {
     #[arg(long, value_name = "FILE.png", requires = "frames")]
     screenshot: Option<PathBuf>,
     /// Start in split screen: --technique on the left, this one right of a draggable divider.
-    #[arg(long, value_enum, value_name = "TECHNIQUE")]
-    split: Option<Technique>,
+    #[arg(long, value_name = "TECHNIQUE", value_parser = technique_parser())]
+    split: Option<String>,
     /// Initial window size in pixels, e.g. 960x540.
     #[arg(long, value_name = "WxH", value_parser = parse_size)]
     size: Option<(u32, u32)>,
@@ -92,6 +105,18 @@ struct ViewerArgs {
     trace_events: bool,
     #[command(flatten)]
     view: ViewArgs,
+}
+
+/// `--technique` accepts exactly the registered names.
+fn technique_parser() -> clap::builder::PossibleValuesParser {
+    clap::builder::PossibleValuesParser::new(
+        komorebi::shafts::registry::REGISTRY.iter().map(|e| clap::builder::PossibleValue::new(e.name).help(e.summary)),
+    )
+}
+
+/// The registry's own `&'static str` for a name clap already checked.
+fn registered(name: &str) -> &'static str {
+    komorebi::shafts::registry::entry(name).map_or("none", |e| e.name)
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -143,8 +168,8 @@ struct ViewArgs {
     #[arg(long, value_enum)]
     scene: Option<SceneArg>,
     /// Light-shaft technique; shorthand for --set technique=...
-    #[arg(long, value_enum)]
-    technique: Option<Technique>,
+    #[arg(long, value_parser = technique_parser())]
+    technique: Option<String>,
     /// Override any setting by its dotted path, e.g. --set sun.elevation_deg=12. Repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
@@ -186,8 +211,8 @@ impl ViewArgs {
             };
             overrides.push(format!("scene.kind={}", serde_json::to_value(kind)?.as_str().unwrap()));
         }
-        if let Some(t) = self.technique {
-            overrides.push(format!("technique={}", t.name()));
+        if let Some(t) = &self.technique {
+            overrides.push(format!("technique={t}"));
         }
         overrides.extend(self.set.iter().cloned());
         Ok(Settings::load(self.preset.as_deref(), &overrides)?)
@@ -297,6 +322,12 @@ fn reference(args: &ReferenceArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn export_shaders(args: &ExportArgs) -> anyhow::Result<()> {
+    let written = komorebi::shaders::export::export(args.lang, &args.out)?;
+    println!("wrote {} shaders and index.json into {}", written.len(), args.out.display());
+    Ok(())
+}
+
 fn view_or_fallback(args: &ViewArgs, script: komorebi::viewer::Script) -> anyhow::Result<()> {
     if let Some(path) = &script.screenshot {
         komorebi::output::ImageKind::of_ldr(path)?;
@@ -315,7 +346,16 @@ fn view_or_fallback(args: &ViewArgs, script: komorebi::viewer::Script) -> anyhow
 
 fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
-    let cli = Cli::parse();
+    // Usage errors exit 1 like every other bad input (clap's default is 2); help and
+    // --version print and exit 0.
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { ExitCode::FAILURE } else { ExitCode::SUCCESS };
+            let _ = e.print();
+            return code;
+        }
+    };
     let result = match &cli.command {
         Some(Command::Render(args)) => render(args),
         Some(Command::View(a)) => view_or_fallback(
@@ -326,13 +366,14 @@ fn main() -> ExitCode {
                 resizes: a.resize.clone(),
                 size: a.size,
                 preset: a.view.preset.clone(),
-                split: a.split,
+                split: a.split.as_deref().map(registered),
                 trace: a.trace_events,
             },
         ),
         Some(Command::Bench(args)) => bench(args),
         Some(Command::Compare(args)) => compare(args),
         Some(Command::Reference(args)) => reference(args),
+        Some(Command::ExportShaders(args)) => export_shaders(args),
         None => view_or_fallback(
             &cli.view,
             komorebi::viewer::Script { preset: cli.view.preset.clone(), ..Default::default() },

@@ -44,33 +44,6 @@ pub enum SceneKind {
     Open,
 }
 
-/// Which light-shaft technique the frame adds between shading and tonemapping.
-#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum Technique {
-    /// The plain shaded frame.
-    None,
-    /// Screen-space radial blur of an occlusion image (Mitchell, GPU Gems 3 ch. 13).
-    RadialBlur,
-    /// Per-pixel ray marching through the shadow map with Rayleigh + Mie in-scattering.
-    #[default]
-    Volumetric,
-}
-
-impl Technique {
-    pub fn name(&self) -> &'static str {
-        match self {
-            Technique::None => "none",
-            Technique::RadialBlur => "radial-blur",
-            Technique::Volumetric => "volumetric",
-        }
-    }
-
-    pub fn from_name(name: &str) -> Option<Technique> {
-        [Technique::None, Technique::RadialBlur, Technique::Volumetric].into_iter().find(|t| t.name() == name)
-    }
-}
-
 /// Per-pixel offset of the ray march's first sample along the ray.
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[serde(rename_all = "lowercase")]
@@ -113,11 +86,12 @@ pub enum DebugView {
     Normal,
 }
 
-#[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Settings {
-    /// Light-shaft technique: `none`, `radial-blur` or `volumetric`.
-    pub technique: Technique,
+    /// Light-shaft technique: a name from the registry ([`crate::shafts::registry`]):
+    /// `none`, `radial-blur`, `volumetric`, …
+    pub technique: String,
     pub scene: SceneSettings,
     pub sun: SunSettings,
     pub camera: CameraSettings,
@@ -126,6 +100,22 @@ pub struct Settings {
     pub atmosphere: AtmosphereSettings,
     pub radial: RadialSettings,
     pub volumetric: VolumetricSettings,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            technique: "volumetric".into(),
+            scene: Default::default(),
+            sun: Default::default(),
+            camera: Default::default(),
+            shadow: Default::default(),
+            shading: Default::default(),
+            atmosphere: Default::default(),
+            radial: Default::default(),
+            volumetric: Default::default(),
+        }
+    }
 }
 
 /// The volumetric ray march (Tóth & Umenhoffer 2009) as the paper's main method.
@@ -414,14 +404,26 @@ pub const RANGES: &[KeyRange] = &[
 ];
 
 /// The keys that hold a name, and the names each accepts: for menus and for the tests
-/// that every name parses.
+/// that every name parses. `technique` takes its names from the registry ([`choices`]).
 pub const CHOICES: &[(&str, &[&str])] = &[
-    ("technique", &["none", "radial-blur", "volumetric"]),
     ("scene.kind", &["avenue", "window", "open"]),
     ("shading.debug_view", &["none", "shadow", "albedo", "normal"]),
     ("volumetric.jitter", &["none", "white", "blue", "interleaved"]),
     ("volumetric.blur", &["none", "gauss", "bilateral"]),
 ];
+
+/// The names a key that holds a name accepts (empty for other keys).
+pub fn choices(key: &str) -> Vec<&'static str> {
+    if key == "technique" {
+        return crate::shafts::registry::names().collect();
+    }
+    CHOICES.iter().find(|(k, _)| *k == key).map(|(_, n)| n.to_vec()).unwrap_or_default()
+}
+
+/// Every key that holds a name.
+pub fn choice_keys() -> impl Iterator<Item = &'static str> {
+    std::iter::once("technique").chain(CHOICES.iter().map(|(k, _)| *k))
+}
 
 /// The valid range of a numeric key, if it has one.
 pub fn range_of(key: &str) -> Option<&'static KeyRange> {
@@ -480,6 +482,17 @@ impl Settings {
             for v in values {
                 check_range(range, v)?;
             }
+        }
+        if crate::shafts::registry::index_of(&self.technique).is_none() {
+            let names: Vec<&str> = crate::shafts::registry::names().collect();
+            return Err(SettingsError::Invalid {
+                key: "technique".into(),
+                message: format!(
+                    "unknown technique `{}`; registered techniques are: {}",
+                    self.technique,
+                    names.join(", ")
+                ),
+            });
         }
         if self.radial.fade_end_deg <= self.radial.fade_start_deg {
             return Err(SettingsError::Invalid {
@@ -752,12 +765,14 @@ mod tests {
 
     #[test]
     fn every_choice_parses_and_every_name_key_is_listed() {
-        for (key, names) in CHOICES {
-            for name in *names {
+        for key in choice_keys() {
+            for name in choices(key) {
                 let s = Settings::default().with_override(key, name).unwrap_or_else(|e| panic!("{key}={name}: {e}"));
-                assert_eq!(lookup(&s.to_tree(), key).unwrap().as_str(), Some(&**name));
+                assert_eq!(lookup(&s.to_tree(), key).unwrap().as_str(), Some(name));
             }
         }
+        let err = Settings::default().with_override("technique", "raymarch").unwrap_err().to_string();
+        assert!(err.contains("technique") && err.contains("volumetric"), "{err}");
         fn strings(v: &toml::Value, prefix: &str, out: &mut Vec<String>) {
             if let toml::Value::Table(t) = v {
                 for (k, sub) in t {
@@ -771,7 +786,7 @@ mod tests {
         let mut keys = Vec::new();
         strings(&Settings::default().to_tree(), "", &mut keys);
         for k in keys {
-            assert!(CHOICES.iter().any(|(c, _)| *c == k), "{k} has no entry in CHOICES");
+            assert!(choice_keys().any(|c| c == k), "{k} has no entry in CHOICES");
         }
     }
 

@@ -106,7 +106,7 @@ fn compare_writes_four_figures_with_their_panels() {
     let s = settings(&["scene.leaves_per_tree=300", "shadow.resolution=512"]);
     let written = komorebi::figures::compare(&s, &dir, w, h).unwrap();
     assert_eq!(written.len(), 4);
-    for (file, panels, columns) in komorebi::figures::FIGURES {
+    for (file, panels, columns) in komorebi::figures::figures() {
         let img = image::open(dir.join(file)).unwrap();
         let expect = komorebi::figures::grid::composed_size(panels, columns, w, h);
         assert_eq!((img.width(), img.height()), expect, "{file}: {panels} panels");

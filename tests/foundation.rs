@@ -202,7 +202,6 @@ fn no_nan_for_extreme_suns_and_views() {
 #[test]
 fn split_screen_shows_each_technique_on_its_side() {
     use komorebi::render::Split;
-    use komorebi::settings::Technique;
     let o = ["shadow.resolution=512", "scene.leaves_per_tree=300"];
     let full = |t: &str| {
         let mut h = headless(&[&o[..], &[t]].concat(), 160, 90);
@@ -211,7 +210,7 @@ fn split_screen_shows_each_technique_on_its_side() {
     };
     let (none, volumetric) = (full("technique=none"), full("technique=volumetric"));
     let mut h = headless(&[&o[..], &["technique=none"]].concat(), 160, 90);
-    h.render_split(Split { right: Technique::Volumetric, x: 64 }).unwrap();
+    h.render_split(Split { right: "volumetric", x: 64 }).unwrap();
     let split = h.read_ldr();
     for y in 0..90 {
         for x in 0..160 {

@@ -7,11 +7,10 @@ mod common;
 use komorebi::bench::metrics::flip_mean;
 use komorebi::gpu::GpuContext;
 use komorebi::headless::Headless;
-use komorebi::settings::Technique;
 
-fn render_on(backends: wgpu::Backends, technique: Technique) -> komorebi::gpu::readback::Image {
+fn render_on(backends: wgpu::Backends, technique: &str) -> komorebi::gpu::readback::Image {
     let ctx = GpuContext::headless_on(backends).unwrap_or_else(|e| panic!("{backends:?}: {e}"));
-    let settings = common::settings(&[&format!("technique={}", technique.name()), "scene.leaves_per_tree=400"]);
+    let settings = common::settings(&[&format!("technique={technique}"), "scene.leaves_per_tree=400"]);
     let mut h = Headless::with_context(ctx, &settings, 64, 36).unwrap_or_else(|e| panic!("{backends:?}: {e}"));
     h.render().unwrap();
     h.read_ldr()
@@ -19,15 +18,15 @@ fn render_on(backends: wgpu::Backends, technique: Technique) -> komorebi::gpu::r
 
 #[test]
 fn every_technique_renders_on_gl_like_on_vulkan() {
-    for technique in [Technique::None, Technique::RadialBlur, Technique::Volumetric] {
+    for technique in common::techniques() {
         let gl = render_on(wgpu::Backends::GL, technique);
         let vk = render_on(wgpu::Backends::VULKAN, technique);
-        assert!(common::all_finite(&gl), "{}: non-finite GL image", technique.name());
+        assert!(common::all_finite(&gl), "{}: non-finite GL image", technique);
         let mean = gl.data.iter().sum::<f32>() / gl.data.len() as f32;
-        assert!(mean > 0.05, "{}: GL image is black ({mean})", technique.name());
+        assert!(mean > 0.05, "{}: GL image is black ({mean})", technique);
         let flip = flip_mean(&vk, &gl);
-        println!("{}: FLIP(Vulkan, GL) = {flip:.4}", technique.name());
-        assert!(flip < 0.02, "{}: GL differs from Vulkan, FLIP {flip}", technique.name());
+        println!("{}: FLIP(Vulkan, GL) = {flip:.4}", technique);
+        assert!(flip < 0.02, "{}: GL differs from Vulkan, FLIP {flip}", technique);
     }
 }
 

@@ -7,7 +7,6 @@
 mod common;
 
 use komorebi::gpu::memory::{resident_bytes, GpuCounts};
-use komorebi::settings::Technique;
 
 const WARMUP: u32 = 40;
 const FRAMES: u32 = 240;
@@ -16,8 +15,8 @@ const MARGIN_BYTES: u64 = 24 << 20;
 
 #[test]
 fn every_technique_renders_hundreds_of_frames_in_flat_memory() {
-    for technique in [Technique::None, Technique::RadialBlur, Technique::Volumetric] {
-        let t = format!("technique={}", technique.name());
+    for technique in common::techniques() {
+        let t = format!("technique={technique}");
         let mut h = common::headless(&[&t, "scene.leaves_per_tree=100", "shadow.resolution=256"], 48, 27);
         for _ in 0..WARMUP {
             h.render().unwrap();
@@ -30,8 +29,8 @@ fn every_technique_renders_hundreds_of_frames_in_flat_memory() {
         }
         let (rss1, gpu1) = (resident_bytes().unwrap(), GpuCounts::of(&h.ctx.device));
         let grown = rss1.saturating_sub(rss0);
-        println!("{}: RSS {} -> {} MB over {FRAMES} frames", technique.name(), rss0 >> 20, rss1 >> 20);
-        assert!(grown < MARGIN_BYTES, "{}: RSS grew by {} MB in {FRAMES} frames", technique.name(), grown >> 20);
-        assert_eq!(gpu0, gpu1, "{}: live wgpu objects changed after warm-up", technique.name());
+        println!("{}: RSS {} -> {} MB over {FRAMES} frames", technique, rss0 >> 20, rss1 >> 20);
+        assert!(grown < MARGIN_BYTES, "{}: RSS grew by {} MB in {FRAMES} frames", technique, grown >> 20);
+        assert_eq!(gpu0, gpu1, "{}: live wgpu objects changed after warm-up", technique);
     }
 }

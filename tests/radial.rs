@@ -91,7 +91,7 @@ fn gpu_radial_blur_and_gauss_match_the_cpu_reference() {
 
 fn shafts_for(h: &mut komorebi::headless::Headless) -> Image {
     h.render().unwrap();
-    read_texture(&h.ctx.device, &h.ctx.queue, &h.renderer.radial.shafts.texture)
+    buffer(h, "shafts")
 }
 
 /// Brightness along a circle of `radius` (in screen heights) around the sun.

@@ -44,32 +44,3 @@ fn no_shader_reads_a_uniform_buffer() {
         }
     }
 }
-
-/// The GL backend compiles every pass through naga's GLSL writer: this fails where a
-/// shader uses what GLSL lacks (a `textureLoad` from a depth texture, say).
-#[test]
-fn every_shader_entry_point_translates_to_glsl() {
-    use naga::back::glsl;
-    for (name, _) in komorebi::shaders::MODULES {
-        let module = naga::front::wgsl::parse_str(&komorebi::shaders::source(name)).unwrap();
-        let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
-            .validate(&module)
-            .unwrap();
-        for ep in &module.entry_points {
-            let options = glsl::Options { version: glsl::Version::new_gles(310), ..Default::default() };
-            let pipeline =
-                glsl::PipelineOptions { shader_stage: ep.stage, entry_point: ep.name.clone(), multiview: None };
-            let mut out = String::new();
-            glsl::Writer::new(
-                &mut out,
-                &module,
-                &info,
-                &options,
-                &pipeline,
-                naga::proc::BoundsCheckPolicies::default(),
-            )
-            .and_then(|mut w| w.write())
-            .unwrap_or_else(|e| panic!("{name}::{}: {e}", ep.name));
-        }
-    }
-}

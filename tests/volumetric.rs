@@ -12,7 +12,7 @@ use komorebi::headless::Headless;
 
 fn march(h: &mut Headless) -> Image {
     h.render().unwrap();
-    read_texture(&h.ctx.device, &h.ctx.queue, &h.renderer.volumetric.raw.texture)
+    buffer(h, "inscatter_raw")
 }
 
 /// Mean and max relative error of every pixel's L_in against the closed form for its
@@ -149,11 +149,11 @@ fn edge_image(h: &Headless) -> komorebi::passes::targets::ColorTarget {
 
 #[test]
 fn bilateral_blur_keeps_a_depth_edge_that_the_gaussian_bleeds() {
-    let mut h = headless(&["scene.kind=open", "shadow.resolution=256"], 16, 16);
+    let h = headless(&["scene.kind=open", "shadow.resolution=256"], 16, 16);
     let src = edge_image(&h);
-    let mut blurred = |mode: &str| {
+    let blurred = |mode: &str| {
         let s = settings(&[&format!("volumetric.blur={mode}"), "volumetric.blur_radius=4"]);
-        let out = h.renderer.volumetric.blur_image(&h.ctx.device, &h.ctx.queue, &src, &s);
+        let out = komorebi::shafts::volumetric::blur_image(&h.ctx.device, &h.ctx.queue, &src, &s);
         read_texture(&h.ctx.device, &h.ctx.queue, &out.texture)
     };
     let (bilateral, gauss) = (blurred("bilateral"), blurred("gauss"));
@@ -183,7 +183,7 @@ fn figure9_jitter_and_bilateral_beat_plain_sampling_at_10_samples() {
     let inscatter = |extra: &[&str]| {
         let mut h = headless(&[&base[..], extra].concat(), 160, 90);
         h.render().unwrap();
-        read_texture(&h.ctx.device, &h.ctx.queue, &h.renderer.volumetric.inscatter.texture)
+        buffer(&h, "inscatter")
     };
     let reference = inscatter(&["volumetric.samples=512", "volumetric.jitter=none", "volumetric.blur=none"]);
     let plain = inscatter(&["volumetric.samples=10", "volumetric.jitter=none", "volumetric.blur=none"]);
@@ -220,17 +220,12 @@ fn no_nan_or_inf_in_any_buffer() {
             h.set_settings(&s).unwrap();
         }
         h.render().unwrap();
-        let v = &h.renderer.volumetric;
-        for (name, t) in [
-            ("raw", &v.raw),
-            ("blurred", &v.blurred),
-            ("inscatter", &v.inscatter),
-            ("transmittance", &v.transmittance),
-            ("composited", &v.composited),
-        ] {
-            let img = read_texture(&h.ctx.device, &h.ctx.queue, &t.texture);
+        for (name, texture) in h.renderer.buffers() {
+            let img = read_texture(&h.ctx.device, &h.ctx.queue, texture);
             assert!(all_finite(&img), "{extra:?}: {name} has NaN or Inf");
         }
+        assert!(h.renderer.buffers().len() >= 3, "raw, inscatter and transmittance are checked");
+        assert!(all_finite(&h.read_hdr()), "{extra:?}: the composited frame");
         assert!(all_finite(&h.read_ldr()), "{extra:?}: output");
     }
 }
@@ -246,7 +241,7 @@ fn zero_scattering_adds_nothing_and_changes_nothing() {
     ];
     let mut v = headless(&[&zero[..], &["technique=volumetric"]].concat(), 96, 54);
     v.render().unwrap();
-    let inscatter = read_texture(&v.ctx.device, &v.ctx.queue, &v.renderer.volumetric.inscatter.texture);
+    let inscatter = buffer(&v, "inscatter");
     assert!(inscatter.data.iter().enumerate().all(|(i, x)| i % 4 == 3 || *x == 0.0));
     let mut n = headless(&[&zero[..], &["technique=none"]].concat(), 96, 54);
     n.render().unwrap();
@@ -267,9 +262,7 @@ fn depth_aware_upsampling_keeps_shafts_off_edges_that_bilinear_smears() {
         let s = format!("volumetric.resolution_scale={scale}");
         let mut h = headless(&[&o[..], &[&s]].concat(), 160, 90);
         h.render().unwrap();
-        let v = &h.renderer.volumetric;
-        let read = |t: &komorebi::passes::targets::ColorTarget| read_texture(&h.ctx.device, &h.ctx.queue, &t.texture);
-        (read(&v.raw), read(&v.inscatter), h.read_linear_depth())
+        (buffer(&h, "inscatter_raw"), buffer(&h, "inscatter"), h.read_linear_depth())
     };
     let (_, full, depth) = run("1");
     let (raw_half, upsampled, _) = run("0.5");

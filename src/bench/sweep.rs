@@ -5,6 +5,7 @@ use super::{metrics, time_frames, Timings};
 use crate::gpu::GpuContext;
 use crate::headless::Headless;
 use crate::settings::{Settings, SettingsError};
+use crate::shafts::registry::{self, REGISTRY};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -37,24 +38,10 @@ fn config(technique: &'static str, pairs: &[(&str, String)]) -> Config {
     Config { technique, label, overrides }
 }
 
-/// The sweep: radial blur over its sample count, volumetric over samples and
-/// resolution scale; `quick` keeps a few.
+/// The sweep: every registered technique over its own quality ladder; `quick` keeps a
+/// few rungs of each.
 pub fn configs(quick: bool) -> Vec<Config> {
-    let mut out = vec![config("none", &[])];
-    let radial: &[u32] = if quick { &[32] } else { &[32, 64, 128] };
-    for &n in radial {
-        out.push(config("radial-blur", &[("radial.samples", n.to_string())]));
-    }
-    let (samples, scales): (&[u32], &[f32]) = if quick { (&[8, 32], &[0.5]) } else { (&[8, 16, 32, 64], &[0.5, 1.0]) };
-    for &s in scales {
-        for &n in samples {
-            out.push(config(
-                "volumetric",
-                &[("volumetric.samples", n.to_string()), ("volumetric.resolution_scale", s.to_string())],
-            ));
-        }
-    }
-    out
+    REGISTRY.iter().flat_map(|e| (e.ladder)(quick).into_iter().map(move |rung| config(e.name, &rung))).collect()
 }
 
 pub fn apply(base: &Settings, overrides: &[(impl AsRef<str>, impl AsRef<str>)]) -> Result<Settings, SettingsError> {
@@ -136,7 +123,7 @@ pub struct SweepOptions {
 /// Runs the sweep; `progress` is called after each step with (done, total, label).
 pub fn run(base: &Settings, o: &SweepOptions, mut progress: impl FnMut(usize, usize, &str)) -> anyhow::Result<Report> {
     let configs = configs(o.quick);
-    let techniques = ["none", "radial-blur", "volumetric"];
+    let techniques: Vec<&str> = registry::names().collect();
     let total = configs.len() + 1 + o.resolutions.len() * techniques.len();
     let mut h = Headless::new(base, o.width, o.height)?;
     let reference = reference_image(&mut h, base)?;
@@ -203,7 +190,7 @@ pub fn table(r: &Report) -> String {
         let shafts: f64 = x
             .gpu_ms
             .iter()
-            .filter(|(k, _)| !matches!(k.as_str(), "shadow" | "forward" | "tonemap" | "total"))
+            .filter(|(k, _)| !matches!(k.as_str(), "shadow" | "forward" | "resolve" | "total"))
             .map(|(_, v)| v)
             .sum::<f64>()
             + 0.0; // an empty f64 sum is -0.0
@@ -224,11 +211,7 @@ pub fn table(r: &Report) -> String {
 /// The Pareto chart: FLIP against total frame milliseconds.
 pub fn pareto_plot(r: &Report) -> image::RgbaImage {
     use crate::figures::plot::{scatter, Point};
-    let series = |t: &str| match t {
-        "none" => 0,
-        "radial-blur" => 1,
-        _ => 2,
-    };
+    let series = |t: &str| registry::index_of(t).unwrap_or(0);
     let points: Vec<Point> = r
         .results
         .iter()
@@ -240,5 +223,6 @@ pub fn pareto_plot(r: &Report) -> image::RgbaImage {
         })
         .collect();
     let title = format!("Error against frame time, {}x{}, {}", r.width, r.height, r.device.adapter);
-    scatter(&title, "frame time, ms (log)", "mean FLIP vs reference", &["none", "radial-blur", "volumetric"], &points)
+    let legend: Vec<&str> = registry::names().collect();
+    scatter(&title, "frame time, ms (log)", "mean FLIP vs reference", &legend, &points)
 }

@@ -10,6 +10,7 @@ use crate::bench::sweep::apply;
 use crate::gpu::readback::Image;
 use crate::headless::Headless;
 use crate::settings::Settings;
+use crate::shafts::registry::REGISTRY;
 use grid::{compose, Panel};
 use image::RgbaImage;
 use std::path::{Path, PathBuf};
@@ -69,14 +70,14 @@ pub fn compare(base: &Settings, dir: &Path, width: u32, height: u32) -> anyhow::
         Ok(())
     };
     save("fig5.png", fig5(&mut h, base)?)?;
-    let fig8 = [("radial blur (Mitchell 2007)", "radial-blur"), ("volumetric ray march (Tóth 2009)", "volumetric")];
-    let panels = fig8
+    // The paper's Fig. 8 set radial blur against volumetric lighting; every registered
+    // technique since takes its place beside them.
+    let panels = REGISTRY
         .iter()
-        .map(|(caption, t)| {
-            Ok(Panel { image: frame(&mut h, base, &[("technique", t)])?, caption: caption.to_string() })
-        })
+        .filter(|e| e.name != "none")
+        .map(|e| Ok(Panel { image: frame(&mut h, base, &[("technique", e.name)])?, caption: e.name.to_string() }))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    save("fig8.png", compose("Fig. 8: radial blur against volumetric lighting", &panels, 2))?;
+    save("fig8.png", compose("Fig. 8: the light-shaft techniques side by side", &panels, 2))?;
     let fig9: [(&str, &str, &str); 4] = [
         ("10 samples", "none", "none"),
         ("+ noise (blue-noise jitter)", "blue", "none"),
@@ -115,5 +116,7 @@ pub fn compare(base: &Settings, dir: &Path, width: u32, height: u32) -> anyhow::
 }
 
 /// Panel counts and column counts of the figures, for checks: (file, panels, columns).
-pub const FIGURES: [(&str, u32, u32); 4] =
-    [("fig5.png", 2, 2), ("fig8.png", 2, 2), ("fig9.png", 4, 2), ("fig10.png", 2, 2)];
+pub fn figures() -> [(&'static str, u32, u32); 4] {
+    let techniques = REGISTRY.iter().filter(|e| e.name != "none").count() as u32;
+    [("fig5.png", 2, 2), ("fig8.png", techniques, 2), ("fig9.png", 4, 2), ("fig10.png", 2, 2)]
+}

@@ -6,7 +6,7 @@
 //! triangle at the far plane, so the sky is only shaded where nothing covers it.
 
 use super::{entry, pipeline_layout, FrameBindings};
-use crate::render::scene_gpu::SceneGpu;
+use crate::scene::gpu::SceneGpu;
 use crate::scene::Vertex;
 
 pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
@@ -19,6 +19,14 @@ const TARGETS: [Option<wgpu::ColorTargetState>; 2] = [
     Some(wgpu::ColorTargetState { format: HDR_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL }),
     Some(wgpu::ColorTargetState { format: LINEAR_DEPTH_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL }),
 ];
+
+/// Where the forward pass draws.
+#[derive(Clone, Copy)]
+pub struct ForwardTargets<'a> {
+    pub hdr: &'a wgpu::TextureView,
+    pub depth: &'a wgpu::TextureView,
+    pub linear_depth: &'a wgpu::TextureView,
+}
 
 pub struct ForwardPass {
     opaque: wgpu::RenderPipeline,
@@ -123,7 +131,7 @@ impl ForwardPass {
         enc: &mut wgpu::CommandEncoder,
         frame: &FrameBindings,
         scene: &SceneGpu,
-        targets: &crate::render::FrameTargets,
+        targets: ForwardTargets,
         far: f32,
         ts: Option<wgpu::RenderPassTimestampWrites>,
     ) {
@@ -138,9 +146,9 @@ impl ForwardPass {
         let far = wgpu::Color { r: far.to_bits() as f64, g: 0.0, b: 0.0, a: 0.0 };
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("forward"),
-            color_attachments: &[color(&targets.hdr_view, wgpu::Color::BLACK), color(&targets.linear_depth_view, far)],
+            color_attachments: &[color(targets.hdr, wgpu::Color::BLACK), color(targets.linear_depth, far)],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &targets.depth_view,
+                view: targets.depth,
                 depth_ops: Some(wgpu::Operations {
                     load: wgpu::LoadOp::Clear(0.0), // reversed Z: 0 is the far plane
                     store: wgpu::StoreOp::Store,

@@ -26,6 +26,20 @@ impl FullscreenPass {
     pub fn new(device: &wgpu::Device, d: &FullscreenDesc) -> Self {
         let layout = device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(d.label), entries: d.entries });
+        Self::specialized(device, d, layout, &[])
+    }
+
+    /// A pipeline for an existing inputs layout (`d.entries` is ignored), with values for
+    /// the shader's `override` constants: pipelines that share one layout share bind
+    /// groups. Specialising by constants, not by branching on parameters, matters on
+    /// lavapipe: a uniform `switch` costs a 1280×720 pass 13 ms there.
+    pub fn specialized(
+        device: &wgpu::Device,
+        d: &FullscreenDesc,
+        layout: wgpu::BindGroupLayout,
+        constants: &[(&str, f64)],
+    ) -> Self {
+        let options = wgpu::PipelineCompilationOptions { constants, ..Default::default() };
         let groups: Vec<&wgpu::BindGroupLayout> = d.frame.into_iter().chain([&layout]).collect();
         let pl = pipeline_layout(device, d.label, &groups);
         let module = crate::shaders::create(device, d.module);
@@ -36,7 +50,7 @@ impl FullscreenPass {
                 module: &module,
                 entry_point: Some("vs_main"),
                 buffers: &[],
-                compilation_options: Default::default(),
+                compilation_options: options.clone(),
             },
             primitive: Default::default(),
             depth_stencil: None,
@@ -45,7 +59,7 @@ impl FullscreenPass {
                 module: &module,
                 entry_point: Some(d.fragment),
                 targets: d.targets,
-                compilation_options: Default::default(),
+                compilation_options: options.clone(),
             }),
             multiview_mask: None,
             cache: None,
@@ -54,16 +68,25 @@ impl FullscreenPass {
     }
 
     pub fn bind(&mut self, device: &wgpu::Device, resources: &[wgpu::BindingResource]) {
+        self.group = Some(self.make_group(device, resources));
+    }
+
+    /// A bind group of this pass's inputs, kept by the caller: binding i is resources[i].
+    pub fn make_group(&self, device: &wgpu::Device, resources: &[wgpu::BindingResource]) -> wgpu::BindGroup {
         let entries: Vec<wgpu::BindGroupEntry> = resources
             .iter()
             .enumerate()
             .map(|(i, r)| wgpu::BindGroupEntry { binding: i as u32, resource: r.clone() })
             .collect();
-        self.group = Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: None,
-            layout: &self.layout,
-            entries: &entries,
-        }));
+        device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &self.layout, entries: &entries })
+    }
+
+    /// Draws with a caller's bind groups (the frame's at 0, the inputs at 1).
+    pub fn draw_with(&self, pass: &mut wgpu::RenderPass, frame: &wgpu::BindGroup, inputs: &wgpu::BindGroup) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, frame, &[]);
+        pass.set_bind_group(1, inputs, &[]);
+        pass.draw(0..3, 0..1);
     }
 
     /// Draws into an already begun pass.

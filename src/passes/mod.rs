@@ -1,17 +1,17 @@
 //! One module per pass. Each names its inputs and outputs in its doc comment and owns
-//! its pipelines; [`crate::render::Renderer`] runs them in order.
+//! its pipelines; the techniques ([`crate::shafts`]) and the frame
+//! ([`crate::render::Renderer`], [`crate::LightShafts`]) run them in order.
 
 pub mod bilateral;
-pub mod composite_add;
-pub mod composite_volumetric;
 pub mod forward;
 pub mod fullscreen;
 pub mod gauss5;
+pub mod linear_depth;
 pub mod occlusion;
 pub mod radial_blur;
+pub mod resolve;
 pub mod shadow;
 pub mod targets;
-pub mod tonemap;
 pub mod volumetric;
 
 /// Bind group 0, shared by every pass: the frame uniforms, in a read-only storage buffer
@@ -26,7 +26,7 @@ impl FrameBindings {
     pub fn new(device: &wgpu::Device) -> Self {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniforms"),
-            size: std::mem::size_of::<crate::render::FrameUniforms>() as u64,
+            size: std::mem::size_of::<crate::frame::FrameUniforms>() as u64,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });

@@ -6,7 +6,7 @@
 //! so the canopy's gaps let light through.
 
 use super::{entry, pipeline_layout, FrameBindings};
-use crate::render::scene_gpu::SceneGpu;
+use crate::scene::gpu::SceneGpu;
 use crate::scene::Vertex;
 
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;

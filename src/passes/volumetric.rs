@@ -12,7 +12,7 @@ use super::targets::{params_entry, Params};
 pub struct VolumetricParams {
     pub beta_rayleigh: [f32; 4],
     pub beta_mie: [f32; 4],
-    /// mie g, max distance, shadow contrast, volume shadow bias.
+    /// mie g, max distance, shadow contrast, shadow bias (signed: toward the sun).
     pub medium: [f32; 4],
     /// samples, jitter mode, march target width and height.
     pub march: [u32; 4],

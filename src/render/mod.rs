@@ -1,22 +1,21 @@
-//! The frame as a short sequence of passes: shadow → forward → tonemap.
+//! The frame as a short sequence of passes:
+//! shadow → forward → the technique's passes → resolve.
 //!
-//! The renderer owns the scene's GPU copy, the frame targets and the passes. Light-shaft
-//! techniques slot in between forward and tonemap, reading `hdr`, `depth` and the
-//! shadow map, and adding into `hdr`.
+//! The renderer owns the scene's GPU copy, the frame targets, the passes, and one slot
+//! per registered technique ([`crate::shafts::registry`]), filled the first time that
+//! technique runs. Each technique reads the frame's linear depth and shadow map and says
+//! what it adds; the resolve pass writes L = L₀·T + L_in and tonemaps.
 
-pub mod frame;
-pub mod scene_gpu;
-
-pub use frame::{FrameInfo, FrameUniforms};
-
+use crate::frame::FrameInfo;
 use crate::gpu::{GpuContext, GpuError, GpuProfiler};
-use crate::passes::{forward, shadow::ShadowPass, tonemap::TonemapPass, FrameBindings};
+use crate::passes::resolve::{CaptureTargets, ResolveBinding, ResolvePass, ResolveTarget, CAPTURE_FORMAT};
+use crate::passes::targets::ColorTarget;
+use crate::passes::{forward, shadow::ShadowPass, FrameBindings};
+use crate::scene::gpu::{self as scene_gpu, SceneGpu};
 use crate::scene::Scene;
-use crate::settings::{DebugView, Settings, Technique};
-use crate::shafts::radial::{RadialFrame, RadialShafts};
-use crate::shafts::volumetric::{VolumetricFrame, VolumetricShafts};
-use crate::shafts::FrameInputs;
-use scene_gpu::SceneGpu;
+use crate::settings::{DebugView, Settings};
+use crate::shafts::registry::{self, REGISTRY};
+use crate::shafts::{FrameInputs, ShadowDepth, ShaftTechnique, TechniqueGpu, Transmittance};
 
 /// Textures sized to the output.
 pub struct FrameTargets {
@@ -25,8 +24,8 @@ pub struct FrameTargets {
     pub depth: wgpu::Texture,
     pub depth_view: wgpu::TextureView,
     /// Linear view depth in metres (paper eq (3), exact from the forward pass), sky at
-    /// the far plane. Techniques read this instead of `depth`: GLSL (the GL backend)
-    /// cannot load from depth textures, and one convention serves every caller.
+    /// the far plane, as f32 bits. Techniques read this instead of `depth`: GLSL (the GL
+    /// backend) cannot load from depth textures, and one convention serves every caller.
     pub linear_depth: wgpu::Texture,
     pub linear_depth_view: wgpu::TextureView,
 }
@@ -65,6 +64,25 @@ impl FrameTargets {
     }
 }
 
+/// Full-resolution copies the resolve writes when buffers are captured: the frame before
+/// the tonemap, the light added, and the transmittance.
+pub struct Captured {
+    pub color: ColorTarget,
+    pub added: ColorTarget,
+    pub transmittance: ColorTarget,
+}
+
+impl Captured {
+    fn new(device: &wgpu::Device, (w, h): (u32, u32)) -> Self {
+        let make = |label| ColorTarget::new(device, label, w, h, CAPTURE_FORMAT);
+        Captured {
+            color: make("captured color"),
+            added: make("captured in-scatter"),
+            transmittance: make("captured T"),
+        }
+    }
+}
+
 pub struct Renderer {
     pub settings: Settings,
     pub scene: Scene,
@@ -72,29 +90,30 @@ pub struct Renderer {
     frame: FrameBindings,
     pub shadow: ShadowPass,
     forward: forward::ForwardPass,
-    tonemap: TonemapPass,
-    pub radial: RadialShafts,
-    /// What the radial blur used last frame (when it ran).
-    pub last_radial: Option<RadialFrame>,
-    pub volumetric: VolumetricShafts,
-    pub last_volumetric: Option<VolumetricFrame>,
+    resolve: ResolvePass,
+    /// One slot per registered technique, filled on first use.
+    techniques: Vec<Option<Box<dyn ShaftTechnique>>>,
+    resolve_bindings: Vec<Option<ResolveBinding>>,
     /// Bumped whenever the shadow map texture is replaced, so techniques rebind it.
     shadow_generation: u64,
     /// Bumped whenever the frame targets are replaced.
     target_generation: u64,
     pub targets: FrameTargets,
+    captured: Option<Captured>,
     pub profiler: GpuProfiler,
     /// Seconds of animation time and wind strength (0 = still), set by the viewer.
     pub time_s: f32,
     pub wind: f32,
-    /// Fill the intermediate buffers that only dumps and tests read (costs a little).
+    /// Fill the full-resolution copies that only dumps and tests read (costs a little).
     pub capture_buffers: bool,
+    /// The techniques the last frame ran, as registry indices (left, then right).
+    last_ran: Vec<usize>,
 }
 
 /// A second technique shown right of a vertical divider at `x` pixels.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Split {
-    pub right: Technique,
+    pub right: &'static str,
     pub x: u32,
 }
 
@@ -122,11 +141,8 @@ impl Renderer {
             forward
         })?;
         let targets = ctx.creating("frame targets", || FrameTargets::new(device, width, height))?;
-        let tonemap = ctx.creating("tonemap pass", || TonemapPass::new(device, &frame, output))?;
-        let radial =
-            ctx.creating("radial-blur technique", || RadialShafts::new(device, &frame.layout, forward::HDR_FORMAT))?;
-        let volumetric =
-            ctx.creating("volumetric technique", || VolumetricShafts::new(device, &ctx.queue, &frame.layout))?;
+        let target = ResolveTarget::Display { format: output, capture: true };
+        let resolve = ctx.creating("resolve pass", || ResolvePass::new(device, &ctx.queue, &frame, target))?;
         let mut r = Renderer {
             settings: settings.clone(),
             scene,
@@ -134,33 +150,54 @@ impl Renderer {
             frame,
             shadow,
             forward,
-            tonemap,
-            radial,
-            last_radial: None,
-            volumetric,
-            last_volumetric: None,
+            resolve,
+            techniques: REGISTRY.iter().map(|_| None).collect(),
+            resolve_bindings: REGISTRY.iter().map(|_| None).collect(),
             shadow_generation: 0,
             target_generation: 0,
             targets,
+            captured: None,
             profiler: GpuProfiler::new(device, &ctx.queue, ctx.caps.timestamps),
             time_s: 0.0,
             wind: 0.0,
             capture_buffers: false,
+            last_ran: Vec::new(),
         };
-        ctx.creating("technique buffers", || r.configure_techniques(device, true))?;
+        r.ensure_technique(ctx, r.active_technique())?;
         Ok(r)
     }
 
-    /// Lets each technique reallocate and rebind for the current targets and settings,
-    /// and points the tonemap at their outputs.
-    fn configure_techniques(&mut self, device: &wgpu::Device, force_tonemap: bool) {
-        let inputs = frame_inputs(&self.targets, &self.shadow, self.shadow_generation, self.target_generation);
-        let radial = self.radial.configure(device, &self.settings, &inputs);
-        let volumetric = self.volumetric.configure(device, &self.settings, &inputs);
-        if force_tonemap || radial || volumetric {
-            let sources = [&self.targets.hdr_view, &self.radial.composited.view, &self.volumetric.composited.view];
-            self.tonemap.bind(device, sources);
+    /// Creates a technique the first time it runs, and lets it (re)configure.
+    fn ensure_technique(&mut self, ctx: &GpuContext, index: usize) -> Result<(), GpuError> {
+        let entry = &REGISTRY[index];
+        if self.techniques[index].is_none() {
+            let gpu = TechniqueGpu { device: &ctx.device, queue: &ctx.queue, frame_layout: &self.frame.layout };
+            let created = ctx.creating(&format!("{} technique", entry.name), || (entry.create)(&gpu))?;
+            self.techniques[index] = Some(created);
         }
+        self.configure_technique(ctx, index)
+    }
+
+    fn configure_technique(&mut self, ctx: &GpuContext, index: usize) -> Result<(), GpuError> {
+        let inputs = FrameInputs {
+            size: self.targets.size(),
+            linear_depth: &self.targets.linear_depth_view,
+            shadow_map: &self.shadow.view,
+            shadow_depth: ShadowDepth::Standard,
+            shadow_generation: self.shadow_generation,
+            target_generation: self.target_generation,
+        };
+        let Some(t) = self.techniques[index].as_mut() else { return Ok(()) };
+        let settings = &self.settings;
+        ctx.creating(&format!("{} buffers", REGISTRY[index].name), || t.configure(&ctx.device, settings, &inputs))
+    }
+
+    /// Lets every technique created so far reallocate for the current targets and settings.
+    fn configure_techniques(&mut self, ctx: &GpuContext) -> Result<(), GpuError> {
+        for i in 0..self.techniques.len() {
+            self.configure_technique(ctx, i)?;
+        }
+        self.ensure_technique(ctx, self.active_technique())
     }
 
     /// Applies new settings, rebuilding only what they invalidate.
@@ -182,15 +219,16 @@ impl Renderer {
             self.shadow_generation += 1;
         }
         self.settings = settings.clone();
-        ctx.creating("technique buffers", || self.configure_techniques(device, false))
+        self.configure_techniques(ctx)
     }
 
     pub fn resize(&mut self, ctx: &GpuContext, width: u32, height: u32) -> Result<(), GpuError> {
         check_sizes(ctx, &self.settings, width, height)?;
         if self.targets.size() != (width, height) {
             self.targets = ctx.creating("frame targets", || FrameTargets::new(&ctx.device, width, height))?;
+            self.captured = None;
             self.target_generation += 1;
-            ctx.creating("technique buffers", || self.configure_techniques(&ctx.device, true))?;
+            self.configure_techniques(ctx)?;
         }
         Ok(())
     }
@@ -200,33 +238,44 @@ impl Renderer {
         FrameInfo::new(&self.settings, w, h, &self.scene.bounds, &self.scene.casters)
     }
 
-    /// The technique that runs: diagnostic views show the forward pass's raw output.
-    pub fn active_technique(&self) -> Technique {
-        match self.settings.shading.debug_view {
-            DebugView::None => self.settings.technique,
-            _ => Technique::None,
-        }
+    /// The registry index of the technique that runs: diagnostic views show the
+    /// forward pass's raw output, whatever the setting.
+    pub fn active_technique(&self) -> usize {
+        let name = match self.settings.shading.debug_view {
+            DebugView::None => self.settings.technique.as_str(),
+            _ => "none",
+        };
+        registry::index_of(name).unwrap_or(0)
     }
 
-    /// The HDR image the tonemap shows for the active technique: the shaded frame with
-    /// the technique's light added.
-    pub fn frame_hdr(&self) -> &wgpu::Texture {
-        match self.active_technique() {
-            Technique::None => &self.targets.hdr,
-            Technique::RadialBlur => &self.radial.composited.texture,
-            Technique::Volumetric => &self.volumetric.composited.texture,
-        }
-    }
-
-    /// Records and submits one frame into `output` (a view of `output_format`).
-    pub fn render(&mut self, ctx: &GpuContext, output: &wgpu::TextureView) -> FrameInfo {
+    /// Records and submits one frame into `output` (a view of the output format).
+    pub fn render(&mut self, ctx: &GpuContext, output: &wgpu::TextureView) -> Result<FrameInfo, GpuError> {
         self.render_split(ctx, output, None)
     }
 
     /// One frame, optionally with a second technique right of a divider. The shadow and
-    /// forward passes run once; each technique writes its own target, so both halves
-    /// share every other input.
-    pub fn render_split(&mut self, ctx: &GpuContext, output: &wgpu::TextureView, split: Option<Split>) -> FrameInfo {
+    /// forward passes run once; each technique records its own passes, and the resolve
+    /// draws each side's columns.
+    pub fn render_split(
+        &mut self,
+        ctx: &GpuContext,
+        output: &wgpu::TextureView,
+        split: Option<Split>,
+    ) -> Result<FrameInfo, GpuError> {
+        let left = self.active_technique();
+        let right = match split {
+            Some(s) if self.settings.shading.debug_view == DebugView::None => registry::index_of(s.right),
+            Some(_) => Some(left),
+            None => None,
+        };
+        let sides: Vec<usize> = [Some(left), right.filter(|r| *r != left)].into_iter().flatten().collect();
+        for &t in &sides {
+            self.ensure_technique(ctx, t)?;
+        }
+        if self.capture_buffers && self.captured.is_none() {
+            let size = self.targets.size();
+            self.captured = Some(ctx.creating("capture buffers", || Captured::new(&ctx.device, size))?);
+        }
         let info = self.frame_info();
         // Forward aerial perspective starts where the volumetric march stops, whichever
         // technique runs, so both halves of a split agree on the shading.
@@ -238,64 +287,87 @@ impl Renderer {
         self.profiler.begin_frame();
         self.shadow.record(&mut enc, &self.frame, &self.scene_gpu, self.profiler.render_pass("shadow"));
         let ts = self.profiler.render_pass("forward");
-        self.forward.record(&mut enc, &self.frame, &self.scene_gpu, &self.targets, info.camera.far, ts);
-        let left = self.active_technique();
-        let right = split.map(|s| if self.settings.shading.debug_view == DebugView::None { s.right } else { left });
-        self.last_radial = None;
-        self.last_volumetric = None;
-        for t in [Some(left), right.filter(|r| *r != left)].into_iter().flatten() {
-            self.record_technique(ctx, &mut enc, t, &info);
+        let t = &self.targets;
+        let targets =
+            forward::ForwardTargets { hdr: &t.hdr_view, depth: &t.depth_view, linear_depth: &t.linear_depth_view };
+        self.forward.record(&mut enc, &self.frame, &self.scene_gpu, targets, info.camera.far, ts);
+        for &t in &sides {
+            let technique = self.techniques[t].as_mut().expect("ensured above");
+            technique.prepare(&ctx.queue, &self.settings, &info);
+            technique.record(&mut enc, &self.frame.group, &self.settings, &mut self.profiler);
         }
         let width = self.targets.size().0;
         let divider = split.map_or(width, |s| s.x.min(width));
-        let ts = self.profiler.render_pass("tonemap");
-        self.tonemap.record(&mut enc, &self.frame, output, tonemap_source(left), 0..divider, ts);
-        if let Some(r) = right.filter(|_| divider < width) {
-            self.tonemap.record(&mut enc, &self.frame, output, tonemap_source(r), divider..width, None);
+        let columns = [0..divider, divider..width];
+        for (i, &t) in [left, right.unwrap_or(left)].iter().enumerate() {
+            if i == 1 && (split.is_none() || divider >= width) {
+                break;
+            }
+            self.record_resolve(ctx, &mut enc, t, output, columns[i].clone(), i == 0);
         }
         self.profiler.resolve(&mut enc);
         ctx.queue.submit([enc.finish()]);
-        info
+        self.last_ran = sides;
+        Ok(info)
     }
 
-    fn record_technique(&mut self, ctx: &GpuContext, enc: &mut wgpu::CommandEncoder, t: Technique, info: &FrameInfo) {
-        match t {
-            Technique::None => {}
-            Technique::RadialBlur => {
-                self.last_radial = Some(self.radial.prepare(&ctx.queue, &self.settings, info));
-                self.radial.record(enc, &self.frame.group, &self.settings, &mut self.profiler);
-            }
-            Technique::Volumetric => {
-                self.last_volumetric = Some(self.volumetric.prepare(&ctx.queue, &self.settings, info));
-                let capture = self.capture_buffers;
-                self.volumetric.record(enc, &self.frame.group, &self.settings, capture, &mut self.profiler);
-            }
+    fn record_resolve(
+        &mut self,
+        ctx: &GpuContext,
+        enc: &mut wgpu::CommandEncoder,
+        t: usize,
+        output: &wgpu::TextureView,
+        columns: std::ops::Range<u32>,
+        timed: bool,
+    ) {
+        let out = self.techniques[t].as_ref().and_then(|x| x.output());
+        let previous = self.resolve_bindings[t].take();
+        let (hdr, depth) = (&self.targets.hdr_view, &self.targets.linear_depth_view);
+        let binding = self.resolve.bind(&ctx.device, hdr, depth, out.as_ref(), self.target_generation, previous);
+        self.resolve.prepare(&ctx.queue, &binding, out.as_ref());
+        let capture = self.captured.as_ref().filter(|_| self.capture_buffers).map(|c| CaptureTargets {
+            color: &c.color.view,
+            added: &c.added.view,
+            transmittance: &c.transmittance.view,
+        });
+        let ts = if timed { self.profiler.render_pass("resolve") } else { None };
+        self.resolve.record(enc, &self.frame, &binding, output, capture.as_ref(), columns, ts);
+        self.resolve_bindings[t] = Some(binding);
+    }
+
+    /// The HDR image the display shows, light shafts included (L = L₀·T + L_in): the
+    /// resolve's capture when buffers are captured, else the shaded frame alone.
+    pub fn frame_hdr(&self) -> &wgpu::Texture {
+        match &self.captured {
+            Some(c) if self.capture_buffers => &c.color.texture,
+            _ => &self.targets.hdr,
         }
     }
-}
 
-/// Which of the tonemap's sources (see [`Renderer::configure_techniques`]) shows `t`.
-fn tonemap_source(t: Technique) -> usize {
-    match t {
-        Technique::None => 0,
-        Technique::RadialBlur => 1,
-        Technique::Volumetric => 2,
+    /// The technique that ran on the left (or alone) in the last frame.
+    pub fn technique(&self) -> Option<&dyn ShaftTechnique> {
+        self.last_ran.first().and_then(|&t| self.techniques[t].as_deref())
     }
-}
 
-fn frame_inputs<'a>(
-    targets: &'a FrameTargets,
-    shadow: &'a ShadowPass,
-    shadow_generation: u64,
-    target_generation: u64,
-) -> FrameInputs<'a> {
-    FrameInputs {
-        size: targets.size(),
-        hdr: &targets.hdr_view,
-        linear_depth: &targets.linear_depth_view,
-        shadow_map: &shadow.view,
-        shadow_generation,
-        target_generation,
+    /// A named buffer of the last frame's technique, as `--dump-buffers` names it: its
+    /// own intermediates, and, when buffers are captured, the full-resolution light it
+    /// added (`shafts` or `inscatter`) and `transmittance`.
+    pub fn buffer(&self, name: &str) -> Option<&wgpu::Texture> {
+        self.buffers().into_iter().find(|(n, _)| *n == name).map(|(_, t)| t)
+    }
+
+    /// Every named buffer of the last frame's technique, in dump order.
+    pub fn buffers(&self) -> Vec<(&'static str, &wgpu::Texture)> {
+        let Some(t) = self.technique() else { return Vec::new() };
+        let mut out: Vec<(&'static str, &wgpu::Texture)> =
+            t.buffers().into_iter().map(|b| (b.name, b.texture)).collect();
+        if let (Some(o), Some(c)) = (t.output(), self.captured.as_ref().filter(|_| self.capture_buffers)) {
+            out.push((o.added_name, &c.added.texture));
+            if !matches!(o.transmittance, Transmittance::None) {
+                out.push(("transmittance", &c.transmittance.texture));
+            }
+        }
+        out
     }
 }
 

@@ -8,57 +8,87 @@
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
 
+/// How a depth buffer maps view distance to 0..1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DepthConvention {
+    /// 1 at the near plane, 0 at the far plane (Komorebi's own, for f32 precision).
+    #[default]
+    Reversed,
+    /// 0 at the near plane, 1 at the far plane (most applications).
+    Standard,
+}
+
+/// A perspective camera: where it is, where it looks, and its matrices. Komorebi's own
+/// cameras come from settings (reversed Z); a library caller's from its own matrices.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
     pub position: Vec3,
-    pub target: Vec3,
+    /// Unit view direction.
+    forward: Vec3,
     pub fov_y_rad: f32,
     pub aspect: f32,
     pub near: f32,
     pub far: f32,
+    pub depth: DepthConvention,
+    view: Mat4,
+    projection: Mat4,
 }
 
 impl Camera {
     pub fn from_settings(s: &crate::settings::CameraSettings, width: u32, height: u32) -> Self {
-        Camera {
-            position: s.position.into(),
-            target: s.target.into(),
-            fov_y_rad: s.fov_deg.to_radians(),
-            aspect: width as f32 / height.max(1) as f32,
-            near: s.near,
-            far: s.far,
-        }
+        let aspect = width as f32 / height.max(1) as f32;
+        Camera::look_at(s.position.into(), s.target.into(), s.fov_deg.to_radians(), aspect, s.near, s.far)
+    }
+
+    /// A reversed-Z perspective camera at `position` looking at `target`. A view
+    /// straight up or down takes +Z as its up vector, so the basis never degenerates.
+    pub fn look_at(position: Vec3, target: Vec3, fov_y_rad: f32, aspect: f32, near: f32, far: f32) -> Self {
+        let forward = (target - position).normalize();
+        let up = if forward.y.abs() > 0.999 { Vec3::Z } else { Vec3::Y };
+        let view = glam::camera::rh::view::look_to_mat4(position, forward, up);
+        // Near and far swapped: reversed Z.
+        let projection = glam::camera::rh::proj::directx::perspective(fov_y_rad, aspect, far, near);
+        Camera { position, forward, fov_y_rad, aspect, near, far, depth: DepthConvention::Reversed, view, projection }
+    }
+
+    /// A caller's camera from its own view and projection matrices (right-handed, clip
+    /// depth 0..1 in either convention), with the near and far planes it uses.
+    pub fn from_matrices(view: Mat4, projection: Mat4, near: f32, far: f32, depth: DepthConvention) -> Self {
+        let inv = view.inverse();
+        let position = inv.transform_point3(Vec3::ZERO);
+        let forward = inv.transform_vector3(-Vec3::Z).normalize();
+        let fov_y_rad = 2.0 * (1.0 / projection.y_axis.y).atan();
+        let aspect = projection.y_axis.y / projection.x_axis.x;
+        Camera { position, forward, fov_y_rad, aspect, near, far, depth, view, projection }
     }
 
     pub fn forward(&self) -> Vec3 {
-        (self.target - self.position).normalize()
+        self.forward
     }
 
-    /// World up, unless the camera looks (almost) straight up or down.
-    fn up(&self) -> Vec3 {
-        if self.forward().y.abs() > 0.999 {
-            Vec3::Z
-        } else {
-            Vec3::Y
-        }
+    /// A point one metre ahead: what `camera.target` means in settings.
+    pub fn target(&self) -> Vec3 {
+        self.position + self.forward
     }
 
     pub fn view(&self) -> Mat4 {
-        glam::camera::rh::view::look_to_mat4(self.position, self.forward(), self.up())
+        self.view
     }
 
     pub fn projection(&self) -> Mat4 {
-        // Near and far swapped: reversed Z.
-        glam::camera::rh::proj::directx::perspective(self.fov_y_rad, self.aspect, self.far, self.near)
+        self.projection
     }
 
     pub fn view_proj(&self) -> Mat4 {
-        self.projection() * self.view()
+        self.projection * self.view
     }
 
-    /// Paper eq (3): view-space depth in metres from a depth-buffer value (1 near, 0 far).
+    /// Paper eq (3): view-space depth in metres from a depth-buffer value.
     pub fn linear_depth(&self, depth: f32) -> f32 {
-        linearize_depth(depth, self.near, self.far)
+        match self.depth {
+            DepthConvention::Reversed => linearize_depth(depth, self.near, self.far),
+            DepthConvention::Standard => linearize_depth(depth, self.far, self.near),
+        }
     }
 
     /// Paper eq (2): the ray through `uv` (0..1, y down), scaled so that its
@@ -100,7 +130,8 @@ impl Camera {
 }
 
 /// Paper eq (3), `((-f*n)/(f-n)) / (depth - f/(f-n))`, with n and f exchanged for
-/// reversed Z: `((-f*n)/(n-f)) / (depth - n/(n-f))`.
+/// reversed Z: `((-f*n)/(n-f)) / (depth - n/(n-f))`. Called with near and far swapped,
+/// it is the standard-Z form.
 pub fn linearize_depth(depth: f32, near: f32, far: f32) -> f32 {
     ((-far * near) / (near - far)) / (depth - near / (near - far))
 }
@@ -110,14 +141,14 @@ mod tests {
     use super::*;
 
     fn cam() -> Camera {
-        Camera {
-            position: Vec3::new(0.6, 1.7, 34.0),
-            target: Vec3::new(0.0, 4.5, 0.0),
-            fov_y_rad: 60f32.to_radians(),
-            aspect: 16.0 / 9.0,
-            near: 0.1,
-            far: 1000.0,
-        }
+        Camera::look_at(
+            Vec3::new(0.6, 1.7, 34.0),
+            Vec3::new(0.0, 4.5, 0.0),
+            60f32.to_radians(),
+            16.0 / 9.0,
+            0.1,
+            1000.0,
+        )
     }
 
     #[test]
@@ -153,6 +184,29 @@ mod tests {
             let back = c.world_position(uv, depth);
             let rel = (back - p).length() / (p - c.position).length();
             assert!(rel < 1e-4, "p={p} back={back} rel={rel}");
+        }
+    }
+
+    #[test]
+    fn a_camera_from_its_own_matrices_agrees_in_either_depth_convention() {
+        let c = cam();
+        let back = Camera::from_matrices(c.view(), c.projection(), c.near, c.far, DepthConvention::Reversed);
+        assert!((back.position - c.position).length() < 1e-4 && (back.forward() - c.forward()).length() < 1e-5);
+        assert!((back.fov_y_rad - c.fov_y_rad).abs() < 1e-5 && (back.aspect - c.aspect).abs() < 1e-5);
+        let standard = glam::camera::rh::proj::directx::perspective(c.fov_y_rad, c.aspect, c.near, c.far);
+        let s = Camera::from_matrices(c.view(), standard, c.near, c.far, DepthConvention::Standard);
+        for z in [0.2f32, 3.0, 40.0, 700.0] {
+            let (_, d) = s.project(s.position + s.forward() * z).unwrap();
+            assert!(((s.linear_depth(d) - z) / z).abs() < 1e-3, "standard Z at {z}: {}", s.linear_depth(d));
+        }
+    }
+
+    #[test]
+    fn looking_straight_up_or_down_keeps_a_basis() {
+        for target in [Vec3::new(0.0, 50.0, 0.0), Vec3::new(0.0, -50.0, 0.0)] {
+            let c = Camera::look_at(Vec3::new(0.0, 2.0, 0.0), target, 1.0, 1.5, 0.1, 100.0);
+            assert!(c.view().is_finite() && c.view_proj().inverse().is_finite(), "{target}");
+            assert!(c.ray_dir(Vec2::splat(0.3)).is_finite());
         }
     }
 

@@ -3,6 +3,7 @@
 //! bit-identical geometry.
 
 pub mod camera;
+pub mod gpu;
 pub mod mesh;
 pub mod sun;
 pub mod textures;
@@ -11,7 +12,7 @@ mod avenue;
 mod open;
 pub mod window_room;
 
-pub use camera::Camera;
+pub use camera::{Camera, DepthConvention};
 pub use mesh::{Aabb, Capsule, Mesh, Vertex};
 pub use sun::Sun;
 

@@ -15,6 +15,16 @@ impl Sun {
         Sun { elevation_deg: s.elevation_deg, azimuth_deg: s.azimuth_deg, angular_diameter_deg: s.angular_diameter_deg }
     }
 
+    /// The sun in a given direction (toward it), of a given angular diameter.
+    pub fn from_direction(to_sun: Vec3, angular_diameter_deg: f32) -> Self {
+        let d = to_sun.normalize_or(Vec3::Y);
+        Sun {
+            elevation_deg: d.y.clamp(-1.0, 1.0).asin().to_degrees(),
+            azimuth_deg: d.x.atan2(-d.z).to_degrees(),
+            angular_diameter_deg,
+        }
+    }
+
     /// Unit vector toward the sun. Azimuth runs clockwise from north (-Z) to east (+X).
     pub fn direction(&self) -> Vec3 {
         let (el, az) = (self.elevation_deg.to_radians(), self.azimuth_deg.to_radians());
@@ -42,6 +52,15 @@ pub fn sun_at_hour(hours: f32, max_elevation_deg: f32) -> (f32, f32) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_sun_from_its_direction_round_trips() {
+        for (el, az) in [(20.0f32, 0.0f32), (5.0, 90.0), (60.0, -135.0), (89.0, 10.0), (-8.0, 200.0)] {
+            let sun = Sun { elevation_deg: el, azimuth_deg: az, angular_diameter_deg: 0.53 };
+            let back = Sun::from_direction(sun.direction(), 0.53);
+            assert!((back.direction() - sun.direction()).length() < 1e-5, "{el} {az}");
+        }
+    }
 
     #[test]
     fn the_day_rises_east_peaks_south_and_sets_west() {

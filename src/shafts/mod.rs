@@ -1,21 +1,151 @@
-//! Light-shaft techniques. Each reads the shaded frame's buffers and adds to the frame
-//! before the tonemap. Every algorithm also exists once in plain f64 CPU code
+//! Light-shaft techniques as plug-ins.
+//!
+//! A technique reads the shaded frame's linear depth and the sun's shadow map, and says
+//! what it adds: an in-scattered radiance image L_in at whatever resolution it works in,
+//! and the transmittance T of the air in front of each pixel. One resolve pass
+//! ([`crate::passes::resolve`]) then writes L = L₀·T + L_in and tonemaps, so no technique
+//! needs a full-resolution composite of its own.
+//!
+//! Every technique is one module implementing [`ShaftTechnique`], plus one line in
+//! [`registry::REGISTRY`]; the renderer, the CLI, the viewer, `bench` and `compare` all
+//! take their list from there. Every algorithm also exists once in plain f64 CPU code
 //! ([`reference`], [`crate::atmosphere`]) that the GPU output is tested against.
 
 pub mod noise;
+pub mod none;
 pub mod radial;
 pub mod reference;
+pub mod registry;
 pub mod volumetric;
+
+use crate::frame::FrameInfo;
+use crate::gpu::GpuProfiler;
+use crate::settings::Settings;
+use glam::Vec3;
+
+/// What a technique is built with: the device and the frame-uniform layout (group 0).
+pub struct TechniqueGpu<'a> {
+    pub device: &'a wgpu::Device,
+    pub queue: &'a wgpu::Queue,
+    pub frame_layout: &'a wgpu::BindGroupLayout,
+}
+
+/// How the shadow map stores depth: which comparison means "lit".
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ShadowDepth {
+    /// 0 nearest the sun (Komorebi's own shadow pass).
+    #[default]
+    Standard,
+    /// 1 nearest the sun.
+    Reversed,
+}
+
+impl ShadowDepth {
+    /// The comparison that is true where a sample at the reference depth is lit.
+    pub fn lit_compare(self) -> wgpu::CompareFunction {
+        match self {
+            ShadowDepth::Standard => wgpu::CompareFunction::LessEqual,
+            ShadowDepth::Reversed => wgpu::CompareFunction::GreaterEqual,
+        }
+    }
+
+    /// +1 or −1: the direction of "toward the sun" in stored depth, for biases.
+    pub fn toward_sun(self) -> f32 {
+        match self {
+            ShadowDepth::Standard => -1.0,
+            ShadowDepth::Reversed => 1.0,
+        }
+    }
+}
 
 /// The shaded frame's buffers that techniques read.
 pub struct FrameInputs<'a> {
     pub size: (u32, u32),
-    pub hdr: &'a wgpu::TextureView,
-    /// Linear view depth (R32Float, metres, sky at the far plane).
+    /// Linear view depth (R32Uint holding f32 bits, metres, sky at the far plane).
     pub linear_depth: &'a wgpu::TextureView,
     pub shadow_map: &'a wgpu::TextureView,
+    pub shadow_depth: ShadowDepth,
     /// Increments whenever the shadow map texture is replaced.
     pub shadow_generation: u64,
-    /// Increments whenever `hdr` and `depth` are replaced.
+    /// Increments whenever `linear_depth` is replaced.
     pub target_generation: u64,
+}
+
+/// How the resolve pass brings a technique's in-scatter image to full resolution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Upsample {
+    /// Bilinear filtering (smooth images such as the radial blur's).
+    Bilinear,
+    /// The four nearest texels weighted by bilinear weight × depth similarity, falling
+    /// back to the nearest in depth: the image's alpha holds each texel's linear depth.
+    /// `tolerance` is relative to the pixel's depth.
+    DepthAware { tolerance: f32 },
+}
+
+/// The transmittance T of the air between the camera and each pixel.
+#[derive(Clone, Copy, Debug)]
+pub enum Transmittance<'a> {
+    /// T = 1: the technique only adds light.
+    None,
+    /// A homogeneous medium up to `max_distance`: T = exp(−β_ext·min(s, max_distance)),
+    /// evaluated per pixel from its own depth, so it is exact at full resolution.
+    Homogeneous { beta_ext: Vec3, max_distance: f32 },
+    /// A per-pixel image, sampled like the in-scatter.
+    Image(&'a wgpu::TextureView),
+}
+
+/// What a technique adds to the frame.
+pub struct ShaftOutput<'a> {
+    /// rgb: in-scattered radiance (HDR units); alpha: linear depth for depth-aware
+    /// upsampling. Rgba16Float, filterable.
+    pub inscatter: &'a wgpu::TextureView,
+    pub upsample: Upsample,
+    /// A factor on the in-scatter (the radial blur's view-angle fade); 1 for most.
+    pub scale: f32,
+    pub transmittance: Transmittance<'a>,
+    /// The `--dump-buffers` name of the full-resolution light added (`shafts`, `inscatter`).
+    pub added_name: &'static str,
+    /// Changes whenever the views above are replaced, so the resolve rebinds.
+    pub generation: u64,
+}
+
+/// A technique's own intermediate buffer, for `--dump-buffers` and tests.
+pub struct NamedBuffer<'a> {
+    pub name: &'static str,
+    pub texture: &'a wgpu::Texture,
+}
+
+/// One light-shaft technique. The renderer calls, per frame: [`configure`] (cheap when
+/// nothing changed), [`prepare`], [`record`]; then resolves [`output`].
+///
+/// [`configure`]: ShaftTechnique::configure
+/// [`prepare`]: ShaftTechnique::prepare
+/// [`record`]: ShaftTechnique::record
+/// [`output`]: ShaftTechnique::output
+pub trait ShaftTechnique {
+    /// (Re)allocates and rebinds for new frame inputs or settings.
+    fn configure(&mut self, device: &wgpu::Device, settings: &Settings, inputs: &FrameInputs);
+    /// Uploads this frame's parameters.
+    fn prepare(&mut self, queue: &wgpu::Queue, settings: &Settings, info: &FrameInfo);
+    /// Records the technique's passes.
+    fn record(
+        &mut self,
+        enc: &mut wgpu::CommandEncoder,
+        frame: &wgpu::BindGroup,
+        settings: &Settings,
+        profiler: &mut GpuProfiler,
+    );
+    /// What the technique adds; `None` for the plain frame.
+    fn output(&self) -> Option<ShaftOutput<'_>>;
+    /// Its own buffers, named as `--dump-buffers` writes them.
+    fn buffers(&self) -> Vec<NamedBuffer<'_>>;
+    /// Its top-level entries in `frame.json` (usually one, under its settings' key),
+    /// from the last prepared frame.
+    fn report(&self, settings: &Settings) -> serde_json::Map<String, serde_json::Value>;
+}
+
+/// Size of a technique's buffer for a frame size and scale.
+pub fn scaled_size(width: u32, height: u32, scale: f32) -> (u32, u32) {
+    let s = |v: u32| ((v as f32 * scale).round() as u32).max(1);
+    (s(width), s(height))
 }

@@ -1,39 +1,49 @@
 //! Radial-blur light shafts (Mitchell 2007), as the paper built them:
-//! occlusion → radial blur → 5×5 Gaussian → additive composite.
+//! occlusion → radial blur → 5×5 Gaussian, added to the frame by the resolve pass.
 //!
 //! The effect fades with the angle between the view direction and the sun and is
 //! exactly zero once the sun is behind the camera. The occlusion image fades to black
 //! over a thin border, so the loop's clamp-to-edge samples past the screen edge read
 //! zero: a sun just off screen leaves no streaks along the border.
 
-use crate::passes::composite_add::{CompositeAddPass, CompositeParams};
+use super::registry::TechniqueEntry;
+use super::{scaled_size, FrameInputs, NamedBuffer, ShaftOutput, ShaftTechnique, Transmittance, Upsample};
+use crate::frame::FrameInfo;
+use crate::gpu::GpuProfiler;
 use crate::passes::gauss5::Gauss5Pass;
 use crate::passes::occlusion::{OcclusionParams, OcclusionPass};
 use crate::passes::radial_blur::{RadialBlurPass, RadialParams};
 use crate::passes::targets::{color_pass, linear_clamp_sampler, ColorTarget};
-use crate::render::FrameInfo;
 use crate::settings::Settings;
 use glam::Vec2;
 
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
+pub const ENTRY: TechniqueEntry = TechniqueEntry {
+    name: "radial-blur",
+    summary:
+        "Mitchell's screen-space radial blur of an occlusion image (GPU Gems 3 ch. 13) and the paper's 5x5 Gaussian",
+    create: |gpu| Box::new(RadialShafts::new(gpu.device, gpu.frame_layout)),
+    ladder: |quick| {
+        let samples: &[u32] = if quick { &[32] } else { &[32, 64, 128] };
+        samples.iter().map(|n| vec![("radial.samples", n.to_string())]).collect()
+    },
+    library: true,
+};
+
 pub struct RadialShafts {
     occlusion_pass: OcclusionPass,
     blur_pass: RadialBlurPass,
     gauss_pass: Gauss5Pass,
-    composite: CompositeAddPass,
     sampler: wgpu::Sampler,
     pub occlusion: ColorTarget,
     pub radial: ColorTarget,
     pub blurred: ColorTarget,
-    /// Full resolution: exactly what is added to the frame, and the frame with it.
-    pub shafts: ColorTarget,
-    pub composited: ColorTarget,
-    /// Which low-resolution image the composite reads (the Gaussian's or the loop's).
-    composite_reads_gauss: bool,
-    scale: f32,
-    /// The frame targets these bindings were made for.
-    depth_generation: Option<u64>,
+    /// What the last configure bound: the frame size, scale and depth target.
+    key: Option<((u32, u32), f32, u64)>,
+    generation: u64,
+    gauss: bool,
+    last: Option<RadialFrame>,
 }
 
 /// Parameters derived for one frame, reported in `frame.json`.
@@ -42,12 +52,6 @@ pub struct RadialFrame {
     pub sun_uv: [f32; 2],
     pub fade: f32,
     pub occlusion_size: [u32; 2],
-}
-
-/// Size of the occlusion buffer for a frame size and scale.
-pub fn low_res_size(width: u32, height: u32, scale: f32) -> (u32, u32) {
-    let s = |v: u32| ((v as f32 * scale).round() as u32).max(1);
-    (s(width), s(height))
 }
 
 /// 1 while the sun is near the view direction, easing to 0 at `fade_end_deg`, and 0
@@ -84,60 +88,48 @@ pub fn loop_sun_uv(info: &FrameInfo) -> Vec2 {
 }
 
 impl RadialShafts {
-    pub fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout, hdr_format: wgpu::TextureFormat) -> Self {
+    pub fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout) -> Self {
         let tiny = |label| ColorTarget::new(device, label, 1, 1, FORMAT);
         RadialShafts {
             occlusion_pass: OcclusionPass::new(device, frame_layout, FORMAT),
             blur_pass: RadialBlurPass::new(device, FORMAT),
             gauss_pass: Gauss5Pass::new(device, FORMAT),
-            composite: CompositeAddPass::new(device, hdr_format, FORMAT),
             sampler: linear_clamp_sampler(device),
             occlusion: tiny("occlusion"),
             radial: tiny("radial blur"),
             blurred: tiny("radial gauss"),
-            shafts: tiny("shafts"),
-            composited: tiny("radial composited"),
-            composite_reads_gauss: false,
-            scale: 0.0,
-            depth_generation: None,
+            key: None,
+            generation: 0,
+            gauss: true,
+            last: None,
         }
     }
+}
 
-    /// (Re)allocates the buffers for a frame size and rebinds; cheap when nothing changed.
-    /// Returns whether `composited` was reallocated (whoever reads it must rebind).
-    pub fn configure(&mut self, device: &wgpu::Device, settings: &Settings, inputs: &super::FrameInputs) -> bool {
-        let (s, size) = (&settings.radial, inputs.size);
-        let low = low_res_size(size.0, size.1, s.resolution_scale);
-        let resized = self.occlusion.size() != low
-            || self.shafts.size() != size
-            || self.scale != s.resolution_scale
-            || self.depth_generation != Some(inputs.target_generation);
-        if resized {
-            self.occlusion = ColorTarget::new(device, "occlusion", low.0, low.1, FORMAT);
-            self.radial = ColorTarget::new(device, "radial blur", low.0, low.1, FORMAT);
-            self.blurred = ColorTarget::new(device, "radial gauss", low.0, low.1, FORMAT);
-            self.shafts = ColorTarget::new(device, "shafts", size.0, size.1, FORMAT);
-            self.composited = ColorTarget::new(device, "radial composited", size.0, size.1, FORMAT);
-            self.scale = s.resolution_scale;
-            self.depth_generation = Some(inputs.target_generation);
-            self.occlusion_pass.bind(device, inputs.linear_depth);
-            self.blur_pass.bind(device, &self.occlusion.view, &self.sampler);
-            self.gauss_pass.bind(device, &self.radial.view);
+impl ShaftTechnique for RadialShafts {
+    fn configure(&mut self, device: &wgpu::Device, settings: &Settings, inputs: &FrameInputs) {
+        let s = &settings.radial;
+        self.gauss = s.gauss;
+        let key = (inputs.size, s.resolution_scale, inputs.target_generation);
+        if self.key == Some(key) {
+            return;
         }
-        if resized || self.composite_reads_gauss != s.gauss {
-            let source = if s.gauss { &self.blurred.view } else { &self.radial.view };
-            self.composite.bind(device, source, &self.sampler, inputs.hdr);
-            self.composite_reads_gauss = s.gauss;
-        }
-        resized
+        let low = scaled_size(inputs.size.0, inputs.size.1, s.resolution_scale);
+        self.occlusion = ColorTarget::new(device, "occlusion", low.0, low.1, FORMAT);
+        self.radial = ColorTarget::new(device, "radial blur", low.0, low.1, FORMAT);
+        self.blurred = ColorTarget::new(device, "radial gauss", low.0, low.1, FORMAT);
+        self.occlusion_pass.bind(device, inputs.linear_depth);
+        self.blur_pass.bind(device, &self.occlusion.view, &self.sampler);
+        self.gauss_pass.bind(device, &self.radial.view);
+        self.key = Some(key);
+        self.generation += 1;
     }
 
-    /// Writes this frame's parameters.
-    pub fn prepare(&self, queue: &wgpu::Queue, settings: &Settings, info: &FrameInfo) -> RadialFrame {
+    fn prepare(&mut self, queue: &wgpu::Queue, settings: &Settings, info: &FrameInfo) {
         let s = &settings.radial;
         let fade = view_fade(info, s);
         let sun_uv = loop_sun_uv(info);
-        let (full_w, _) = self.shafts.size();
+        let full_w = self.key.map_or(1, |k| k.0 .0);
         let (low_w, low_h) = self.occlusion.size();
         let radius = (info.sun.angular_diameter_deg * 0.5 * s.sun_scale).min(89.0).to_radians();
         self.occlusion_pass.params.write(
@@ -148,8 +140,8 @@ impl RadialShafts {
                 disk_brightness: s.sun_brightness * disk_screen_fade(info.sun_uv, s.disk_fade),
                 edge_fade: s.edge_fade,
                 taps: (full_w as f32 / low_w as f32).ceil().clamp(1.0, 4.0) as u32,
-                target: [low_w, low_h],
                 _pad: 0,
+                target: [low_w, low_h],
             },
         );
         self.blur_pass.params.write(
@@ -164,16 +156,15 @@ impl RadialShafts {
                 enabled: if fade > 0.0 { 1.0 } else { 0.0 },
             },
         );
-        self.composite.params.write(queue, &CompositeParams { scale: fade, _pad: [0.0; 3] });
-        RadialFrame { sun_uv: sun_uv.to_array(), fade, occlusion_size: [low_w, low_h] }
+        self.last = Some(RadialFrame { sun_uv: sun_uv.to_array(), fade, occlusion_size: [low_w, low_h] });
     }
 
-    pub fn record(
-        &self,
+    fn record(
+        &mut self,
         enc: &mut wgpu::CommandEncoder,
         frame: &wgpu::BindGroup,
         settings: &Settings,
-        profiler: &mut crate::gpu::GpuProfiler,
+        profiler: &mut GpuProfiler,
     ) {
         let clear = wgpu::LoadOp::Clear(wgpu::Color::BLACK);
         {
@@ -188,7 +179,45 @@ impl RadialShafts {
             let mut p = color_pass(enc, "gauss 5x5", &self.blurred.view, clear, profiler.render_pass("gauss 5x5"));
             self.gauss_pass.draw(&mut p);
         }
-        self.composite.record(enc, &self.composited.view, &self.shafts.view, profiler.render_pass("radial composite"));
+    }
+
+    fn output(&self) -> Option<ShaftOutput<'_>> {
+        let image = if self.gauss { &self.blurred } else { &self.radial };
+        Some(ShaftOutput {
+            inscatter: &image.view,
+            upsample: Upsample::Bilinear,
+            scale: self.last.map_or(0.0, |l| l.fade),
+            transmittance: Transmittance::None,
+            added_name: "shafts",
+            generation: self.generation * 2 + self.gauss as u64,
+        })
+    }
+
+    fn buffers(&self) -> Vec<NamedBuffer<'_>> {
+        vec![
+            NamedBuffer { name: "occlusion", texture: &self.occlusion.texture },
+            NamedBuffer { name: "radial_blur", texture: &self.radial.texture },
+        ]
+    }
+
+    fn report(&self, settings: &Settings) -> serde_json::Map<String, serde_json::Value> {
+        let s = &settings.radial;
+        let Some(r) = self.last else { return Default::default() };
+        let entry = serde_json::json!({
+            "samples": s.samples,
+            "density": s.density,
+            "weight": s.weight,
+            "decay": s.decay,
+            "exposure": s.exposure,
+            "gauss": s.gauss,
+            "sun_scale": s.sun_scale,
+            "sun_brightness": s.sun_brightness,
+            "resolution_scale": s.resolution_scale,
+            "occlusion_size": r.occlusion_size,
+            "loop_sun_uv": r.sun_uv,
+            "fade": r.fade,
+        });
+        serde_json::Map::from_iter([("radial".to_string(), entry)])
     }
 }
 

@@ -1,17 +1,38 @@
-//! Volumetric light shafts (Tóth & Umenhoffer 2009), the paper's main method:
-//! ray march through the shadow map → separable (bilateral) blur → depth-aware
-//! upsampling and the composite L = L_surface·F_ex + L_in.
+//! Volumetric light shafts (Tóth & Umenhoffer 2009), the paper's main method: a ray
+//! march through the shadow map at `volumetric.resolution_scale`, then a separable
+//! (bilateral) blur. The resolve pass upsamples it depth-aware and applies
+//! L = L_surface·F_ex + L_in with the homogeneous medium's F_ex per pixel.
 
 use super::noise;
+use super::registry::TechniqueEntry;
+use super::{scaled_size, FrameInputs, NamedBuffer, ShaftOutput, ShaftTechnique, Transmittance, Upsample};
 use crate::atmosphere::Coefficients;
+use crate::frame::FrameInfo;
+use crate::gpu::GpuProfiler;
 use crate::passes::bilateral::{BlurAxisPass, BlurParams};
-use crate::passes::composite_volumetric::{VolumetricCompositeParams, VolumetricCompositePass};
 use crate::passes::targets::{color_pass, ColorTarget};
 use crate::passes::volumetric::{MarchPass, VolumetricParams};
-use crate::render::FrameInfo;
 use crate::settings::{Blur, Jitter, Settings};
 
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
+pub const ENTRY: TechniqueEntry = TechniqueEntry {
+    name: "volumetric",
+    summary: "per-pixel ray march through the shadow map with Rayleigh + Mie in-scattering (Tóth & Umenhoffer 2009)",
+    create: |gpu| Box::new(VolumetricShafts::new(gpu.device, gpu.queue, gpu.frame_layout)),
+    ladder: |quick| {
+        let (samples, scales): (&[u32], &[f32]) =
+            if quick { (&[8, 32], &[0.5]) } else { (&[8, 16, 32, 64], &[0.5, 1.0]) };
+        let mut rungs = Vec::new();
+        for &s in scales {
+            for &n in samples {
+                rungs.push(vec![("volumetric.samples", n.to_string()), ("volumetric.resolution_scale", s.to_string())]);
+            }
+        }
+        rungs
+    },
+    library: true,
+};
 
 /// What a frame used, reported in `frame.json`.
 #[derive(Clone, Copy, Debug, serde::Serialize)]
@@ -25,93 +46,93 @@ pub struct VolumetricFrame {
 struct BindKey {
     size: (u32, u32),
     scale: f32,
-    blur: Blur,
     shadow_generation: u64,
     target_generation: u64,
+    shadow_compare: wgpu::CompareFunction,
 }
 
 pub struct VolumetricShafts {
     march: MarchPass,
     blur_h: BlurAxisPass,
     blur_v: BlurAxisPass,
-    composite: VolumetricCompositePass,
     noise: wgpu::TextureView,
-    shadow_sampler: wgpu::Sampler,
+    shadow_samplers: [wgpu::Sampler; 2],
     /// March resolution: before and after the blur (and the blur's intermediate).
     pub raw: ColorTarget,
     tmp: ColorTarget,
     pub blurred: ColorTarget,
-    /// Full resolution: the composited frame, what was added, and F_ex.
-    pub composited: ColorTarget,
-    pub inscatter: ColorTarget,
-    pub transmittance: ColorTarget,
     key: Option<BindKey>,
+    generation: u64,
+    blur: Blur,
+    toward_sun: f32,
+    last: Option<(VolumetricFrame, f32, f32)>,
 }
 
 impl VolumetricShafts {
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, frame_layout: &wgpu::BindGroupLayout) -> Self {
         let tiny = |label| ColorTarget::new(device, label, 1, 1, FORMAT);
+        let compare = |compare| {
+            device.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some("volume shadow compare"),
+                mag_filter: wgpu::FilterMode::Linear,
+                min_filter: wgpu::FilterMode::Linear,
+                compare: Some(compare),
+                ..Default::default()
+            })
+        };
         VolumetricShafts {
             march: MarchPass::new(device, frame_layout, FORMAT),
             blur_h: BlurAxisPass::new(device, FORMAT),
             blur_v: BlurAxisPass::new(device, FORMAT),
-            composite: VolumetricCompositePass::new(device, frame_layout, FORMAT),
             noise: upload_noise(device, queue),
-            shadow_sampler: device.create_sampler(&wgpu::SamplerDescriptor {
-                label: Some("volume shadow compare"),
-                mag_filter: wgpu::FilterMode::Linear,
-                min_filter: wgpu::FilterMode::Linear,
-                compare: Some(wgpu::CompareFunction::LessEqual),
-                ..Default::default()
-            }),
+            shadow_samplers: [compare(wgpu::CompareFunction::LessEqual), compare(wgpu::CompareFunction::GreaterEqual)],
             raw: tiny("inscatter raw"),
             tmp: tiny("inscatter blur tmp"),
             blurred: tiny("inscatter blurred"),
-            composited: tiny("volumetric composited"),
-            inscatter: tiny("inscatter"),
-            transmittance: tiny("transmittance"),
             key: None,
+            generation: 0,
+            blur: Blur::Bilateral,
+            toward_sun: -1.0,
+            last: None,
         }
     }
+}
 
-    /// (Re)allocates buffers and rebinds when the frame size, the scale, the blur mode or
-    /// the shadow map changed; otherwise does nothing. Returns whether the full-resolution
-    /// outputs were reallocated (whoever reads them must rebind).
-    pub fn configure(&mut self, device: &wgpu::Device, settings: &Settings, inputs: &super::FrameInputs) -> bool {
+impl ShaftTechnique for VolumetricShafts {
+    /// (Re)allocates buffers and rebinds when the frame size, the scale or the shadow
+    /// map changed; otherwise does nothing.
+    fn configure(&mut self, device: &wgpu::Device, settings: &Settings, inputs: &FrameInputs) {
         let v = &settings.volumetric;
+        self.blur = v.blur;
+        self.toward_sun = inputs.shadow_depth.toward_sun();
         let key = BindKey {
             size: inputs.size,
             scale: v.resolution_scale,
-            blur: v.blur,
             shadow_generation: inputs.shadow_generation,
             target_generation: inputs.target_generation,
+            shadow_compare: inputs.shadow_depth.lit_compare(),
         };
         if self.key == Some(key) {
-            return false;
+            return;
         }
         let (w, h) = inputs.size;
-        let low = super::radial::low_res_size(w, h, v.resolution_scale);
-        let reallocate = self.key.is_none_or(|k| k.size != key.size || k.scale != key.scale);
-        if reallocate {
+        let low = scaled_size(w, h, v.resolution_scale);
+        if self.key.is_none_or(|k| k.size != key.size || k.scale != key.scale) {
             self.raw = ColorTarget::new(device, "inscatter raw", low.0, low.1, FORMAT);
             self.tmp = ColorTarget::new(device, "inscatter blur tmp", low.0, low.1, FORMAT);
             self.blurred = ColorTarget::new(device, "inscatter blurred", low.0, low.1, FORMAT);
-            self.composited = ColorTarget::new(device, "volumetric composited", w, h, FORMAT);
-            self.inscatter = ColorTarget::new(device, "inscatter", w, h, FORMAT);
-            self.transmittance = ColorTarget::new(device, "transmittance", w, h, FORMAT);
         }
-        self.march.bind(device, inputs.linear_depth, inputs.shadow_map, &self.shadow_sampler, &self.noise);
+        let sampler = &self.shadow_samplers[(key.shadow_compare == wgpu::CompareFunction::GreaterEqual) as usize];
+        self.march.bind(device, inputs.linear_depth, inputs.shadow_map, sampler, &self.noise);
         self.blur_h.bind(device, &self.raw.view);
         self.blur_v.bind(device, &self.tmp.view);
-        let source = if v.blur == Blur::None { &self.raw.view } else { &self.blurred.view };
-        self.composite.bind(device, inputs.hdr, inputs.linear_depth, source);
         self.key = Some(key);
-        reallocate
+        self.generation += 1;
     }
 
-    pub fn prepare(&self, queue: &wgpu::Queue, settings: &Settings, info: &FrameInfo) -> VolumetricFrame {
+    fn prepare(&mut self, queue: &wgpu::Queue, settings: &Settings, info: &FrameInfo) {
         let v = &settings.volumetric;
-        let c = Coefficients::from_settings(&settings.atmosphere);
+        let c = info.medium;
         let rgb = |d: glam::DVec3| [d.x as f32, d.y as f32, d.z as f32, 0.0];
         let jitter = match v.jitter {
             Jitter::None => 0,
@@ -119,7 +140,8 @@ impl VolumetricShafts {
             Jitter::Blue => 2,
             Jitter::Interleaved => 3,
         };
-        let bias = 2.0 * info.shadow.texel_size / info.shadow.depth_range;
+        // Two shadow texels of depth, toward the sun.
+        let bias = self.toward_sun * 2.0 * info.shadow.texel_size / info.shadow.depth_range;
         let (low_w, low_h) = self.raw.size();
         self.march.params.write(
             queue,
@@ -130,38 +152,17 @@ impl VolumetricShafts {
                 march: [v.samples, jitter, low_w, low_h],
             },
         );
-        self.write_blur_params(queue, v);
-        self.composite.params.write(
-            queue,
-            &VolumetricCompositeParams {
-                beta_ext: rgb(c.extinction()),
-                misc: [v.max_distance, v.depth_sigma, 0.0, 0.0],
-            },
-        );
-        let (w, h) = self.raw.size();
-        VolumetricFrame { coefficients: c, march_size: [w, h] }
+        write_blur_params(queue, &self.blur_h, &self.blur_v, v);
+        let frame = VolumetricFrame { coefficients: c, march_size: [low_w, low_h] };
+        self.last = Some((frame, v.max_distance, v.depth_sigma));
     }
 
-    /// Gaussian sigma is half the radius, so the kernel's tails reach about 2σ.
-    fn write_blur_params(&self, queue: &wgpu::Queue, v: &crate::settings::VolumetricSettings) {
-        let sigma = (v.blur_radius as f32 * 0.5).max(0.5);
-        let bilateral = (v.blur == Blur::Bilateral) as u32;
-        let axis = |x: f32, y: f32| BlurParams {
-            axis_sigma: [x, y, sigma, v.depth_sigma],
-            mode: [v.blur_radius, bilateral, 0, 0],
-        };
-        self.blur_h.params.write(queue, &axis(1.0, 0.0));
-        self.blur_v.params.write(queue, &axis(0.0, 1.0));
-    }
-
-    /// Records the passes; `capture` also fills `inscatter` and `transmittance`.
-    pub fn record(
-        &self,
+    fn record(
+        &mut self,
         enc: &mut wgpu::CommandEncoder,
         frame: &wgpu::BindGroup,
         settings: &Settings,
-        capture: bool,
-        profiler: &mut crate::gpu::GpuProfiler,
+        profiler: &mut GpuProfiler,
     ) {
         let clear = wgpu::LoadOp::Clear(wgpu::Color::BLACK);
         {
@@ -176,39 +177,81 @@ impl VolumetricShafts {
             let mut p = color_pass(enc, "blur v", &self.blurred.view, clear, profiler.render_pass("blur v"));
             self.blur_v.draw(&mut p);
         }
-        let outputs = [&self.composited.view, &self.inscatter.view, &self.transmittance.view];
-        self.composite.record(enc, frame, outputs, capture, profiler.render_pass("vol composite"));
     }
 
-    /// Runs only the two blur passes on a given march-resolution image (rgb, a = depth),
-    /// for tests and for callers that bring their own in-scattering.
-    pub fn blur_image(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        source: &ColorTarget,
-        settings: &Settings,
-    ) -> ColorTarget {
-        let (w, h) = source.size();
-        let tmp = ColorTarget::new(device, "blur tmp", w, h, FORMAT);
-        let out = ColorTarget::new(device, "blur out", w, h, FORMAT);
-        self.blur_h.bind(device, &source.view);
-        self.blur_v.bind(device, &tmp.view);
-        self.key = None;
-        self.write_blur_params(queue, &settings.volumetric);
-        let mut enc = device.create_command_encoder(&Default::default());
-        let clear = wgpu::LoadOp::Clear(wgpu::Color::BLACK);
-        {
-            let mut p = color_pass(&mut enc, "blur h", &tmp.view, clear, None);
-            self.blur_h.draw(&mut p);
-        }
-        {
-            let mut p = color_pass(&mut enc, "blur v", &out.view, clear, None);
-            self.blur_v.draw(&mut p);
-        }
-        queue.submit([enc.finish()]);
-        out
+    fn output(&self) -> Option<ShaftOutput<'_>> {
+        let (frame, max_distance, depth_sigma) = self.last?;
+        let image = if self.blur == Blur::None { &self.raw } else { &self.blurred };
+        Some(ShaftOutput {
+            inscatter: &image.view,
+            upsample: Upsample::DepthAware { tolerance: depth_sigma },
+            scale: 1.0,
+            transmittance: Transmittance::Homogeneous {
+                beta_ext: frame.coefficients.extinction().as_vec3(),
+                max_distance,
+            },
+            added_name: "inscatter",
+            generation: self.generation * 2 + (self.blur == Blur::None) as u64,
+        })
     }
+
+    fn buffers(&self) -> Vec<NamedBuffer<'_>> {
+        vec![NamedBuffer { name: "inscatter_raw", texture: &self.raw.texture }]
+    }
+
+    fn report(&self, settings: &Settings) -> serde_json::Map<String, serde_json::Value> {
+        let Some((v, _, _)) = self.last else { return Default::default() };
+        let entry = serde_json::json!({
+            "beta_rayleigh": v.coefficients.beta_rayleigh.to_array(),
+            "beta_mie": v.coefficients.beta_mie.to_array(),
+            "mie_g": v.coefficients.mie_g,
+            "sun_intensity": settings.atmosphere.sun_intensity,
+            "samples": settings.volumetric.samples,
+            "march_size": v.march_size,
+        });
+        serde_json::Map::from_iter([("volumetric".to_string(), entry)])
+    }
+}
+
+/// Gaussian sigma is half the radius, so the kernel's tails reach about 2σ.
+fn write_blur_params(queue: &wgpu::Queue, h: &BlurAxisPass, v: &BlurAxisPass, s: &crate::settings::VolumetricSettings) {
+    let sigma = (s.blur_radius as f32 * 0.5).max(0.5);
+    let bilateral = (s.blur == Blur::Bilateral) as u32;
+    let axis = |x: f32, y: f32| BlurParams {
+        axis_sigma: [x, y, sigma, s.depth_sigma],
+        mode: [s.blur_radius, bilateral, 0, 0],
+    };
+    h.params.write(queue, &axis(1.0, 0.0));
+    v.params.write(queue, &axis(0.0, 1.0));
+}
+
+/// Runs only the two blur passes on a given march-resolution image (rgb, a = depth),
+/// for tests and for callers that bring their own in-scattering.
+pub fn blur_image(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    source: &ColorTarget,
+    settings: &Settings,
+) -> ColorTarget {
+    let (w, h) = source.size();
+    let (mut blur_h, mut blur_v) = (BlurAxisPass::new(device, FORMAT), BlurAxisPass::new(device, FORMAT));
+    let tmp = ColorTarget::new(device, "blur tmp", w, h, FORMAT);
+    let out = ColorTarget::new(device, "blur out", w, h, FORMAT);
+    blur_h.bind(device, &source.view);
+    blur_v.bind(device, &tmp.view);
+    write_blur_params(queue, &blur_h, &blur_v, &settings.volumetric);
+    let mut enc = device.create_command_encoder(&Default::default());
+    let clear = wgpu::LoadOp::Clear(wgpu::Color::BLACK);
+    {
+        let mut p = color_pass(&mut enc, "blur h", &tmp.view, clear, None);
+        blur_h.draw(&mut p);
+    }
+    {
+        let mut p = color_pass(&mut enc, "blur v", &out.view, clear, None);
+        blur_v.draw(&mut p);
+    }
+    queue.submit([enc.finish()]);
+    out
 }
 
 fn upload_noise(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::TextureView {

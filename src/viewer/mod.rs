@@ -19,7 +19,8 @@ mod panel;
 use crate::gpu::GpuContext;
 use crate::render::{Renderer, Split};
 use crate::scene::sun::sun_at_hour;
-use crate::settings::{Settings, Technique};
+use crate::settings::Settings;
+use crate::shafts::registry::REGISTRY;
 use fly::FlyCamera;
 use gui::Gui;
 use std::path::{Path, PathBuf};
@@ -59,7 +60,7 @@ pub struct Script {
     /// The preset the settings came from, for "reset to preset".
     pub preset: Option<String>,
     /// Start in split screen with this technique on the right.
-    pub split: Option<Technique>,
+    pub split: Option<&'static str>,
     /// Print what the viewer does (technique and panel changes, screenshots, edits, the
     /// time-of-day slider's position) to stderr, one `komorebi-event:` line each: how
     /// the tests that drive the window with real key events see the result.
@@ -102,12 +103,23 @@ struct App {
 /// Frames between scripted resizes.
 const RESIZE_EVERY: u32 = 4;
 
-/// Keys 1–9 pick a technique, in this order.
-const TECHNIQUE_KEYS: [(KeyCode, Technique); 3] = [
-    (KeyCode::Digit1, Technique::None),
-    (KeyCode::Digit2, Technique::RadialBlur),
-    (KeyCode::Digit3, Technique::Volumetric),
+/// Keys 1–9 pick the registry's first nine techniques, in its order.
+const DIGITS: [KeyCode; 9] = [
+    KeyCode::Digit1,
+    KeyCode::Digit2,
+    KeyCode::Digit3,
+    KeyCode::Digit4,
+    KeyCode::Digit5,
+    KeyCode::Digit6,
+    KeyCode::Digit7,
+    KeyCode::Digit8,
+    KeyCode::Digit9,
 ];
+
+/// The technique a digit key picks, if that many are registered.
+fn technique_key(code: KeyCode) -> Option<&'static str> {
+    DIGITS.iter().position(|k| *k == code).and_then(|i| REGISTRY.get(i)).map(|e| e.name)
+}
 
 /// What the panel holds besides the settings themselves.
 struct UiState {
@@ -116,7 +128,7 @@ struct UiState {
     message: String,
     show_panel: bool,
     split: bool,
-    split_right: Technique,
+    split_right: &'static str,
     /// Divider position as a fraction of the window width.
     split_at: f32,
     hours: f32,
@@ -194,7 +206,7 @@ impl State {
             message: String::new(),
             show_panel: true,
             split: script.split.is_some(),
-            split_right: script.split.unwrap_or(Technique::None),
+            split_right: script.split.unwrap_or("none"),
             split_at: 0.5,
             hours: 17.0,
             playing: false,
@@ -235,13 +247,13 @@ impl State {
     /// them and Tab cannot move focus.
     fn is_shortcut(code: KeyCode) -> bool {
         matches!(code, KeyCode::Tab | KeyCode::F12 | KeyCode::Escape)
-            || TECHNIQUE_KEYS.iter().any(|(k, _)| *k == code)
+            || technique_key(code).is_some()
             || bookmarks::BOOKMARKS.iter().any(|b| b.key == code)
     }
 
     fn key(&mut self, code: KeyCode) {
-        if let Some((_, t)) = TECHNIQUE_KEYS.iter().find(|(k, _)| *k == code) {
-            self.pending.edits.push(("technique".into(), t.name().into()));
+        if let Some(t) = technique_key(code) {
+            self.pending.edits.push(("technique".into(), t.into()));
         }
         if let Some(i) = bookmarks::BOOKMARKS.iter().position(|b| b.key == code) {
             self.pending.bookmark = Some(i);
@@ -298,7 +310,7 @@ impl State {
             }
         }
         if settings.technique != self.renderer.settings.technique {
-            trace(self.trace, format_args!("technique={}", settings.technique.name()));
+            trace(self.trace, format_args!("technique={}", settings.technique));
         }
         if settings.sun != self.renderer.settings.sun {
             trace(self.trace, format_args!("sun elevation_deg={}", settings.sun.elevation_deg));
@@ -379,7 +391,7 @@ impl State {
         if (frame.texture.width(), frame.texture.height()) != self.renderer.targets.size() {
             self.renderer.resize(&self.ctx, frame.texture.width(), frame.texture.height())?;
         }
-        self.draw(&frame.texture, &jobs, textures, ppp);
+        self.draw(&frame.texture, &jobs, textures, ppp)?;
         self.window.pre_present_notify();
         self.ctx.queue.present(frame);
         self.ctx.check("a viewer frame")?;
@@ -413,13 +425,14 @@ impl State {
         jobs: &[egui::ClippedPrimitive],
         textures: egui::TexturesDelta,
         ppp: f32,
-    ) {
+    ) -> anyhow::Result<()> {
         let split = self.split();
         let view =
             |format| target.create_view(&wgpu::TextureViewDescriptor { format: Some(format), ..Default::default() });
-        self.renderer.render_split(&self.ctx, &view(self.config.format), split);
+        self.renderer.render_split(&self.ctx, &view(self.config.format), split)?;
         let size = [target.width(), target.height()];
         self.gui.paint(&self.ctx, &view(self.config.format.remove_srgb_suffix()), jobs, textures, size, ppp);
+        Ok(())
     }
 
     /// Renders the current view, panel included, offscreen in the surface's format and
@@ -436,7 +449,7 @@ impl State {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[self.config.format.remove_srgb_suffix()],
         });
-        self.draw(&texture, jobs, Default::default(), ppp);
+        self.draw(&texture, jobs, Default::default(), ppp)?;
         let rgba = crate::gpu::readback::read_rgba8(&self.ctx.device, &self.ctx.queue, &texture)?;
         crate::output::write_ldr(path, w, h, &rgba)?;
         log::info!("screenshot written to {}", path.display());
@@ -471,13 +484,14 @@ fn draw_ui(root: &mut egui::Ui, ui: &mut UiState, settings: &Settings, actions: 
 
 fn controls_ui(p: &mut egui::Ui, ui: &mut UiState, settings: &Settings, actions: &mut Actions) {
     p.heading("Komorebi");
-    if let Some(t) = panel::choice_ui(p, "technique", "technique (1–3)", settings.technique.name()) {
+    let label = format!("technique (1–{})", REGISTRY.len().min(9));
+    if let Some(t) = panel::choice_ui(p, "technique", &label, &settings.technique) {
         actions.edits.push(("technique".into(), t));
     }
     p.horizontal(|p| {
         p.checkbox(&mut ui.split, "split screen, right:");
-        if let Some(t) = panel::choice_ui(p, "technique", "", ui.split_right.name()) {
-            ui.split_right = Technique::from_name(&t).unwrap_or(Technique::None);
+        if let Some(t) = panel::choice_ui(p, "technique", "", ui.split_right) {
+            ui.split_right = crate::shafts::registry::entry(&t).map_or("none", |e| e.name);
         }
     });
     p.horizontal(|p| {

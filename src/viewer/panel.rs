@@ -2,7 +2,7 @@
 //! with the widget its type calls for and the unit and range from the range table, so
 //! the panel can never fall out of step with [`Settings`].
 
-use crate::settings::{range_of, Settings, CHOICES};
+use crate::settings::{choices, range_of, Settings};
 use egui::Ui;
 
 /// One edit made in the panel: a dotted key and its new value, in `--set` syntax.
@@ -40,10 +40,10 @@ pub fn settings_ui(ui: &mut Ui, settings: &Settings) -> Vec<Edit> {
 
 /// A menu for a key that holds a name; returns the new name if changed.
 pub fn choice_ui(ui: &mut Ui, key: &str, label: &str, current: &str) -> Option<String> {
-    let names = CHOICES.iter().find(|(k, _)| *k == key).map(|(_, n)| *n).unwrap_or(&[]);
+    let names = choices(key);
     let mut picked = None;
     egui::ComboBox::from_label(label).selected_text(current).show_ui(ui, |ui| {
-        for name in names {
+        for name in &names {
             if ui.selectable_label(*name == current, *name).clicked() && *name != current {
                 picked = Some(name.to_string());
             }

@@ -43,3 +43,17 @@ pub fn window_luminance(img: &Image, x: u32, y: u32, r: u32) -> f32 {
 pub fn all_finite(img: &Image) -> bool {
     img.data.iter().all(|v| v.is_finite())
 }
+
+/// A named buffer of the last frame's technique (as `--dump-buffers` names it).
+pub fn buffer(h: &Headless, name: &str) -> Image {
+    let texture = h.renderer.buffer(name).unwrap_or_else(|| {
+        let names: Vec<&str> = h.renderer.buffers().iter().map(|(n, _)| *n).collect();
+        panic!("no buffer `{name}`; the technique has {names:?}")
+    });
+    komorebi::gpu::readback::read_texture(&h.ctx.device, &h.ctx.queue, texture)
+}
+
+/// Every registered technique's name.
+pub fn techniques() -> Vec<&'static str> {
+    komorebi::shafts::registry::names().collect()
+}

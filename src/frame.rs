@@ -1,5 +1,6 @@
-//! Per-frame inputs derived on the CPU: cameras, the sun, the fitted shadow frustum,
-//! and the uniform block every shader reads.
+//! Per-frame inputs derived on the CPU: cameras, the sun, the fitted shadow frustum, the
+//! medium's coefficients, and the uniform block every shader reads. Everything above
+//! the scene uses these types: passes, techniques, the frame and the front ends.
 
 use crate::atmosphere::preetham::PreethamSky;
 use crate::atmosphere::{sunlight, Coefficients};
@@ -44,6 +45,22 @@ pub struct ShadowFrustum {
     pub depth_range: f32,
 }
 
+impl ShadowFrustum {
+    /// The frustum of a caller's own orthographic sun shadow map: texel size and depth
+    /// range read off the matrix. `None` if the projection is not orthographic.
+    pub fn from_light_matrix(view_proj: Mat4, resolution: u32) -> Option<Self> {
+        let row = |i: usize| view_proj.row(i);
+        let affine = row(3).truncate().length() < 1e-6 && (row(3).w - 1.0).abs() < 1e-6;
+        let (x, y, z) = (row(0).truncate().length(), row(1).truncate().length(), row(2).truncate().length());
+        if !(affine && x > 0.0 && y > 0.0 && z > 0.0 && view_proj.is_finite()) {
+            return None;
+        }
+        // Clip x and y span 2 over the map's width and height; depth spans 1.
+        let texel_size = (2.0 / x).max(2.0 / y) / resolution.max(1) as f32;
+        Some(ShadowFrustum { view_proj, texel_size, depth_range: 1.0 / z })
+    }
+}
+
 /// Everything about a frame that is worth reporting (`frame.json`) or testing.
 #[derive(Clone, Debug)]
 pub struct FrameInfo {
@@ -61,14 +78,36 @@ pub struct FrameInfo {
     pub sun_transmittance: Vec3,
     pub sky: PreethamSky,
     pub shadow: ShadowFrustum,
+    /// Scattering and extinction of the air the shafts are made of, computed once per
+    /// frame from `atmosphere` settings (or given by a library caller).
+    pub medium: Coefficients,
 }
 
 impl FrameInfo {
     pub fn new(settings: &Settings, width: u32, height: u32, bounds: &Aabb, casters: &Aabb) -> Self {
         let camera = Camera::from_settings(&settings.camera, width, height);
         let sun = Sun::from_settings(&settings.sun);
-        let dir = sun.direction();
         let sun_transmittance = sunlight::sun_transmittance(&settings.atmosphere, sun.elevation_deg as f64).as_vec3();
+        let sun_color = sun_transmittance * settings.atmosphere.sun_intensity * sun.above_horizon();
+        let shadow = fit_shadow(&camera, sun.direction(), bounds, casters, &settings.shadow);
+        let medium = Coefficients::from_settings(&settings.atmosphere);
+        Self::from_parts(settings, (width, height), camera, sun, sun_color, shadow, medium)
+            .with_sun_transmittance(sun_transmittance)
+    }
+
+    /// A frame from a caller's own camera, sun and shadow frustum: what the library
+    /// entry point builds from an application's matrices. `sun_color` is the sunlight
+    /// reaching the scene (already through the atmosphere).
+    pub fn from_parts(
+        settings: &Settings,
+        (width, height): (u32, u32),
+        camera: Camera,
+        sun: Sun,
+        sun_color: Vec3,
+        shadow: ShadowFrustum,
+        medium: Coefficients,
+    ) -> Self {
+        let dir = sun.direction();
         FrameInfo {
             width,
             height,
@@ -77,11 +116,17 @@ impl FrameInfo {
             sun_direction: dir,
             sun_uv: camera.project_direction(dir),
             sun_in_front: camera.forward().dot(dir) > 0.0,
-            sun_color: sun_transmittance * settings.atmosphere.sun_intensity * sun.above_horizon(),
-            sun_transmittance,
+            sun_color,
+            sun_transmittance: Vec3::ONE,
             sky: PreethamSky::new(settings.atmosphere.turbidity as f64, sun.elevation_deg as f64),
-            shadow: fit_shadow(&camera, dir, bounds, casters, &settings.shadow),
+            shadow,
+            medium,
         }
+    }
+
+    fn with_sun_transmittance(mut self, t: Vec3) -> Self {
+        self.sun_transmittance = t;
+        self
     }
 
     /// `aerial_start`: distance (m) from which the forward pass applies aerial perspective;

@@ -4,7 +4,7 @@
 
 macro_rules! wgsl {
     ($name:literal) => {
-        ($name, include_str!(concat!("../shaders/", $name)))
+        ($name, include_str!(concat!("../../shaders/", $name)))
     };
 }
 
@@ -15,15 +15,14 @@ const FILES: &[(&str, &str)] = &[
     wgsl!("occlusion.wgsl"),
     wgsl!("radial_blur.wgsl"),
     wgsl!("gauss5.wgsl"),
-    wgsl!("composite_add.wgsl"),
     wgsl!("volumetric.wgsl"),
     wgsl!("bilateral.wgsl"),
-    wgsl!("composite_volumetric.wgsl"),
     wgsl!("mesh.wgsl"),
     wgsl!("shadow.wgsl"),
     wgsl!("forward.wgsl"),
     wgsl!("sky.wgsl"),
-    wgsl!("tonemap.wgsl"),
+    wgsl!("resolve.wgsl"),
+    wgsl!("linear_depth.wgsl"),
 ];
 
 /// Each shader module: its name and the files it is made of, in order.
@@ -31,15 +30,40 @@ pub const MODULES: &[(&str, &[&str])] = &[
     ("shadow", &["common.wgsl", "mesh.wgsl", "shadow.wgsl"]),
     ("forward", &["common.wgsl", "mesh.wgsl", "forward.wgsl"]),
     ("sky", &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "sky.wgsl"]),
-    ("tonemap", &["common.wgsl", "fullscreen.wgsl", "tonemap.wgsl"]),
+    ("resolve", &["common.wgsl", "fullscreen.wgsl", "resolve.wgsl"]),
+    ("linear_depth", &["common.wgsl", "fullscreen.wgsl", "linear_depth.wgsl"]),
     ("occlusion", &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "occlusion.wgsl"]),
     ("radial_blur", &["fullscreen.wgsl", "radial_blur.wgsl"]),
     ("gauss5", &["fullscreen.wgsl", "gauss5.wgsl"]),
-    ("composite_add", &["fullscreen.wgsl", "composite_add.wgsl"]),
     ("volumetric", &["common.wgsl", "fullscreen.wgsl", "volumetric.wgsl"]),
     ("bilateral", &["fullscreen.wgsl", "bilateral.wgsl"]),
-    ("composite_volumetric", &["common.wgsl", "fullscreen.wgsl", "composite_volumetric.wgsl"]),
 ];
+
+/// One specialisation of a module's `override` constants, as the renderer builds it.
+#[derive(Clone, Copy, Debug)]
+pub struct Specialization {
+    /// Appended to exported file names; empty for a module without overrides.
+    pub name: &'static str,
+    pub constants: &'static [(&'static str, f64)],
+}
+
+/// The specialisations each module with `override` constants is built in. Modules not
+/// listed have none.
+pub const SPECIALIZATIONS: &[(&str, &[Specialization])] = &[(
+    "resolve",
+    &[
+        Specialization { name: "plain", constants: &[("UPSAMPLE", 0.0), ("TRANSMITTANCE", 0.0)] },
+        Specialization { name: "bilinear", constants: &[("UPSAMPLE", 1.0), ("TRANSMITTANCE", 0.0)] },
+        Specialization { name: "depth_aware", constants: &[("UPSAMPLE", 2.0), ("TRANSMITTANCE", 1.0)] },
+        Specialization { name: "image", constants: &[("UPSAMPLE", 1.0), ("TRANSMITTANCE", 2.0)] },
+    ],
+)];
+
+/// The specialisations of a module (one with no constants if it has no overrides).
+pub fn specializations(module: &str) -> &'static [Specialization] {
+    const NONE: &[Specialization] = &[Specialization { name: "", constants: &[] }];
+    SPECIALIZATIONS.iter().find(|(m, _)| *m == module).map_or(NONE, |(_, s)| s)
+}
 
 /// The concatenated source of one module.
 pub fn source(module: &str) -> String {
@@ -63,3 +87,5 @@ pub fn create(device: &wgpu::Device, module: &str) -> wgpu::ShaderModule {
         source: wgpu::ShaderSource::Wgsl(source(module).into()),
     })
 }
+
+pub mod export;

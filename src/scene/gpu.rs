@@ -1,6 +1,6 @@
 //! The scene's GPU copy: vertex and index buffers and the material texture array.
 
-use crate::scene::{textures, Mesh, Scene};
+use super::{textures, Mesh, Scene};
 use wgpu::util::DeviceExt;
 
 pub struct MeshBuffers {
