@@ -12,18 +12,31 @@ use glam::{DVec3, Mat4, Vec2, Vec3, Vec4};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct FrameUniforms {
+    /// World to clip of the camera (reversed Z for Komorebi's own).
     pub view_proj: [[f32; 4]; 4],
+    /// Clip to world, for rebuilding view rays (paper eq (2)).
     pub inv_view_proj: [[f32; 4]; 4],
+    /// World to the sun's shadow-map clip space (orthographic).
     pub light_view_proj: [[f32; 4]; 4],
+    /// xyz: eye position (m); w: near plane (m).
     pub camera_pos: [f32; 4],
+    /// xyz: unit view direction; w: far plane (m).
     pub camera_fwd: [f32; 4],
+    /// xyz: unit vector toward the sun; w: cos of the sun's angular radius.
     pub sun_dir: [f32; 4],
+    /// rgb: sunlight reaching the scene (HDR units × π); w: fraction of the disk above the horizon.
     pub sun_color: [f32; 4],
+    /// rgb: sky radiance at the zenith (ambient light).
     pub sky_zenith: [f32; 4],
+    /// rgb: sky radiance averaged around the horizon (ambient light).
     pub sky_horizon: [f32; 4],
+    /// Shadow texel size (m), normal offset (texels), constant bias (shadow depth), PCF radius.
     pub shadow: [f32; 4],
+    /// Ambient scale, Blinn-Phong shininess, exposure multiplier, debug view id.
     pub shading: [f32; 4],
+    /// Target width and height in pixels, and their reciprocals.
     pub viewport: [f32; 4],
+    /// x: seconds of animation; y: wind strength (0 = still).
     pub time: [f32; 4],
     /// Preetham's Perez coefficients A..E, each for (Y, x, y).
     pub sky_perez: [[f32; 4]; 5],
@@ -38,6 +51,7 @@ pub struct FrameUniforms {
 /// The orthographic sun camera covering what the main camera sees.
 #[derive(Clone, Copy, Debug)]
 pub struct ShadowFrustum {
+    /// World to the map's clip space.
     pub view_proj: Mat4,
     /// World size of one shadow-map texel, metres.
     pub texel_size: f32,
@@ -64,19 +78,27 @@ impl ShadowFrustum {
 /// Everything about a frame that is worth reporting (`frame.json`) or testing.
 #[derive(Clone, Debug)]
 pub struct FrameInfo {
+    /// Frame width in pixels.
     pub width: u32,
+    /// Frame height in pixels.
     pub height: u32,
+    /// The camera the frame is seen through.
     pub camera: Camera,
+    /// The sun's position and size.
     pub sun: Sun,
+    /// Unit vector toward the sun.
     pub sun_direction: Vec3,
     /// The sun's screen position, 0..1 with y down; may lie outside 0..1.
     pub sun_uv: Vec2,
     /// Whether the sun is in front of the camera (`sun_uv` is meaningful).
     pub sun_in_front: bool,
+    /// Sunlight reaching the scene, linear RGB (HDR units × π): E_sun·T·(disk above the horizon).
     pub sun_color: Vec3,
     /// Linear RGB transmittance of direct sunlight through the atmosphere.
     pub sun_transmittance: Vec3,
+    /// The Preetham sky for this sun and turbidity.
     pub sky: PreethamSky,
+    /// The sun's shadow frustum.
     pub shadow: ShadowFrustum,
     /// Scattering and extinction of the air the shafts are made of, computed once per
     /// frame from `atmosphere` settings (or given by a library caller).
@@ -84,6 +106,7 @@ pub struct FrameInfo {
 }
 
 impl FrameInfo {
+    /// Komorebi's own frame: camera, sun and medium from settings, the shadow fitted to the view.
     pub fn new(settings: &Settings, width: u32, height: u32, bounds: &Aabb, casters: &Aabb) -> Self {
         let camera = Camera::from_settings(&settings.camera, width, height);
         let sun = Sun::from_settings(&settings.sun);

@@ -9,22 +9,29 @@ use crate::render::Renderer;
 use crate::settings::Settings;
 use std::path::Path;
 
+/// The display format headless frames are tonemapped into.
 pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 
+/// A renderer with its own device and an offscreen output, for files, tests and benchmarks.
 pub struct Headless {
+    /// The device it renders on.
     pub ctx: GpuContext,
+    /// The renderer; its intermediate buffers are captured for dumps.
     pub renderer: Renderer,
     output: wgpu::Texture,
     output_view: wgpu::TextureView,
+    /// What the last frame used.
     pub last: Option<FrameInfo>,
 }
 
 impl Headless {
+    /// A headless renderer on a new device (`WGPU_BACKEND` picks the backend).
     pub fn new(settings: &Settings, width: u32, height: u32) -> Result<Self, GpuError> {
         let ctx = GpuContext::headless()?;
         Self::with_context(ctx, settings, width, height)
     }
 
+    /// A headless renderer on a given device.
     pub fn with_context(ctx: GpuContext, settings: &Settings, width: u32, height: u32) -> Result<Self, GpuError> {
         let mut renderer = Renderer::new(&ctx, settings, width, height, OUTPUT_FORMAT)?;
         // Headless frames are inspected: keep every intermediate buffer filled.
@@ -33,6 +40,7 @@ impl Headless {
         Ok(Headless { ctx, renderer, output, output_view, last: None })
     }
 
+    /// Applies new settings, rebuilding only what they invalidate.
     pub fn set_settings(&mut self, settings: &Settings) -> Result<(), GpuError> {
         self.renderer.set_settings(&self.ctx, settings)
     }
@@ -84,6 +92,7 @@ impl Headless {
         img
     }
 
+    /// The sun's shadow map (stored depth, 0 nearest the sun).
     pub fn read_shadow_map(&self) -> Image {
         read_texture(&self.ctx.device, &self.ctx.queue, &self.renderer.shadow.map)
     }

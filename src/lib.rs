@@ -1,8 +1,10 @@
+#![warn(missing_docs)]
 //! Komorebi: sunlight shafts through foliage, on wgpu.
 //!
-//! The crate is usable three ways: the `komorebi` binary's viewer and headless
-//! renderer, and as a library of passes ([`render::Renderer`], [`passes`]) for any
-//! wgpu application.
+//! The crate is usable four ways: the `komorebi` binary's viewer and headless renderer;
+//! [`LightShafts`], which adds the shafts to an application's own wgpu frame;
+//! [`Renderer`], the whole renderer on a device of yours; and the passes
+//! ([`passes`], [`shafts`]) one by one.
 
 pub mod atmosphere;
 pub mod bench;
@@ -10,6 +12,7 @@ pub mod figures;
 pub mod frame;
 pub mod gpu;
 pub mod headless;
+pub mod library;
 pub mod output;
 pub mod passes;
 pub mod render;
@@ -19,6 +22,13 @@ pub mod shaders;
 pub mod shafts;
 pub mod viewer;
 
+/// The README's code blocks, compiled as doc tests so its library snippets cannot rot.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
+
 pub use gpu::{GpuContext, GpuError};
+pub use library::{AppFrame, CameraInput, LibraryError, LightShafts, Medium, ShadowInput, ShaftOptions, SunInput};
 pub use render::Renderer;
+pub use scene::DepthConvention;
 pub use settings::Settings;

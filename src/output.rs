@@ -4,12 +4,28 @@
 use crate::gpu::readback::Image;
 use std::path::{Path, PathBuf};
 
+/// Failures writing output files; each says which file.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
+    /// Creating, encoding or renaming the file failed.
     #[error("cannot write `{path}`: {message}")]
-    Write { path: PathBuf, message: String },
+    Write {
+        /// The destination.
+        path: PathBuf,
+        /// Why it failed: the encoder's or the file system's error.
+        message: String,
+    },
+    /// The path's extension names no image format this output can be written as.
     #[error("cannot write `{path}`: {reason}; Komorebi writes images as {kinds}")]
-    UnsupportedFormat { path: PathBuf, reason: String, kinds: &'static str },
+    UnsupportedFormat {
+        /// The destination.
+        path: PathBuf,
+        /// What is wrong with the name.
+        reason: String,
+        /// The extensions that would do.
+        kinds: &'static str,
+    },
+    /// Reading the image back from the GPU failed.
     #[error(transparent)]
     Gpu(#[from] crate::gpu::GpuError),
 }

@@ -9,24 +9,34 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Errors a user can cause through presets and overrides. Each names the key.
+#[allow(missing_docs)] // The fields are the message's parts.
 #[derive(Debug, thiserror::Error)]
 pub enum SettingsError {
+    /// A key no settings group has.
     #[error("unknown settings key `{key}`; valid keys under `{parent}` are: {valid}")]
     UnknownKey { key: String, parent: String, valid: String },
+    /// A value of the wrong kind (text for a number, …).
     #[error("`{key}` expects {expected}, got `{got}`")]
     WrongType { key: String, expected: String, got: String },
+    /// A number outside its range in [`RANGES`].
     #[error("`{key}` = {value} is out of range; valid range is {min} to {max} {unit}")]
     OutOfRange { key: String, value: String, min: f64, max: f64, unit: &'static str },
+    /// NaN or infinity.
     #[error("`{key}` must be a finite number (got {value}); valid range is {min} to {max} {unit}")]
     NotFinite { key: String, value: String, min: f64, max: f64, unit: &'static str },
+    /// A rule between keys (far beyond near, …) or an unknown name.
     #[error("`{key}`: {message}")]
     Invalid { key: String, message: String },
+    /// A `--set` without `=`.
     #[error("override `{0}` must have the form key=value, e.g. sun.elevation_deg=12")]
     BadOverride(String),
+    /// A preset file that cannot be read.
     #[error("cannot read preset `{path}`: {source}")]
     UnreadablePreset { path: String, source: std::io::Error },
+    /// A preset file that is not TOML.
     #[error("preset `{path}` is not valid TOML: {message}")]
     BadPresetToml { path: String, message: String },
+    /// A preset name that is neither built in nor a path.
     #[error("unknown preset `{0}`; built-in presets are: {names}, or give a path to a .toml file", names = builtin_preset_names().join(", "))]
     UnknownPreset(String),
 }
@@ -63,6 +73,7 @@ pub enum Jitter {
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum Blur {
+    /// No blur: the jitter's noise stays.
     None,
     /// Separable Gaussian.
     Gauss,
@@ -86,19 +97,30 @@ pub enum DebugView {
     Normal,
 }
 
+/// Every parameter of Komorebi, grouped as in presets: `technique`, then one table
+/// per part of the frame. Each field documents its unit and range; [`RANGES`] holds the
+/// ranges that loading checks.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Settings {
     /// Light-shaft technique: a name from the registry ([`crate::shafts::registry`]):
     /// `none`, `radial-blur`, `volumetric`, …
     pub technique: String,
+    /// Which scene and how it is generated.
     pub scene: SceneSettings,
+    /// Where the sun is, and its size.
     pub sun: SunSettings,
+    /// The viewpoint.
     pub camera: CameraSettings,
+    /// The sun's shadow map.
     pub shadow: ShadowSettings,
+    /// Surface shading and exposure.
     pub shading: ShadingSettings,
+    /// The sky, sunlight and the medium.
     pub atmosphere: AtmosphereSettings,
+    /// The `radial-blur` technique.
     pub radial: RadialSettings,
+    /// The `volumetric` technique.
     pub volumetric: VolumetricSettings,
 }
 
@@ -212,6 +234,7 @@ impl Default for RadialSettings {
     }
 }
 
+/// The scene.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct SceneSettings {
@@ -225,6 +248,7 @@ pub struct SceneSettings {
     pub leaves_per_tree: u32,
 }
 
+/// The sun.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct SunSettings {
@@ -236,6 +260,7 @@ pub struct SunSettings {
     pub angular_diameter_deg: f32,
 }
 
+/// The camera.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct CameraSettings {
@@ -251,6 +276,7 @@ pub struct CameraSettings {
     pub far: f32,
 }
 
+/// The sun's shadow map.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct ShadowSettings {
@@ -268,6 +294,7 @@ pub struct ShadowSettings {
     pub pcf_radius: u32,
 }
 
+/// Surface shading.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct ShadingSettings {
@@ -281,6 +308,7 @@ pub struct ShadingSettings {
     pub debug_view: DebugView,
 }
 
+/// The atmosphere: sky, sunlight and the medium the shafts scatter in.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct AtmosphereSettings {
@@ -345,9 +373,13 @@ impl Default for AtmosphereSettings {
 
 /// A numeric key's valid closed range and unit. Arrays are checked element-wise.
 pub struct KeyRange {
+    /// The dotted key.
     pub key: &'static str,
+    /// Smallest valid value.
     pub min: f64,
+    /// Largest valid value.
     pub max: f64,
+    /// Unit, for messages and the viewer's sliders.
     pub unit: &'static str,
 }
 
@@ -433,6 +465,7 @@ pub fn range_of(key: &str) -> Option<&'static KeyRange> {
 const BUILTIN_PRESETS: &[(&str, &str)] =
     &[("day", include_str!("../presets/day.toml")), ("sunset", include_str!("../presets/sunset.toml"))];
 
+/// The names of the presets built into the binary.
 pub fn builtin_preset_names() -> Vec<&'static str> {
     BUILTIN_PRESETS.iter().map(|(n, _)| *n).collect()
 }
@@ -578,6 +611,7 @@ fn as_f64(v: &toml::Value) -> Option<f64> {
     }
 }
 
+/// The value at a dotted key of a settings tree.
 pub fn lookup<'a>(tree: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
     key.split('.').try_fold(tree, |node, part| node.get(part))
 }

@@ -49,13 +49,17 @@ pub fn mie_beta(channel: usize, turbidity: f64) -> f64 {
 /// absorption, so extinction equals scattering.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Coefficients {
+    /// Clear-air Rayleigh (molecular) scattering, eq (8), times `rayleigh_scale`.
     pub beta_rayleigh: DVec3,
     /// Clear-air Mie (eq (6), scaled) plus the grey forest haze.
     pub beta_mie: DVec3,
+    /// Henyey–Greenstein asymmetry g of the Mie phase function, -0.99 to 0.99.
     pub mie_g: f64,
 }
 
 impl Coefficients {
+    /// The coefficients the settings ask for: Rayleigh and Mie scaled by `rayleigh_scale` and
+    /// `mie_scale`, with the forest haze added to Mie.
     pub fn from_settings(a: &AtmosphereSettings) -> Self {
         let t = a.turbidity as f64;
         let r = |c| rayleigh_beta(WAVELENGTHS[c]) * a.rayleigh_scale as f64;
@@ -73,6 +77,7 @@ impl Coefficients {
         Self::from_settings(&AtmosphereSettings { haze: 0.0, ..a.clone() })
     }
 
+    /// Extinction β_R + β_M, m⁻¹ per channel (equal to scattering: there is no absorption).
     pub fn extinction(&self) -> DVec3 {
         self.beta_rayleigh + self.beta_mie
     }

@@ -67,9 +67,11 @@ pub fn xyz_to_linear_srgb(c: DVec3) -> DVec3 {
 /// The sky for one sun position and turbidity, ready to evaluate in any direction.
 #[derive(Clone, Copy, Debug)]
 pub struct PreethamSky {
+    /// Preetham turbidity T: 2 is clear, 10 hazy.
     pub turbidity: f64,
     /// Sun zenith angle, clamped to the horizon (the model is undefined below it).
     pub theta_s: f64,
+    /// Perez coefficients for Y, x and y at this turbidity (see [`perez_coefficients`]).
     pub coefficients: [Perez; 3],
     /// Zenith Y (kcd/m²), x, y.
     pub zenith: [f64; 3],
@@ -82,6 +84,8 @@ pub struct PreethamSky {
 pub const MIN_COS_THETA: f64 = 0.01;
 
 impl PreethamSky {
+    /// The sky at turbidity `turbidity` with the sun `sun_elevation_deg` degrees above the
+    /// horizon (negative below it).
     pub fn new(turbidity: f64, sun_elevation_deg: f64) -> Self {
         let theta_s = (90.0 - sun_elevation_deg).clamp(0.0, 90.0).to_radians();
         let (x, y) = zenith_chromaticity(turbidity, theta_s);

@@ -5,8 +5,9 @@ use super::coefficients::{mie_beta, rayleigh_beta, WAVELENGTHS};
 use crate::settings::AtmosphereSettings;
 use glam::DVec3;
 
-/// Scale heights of the molecules and of the aerosols, metres.
+/// Scale height of the molecules (Rayleigh scattering), metres.
 pub const RAYLEIGH_SCALE_HEIGHT: f64 = 8000.0;
+/// Scale height of the aerosols (Mie scattering), metres.
 pub const MIE_SCALE_HEIGHT: f64 = 1200.0;
 
 /// Relative optical air mass, Kasten & Young (1989): 1 at the zenith, about 38 at the

@@ -7,20 +7,27 @@ pub mod sweep;
 use crate::headless::Headless;
 use std::time::Instant;
 
+/// One pass's median time.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct PassTiming {
+    /// The pass's name, as the profiler labels it.
     pub pass: String,
+    /// Median GPU (or CPU wall) milliseconds.
     pub median_ms: f64,
 }
 
+/// Median times of a run of frames, per pass and in total.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Timings {
     /// "gpu-timestamps" or "cpu-wall".
     pub source: &'static str,
+    /// Each pass, in submission order.
     pub passes: Vec<PassTiming>,
+    /// Median of the frames' summed pass times (or wall time).
     pub total_ms: f64,
 }
 
+/// The median; NaN for no values.
 pub fn median(mut v: Vec<f64>) -> f64 {
     if v.is_empty() {
         return f64::NAN;
@@ -67,6 +74,7 @@ pub fn time_frames(h: &mut Headless, warmup: u32, frames: u32) -> Result<Timings
     })
 }
 
+/// Prints the times as a table on stdout.
 pub fn print_table(label: &str, t: &Timings) {
     println!("{label}  ({})", t.source);
     for p in &t.passes {

@@ -22,8 +22,11 @@ pub const REFERENCE_OVERRIDES: &[(&str, &str)] = &[
 /// One configuration of the sweep: a technique and the keys that differ from the preset.
 #[derive(Clone, Debug)]
 pub struct Config {
+    /// The technique's registered name.
     pub technique: &'static str,
+    /// Its settings in short, for tables and the plot.
     pub label: String,
+    /// `--set` overrides: the technique, then the rung's keys.
     pub overrides: Vec<(String, String)>,
 }
 
@@ -44,19 +47,26 @@ pub fn configs(quick: bool) -> Vec<Config> {
     REGISTRY.iter().flat_map(|e| (e.ladder)(quick).into_iter().map(move |rung| config(e.name, &rung))).collect()
 }
 
+/// `base` with `(key, value)` overrides applied in order.
 pub fn apply(base: &Settings, overrides: &[(impl AsRef<str>, impl AsRef<str>)]) -> Result<Settings, SettingsError> {
     overrides.iter().try_fold(base.clone(), |s, (k, v)| s.with_override(k.as_ref(), v.as_ref()))
 }
 
+/// The device a report was measured on.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct DeviceInfo {
+    /// Adapter name.
     pub adapter: String,
+    /// Backend (Vulkan, Gl, …).
     pub backend: String,
+    /// Cpu, DiscreteGpu, ….
     pub device_type: String,
+    /// Driver name and version.
     pub driver: String,
 }
 
 impl DeviceInfo {
+    /// The device of a context.
     pub fn of(ctx: &GpuContext) -> Self {
         let a = &ctx.caps.adapter;
         DeviceInfo {
@@ -68,34 +78,54 @@ impl DeviceInfo {
     }
 }
 
+/// One configuration's measurements.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct BenchResult {
+    /// The technique's name.
     pub technique: String,
+    /// The rung's settings in short.
     pub label: String,
+    /// The rung's overrides.
     pub settings: BTreeMap<String, String>,
+    /// Median milliseconds per pass, and `total`.
     pub gpu_ms: BTreeMap<String, f64>,
+    /// Mean FLIP of the tonemapped frame against the reference (0 = identical).
     pub flip_mean: f64,
     /// Null where the image equals the reference exactly.
     pub psnr_db: f64,
 }
 
+/// One technique's frame time at one size.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ResolutionPoint {
+    /// The technique's name.
     pub technique: String,
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// Median frame milliseconds.
     pub total_ms: f64,
 }
 
+/// A whole benchmark run, as `bench.json` holds it.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Report {
+    /// Where it ran.
     pub device: DeviceInfo,
+    /// The sweep's width in pixels.
     pub width: u32,
+    /// The sweep's height in pixels.
     pub height: u32,
+    /// Timed frames per configuration.
     pub frames: u32,
+    /// `gpu-timestamps` or `cpu-wall`.
     pub timing: String,
+    /// Every configuration of every technique.
     pub results: Vec<BenchResult>,
+    /// The `none` frame's total: the base the techniques add to.
     pub base_frame_ms: f64,
+    /// Default settings at several sizes.
     pub resolution_sweep: Vec<ResolutionPoint>,
 }
 
@@ -112,11 +142,17 @@ pub fn reference_image(h: &mut Headless, base: &Settings) -> anyhow::Result<crat
     Ok(h.read_ldr())
 }
 
+/// What a sweep covers.
 pub struct SweepOptions {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// Timed frames per configuration.
     pub frames: u32,
+    /// A few rungs per technique only.
     pub quick: bool,
+    /// Sizes of the resolution sweep.
     pub resolutions: Vec<(u32, u32)>,
 }
 

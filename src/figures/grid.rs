@@ -4,15 +4,20 @@
 use super::text::{draw_text, fill};
 use image::RgbaImage;
 
+/// Margin between panels and around the grid, pixels.
 pub const GAP: u32 = 8;
+/// Height of the title strip across the top, pixels.
 pub const TITLE_H: u32 = 34;
+/// Height of the caption strip under each panel, pixels.
 pub const CAPTION_H: u32 = 26;
 const BACKGROUND: [u8; 3] = [250, 250, 248];
 const INK: [u8; 3] = [20, 20, 20];
 
 /// A panel and its caption.
 pub struct Panel {
+    /// The panel's picture (all panels of a grid share the first one's size).
     pub image: RgbaImage,
+    /// Text drawn under the panel.
     pub caption: String,
 }
 

@@ -8,9 +8,13 @@
 use super::text::{draw_text, fill, text_width};
 use image::{Rgba, RgbaImage};
 
+/// One measured configuration: a labelled point of the scatter plot.
 pub struct Point {
+    /// Time in milliseconds: the x axis, log scale.
     pub x_ms: f64,
+    /// Error against the reference: the y axis, linear from 0.
     pub y_error: f64,
+    /// Text drawn beside the point.
     pub label: String,
     /// Index into the palette: one colour per technique.
     pub series: usize,
@@ -19,9 +23,13 @@ pub struct Point {
 /// An axis-aligned box in image pixels.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rect {
+    /// Left edge.
     pub x0: f32,
+    /// Top edge (image y runs down).
     pub y0: f32,
+    /// Right edge.
     pub x1: f32,
+    /// Bottom edge.
     pub y1: f32,
 }
 
@@ -30,10 +38,12 @@ impl Rect {
         Rect { x0: x, y0: y, x1: x + w, y1: y + h }
     }
 
+    /// Whether the two boxes overlap; boxes that only touch do not.
     pub fn intersects(&self, o: &Rect) -> bool {
         self.x0 < o.x1 && o.x0 < self.x1 && self.y0 < o.y1 && o.y0 < self.y1
     }
 
+    /// Whether this box lies wholly within `o` (edges may touch).
     pub fn inside(&self, o: &Rect) -> bool {
         self.x0 >= o.x0 && self.x1 <= o.x1 && self.y0 >= o.y0 && self.y1 <= o.y1
     }
@@ -47,20 +57,28 @@ impl Rect {
 
 /// Where everything goes, in pixels.
 pub struct Layout {
+    /// Image width, pixels.
     pub width: u32,
+    /// Image height, pixels.
     pub height: u32,
     /// The data area: every marker and label lies inside it.
     pub plot: Rect,
+    /// Tick values on the x axis, milliseconds.
     pub x_ticks: Vec<f64>,
+    /// Tick values on the y axis: 0 and then equal round steps.
     pub y_ticks: Vec<f64>,
     /// The y axis runs from 0 to this (a multiple of the tick step).
     pub y_max: f64,
+    /// The x axis's extent, (left, right), as log10 of milliseconds.
     pub x_range_log10: (f64, f64),
+    /// Each point's marker box, in the order of the points.
     pub markers: Vec<Rect>,
-    /// Each point's label box, and where its leader line starts when it sits away from
-    /// the point.
+    /// Each point's label box.
     pub labels: Vec<Rect>,
+    /// Where each point's leader line starts (the point's centre) when its label sits away
+    /// from the point; `None` when the label is right beside it.
     pub leaders: Vec<Option<(f32, f32)>>,
+    /// The legend box, to the right of the data area.
     pub legend: Rect,
 }
 
@@ -116,6 +134,8 @@ pub fn pareto_front(points: &[Point]) -> Vec<usize> {
         .collect()
 }
 
+/// Places the data area, axis ticks, markers, labels and the legend (one entry per name in
+/// `legend`) for `points`, without drawing anything.
 pub fn layout(points: &[Point], legend: &[&str]) -> Layout {
     let (width, height) = (960u32, 580u32);
     let legend_w = legend.iter().map(|n| text_width(n, 15.0)).fold(0.0, f32::max) + 36.0;
@@ -215,6 +235,8 @@ fn nearest_on(r: &Rect, x: f32, y: f32) -> (f32, f32) {
     (x.clamp(r.x0, r.x1), y.clamp(r.y0, r.y1))
 }
 
+/// Draws the plot [`layout`] places: title, axes with ticks and labels, the Pareto front as
+/// a grey line, each point in its series' colour with its label, and the legend.
 pub fn scatter(title: &str, x_label: &str, y_label: &str, legend: &[&str], points: &[Point]) -> RgbaImage {
     let l = layout(points, legend);
     let mut img = RgbaImage::new(l.width, l.height);

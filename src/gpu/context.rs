@@ -12,15 +12,52 @@ pub enum GpuError {
          If WGPU_BACKEND is set, check that it names a backend this machine has \
          (e.g. WGPU_BACKEND=vulkan or WGPU_BACKEND=gl)."
     )]
-    NoAdapter { details: String },
+    /// No adapter was found: no driver, or `WGPU_BACKEND` names a backend this machine lacks.
+    NoAdapter {
+        /// wgpu's reason.
+        details: String,
+    },
     #[error("the GPU adapter `{adapter}` refused to open a device: {source}")]
-    RequestDevice { adapter: String, source: wgpu::RequestDeviceError },
+    /// The adapter refused to open a device with the features and limits asked for.
+    RequestDevice {
+        /// The adapter's name.
+        adapter: String,
+        /// wgpu's error.
+        source: wgpu::RequestDeviceError,
+    },
     #[error("{what} = {value} exceeds this device's limit of {limit} (adapter `{adapter}`); choose a value of at most {limit}")]
-    TooLarge { what: String, value: u32, limit: u32, adapter: String },
-    #[error("cannot create the {what} on the {backend} backend (adapter `{adapter}`): {message}\n{hint}")]
-    Creation { what: String, backend: String, adapter: String, message: String, hint: &'static str },
+    /// A requested texture size exceeds the device's limit (see [`GpuContext::check_texture_size`]).
+    TooLarge {
+        /// What asked for the size: an option or setting such as `--width` or `shadow.resolution`.
+        what: String,
+        /// The size asked for, texels.
+        value: u32,
+        /// The device's largest 2D texture dimension, texels.
+        limit: u32,
+        /// The adapter's name.
+        adapter: String,
+    },
+    #[error("cannot create the {what} on the {backend}: {message}\n{hint}")]
+    /// Something could not be created on this backend (see [`GpuContext::creating`] and [`creating`]).
+    Creation {
+        /// What was being created.
+        what: String,
+        /// The backend in words, usually with the adapter: "Vulkan backend (adapter `…`)".
+        backend: String,
+        /// The errors the error scopes caught, joined by "; ".
+        message: String,
+        /// What to try: smaller sizes when the device ran out of memory, another backend otherwise.
+        hint: &'static str,
+    },
     #[error("the GPU reported an error during {what}: {message}")]
-    Device { what: String, message: String },
+    /// The device reported errors during an operation: errors no scope caught (see
+    /// [`GpuContext::check`]), a failed poll or a failed readback.
+    Device {
+        /// The operation, e.g. "a frame" or "a readback".
+        what: String,
+        /// The errors, joined by "; ".
+        message: String,
+    },
 }
 
 /// What the rest of the code may rely on, decided once at start-up.
@@ -28,15 +65,23 @@ pub enum GpuError {
 pub struct Capabilities {
     /// Timestamp queries inside and around passes: GPU time per pass.
     pub timestamps: bool,
+    /// Largest width or height of a 2D texture the device allows, texels.
     pub max_texture_2d: u32,
+    /// The adapter's name, backend and device type, for logs and reports.
     pub adapter: wgpu::AdapterInfo,
 }
 
+/// The wgpu instance, adapter, device and queue Komorebi renders with, and what they can do.
 pub struct GpuContext {
+    /// The instance the adapter was requested from.
     pub instance: wgpu::Instance,
+    /// The chosen adapter.
     pub adapter: wgpu::Adapter,
+    /// The device; errors no scope catches are collected for [`GpuContext::check`].
     pub device: wgpu::Device,
+    /// The device's queue.
     pub queue: wgpu::Queue,
+    /// What the device can do, decided once at start-up.
     pub caps: Capabilities,
     /// wgpu errors no error scope caught, in order. wgpu's default handler panics on
     /// them; Komorebi collects them instead and turns them into [`GpuError::Device`]
@@ -60,6 +105,8 @@ impl GpuContext {
         pollster::block_on(Self::with_instance(wgpu::Instance::new(desc), None))
     }
 
+    /// Opens a high-performance adapter from `instance` (one that can present to `surface`,
+    /// if given) and a device on it, with timestamp queries where the adapter has them.
     pub async fn with_instance(
         instance: wgpu::Instance,
         surface: Option<&wgpu::Surface<'_>>,
@@ -115,26 +162,8 @@ impl GpuContext {
     /// a pipeline a backend cannot build or a texture it cannot allocate becomes a
     /// [`GpuError::Creation`] that names `what` and the backend, never a panic.
     pub fn creating<T>(&self, what: &str, create: impl FnOnce() -> T) -> Result<T, GpuError> {
-        let scopes = [wgpu::ErrorFilter::Validation, wgpu::ErrorFilter::OutOfMemory, wgpu::ErrorFilter::Internal]
-            .map(|f| self.device.push_error_scope(f));
-        let value = create();
-        let errors: Vec<wgpu::Error> =
-            scopes.into_iter().rev().filter_map(|scope| pollster::block_on(scope.pop())).collect();
-        if errors.is_empty() {
-            return Ok(value);
-        }
-        let out_of_memory = errors.iter().any(|e| matches!(e, wgpu::Error::OutOfMemory { .. }));
-        Err(GpuError::Creation {
-            what: what.into(),
-            backend: format!("{:?}", self.caps.adapter.backend),
-            adapter: self.caps.adapter.name.clone(),
-            message: errors.iter().map(describe).collect::<Vec<_>>().join("; "),
-            hint: if out_of_memory {
-                "The device ran out of memory: choose a smaller --width/--height or shadow.resolution."
-            } else {
-                "Another backend may work: WGPU_BACKEND=vulkan or WGPU_BACKEND=gl."
-            },
-        })
+        let backend = format!("{:?} backend (adapter `{}`)", self.caps.adapter.backend, self.caps.adapter.name);
+        creating(&self.device, what, &backend, create)
     }
 
     /// Errors the device reported since the last check, as one [`GpuError::Device`].
@@ -164,6 +193,36 @@ impl GpuContext {
         }
         Ok(())
     }
+}
+
+/// [`GpuContext::creating`] for any device (the library's caller's): runs `create` inside
+/// error scopes and turns what they catch into a [`GpuError::Creation`] naming `what`
+/// and `backend` (words such as "Vulkan backend (adapter …)").
+pub fn creating<T>(
+    device: &wgpu::Device,
+    what: &str,
+    backend: &str,
+    create: impl FnOnce() -> T,
+) -> Result<T, GpuError> {
+    let scopes = [wgpu::ErrorFilter::Validation, wgpu::ErrorFilter::OutOfMemory, wgpu::ErrorFilter::Internal]
+        .map(|f| device.push_error_scope(f));
+    let value = create();
+    let errors: Vec<wgpu::Error> =
+        scopes.into_iter().rev().filter_map(|scope| pollster::block_on(scope.pop())).collect();
+    if errors.is_empty() {
+        return Ok(value);
+    }
+    let out_of_memory = errors.iter().any(|e| matches!(e, wgpu::Error::OutOfMemory { .. }));
+    Err(GpuError::Creation {
+        what: what.into(),
+        backend: backend.into(),
+        message: errors.iter().map(describe).collect::<Vec<_>>().join("; "),
+        hint: if out_of_memory {
+            "The device ran out of memory: choose a smaller --width/--height or shadow.resolution."
+        } else {
+            "Another backend may work: WGPU_BACKEND=vulkan or WGPU_BACKEND=gl."
+        },
+    })
 }
 
 /// One line per wgpu error: its description, then each source not already said.

@@ -4,20 +4,32 @@
 /// wgpu's counts of live objects and bytes (its `counters` feature), for leak checks.
 #[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct GpuCounts {
+    /// Live buffers.
     pub buffers: isize,
+    /// Live textures.
     pub textures: isize,
+    /// Live texture views.
     pub texture_views: isize,
+    /// Live bind groups.
     pub bind_groups: isize,
+    /// Live render and compute pipelines.
     pub pipelines: isize,
+    /// Live samplers.
     pub samplers: isize,
+    /// Live shader modules.
     pub shader_modules: isize,
+    /// Live query sets.
     pub query_sets: isize,
+    /// Bytes of memory held by live buffers.
     pub buffer_bytes: isize,
+    /// Bytes of memory held by live textures.
     pub texture_bytes: isize,
+    /// Live device memory allocations.
     pub allocations: isize,
 }
 
 impl GpuCounts {
+    /// The device's counts now.
     pub fn of(device: &wgpu::Device) -> Self {
         let h = device.get_internal_counters().hal;
         GpuCounts {

@@ -8,6 +8,7 @@ use std::ops::Range;
 
 const MAX_PASSES: u32 = 32;
 
+/// Timestamp queries for up to 32 passes a frame, and the buffers that read them back.
 pub struct GpuProfiler {
     queries: Option<wgpu::QuerySet>,
     resolve: Option<wgpu::Buffer>,
@@ -20,6 +21,7 @@ pub struct GpuProfiler {
 pub type PassTimes = Vec<(&'static str, f64)>;
 
 impl GpuProfiler {
+    /// A profiler on `device`; with `enabled` false (no timestamp support) every call is a no-op.
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, enabled: bool) -> Self {
         let size = (MAX_PASSES * 2 * 8) as u64;
         let make = |usage, label| {
@@ -41,10 +43,12 @@ impl GpuProfiler {
         }
     }
 
+    /// Whether timestamps are recorded.
     pub fn enabled(&self) -> bool {
         self.queries.is_some()
     }
 
+    /// Forgets the last frame's passes; call before asking for this frame's timestamp writes.
     pub fn begin_frame(&mut self) {
         self.names.clear();
     }
@@ -59,6 +63,8 @@ impl GpuProfiler {
         Some(i..i + 2)
     }
 
+    /// Timestamp writes for a render pass named `name`; `None` when disabled or once 32 passes
+    /// have asked this frame.
     pub fn render_pass(&mut self, name: &'static str) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
         let r = self.next_pair(name)?;
         Some(wgpu::RenderPassTimestampWrites {
@@ -68,6 +74,8 @@ impl GpuProfiler {
         })
     }
 
+    /// Timestamp writes for a compute pass named `name`; `None` when disabled or once 32 passes
+    /// have asked this frame.
     pub fn compute_pass(&mut self, name: &'static str) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
         let r = self.next_pair(name)?;
         Some(wgpu::ComputePassTimestampWrites {

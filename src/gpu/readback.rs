@@ -5,18 +5,25 @@ use super::GpuError;
 /// A CPU copy of one texture: `channels` floats per texel, rows packed.
 #[derive(Clone, Debug)]
 pub struct Image {
+    /// Width, texels.
     pub width: u32,
+    /// Height, texels.
     pub height: u32,
+    /// Floats per texel: 4 (RGBA) for colour, 1 for depth and single-channel formats.
     pub channels: u32,
+    /// `width × height × channels` values, rows top to bottom; 8-bit formats are normalised
+    /// to 0..1 and BGRA is reordered to RGBA.
     pub data: Vec<f32>,
 }
 
 impl Image {
+    /// The `channels` values of texel (`x`, `y`), y counted down from the top row.
     pub fn at(&self, x: u32, y: u32) -> &[f32] {
         let i = ((y * self.width + x) * self.channels) as usize;
         &self.data[i..i + self.channels as usize]
     }
 
+    /// Every texel's `channels` values, row by row from the top.
     pub fn texels(&self) -> impl Iterator<Item = &[f32]> {
         self.data.chunks(self.channels as usize)
     }

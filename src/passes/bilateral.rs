@@ -5,6 +5,7 @@ use super::entry;
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
 use super::targets::{params_entry, Params};
 
+/// Mirrors `BlurParams` in shaders/bilateral.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct BlurParams {
@@ -14,12 +15,15 @@ pub struct BlurParams {
     pub mode: [u32; 4],
 }
 
+/// One axis of the separable blur.
 pub struct BlurAxisPass {
     pass: FullscreenPass,
+    /// This axis's parameters.
     pub params: Params<BlurParams>,
 }
 
 impl BlurAxisPass {
+    /// The pipeline, writing `format`.
     pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
         let pass = FullscreenPass::new(
             device,
@@ -42,11 +46,13 @@ impl BlurAxisPass {
         BlurAxisPass { pass, params: Params::new(device, "blur params") }
     }
 
+    /// Binds the image to blur.
     pub fn bind(&mut self, device: &wgpu::Device, source: &wgpu::TextureView) {
         let resources = [wgpu::BindingResource::TextureView(source), self.params.buffer.as_entire_binding()];
         self.pass.bind(device, &resources);
     }
 
+    /// Draws into an already begun pass.
     pub fn draw(&self, pass: &mut wgpu::RenderPass) {
         self.pass.draw(pass, None);
     }

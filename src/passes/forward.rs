@@ -9,7 +9,9 @@ use super::{entry, pipeline_layout, FrameBindings};
 use crate::scene::gpu::SceneGpu;
 use crate::scene::Vertex;
 
+/// The shaded frame's format: linear radiance in HDR units (kcd/m²).
 pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// The depth buffer's format (reversed Z).
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// Linear depth is stored as the bits of an f32 in an integer target: R32Uint is
 /// renderable on every backend (GLES 3.0 has no R32Float colour attachments without
@@ -23,11 +25,15 @@ const TARGETS: [Option<wgpu::ColorTargetState>; 2] = [
 /// Where the forward pass draws.
 #[derive(Clone, Copy)]
 pub struct ForwardTargets<'a> {
+    /// The shaded frame.
     pub hdr: &'a wgpu::TextureView,
+    /// The depth buffer.
     pub depth: &'a wgpu::TextureView,
+    /// Linear view depth (f32 bits).
     pub linear_depth: &'a wgpu::TextureView,
 }
 
+/// The forward pass's pipelines (opaque, foliage, sky) and its material and shadow bindings.
 pub struct ForwardPass {
     opaque: wgpu::RenderPipeline,
     foliage: wgpu::RenderPipeline,
@@ -38,6 +44,7 @@ pub struct ForwardPass {
 }
 
 impl ForwardPass {
+    /// The pipelines; bind the scene and shadow map with [`ForwardPass::bind`].
     pub fn new(device: &wgpu::Device, frame: &FrameBindings) -> Self {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("forward"),
@@ -126,6 +133,7 @@ impl ForwardPass {
         }));
     }
 
+    /// Records the pass: opaque geometry, alpha-tested foliage, then the sky where nothing covers it.
     pub fn record(
         &self,
         enc: &mut wgpu::CommandEncoder,

@@ -3,18 +3,27 @@
 
 use super::pipeline_layout;
 
+/// A full-screen-triangle pipeline and its inputs' bind group.
 pub struct FullscreenPass {
+    /// The pipeline.
     pub pipeline: wgpu::RenderPipeline,
+    /// The inputs' layout (group 0, or group 1 after the frame uniforms).
     pub layout: wgpu::BindGroupLayout,
+    /// The inputs bound by [`FullscreenPass::bind`].
     pub group: Option<wgpu::BindGroup>,
     /// Whether the frame uniforms are bound at group 0 (inputs then at group 1).
     uses_frame: bool,
 }
 
+/// What a full-screen pass is made of.
 pub struct FullscreenDesc<'a> {
+    /// Debug label of its objects.
     pub label: &'a str,
+    /// Its shader module's name in [`crate::shaders::MODULES`].
     pub module: &'a str,
+    /// Its inputs' layout entries, bindings 0, 1, …
     pub entries: &'a [wgpu::BindGroupLayoutEntry],
+    /// Its colour targets.
     pub targets: &'a [Option<wgpu::ColorTargetState>],
     /// Fragment entry point; `fs_main` unless a module has several.
     pub fragment: &'a str,
@@ -23,6 +32,7 @@ pub struct FullscreenDesc<'a> {
 }
 
 impl FullscreenPass {
+    /// Builds the layout and the pipeline.
     pub fn new(device: &wgpu::Device, d: &FullscreenDesc) -> Self {
         let layout = device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(d.label), entries: d.entries });
@@ -67,11 +77,12 @@ impl FullscreenPass {
         FullscreenPass { pipeline, layout, group: None, uses_frame: d.frame.is_some() }
     }
 
+    /// Binds the inputs: binding `i` is `resources[i]`.
     pub fn bind(&mut self, device: &wgpu::Device, resources: &[wgpu::BindingResource]) {
         self.group = Some(self.make_group(device, resources));
     }
 
-    /// A bind group of this pass's inputs, kept by the caller: binding i is resources[i].
+    /// A bind group of this pass's inputs, kept by the caller: binding `i` is `resources[i]`.
     pub fn make_group(&self, device: &wgpu::Device, resources: &[wgpu::BindingResource]) -> wgpu::BindGroup {
         let entries: Vec<wgpu::BindGroupEntry> = resources
             .iter()

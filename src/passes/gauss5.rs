@@ -8,11 +8,13 @@ use super::fullscreen::{FullscreenDesc, FullscreenPass};
 pub const KERNEL_273: [[u32; 5]; 5] =
     [[1, 4, 7, 4, 1], [4, 16, 26, 16, 4], [7, 26, 41, 26, 7], [4, 16, 26, 16, 4], [1, 4, 7, 4, 1]];
 
+/// The paper's 5×5 Gaussian.
 pub struct Gauss5Pass {
     pass: FullscreenPass,
 }
 
 impl Gauss5Pass {
+    /// The pipeline, writing `format`.
     pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
         let pass = FullscreenPass::new(
             device,
@@ -28,10 +30,12 @@ impl Gauss5Pass {
         Gauss5Pass { pass }
     }
 
+    /// Binds the image to blur.
     pub fn bind(&mut self, device: &wgpu::Device, source: &wgpu::TextureView) {
         self.pass.bind(device, &[wgpu::BindingResource::TextureView(source)]);
     }
 
+    /// Draws into an already begun pass.
     pub fn draw(&self, pass: &mut wgpu::RenderPass) {
         self.pass.draw(pass, None);
     }

@@ -7,12 +7,14 @@ use super::targets::{params_entry, Params};
 use super::{entry, FrameBindings};
 use crate::scene::DepthConvention;
 
+/// An application's depth buffer to linear depth.
 pub struct LinearDepthPass {
     pass: FullscreenPass,
     params: Params<[u32; 4]>,
 }
 
 impl LinearDepthPass {
+    /// The pipeline.
     pub fn new(device: &wgpu::Device, frame: &FrameBindings) -> Self {
         let pass = FullscreenPass::new(
             device,
@@ -36,15 +38,18 @@ impl LinearDepthPass {
         LinearDepthPass { pass, params: Params::new(device, "linear depth params") }
     }
 
+    /// Binds the application's depth texture.
     pub fn bind(&mut self, device: &wgpu::Device, depth: &wgpu::TextureView) {
         let resources = [wgpu::BindingResource::TextureView(depth), self.params.buffer.as_entire_binding()];
         self.pass.bind(device, &resources);
     }
 
+    /// Writes which way the depth buffer runs.
     pub fn prepare(&self, queue: &wgpu::Queue, convention: DepthConvention) {
         self.params.write(queue, &[(convention == DepthConvention::Reversed) as u32, 0, 0, 0]);
     }
 
+    /// Records the pass into `target` (an R32Uint linear-depth texture).
     pub fn record(
         &self,
         enc: &mut wgpu::CommandEncoder,

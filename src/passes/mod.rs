@@ -17,12 +17,16 @@ pub mod volumetric;
 /// Bind group 0, shared by every pass: the frame uniforms, in a read-only storage buffer
 /// for the reason given on [`targets::Params`].
 pub struct FrameBindings {
+    /// The layout every pipeline's group 0 uses.
     pub layout: wgpu::BindGroupLayout,
+    /// The bind group of `buffer`.
     pub group: wgpu::BindGroup,
+    /// The frame's uniforms ([`crate::frame::FrameUniforms`]), rewritten each frame.
     pub buffer: wgpu::Buffer,
 }
 
 impl FrameBindings {
+    /// The buffer, its layout and its bind group.
     pub fn new(device: &wgpu::Device) -> Self {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniforms"),
@@ -54,6 +58,7 @@ impl FrameBindings {
 
 /// Layout entry helpers: the passes only differ in which of these they list.
 pub mod entry {
+    /// A texture of a sample type and dimension, seen by fragment and compute stages.
     pub fn texture(
         binding: u32,
         sample_type: wgpu::TextureSampleType,
@@ -72,10 +77,12 @@ pub mod entry {
         texture(binding, wgpu::TextureSampleType::Uint, wgpu::TextureViewDimension::D2)
     }
 
+    /// A filterable float 2D texture.
     pub fn float_texture(binding: u32) -> wgpu::BindGroupLayoutEntry {
         texture(binding, wgpu::TextureSampleType::Float { filterable: true }, wgpu::TextureViewDimension::D2)
     }
 
+    /// A sampler of a binding type, seen by fragment and compute stages.
     pub fn sampler(binding: u32, ty: wgpu::SamplerBindingType) -> wgpu::BindGroupLayoutEntry {
         wgpu::BindGroupLayoutEntry {
             binding,
@@ -86,44 +93,12 @@ pub mod entry {
     }
 }
 
+/// A pipeline layout of the given groups, in order.
 pub fn pipeline_layout(device: &wgpu::Device, label: &str, groups: &[&wgpu::BindGroupLayout]) -> wgpu::PipelineLayout {
     let groups: Vec<Option<&wgpu::BindGroupLayout>> = groups.iter().map(|g| Some(*g)).collect();
     device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),
         bind_group_layouts: &groups,
         immediate_size: 0,
-    })
-}
-
-/// A full-screen-triangle pipeline writing one colour target, no depth.
-pub fn fullscreen_pipeline(
-    device: &wgpu::Device,
-    label: &str,
-    module: &wgpu::ShaderModule,
-    layout: &wgpu::PipelineLayout,
-    fragment: &str,
-    format: wgpu::TextureFormat,
-    blend: Option<wgpu::BlendState>,
-) -> wgpu::RenderPipeline {
-    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some(label),
-        layout: Some(layout),
-        vertex: wgpu::VertexState {
-            module,
-            entry_point: Some("vs_main"),
-            buffers: &[],
-            compilation_options: Default::default(),
-        },
-        primitive: wgpu::PrimitiveState::default(),
-        depth_stencil: None,
-        multisample: wgpu::MultisampleState::default(),
-        fragment: Some(wgpu::FragmentState {
-            module,
-            entry_point: Some(fragment),
-            targets: &[Some(wgpu::ColorTargetState { format, blend, write_mask: wgpu::ColorWrites::ALL })],
-            compilation_options: Default::default(),
-        }),
-        multiview_mask: None,
-        cache: None,
     })
 }

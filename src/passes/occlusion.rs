@@ -6,25 +6,35 @@ use super::entry;
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
 use super::targets::{params_entry, Params};
 
+/// Mirrors `OcclusionParams` in shaders/occlusion.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct OcclusionParams {
+    /// Angular radius of the enlarged sun disk, radians.
     pub disk_radius: f32,
+    /// Angular size of one occlusion texel, radians.
     pub texel_angle: f32,
+    /// Disk radiance, HDR units (already faded near the border).
     pub disk_brightness: f32,
+    /// Border fade width, fraction of the image.
     pub edge_fade: f32,
+    /// Full-resolution footprint taps per axis.
     pub taps: u32,
+    /// Padding.
     pub _pad: u32,
     /// The occlusion target's size in texels.
     pub target: [u32; 2],
 }
 
+/// The radial blur's occlusion image.
 pub struct OcclusionPass {
     pass: FullscreenPass,
+    /// This frame's parameters.
     pub params: Params<OcclusionParams>,
 }
 
 impl OcclusionPass {
+    /// The pipeline, writing `format`.
     pub fn new(device: &wgpu::Device, frame: &wgpu::BindGroupLayout, format: wgpu::TextureFormat) -> Self {
         let pass = FullscreenPass::new(
             device,
@@ -40,11 +50,13 @@ impl OcclusionPass {
         OcclusionPass { pass, params: Params::new(device, "occlusion params") }
     }
 
+    /// Binds the frame's linear depth.
     pub fn bind(&mut self, device: &wgpu::Device, linear_depth: &wgpu::TextureView) {
         let resources = [wgpu::BindingResource::TextureView(linear_depth), self.params.buffer.as_entire_binding()];
         self.pass.bind(device, &resources);
     }
 
+    /// Draws into an already begun pass.
     pub fn draw(&self, pass: &mut wgpu::RenderPass, frame: &wgpu::BindGroup) {
         self.pass.draw(pass, Some(frame));
     }

@@ -16,8 +16,11 @@ use crate::shafts::{ShaftOutput, Transmittance, Upsample};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct ResolveParams {
+    /// rgb: β_ext (m⁻¹); w: the medium's reach (m).
     pub extinction: [f32; 4],
+    /// In-scatter scale, depth tolerance.
     pub values: [f32; 4],
+    /// Upsampling and transmittance modes (also the pipeline's constants).
     pub modes: [u32; 4],
 }
 
@@ -43,9 +46,11 @@ pub struct CaptureTargets<'a> {
     pub color: &'a wgpu::TextureView,
     /// L_in as added.
     pub added: &'a wgpu::TextureView,
+    /// T.
     pub transmittance: &'a wgpu::TextureView,
 }
 
+/// The format of the capture copies.
 pub const CAPTURE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 /// A technique's inputs to the resolve, bound once and rebound when its output changes.
@@ -65,6 +70,7 @@ struct Variant {
     capture: Option<FullscreenPass>,
 }
 
+/// The resolve pass and its specialised pipelines.
 pub struct ResolvePass {
     layout: wgpu::BindGroupLayout,
     frame_layout: wgpu::BindGroupLayout,
@@ -82,12 +88,21 @@ pub struct ResolvePass {
 pub enum ResolveTarget {
     /// Exposure, ACES and dither into an sRGB display format; `capture` adds the
     /// full-resolution copies.
-    Display { format: wgpu::TextureFormat, capture: bool },
+    Display {
+        /// The display (sRGB) format.
+        format: wgpu::TextureFormat,
+        /// Whether the capture pipelines are built too.
+        capture: bool,
+    },
     /// L itself into an HDR format (the library: the application tonemaps).
-    Hdr { format: wgpu::TextureFormat },
+    Hdr {
+        /// The HDR format.
+        format: wgpu::TextureFormat,
+    },
 }
 
 impl ResolvePass {
+    /// The pass for a target; pipelines for each mode are built on first use.
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, frame: &FrameBindings, target: ResolveTarget) -> Self {
         let entries = [
             entry::texture(0, wgpu::TextureSampleType::Float { filterable: false }, wgpu::TextureViewDimension::D2),

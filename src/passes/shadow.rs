@@ -9,18 +9,23 @@ use super::{entry, pipeline_layout, FrameBindings};
 use crate::scene::gpu::SceneGpu;
 use crate::scene::Vertex;
 
+/// The shadow map's format (standard depth: 0 nearest the sun).
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
+/// The shadow pass's pipelines and its map.
 pub struct ShadowPass {
     opaque: wgpu::RenderPipeline,
     foliage: wgpu::RenderPipeline,
     materials: wgpu::BindGroup,
+    /// The shadow map.
     pub map: wgpu::Texture,
+    /// A view of `map`.
     pub view: wgpu::TextureView,
     slope_bias: f32,
 }
 
 impl ShadowPass {
+    /// A shadow map of `resolution`² with the pipelines for a slope-scaled bias.
     pub fn new(
         device: &wgpu::Device,
         frame: &FrameBindings,
@@ -102,6 +107,7 @@ impl ShadowPass {
         self.map.width() == resolution && self.slope_bias == slope_bias
     }
 
+    /// Records the pass into the shadow map: opaque casters, then alpha-tested leaves nearest the sun first.
     pub fn record(
         &self,
         enc: &mut wgpu::CommandEncoder,

@@ -2,11 +2,14 @@
 
 /// An intermediate colour buffer that passes render into and sample from.
 pub struct ColorTarget {
+    /// The texture.
     pub texture: wgpu::Texture,
+    /// A view of `texture`.
     pub view: wgpu::TextureView,
 }
 
 impl ColorTarget {
+    /// A renderable, sampleable, copyable target (at least 1×1).
     pub fn new(device: &wgpu::Device, label: &str, width: u32, height: u32, format: wgpu::TextureFormat) -> Self {
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some(label),
@@ -25,6 +28,7 @@ impl ColorTarget {
         ColorTarget { texture, view }
     }
 
+    /// Width and height in texels.
     pub fn size(&self) -> (u32, u32) {
         (self.texture.width(), self.texture.height())
     }
@@ -56,6 +60,7 @@ impl ColorTarget {
     }
 }
 
+/// Bilinear filtering with clamp-to-edge addressing.
 pub fn linear_clamp_sampler(device: &wgpu::Device) -> wgpu::Sampler {
     device.create_sampler(&wgpu::SamplerDescriptor {
         label: Some("linear clamp"),
@@ -78,11 +83,13 @@ pub fn linear_clamp_sampler(device: &wgpu::Device) -> wgpu::Sampler {
 /// inlined; on GPUs they read through the same caches. `tests/shaders.rs` checks that
 /// no module declares a `var<uniform>`.
 pub struct Params<T> {
+    /// The storage buffer.
     pub buffer: wgpu::Buffer,
     _marker: std::marker::PhantomData<T>,
 }
 
 impl<T: bytemuck::Pod> Params<T> {
+    /// A buffer the size of one `T`.
     pub fn new(device: &wgpu::Device, label: &str) -> Self {
         Params {
             buffer: device.create_buffer(&wgpu::BufferDescriptor {
@@ -95,6 +102,7 @@ impl<T: bytemuck::Pod> Params<T> {
         }
     }
 
+    /// Queues a write of `value`.
     pub fn write(&self, queue: &wgpu::Queue, value: &T) {
         queue.write_buffer(&self.buffer, 0, bytemuck::bytes_of(value));
     }

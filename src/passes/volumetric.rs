@@ -10,7 +10,9 @@ use super::targets::{params_entry, Params};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct VolumetricParams {
+    /// Rayleigh β, m⁻¹ (rgb).
     pub beta_rayleigh: [f32; 4],
+    /// Mie β, m⁻¹ (rgb).
     pub beta_mie: [f32; 4],
     /// mie g, max distance, shadow contrast, shadow bias (signed: toward the sun).
     pub medium: [f32; 4],
@@ -18,12 +20,15 @@ pub struct VolumetricParams {
     pub march: [u32; 4],
 }
 
+/// The ray march.
 pub struct MarchPass {
     pass: FullscreenPass,
+    /// This frame's parameters.
     pub params: Params<VolumetricParams>,
 }
 
 impl MarchPass {
+    /// The pipeline, writing `format`.
     pub fn new(device: &wgpu::Device, frame: &wgpu::BindGroupLayout, format: wgpu::TextureFormat) -> Self {
         let depth = wgpu::TextureSampleType::Depth;
         let pass = FullscreenPass::new(
@@ -50,6 +55,7 @@ impl MarchPass {
         MarchPass { pass, params: Params::new(device, "volumetric params") }
     }
 
+    /// Binds the linear depth, the shadow map, its comparison sampler and the jitter noise.
     pub fn bind(
         &mut self,
         device: &wgpu::Device,
@@ -68,6 +74,7 @@ impl MarchPass {
         self.pass.bind(device, &resources);
     }
 
+    /// Draws into an already begun pass.
     pub fn draw(&self, pass: &mut wgpu::RenderPass, frame: &wgpu::BindGroup) {
         self.pass.draw(pass, Some(frame));
     }

@@ -19,14 +19,19 @@ use crate::shafts::{FrameInputs, ShadowDepth, ShaftTechnique, TechniqueGpu, Tran
 
 /// Textures sized to the output.
 pub struct FrameTargets {
+    /// The shaded frame L₀ (Rgba16Float, HDR units).
     pub hdr: wgpu::Texture,
+    /// A view of `hdr`.
     pub hdr_view: wgpu::TextureView,
+    /// The depth buffer (Depth32Float, reversed Z).
     pub depth: wgpu::Texture,
+    /// A view of `depth`.
     pub depth_view: wgpu::TextureView,
     /// Linear view depth in metres (paper eq (3), exact from the forward pass), sky at
     /// the far plane, as f32 bits. Techniques read this instead of `depth`: GLSL (the GL
     /// backend) cannot load from depth textures, and one convention serves every caller.
     pub linear_depth: wgpu::Texture,
+    /// A view of `linear_depth`.
     pub linear_depth_view: wgpu::TextureView,
 }
 
@@ -59,6 +64,7 @@ impl FrameTargets {
         }
     }
 
+    /// Width and height in pixels.
     pub fn size(&self) -> (u32, u32) {
         (self.hdr.width(), self.hdr.height())
     }
@@ -67,8 +73,11 @@ impl FrameTargets {
 /// Full-resolution copies the resolve writes when buffers are captured: the frame before
 /// the tonemap, the light added, and the transmittance.
 pub struct Captured {
+    /// L = L₀·T + L_in.
     pub color: ColorTarget,
+    /// L_in as added.
     pub added: ColorTarget,
+    /// T.
     pub transmittance: ColorTarget,
 }
 
@@ -83,11 +92,15 @@ impl Captured {
     }
 }
 
+/// Komorebi's own frame: its scene, shadow map, shading, techniques and resolve.
 pub struct Renderer {
+    /// The settings the frame uses; change them with [`Renderer::set_settings`].
     pub settings: Settings,
+    /// The scene's CPU copy.
     pub scene: Scene,
     scene_gpu: SceneGpu,
     frame: FrameBindings,
+    /// The sun's shadow pass and its map.
     pub shadow: ShadowPass,
     forward: forward::ForwardPass,
     resolve: ResolvePass,
@@ -98,11 +111,14 @@ pub struct Renderer {
     shadow_generation: u64,
     /// Bumped whenever the frame targets are replaced.
     target_generation: u64,
+    /// The frame's own targets.
     pub targets: FrameTargets,
     captured: Option<Captured>,
+    /// GPU time per pass of the last frame.
     pub profiler: GpuProfiler,
-    /// Seconds of animation time and wind strength (0 = still), set by the viewer.
+    /// Seconds of animation time, set by the viewer.
     pub time_s: f32,
+    /// Wind strength (0 = still, 1 = the viewer's breeze).
     pub wind: f32,
     /// Fill the full-resolution copies that only dumps and tests read (costs a little).
     pub capture_buffers: bool,
@@ -113,11 +129,14 @@ pub struct Renderer {
 /// A second technique shown right of a vertical divider at `x` pixels.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Split {
+    /// The technique right of the divider.
     pub right: &'static str,
+    /// The divider's column in pixels.
     pub x: u32,
 }
 
 impl Renderer {
+    /// A renderer for `settings` at a size, drawing into targets of `output` format.
     pub fn new(
         ctx: &GpuContext,
         settings: &Settings,
@@ -222,6 +241,7 @@ impl Renderer {
         self.configure_techniques(ctx)
     }
 
+    /// Reallocates the frame targets (and what techniques made from them) for a new size.
     pub fn resize(&mut self, ctx: &GpuContext, width: u32, height: u32) -> Result<(), GpuError> {
         check_sizes(ctx, &self.settings, width, height)?;
         if self.targets.size() != (width, height) {
@@ -233,6 +253,7 @@ impl Renderer {
         Ok(())
     }
 
+    /// The per-frame inputs the next frame would use.
     pub fn frame_info(&self) -> FrameInfo {
         let (w, h) = self.targets.size();
         FrameInfo::new(&self.settings, w, h, &self.scene.bounds, &self.scene.casters)

@@ -22,19 +22,26 @@ pub enum DepthConvention {
 /// cameras come from settings (reversed Z); a library caller's from its own matrices.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
+    /// Eye position, metres, world space (y up).
     pub position: Vec3,
     /// Unit view direction.
     forward: Vec3,
+    /// Vertical field of view, radians.
     pub fov_y_rad: f32,
+    /// Viewport width over height.
     pub aspect: f32,
+    /// Distance to the near clip plane, metres.
     pub near: f32,
+    /// Distance to the far clip plane, metres.
     pub far: f32,
+    /// Which way the depth buffer runs.
     pub depth: DepthConvention,
     view: Mat4,
     projection: Mat4,
 }
 
 impl Camera {
+    /// The reversed-Z camera the settings describe, for a `width`×`height` viewport.
     pub fn from_settings(s: &crate::settings::CameraSettings, width: u32, height: u32) -> Self {
         let aspect = width as f32 / height.max(1) as f32;
         Camera::look_at(s.position.into(), s.target.into(), s.fov_deg.to_radians(), aspect, s.near, s.far)
@@ -62,6 +69,7 @@ impl Camera {
         Camera { position, forward, fov_y_rad, aspect, near, far, depth, view, projection }
     }
 
+    /// Unit view direction, world space.
     pub fn forward(&self) -> Vec3 {
         self.forward
     }
@@ -71,14 +79,17 @@ impl Camera {
         self.position + self.forward
     }
 
+    /// World to view space (right-handed, looking down -Z).
     pub fn view(&self) -> Mat4 {
         self.view
     }
 
+    /// View to clip space; clip depth runs 0..1 as [`Camera::depth`] says.
     pub fn projection(&self) -> Mat4 {
         self.projection
     }
 
+    /// World to clip space: `projection() * view()`.
     pub fn view_proj(&self) -> Mat4 {
         self.projection * self.view
     }

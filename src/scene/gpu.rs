@@ -3,9 +3,13 @@
 use super::{textures, Mesh, Scene};
 use wgpu::util::DeviceExt;
 
+/// One mesh on the GPU: its vertex and index buffers.
 pub struct MeshBuffers {
+    /// The mesh's [`super::Vertex`] array.
     pub vertices: wgpu::Buffer,
+    /// Its triangle-list indices, u32.
     pub indices: wgpu::Buffer,
+    /// Number of indices in `indices`.
     pub index_count: u32,
 }
 
@@ -29,6 +33,7 @@ impl MeshBuffers {
         })
     }
 
+    /// Binds the buffers and draws the whole mesh, one instance.
     pub fn draw<'a>(&'a self, pass: &mut wgpu::RenderPass<'a>) {
         self.draw_with(pass, &self.indices);
     }
@@ -41,18 +46,25 @@ impl MeshBuffers {
     }
 }
 
+/// A scene's GPU copy: its meshes, the foliage's order for the shadow pass, and the
+/// material textures.
 pub struct SceneGpu {
+    /// The solid geometry; `None` when the scene has none.
     pub opaque: Option<MeshBuffers>,
+    /// The alpha-tested leaf cards; `None` when the scene has none.
     pub foliage: Option<MeshBuffers>,
     /// Foliage indices sorted nearest-to-the-sun first, for the shadow pass.
     pub foliage_shadow_order: Option<wgpu::Buffer>,
     /// The sun direction that order was made for.
     sorted_for: glam::Vec3,
+    /// The material texture array, one layer per [`super::layer`] constant.
     pub materials: wgpu::TextureView,
+    /// Repeating, trilinear sampler for `materials`.
     pub material_sampler: wgpu::Sampler,
 }
 
 impl SceneGpu {
+    /// Uploads `scene`'s meshes; `materials` comes from [`upload_materials`].
     pub fn new(device: &wgpu::Device, scene: &Scene, materials: wgpu::TextureView) -> Self {
         SceneGpu {
             opaque: MeshBuffers::new(device, &scene.opaque, "opaque"),

@@ -2,11 +2,15 @@
 
 use glam::{Vec2, Vec3};
 
+/// One mesh vertex, laid out as the shaders' vertex input (see [`Vertex::ATTRIBUTES`]).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Vertex {
+    /// World-space position, metres.
     pub position: [f32; 3],
+    /// Unit surface normal, world space.
     pub normal: [f32; 3],
+    /// Texture coordinates; the materials repeat, so values beyond 0..1 tile.
     pub uv: [f32; 2],
     /// Texture-array layer (see [`super::layer`]).
     pub layer: u32,
@@ -18,8 +22,10 @@ pub struct Vertex {
 }
 
 impl Vertex {
+    /// Shader locations 0 to 5: position, normal, uv, layer, sway, sky_view.
     pub const ATTRIBUTES: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Uint32, 4 => Float32, 5 => Float32];
 
+    /// The vertex buffer layout: [`Vertex::ATTRIBUTES`], one vertex per step.
     pub fn layout() -> wgpu::VertexBufferLayout<'static> {
         wgpu::VertexBufferLayout {
             array_stride: std::mem::size_of::<Vertex>() as u64,
@@ -29,27 +35,35 @@ impl Vertex {
     }
 }
 
+/// An axis-aligned bounding box, world space, metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Aabb {
+    /// The smallest corner.
     pub min: Vec3,
+    /// The largest corner.
     pub max: Vec3,
 }
 
 impl Aabb {
+    /// The box that contains nothing: min at +∞, max at -∞, so any union or growth replaces it.
     pub const EMPTY: Aabb = Aabb { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
 
+    /// The smallest box containing both boxes.
     pub fn union(&self, o: &Aabb) -> Aabb {
         Aabb { min: self.min.min(o.min), max: self.max.max(o.max) }
     }
 
+    /// The smallest box containing this one and the point `p`.
     pub fn grow(&self, p: Vec3) -> Aabb {
         Aabb { min: self.min.min(p), max: self.max.max(p) }
     }
 
+    /// Whether the box is empty, as [`Aabb::EMPTY`] is (min above max; only x is checked).
     pub fn is_empty(&self) -> bool {
         self.min.x > self.max.x
     }
 
+    /// The eight corners, x changing fastest, then y, then z.
     pub fn corners(&self) -> [Vec3; 8] {
         let (a, b) = (self.min, self.max);
         [
@@ -68,7 +82,9 @@ impl Aabb {
 /// A cylinder with spherical caps from `a` to `b`: the CPU stand-in for a trunk or branch.
 #[derive(Clone, Copy, Debug)]
 pub struct Capsule {
+    /// One end of the segment, metres.
     pub a: Vec3,
+    /// The other end of the segment, metres.
     pub b: Vec3,
     /// Inscribed in the (tapered) mesh everywhere: a ray within it surely hits.
     pub radius: f32,
@@ -95,9 +111,13 @@ impl Capsule {
     }
 }
 
+/// A triangle mesh that the builders below append to.
 #[derive(Clone)]
 pub struct Mesh {
+    /// The vertices.
     pub vertices: Vec<Vertex>,
+    /// Triangle-list indices into `vertices`, three per triangle, counter-clockwise seen
+    /// from the front.
     pub indices: Vec<u32>,
     /// The `sky_view` given to vertices added from now on.
     pub sky_view: f32,
@@ -110,6 +130,7 @@ impl Default for Mesh {
 }
 
 impl Mesh {
+    /// The box around all vertices ([`Aabb::EMPTY`] when there are none).
     pub fn bounds(&self) -> Aabb {
         self.vertices.iter().fold(Aabb::EMPTY, |b, v| b.grow(Vec3::from(v.position)))
     }
@@ -133,6 +154,8 @@ impl Mesh {
         self.add_quad_with(o, u, v, n, uv_scale, layer, [0.0; 4]);
     }
 
+    /// [`Mesh::add_quad`] with an explicit normal `n` and each corner's `sway`, in the order
+    /// `o`, `o + u`, `o + u + v`, `o + v`.
     #[allow(clippy::too_many_arguments)]
     pub fn add_quad_with(&mut self, o: Vec3, u: Vec3, v: Vec3, n: Vec3, uv_scale: Vec2, layer: u32, sway: [f32; 4]) {
         let base = self.push(o, n, Vec2::ZERO, layer, sway[0]);

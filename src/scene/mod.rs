@@ -20,17 +20,24 @@ use crate::settings::{SceneKind, SceneSettings};
 
 /// Texture-array layers; the vertex carries its layer so one draw covers all materials.
 pub mod layer {
+    /// Trunks and branches.
     pub const BARK: u32 = 0;
+    /// The ground's grass.
     pub const GRASS: u32 = 1;
+    /// Leaf cards, alpha-tested.
     pub const LEAF: u32 = 2;
+    /// The avenue's path.
     pub const PATH: u32 = 3;
+    /// The window room's walls, floor and ceiling.
     pub const WALL: u32 = 4;
+    /// Number of layers.
     pub const COUNT: u32 = 5;
 }
 
 /// A built scene: solid geometry, alpha-tested foliage, and the analytic shapes the
 /// tests use as ground truth for shadows.
 pub struct Scene {
+    /// Which scene this is.
     pub kind: SceneKind,
     /// Solid, back-face culled, never alpha-tested.
     pub opaque: Mesh,
@@ -45,6 +52,7 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// Builds the scene `settings` asks for, with its bounds and its shadow casters' bounds.
     pub fn build(settings: &SceneSettings) -> Scene {
         let mut scene = match settings.kind {
             SceneKind::Avenue => avenue::build(settings),

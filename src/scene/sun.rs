@@ -3,14 +3,19 @@
 use crate::settings::SunSettings;
 use glam::Vec3;
 
+/// The sun's place in the sky and the size of its disk.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sun {
+    /// Degrees above the horizon; negative below it.
     pub elevation_deg: f32,
+    /// Degrees clockwise from north (-Z) seen from above; east is +X.
     pub azimuth_deg: f32,
+    /// Apparent diameter of the disk, degrees.
     pub angular_diameter_deg: f32,
 }
 
 impl Sun {
+    /// The sun the settings describe.
     pub fn from_settings(s: &SunSettings) -> Self {
         Sun { elevation_deg: s.elevation_deg, azimuth_deg: s.azimuth_deg, angular_diameter_deg: s.angular_diameter_deg }
     }

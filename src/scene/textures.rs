@@ -7,15 +7,20 @@
 
 use super::layer;
 
+/// Width and height of every layer's level 0, texels.
 pub const SIZE: u32 = 256;
 
 /// RGBA8 (sRGB) layers, each a full mip chain, level 0 first.
 pub struct TextureSet {
+    /// Width and height of level 0, texels; level k is `size >> k`.
     pub size: u32,
+    /// Per layer (indexed by the [`super::layer`] constants) its mip chain; each level's
+    /// texels row by row.
     pub layers: Vec<Vec<Vec<[u8; 4]>>>,
 }
 
 impl TextureSet {
+    /// Number of mip levels in each chain (the same for every layer), down to 1×1.
     pub fn mip_count(&self) -> u32 {
         self.layers[0].len() as u32
     }
@@ -141,6 +146,7 @@ fn rescale_alpha_to_coverage(px: &mut [[u8; 4]], target: f32) {
     }
 }
 
+/// Generates every material layer with its full mip chain; the same every time.
 pub fn generate() -> TextureSet {
     let layers = (0..layer::COUNT)
         .map(|id| {

@@ -6,16 +6,24 @@ use super::{avenue, layer, Aabb, Mesh, Scene};
 use crate::settings::SceneKind;
 use glam::Vec3;
 
+/// The room's inside, smallest corner, metres: the floor at y = 0, the north wall's inner
+/// face at z = 4.
 pub const ROOM_MIN: Vec3 = Vec3::new(-5.0, 0.0, 4.0);
+/// The room's inside, largest corner, metres: the ceiling at y = 4.5, the south wall's
+/// inner face at z = 22.
 pub const ROOM_MAX: Vec3 = Vec3::new(5.0, 4.5, 22.0);
 const WALL: f32 = 0.3;
-/// The window's opening in the north wall: x and y ranges, metres.
+/// The window's opening in the north wall: its x range, metres.
 pub const WINDOW_X: (f32, f32) = (-1.25, 1.25);
+/// The window's opening: its y range, sill to lintel, metres.
 pub const WINDOW_Y: (f32, f32) = (1.6, 3.4);
-/// The door gap in the east wall: z and y ranges, metres.
+/// The door gap in the east wall: its z range, metres.
 pub const DOOR_Z: (f32, f32) = (13.0, 14.2);
+/// The door gap: its y range, floor to lintel, metres.
 pub const DOOR_Y: (f32, f32) = (0.0, 2.2);
 
+/// The window room on the shared ground: no foliage and no capsules; [`Scene::build`]
+/// fills in the bounds.
 pub fn build() -> Scene {
     let mut m = Mesh::default();
     avenue::add_ground(&mut m);

@@ -23,21 +23,47 @@ pub enum ShaderLang {
     Wgsl,
 }
 
+/// Why exporting the shaders failed.
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
+    /// Creating the directory or writing a file in it failed.
     #[error("cannot write shaders into `{path}`: {message}")]
-    Io { path: PathBuf, message: String },
+    Io {
+        /// The directory or file.
+        path: PathBuf,
+        /// The I/O error.
+        message: String,
+    },
+    /// A module failed to parse, validate or specialise.
     #[error("shader module `{module}` does not validate: {message}")]
-    Invalid { module: String, message: String },
+    Invalid {
+        /// The module's name in [`MODULES`].
+        module: String,
+        /// naga's diagnostic.
+        message: String,
+    },
+    /// naga could not write an entry point in the language asked for.
     #[error("cannot translate `{module}::{entry_point}` to {lang:?}: {message}")]
-    Translate { module: String, entry_point: String, lang: ShaderLang, message: String },
+    Translate {
+        /// The module's name in [`MODULES`].
+        module: String,
+        /// The entry point's name.
+        entry_point: String,
+        /// The language asked for.
+        lang: ShaderLang,
+        /// naga's error.
+        message: String,
+    },
 }
 
 /// One resource an entry point uses.
 #[derive(Clone, Debug, Serialize)]
 pub struct BindingInfo {
+    /// Bind group index (`@group`).
     pub group: u32,
+    /// Binding index within the group (`@binding`).
     pub binding: u32,
+    /// The variable's name in the WGSL (empty if it has none).
     pub name: String,
     /// `uniform`, `storage`, `storage_read_write`, `texture`, `sampler`, ….
     pub kind: String,
@@ -46,13 +72,20 @@ pub struct BindingInfo {
 /// One exported file, as `index.json` lists it.
 #[derive(Clone, Debug, Serialize)]
 pub struct ExportedShader {
+    /// File name within the export directory.
     pub file: String,
+    /// The module's name in [`MODULES`].
     pub module: String,
+    /// The entry point's name.
     pub entry_point: String,
+    /// The pipeline stage: `vertex`, `fragment` or `compute`.
     pub stage: String,
-    /// The `override` constants this file was specialised with.
+    /// The name of the specialisation this file was built with ([`Specialization::name`]);
+    /// empty for a module without `override` constants.
     pub specialization: String,
+    /// The `override` constants this file was specialised with, by name.
     pub constants: std::collections::BTreeMap<String, f64>,
+    /// The resources the entry point uses, by group, then binding.
     pub bindings: Vec<BindingInfo>,
     /// The WGSL files the module concatenates.
     pub sources: Vec<String>,

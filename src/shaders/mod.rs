@@ -44,6 +44,7 @@ pub const MODULES: &[(&str, &[&str])] = &[
 pub struct Specialization {
     /// Appended to exported file names; empty for a module without overrides.
     pub name: &'static str,
+    /// The `override` constants' values, by name.
     pub constants: &'static [(&'static str, f64)],
 }
 
@@ -81,6 +82,8 @@ pub fn files() -> impl Iterator<Item = &'static str> {
     FILES.iter().map(|(n, _)| *n)
 }
 
+/// Compiles `module` (a name in [`MODULES`]) on `device`, labelled with its name; panics on
+/// an unknown name.
 pub fn create(device: &wgpu::Device, module: &str) -> wgpu::ShaderModule {
     device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(module),

@@ -9,7 +9,7 @@
 //! Every technique is one module implementing [`ShaftTechnique`], plus one line in
 //! [`registry::REGISTRY`]; the renderer, the CLI, the viewer, `bench` and `compare` all
 //! take their list from there. Every algorithm also exists once in plain f64 CPU code
-//! ([`reference`], [`crate::atmosphere`]) that the GPU output is tested against.
+//! ([`mod@reference`], [`crate::atmosphere`]) that the GPU output is tested against.
 
 pub mod noise;
 pub mod none;
@@ -25,8 +25,11 @@ use glam::Vec3;
 
 /// What a technique is built with: the device and the frame-uniform layout (group 0).
 pub struct TechniqueGpu<'a> {
+    /// The device.
     pub device: &'a wgpu::Device,
+    /// Its queue, for initial uploads (noise textures).
     pub queue: &'a wgpu::Queue,
+    /// The layout of bind group 0, the frame uniforms.
     pub frame_layout: &'a wgpu::BindGroupLayout,
 }
 
@@ -60,10 +63,13 @@ impl ShadowDepth {
 
 /// The shaded frame's buffers that techniques read.
 pub struct FrameInputs<'a> {
+    /// The frame's size in pixels.
     pub size: (u32, u32),
     /// Linear view depth (R32Uint holding f32 bits, metres, sky at the far plane).
     pub linear_depth: &'a wgpu::TextureView,
+    /// The sun's shadow map (a depth texture).
     pub shadow_map: &'a wgpu::TextureView,
+    /// Which comparison means "lit" in it.
     pub shadow_depth: ShadowDepth,
     /// Increments whenever the shadow map texture is replaced.
     pub shadow_generation: u64,
@@ -79,7 +85,10 @@ pub enum Upsample {
     /// The four nearest texels weighted by bilinear weight × depth similarity, falling
     /// back to the nearest in depth: the image's alpha holds each texel's linear depth.
     /// `tolerance` is relative to the pixel's depth.
-    DepthAware { tolerance: f32 },
+    DepthAware {
+        /// Relative depth difference over which a texel's weight falls by 1/e.
+        tolerance: f32,
+    },
 }
 
 /// The transmittance T of the air between the camera and each pixel.
@@ -89,7 +98,12 @@ pub enum Transmittance<'a> {
     None,
     /// A homogeneous medium up to `max_distance`: T = exp(−β_ext·min(s, max_distance)),
     /// evaluated per pixel from its own depth, so it is exact at full resolution.
-    Homogeneous { beta_ext: Vec3, max_distance: f32 },
+    Homogeneous {
+        /// Extinction β_ext, m⁻¹, linear RGB.
+        beta_ext: Vec3,
+        /// The medium's reach, metres.
+        max_distance: f32,
+    },
     /// A per-pixel image, sampled like the in-scatter.
     Image(&'a wgpu::TextureView),
 }
@@ -99,9 +113,11 @@ pub struct ShaftOutput<'a> {
     /// rgb: in-scattered radiance (HDR units); alpha: linear depth for depth-aware
     /// upsampling. Rgba16Float, filterable.
     pub inscatter: &'a wgpu::TextureView,
+    /// How the resolve brings it to full resolution.
     pub upsample: Upsample,
     /// A factor on the in-scatter (the radial blur's view-angle fade); 1 for most.
     pub scale: f32,
+    /// The air's transmittance in front of each pixel.
     pub transmittance: Transmittance<'a>,
     /// The `--dump-buffers` name of the full-resolution light added (`shafts`, `inscatter`).
     pub added_name: &'static str,
@@ -111,7 +127,9 @@ pub struct ShaftOutput<'a> {
 
 /// A technique's own intermediate buffer, for `--dump-buffers` and tests.
 pub struct NamedBuffer<'a> {
+    /// The file stem `--dump-buffers` writes it under.
     pub name: &'static str,
+    /// The buffer.
     pub texture: &'a wgpu::Texture,
 }
 

@@ -2,6 +2,7 @@
 //! Each is a 64×64 tile of values in [0, 1), tiled over the screen. The tile is fixed,
 //! so the pattern does not crawl from frame to frame (no flicker without TAA).
 
+/// Side of the jitter tiles, texels.
 pub const SIZE: usize = 64;
 
 /// White noise: a hash of the texel position.

@@ -7,6 +7,7 @@ use crate::frame::FrameInfo;
 use crate::gpu::GpuProfiler;
 use crate::settings::Settings;
 
+/// The registry's entry.
 pub const ENTRY: TechniqueEntry = TechniqueEntry {
     name: "none",
     summary: "the shadow-mapped, Blinn-Phong-shaded HDR frame, no shafts",
@@ -19,6 +20,7 @@ fn create(_: &TechniqueGpu) -> Box<dyn ShaftTechnique> {
     Box::new(NoShafts)
 }
 
+/// Adds nothing.
 pub struct NoShafts;
 
 impl ShaftTechnique for NoShafts {

@@ -17,8 +17,10 @@ use crate::passes::targets::{color_pass, linear_clamp_sampler, ColorTarget};
 use crate::settings::Settings;
 use glam::Vec2;
 
+/// The format of every radial-blur buffer.
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
+/// The registry's entry.
 pub const ENTRY: TechniqueEntry = TechniqueEntry {
     name: "radial-blur",
     summary:
@@ -31,13 +33,17 @@ pub const ENTRY: TechniqueEntry = TechniqueEntry {
     library: true,
 };
 
+/// The radial blur's passes and buffers.
 pub struct RadialShafts {
     occlusion_pass: OcclusionPass,
     blur_pass: RadialBlurPass,
     gauss_pass: Gauss5Pass,
     sampler: wgpu::Sampler,
+    /// The occlusion image (scene black, sky in its colour, the sun a disk).
     pub occlusion: ColorTarget,
+    /// Mitchell's loop over the occlusion image.
     pub radial: ColorTarget,
+    /// The paper's 5×5 Gaussian of the loop's result.
     pub blurred: ColorTarget,
     /// What the last configure bound: the frame size, scale and depth target.
     key: Option<((u32, u32), f32, u64)>,
@@ -49,8 +55,11 @@ pub struct RadialShafts {
 /// Parameters derived for one frame, reported in `frame.json`.
 #[derive(Clone, Copy, Debug, serde::Serialize)]
 pub struct RadialFrame {
+    /// The sun position the loop blurred toward (0..1, y down; pulled in if far off screen).
     pub sun_uv: [f32; 2],
+    /// The view-angle fade, 0..1.
     pub fade: f32,
+    /// The occlusion image's size in texels.
     pub occlusion_size: [u32; 2],
 }
 
@@ -88,6 +97,7 @@ pub fn loop_sun_uv(info: &FrameInfo) -> Vec2 {
 }
 
 impl RadialShafts {
+    /// The passes; buffers are allocated at the first configure.
     pub fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout) -> Self {
         let tiny = |label| ColorTarget::new(device, label, 1, 1, FORMAT);
         RadialShafts {

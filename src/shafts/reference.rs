@@ -3,22 +3,29 @@
 /// A float image with `channels` values per texel, rows top to bottom.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ImageF64 {
+    /// Width in texels.
     pub width: usize,
+    /// Height in texels.
     pub height: usize,
+    /// Values per texel.
     pub channels: usize,
+    /// `channels` values per texel, rows top to bottom.
     pub data: Vec<f64>,
 }
 
 impl ImageF64 {
+    /// An image of zeros.
     pub fn new(width: usize, height: usize, channels: usize) -> Self {
         ImageF64 { width, height, channels, data: vec![0.0; width * height * channels] }
     }
 
+    /// The values of one texel.
     pub fn at(&self, x: usize, y: usize) -> &[f64] {
         let i = (y * self.width + x) * self.channels;
         &self.data[i..i + self.channels]
     }
 
+    /// The values of one texel, to change.
     pub fn at_mut(&mut self, x: usize, y: usize) -> &mut [f64] {
         let i = (y * self.width + x) * self.channels;
         &mut self.data[i..i + self.channels]
@@ -51,11 +58,17 @@ impl ImageF64 {
 /// Mitchell's radial blur parameters (GPU Gems 3, ch. 13).
 #[derive(Clone, Copy, Debug)]
 pub struct RadialBlurParams {
+    /// The sun's screen position, 0..1, y down.
     pub sun_uv: [f64; 2],
+    /// Steps of the loop.
     pub samples: u32,
+    /// Fraction of the way to the sun the loop reaches.
     pub density: f64,
+    /// Weight of each sample.
     pub weight: f64,
+    /// Per-step decay of the weight.
     pub decay: f64,
+    /// Final scale.
     pub exposure: f64,
 }
 

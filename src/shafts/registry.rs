@@ -13,6 +13,7 @@ pub struct TechniqueEntry {
     pub name: &'static str,
     /// One line for menus and `--help`.
     pub summary: &'static str,
+    /// Builds the technique's pipelines.
     pub create: fn(&TechniqueGpu) -> Box<dyn ShaftTechnique>,
     /// The quality ladder `bench` sweeps: each rung is a set of `--set` overrides
     /// (empty: the defaults). `quick` keeps a few rungs.
@@ -21,6 +22,7 @@ pub struct TechniqueEntry {
     pub library: bool,
 }
 
+/// Every technique, in menu order.
 pub const REGISTRY: &[TechniqueEntry] = &[super::none::ENTRY, super::radial::ENTRY, super::volumetric::ENTRY];
 
 /// The registered names, in order.
@@ -33,6 +35,7 @@ pub fn index_of(name: &str) -> Option<usize> {
     REGISTRY.iter().position(|e| e.name == name)
 }
 
+/// The entry of a technique name.
 pub fn entry(name: &str) -> Option<&'static TechniqueEntry> {
     REGISTRY.iter().find(|e| e.name == name)
 }

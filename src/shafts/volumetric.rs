@@ -14,8 +14,10 @@ use crate::passes::targets::{color_pass, ColorTarget};
 use crate::passes::volumetric::{MarchPass, VolumetricParams};
 use crate::settings::{Blur, Jitter, Settings};
 
+/// The format of every march buffer (rgb L_in, alpha linear depth).
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
+/// The registry's entry.
 pub const ENTRY: TechniqueEntry = TechniqueEntry {
     name: "volumetric",
     summary: "per-pixel ray march through the shadow map with Rayleigh + Mie in-scattering (Tóth & Umenhoffer 2009)",
@@ -37,7 +39,9 @@ pub const ENTRY: TechniqueEntry = TechniqueEntry {
 /// What a frame used, reported in `frame.json`.
 #[derive(Clone, Copy, Debug, serde::Serialize)]
 pub struct VolumetricFrame {
+    /// The medium's coefficients.
     pub coefficients: Coefficients,
+    /// The march buffer's size in texels.
     pub march_size: [u32; 2],
 }
 
@@ -51,6 +55,7 @@ struct BindKey {
     shadow_compare: wgpu::CompareFunction,
 }
 
+/// The ray march's passes and buffers.
 pub struct VolumetricShafts {
     march: MarchPass,
     blur_h: BlurAxisPass,
@@ -60,6 +65,7 @@ pub struct VolumetricShafts {
     /// March resolution: before and after the blur (and the blur's intermediate).
     pub raw: ColorTarget,
     tmp: ColorTarget,
+    /// After the separable blur.
     pub blurred: ColorTarget,
     key: Option<BindKey>,
     generation: u64,
@@ -69,6 +75,7 @@ pub struct VolumetricShafts {
 }
 
 impl VolumetricShafts {
+    /// The passes and the jitter textures; buffers are allocated at the first configure.
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, frame_layout: &wgpu::BindGroupLayout) -> Self {
         let tiny = |label| ColorTarget::new(device, label, 1, 1, FORMAT);
         let compare = |compare| {

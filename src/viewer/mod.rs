@@ -32,10 +32,13 @@ use winit::event_loop::{ActiveEventLoop, EventLoop};
 use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
+/// Why the viewer could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum ViewerError {
+    /// No window system to open a window on: fall back to a headless render.
     #[error("no display available ({0}); set DISPLAY or WAYLAND_DISPLAY, or use `komorebi render`")]
     NoDisplay(String),
+    /// Anything else (the device, a frame, a screenshot).
     #[error(transparent)]
     Other(#[from] anyhow::Error),
 }
@@ -74,10 +77,12 @@ fn trace(on: bool, what: std::fmt::Arguments) {
     }
 }
 
+/// Opens the viewer until the window closes.
 pub fn run(settings: Settings) -> Result<(), ViewerError> {
     run_script(settings, Script::default())
 }
 
+/// Opens the viewer and follows `script` (frames, resizes, a screenshot) where given.
 pub fn run_script(settings: Settings, script: Script) -> Result<(), ViewerError> {
     if !display_available() {
         return Err(ViewerError::NoDisplay("DISPLAY and WAYLAND_DISPLAY are unset".into()));

@@ -1,0 +1,427 @@
+//! Light shafts in an application's own wgpu renderer.
+//!
+//! [`LightShafts`] takes the application's frame as it is: its HDR colour, its depth
+//! buffer (reversed or standard Z), its camera matrices, its directional shadow map and
+//! the sun. It needs no Komorebi scene, settings file or shadow pass. Per frame it
+//! records three steps into the application's encoder: linear depth from the
+//! application's depth buffer, the technique's passes, and the resolve
+//! L = L₀·T + L_in into an HDR target the application then tonemaps.
+//!
+//! ```no_run
+//! # fn frame(device: &wgpu::Device, queue: &wgpu::Queue, encoder: &mut wgpu::CommandEncoder,
+//! #          color: &wgpu::TextureView, depth: &wgpu::TextureView, shadow: &wgpu::TextureView,
+//! #          out: &wgpu::TextureView, view: glam::Mat4, proj: glam::Mat4, light: glam::Mat4)
+//! # -> Result<(), komorebi::LibraryError> {
+//! use komorebi::{AppFrame, CameraInput, DepthConvention, LightShafts, ShadowInput, ShaftOptions, SunInput};
+//! let mut shafts = LightShafts::new(device, queue, &ShaftOptions::default(), wgpu::TextureFormat::Rgba16Float)?;
+//! shafts.render(device, queue, encoder, &AppFrame {
+//!     color, depth,
+//!     camera: CameraInput { view, projection: proj, near: 0.1, far: 200.0, depth: DepthConvention::Standard },
+//!     shadow: ShadowInput { map: shadow, light_view_proj: light, depth: DepthConvention::Standard },
+//!     sun: SunInput { direction: glam::Vec3::new(0.3, 0.8, -0.5), illuminance: glam::Vec3::splat(100.0) },
+//!     output: out,
+//! })?;
+//! # Ok(()) }
+//! ```
+
+use crate::atmosphere::Coefficients;
+use crate::frame::{FrameInfo, ShadowFrustum};
+use crate::gpu::{GpuError, GpuProfiler};
+use crate::passes::linear_depth::LinearDepthPass;
+use crate::passes::resolve::{ResolveBinding, ResolvePass, ResolveTarget};
+use crate::passes::{forward, FrameBindings};
+use crate::scene::{Camera, DepthConvention, Sun};
+use crate::settings::{RadialSettings, Settings, SettingsError, VolumetricSettings};
+use crate::shafts::registry::{self, REGISTRY};
+use crate::shafts::{FrameInputs, ShadowDepth, ShaftTechnique, TechniqueGpu};
+use glam::{DVec3, Mat4, Vec3};
+
+/// What can be wrong with a [`LightShafts`] call; each message says what to change.
+#[allow(missing_docs)] // The fields are the message's parts.
+#[derive(Debug, thiserror::Error)]
+pub enum LibraryError {
+    /// A technique that is not registered, or that the library does not offer.
+    #[error("unknown technique `{name}`; LightShafts offers: {offered}")]
+    UnknownTechnique { name: String, offered: String },
+    /// A texture in a format the technique cannot read or write.
+    #[error("the {input} has format {format:?}; it must be {expected}")]
+    Format { input: &'static str, format: wgpu::TextureFormat, expected: &'static str },
+    /// The depth or output texture differs in size from the colour texture.
+    #[error("the {input} is {got:?} but the colour texture is {expected:?}; give the colour, depth and output textures one size")]
+    Size { input: &'static str, got: (u32, u32), expected: (u32, u32) },
+    /// A texture lacks a usage the library needs.
+    #[error("the {input} was created without wgpu::TextureUsages::{usage}; add it to the texture's usage")]
+    Usage { input: &'static str, usage: &'static str },
+    /// The sun's shadow projection is not orthographic.
+    #[error("the sun's light_view_proj is not an orthographic projection; pass the directional shadow map's orthographic view-projection")]
+    ShadowProjection,
+    /// Near and far planes out of order, zero or not finite.
+    #[error("camera planes near = {near}, far = {far}: they must be finite with 0 < near < far")]
+    Planes { near: f32, far: f32 },
+    /// A matrix or vector holds NaN or infinity.
+    #[error("{what} is not finite; pass finite matrices and vectors")]
+    NotFinite { what: &'static str },
+    /// A parameter out of its range (the same ranges as Komorebi's settings).
+    #[error("invalid option: {0}")]
+    Options(#[from] SettingsError),
+    /// The device could not build or allocate something.
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+}
+
+/// The medium the shafts are made of, as scattering coefficients (m⁻¹, linear RGB).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Medium {
+    /// Rayleigh scattering β_R; Komorebi's clear air is (5.80, 13.56, 33.1)·10⁻⁶.
+    pub beta_rayleigh: Vec3,
+    /// Mie scattering β_M (haze, mist), grey in most scenes.
+    pub beta_mie: Vec3,
+    /// Henyey–Greenstein asymmetry of the Mie term, −0.99..0.99.
+    pub mie_g: f32,
+}
+
+impl Default for Medium {
+    /// Komorebi's default: clear air and a light morning mist (6·10⁻³ m⁻¹).
+    fn default() -> Self {
+        let c = Coefficients::from_settings(&Settings::default().atmosphere);
+        Medium { beta_rayleigh: c.beta_rayleigh.as_vec3(), beta_mie: c.beta_mie.as_vec3(), mie_g: c.mie_g as f32 }
+    }
+}
+
+/// The technique and its parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShaftOptions {
+    /// A registered technique the library offers: `volumetric` (default) or `radial-blur`.
+    pub technique: String,
+    /// The ray march's parameters (units and ranges on [`VolumetricSettings`]).
+    pub volumetric: VolumetricSettings,
+    /// The radial blur's parameters (units and ranges on [`RadialSettings`]).
+    pub radial: RadialSettings,
+    /// What the air scatters.
+    pub medium: Medium,
+    /// The sun disk's angular diameter, degrees (radial blur's disk).
+    pub sun_angular_diameter_deg: f32,
+}
+
+impl Default for ShaftOptions {
+    fn default() -> Self {
+        ShaftOptions {
+            technique: "volumetric".into(),
+            volumetric: VolumetricSettings::default(),
+            radial: RadialSettings::default(),
+            medium: Medium::default(),
+            sun_angular_diameter_deg: 0.53,
+        }
+    }
+}
+
+/// The application's camera: right-handed view and a projection with clip depth 0..1
+/// (wgpu's), in either convention.
+#[derive(Clone, Copy, Debug)]
+pub struct CameraInput {
+    /// World to view (right-handed, looking down −z).
+    pub view: Mat4,
+    /// View to clip, perspective.
+    pub projection: Mat4,
+    /// Near plane distance, metres.
+    pub near: f32,
+    /// Far plane distance, metres; sky pixels are taken to lie here.
+    pub far: f32,
+    /// Which way the depth buffer runs.
+    pub depth: DepthConvention,
+}
+
+/// The application's directional shadow map: a depth texture rendered with the
+/// orthographic `light_view_proj`, in either depth convention.
+#[derive(Clone, Copy, Debug)]
+pub struct ShadowInput<'a> {
+    /// The shadow map (Depth16Unorm, Depth24Plus or Depth32Float, TEXTURE_BINDING).
+    pub map: &'a wgpu::TextureView,
+    /// World to the map's clip space, orthographic.
+    pub light_view_proj: Mat4,
+    /// `Standard`: 0 nearest the sun; `Reversed`: 1 nearest the sun.
+    pub depth: DepthConvention,
+}
+
+/// The sun: a unit vector toward it, and its illuminance reaching the scene in the
+/// application's radiance units times π (a white diffuse surface facing it shows
+/// `illuminance / π`).
+#[derive(Clone, Copy, Debug)]
+pub struct SunInput {
+    /// Unit vector from the scene toward the sun.
+    pub direction: Vec3,
+    /// Linear RGB illuminance (the application's radiance units × π).
+    pub illuminance: Vec3,
+}
+
+/// One frame of the application.
+pub struct AppFrame<'a> {
+    /// The shaded HDR frame (a float format, TEXTURE_BINDING).
+    pub color: &'a wgpu::TextureView,
+    /// Its depth buffer (Depth16Unorm, Depth24Plus or Depth32Float, TEXTURE_BINDING).
+    pub depth: &'a wgpu::TextureView,
+    /// The camera the colour and depth were rendered with.
+    pub camera: CameraInput,
+    /// The sun's shadow map.
+    pub shadow: ShadowInput<'a>,
+    /// The sun.
+    pub sun: SunInput,
+    /// Where L = L₀·T + L_in goes: the output format given to [`LightShafts::new`],
+    /// RENDER_ATTACHMENT, the colour's size.
+    pub output: &'a wgpu::TextureView,
+}
+
+/// The views the current bindings were made for, to notice when the application swaps one.
+struct Bound {
+    depth: wgpu::TextureView,
+    shadow: wgpu::TextureView,
+    color: wgpu::TextureView,
+}
+
+/// Komorebi's light shafts for an application's own frame. See the module docs.
+pub struct LightShafts {
+    settings: Settings,
+    medium: Coefficients,
+    frame: FrameBindings,
+    linear_depth_pass: LinearDepthPass,
+    technique: Box<dyn ShaftTechnique>,
+    resolve: ResolvePass,
+    binding: Option<ResolveBinding>,
+    linear_depth: Option<(wgpu::Texture, wgpu::TextureView)>,
+    bound: Option<Bound>,
+    generation: u64,
+    output_format: wgpu::TextureFormat,
+    profiler: GpuProfiler,
+}
+
+const DEPTH_FORMATS: &str = "Depth16Unorm, Depth24Plus or Depth32Float";
+
+impl LightShafts {
+    /// Builds the technique's pipelines for an HDR `output_format`.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        options: &ShaftOptions,
+        output_format: wgpu::TextureFormat,
+    ) -> Result<Self, LibraryError> {
+        let entry = registry::entry(&options.technique).filter(|e| e.library).ok_or_else(|| {
+            let offered: Vec<&str> = REGISTRY.iter().filter(|e| e.library).map(|e| e.name).collect();
+            LibraryError::UnknownTechnique { name: options.technique.clone(), offered: offered.join(", ") }
+        })?;
+        if !output_format.is_depth_stencil_format() && output_format.sample_type(None, None).is_none() {
+            return Err(LibraryError::Format { input: "output", format: output_format, expected: "a colour format" });
+        }
+        let settings = settings_of(options)?;
+        let what = format!("{} shafts", entry.name);
+        let backend = "the application's device";
+        let (frame, linear_depth_pass, resolve, technique) =
+            crate::gpu::context::creating(device, &what, backend, || {
+                let frame = FrameBindings::new(device);
+                let linear_depth_pass = LinearDepthPass::new(device, &frame);
+                let resolve = ResolvePass::new(device, queue, &frame, ResolveTarget::Hdr { format: output_format });
+                let technique = (entry.create)(&TechniqueGpu { device, queue, frame_layout: &frame.layout });
+                (frame, linear_depth_pass, resolve, technique)
+            })?;
+        Ok(LightShafts {
+            medium: medium_of(&options.medium)?,
+            settings,
+            frame,
+            linear_depth_pass,
+            technique,
+            resolve,
+            binding: None,
+            linear_depth: None,
+            bound: None,
+            generation: 0,
+            output_format,
+            profiler: GpuProfiler::new(device, queue, false),
+        })
+    }
+
+    /// Changes the parameters (not the technique); takes effect next frame.
+    pub fn set_options(&mut self, options: &ShaftOptions) -> Result<(), LibraryError> {
+        if options.technique != self.settings.technique {
+            return Err(LibraryError::UnknownTechnique {
+                name: options.technique.clone(),
+                offered: format!("{} (make a new LightShafts to change technique)", self.settings.technique),
+            });
+        }
+        self.medium = medium_of(&options.medium)?;
+        self.settings = settings_of(options)?;
+        Ok(())
+    }
+
+    /// Records the shafts for one frame into `encoder`: linear depth, the technique,
+    /// and L = L₀·T + L_in into `frame.output`.
+    pub fn render(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &AppFrame,
+    ) -> Result<(), LibraryError> {
+        let size = self.check(frame)?;
+        let info = self.frame_info(frame, size)?;
+        self.bind(device, frame, size)?;
+        let uniforms = info.uniforms(&self.settings, 0.0, 0.0, self.settings.volumetric.max_distance);
+        queue.write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
+        self.linear_depth_pass.prepare(queue, frame.camera.depth);
+        let (_, linear_view) = self.linear_depth.as_ref().expect("bound above");
+        self.linear_depth_pass.record(encoder, &self.frame, linear_view, None);
+        self.technique.prepare(queue, &self.settings, &info);
+        self.technique.record(encoder, &self.frame.group, &self.settings, &mut self.profiler);
+        let out = self.technique.output();
+        let previous = self.binding.take();
+        let binding = self.resolve.bind(device, frame.color, linear_view, out.as_ref(), self.generation, previous);
+        self.resolve.prepare(queue, &binding, out.as_ref());
+        self.resolve.record(encoder, &self.frame, &binding, frame.output, None, 0..size.0, None);
+        self.binding = Some(binding);
+        Ok(())
+    }
+
+    /// Checks formats, usages and sizes; returns the frame size.
+    fn check(&self, frame: &AppFrame) -> Result<(u32, u32), LibraryError> {
+        let tex = |v: &wgpu::TextureView| v.texture().clone();
+        let (color, depth, shadow, output) =
+            (tex(frame.color), tex(frame.depth), tex(frame.shadow.map), tex(frame.output));
+        let size = (color.width(), color.height());
+        if !matches!(color.format().sample_type(None, None), Some(wgpu::TextureSampleType::Float { .. })) {
+            let expected = "a float or normalised colour format, e.g. Rgba16Float";
+            return Err(LibraryError::Format { input: "colour texture", format: color.format(), expected });
+        }
+        let depth_format = |f| {
+            matches!(
+                f,
+                wgpu::TextureFormat::Depth16Unorm
+                    | wgpu::TextureFormat::Depth24Plus
+                    | wgpu::TextureFormat::Depth32Float
+            )
+        };
+        for (input, t) in [("depth texture", &depth), ("shadow map", &shadow)] {
+            if !depth_format(t.format()) {
+                return Err(LibraryError::Format { input, format: t.format(), expected: DEPTH_FORMATS });
+            }
+        }
+        if output.format() != self.output_format {
+            return Err(LibraryError::Format {
+                input: "output",
+                format: output.format(),
+                expected: "the output format given to LightShafts::new",
+            });
+        }
+        for (input, t) in [("colour texture", &color), ("depth texture", &depth), ("shadow map", &shadow)] {
+            if !t.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING) {
+                return Err(LibraryError::Usage { input, usage: "TEXTURE_BINDING" });
+            }
+        }
+        if !output.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
+            return Err(LibraryError::Usage { input: "output", usage: "RENDER_ATTACHMENT" });
+        }
+        for (input, t) in [("depth texture", &depth), ("output", &output)] {
+            if (t.width(), t.height()) != size {
+                return Err(LibraryError::Size { input, got: (t.width(), t.height()), expected: size });
+            }
+        }
+        Ok(size)
+    }
+
+    fn frame_info(&self, frame: &AppFrame, size: (u32, u32)) -> Result<FrameInfo, LibraryError> {
+        let c = &frame.camera;
+        if !(c.near.is_finite() && c.far.is_finite() && c.near > 0.0 && c.far > c.near) {
+            return Err(LibraryError::Planes { near: c.near, far: c.far });
+        }
+        for (what, ok) in [
+            ("the camera's view or projection", c.view.is_finite() && c.projection.is_finite()),
+            (
+                "the sun's direction or illuminance",
+                frame.sun.direction.is_finite() && frame.sun.illuminance.is_finite(),
+            ),
+        ] {
+            if !ok {
+                return Err(LibraryError::NotFinite { what });
+            }
+        }
+        let camera = Camera::from_matrices(c.view, c.projection, c.near, c.far, c.depth);
+        let map = frame.shadow.map.texture();
+        let shadow = ShadowFrustum::from_light_matrix(frame.shadow.light_view_proj, map.width().max(map.height()))
+            .ok_or(LibraryError::ShadowProjection)?;
+        let sun = Sun::from_direction(frame.sun.direction, self.settings.sun.angular_diameter_deg);
+        Ok(FrameInfo::from_parts(&self.settings, size, camera, sun, frame.sun.illuminance, shadow, self.medium))
+    }
+
+    /// (Re)allocates the linear-depth target and rebinds when the size or any of the
+    /// application's textures changed.
+    fn bind(&mut self, device: &wgpu::Device, frame: &AppFrame, size: (u32, u32)) -> Result<(), LibraryError> {
+        let same = self
+            .bound
+            .as_ref()
+            .is_some_and(|b| b.depth == *frame.depth && b.shadow == *frame.shadow.map && b.color == *frame.color)
+            && self.linear_depth.as_ref().is_some_and(|(t, _)| (t.width(), t.height()) == size);
+        let depth_convention = match frame.shadow.depth {
+            DepthConvention::Standard => ShadowDepth::Standard,
+            DepthConvention::Reversed => ShadowDepth::Reversed,
+        };
+        if !same {
+            let linear =
+                crate::gpu::context::creating(device, "linear depth target", "the application's device", || {
+                    let t = device.create_texture(&wgpu::TextureDescriptor {
+                        label: Some("linear depth"),
+                        size: wgpu::Extent3d { width: size.0, height: size.1, depth_or_array_layers: 1 },
+                        mip_level_count: 1,
+                        sample_count: 1,
+                        dimension: wgpu::TextureDimension::D2,
+                        format: forward::LINEAR_DEPTH_FORMAT,
+                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+                        view_formats: &[],
+                    });
+                    let v = t.create_view(&Default::default());
+                    (t, v)
+                })?;
+            self.linear_depth_pass.bind(device, frame.depth);
+            self.linear_depth = Some(linear);
+            self.bound = Some(Bound {
+                depth: frame.depth.clone(),
+                shadow: frame.shadow.map.clone(),
+                color: frame.color.clone(),
+            });
+            self.generation += 1;
+        }
+        let (_, linear_view) = self.linear_depth.as_ref().expect("allocated above");
+        let inputs = FrameInputs {
+            size,
+            linear_depth: linear_view,
+            shadow_map: frame.shadow.map,
+            shadow_depth: depth_convention,
+            shadow_generation: self.generation,
+            target_generation: self.generation,
+        };
+        let (technique, settings) = (&mut self.technique, &self.settings);
+        crate::gpu::context::creating(device, "shaft buffers", "the application's device", || {
+            technique.configure(device, settings, &inputs)
+        })?;
+        Ok(())
+    }
+}
+
+/// A full settings value carrying the options, validated like a preset.
+fn settings_of(o: &ShaftOptions) -> Result<Settings, SettingsError> {
+    let mut s = Settings { technique: o.technique.clone(), ..Settings::default() };
+    s.volumetric = o.volumetric.clone();
+    s.radial = o.radial.clone();
+    s.sun.angular_diameter_deg = o.sun_angular_diameter_deg;
+    s.atmosphere.mie_g = o.medium.mie_g;
+    s.validate()?;
+    Ok(s)
+}
+
+fn medium_of(m: &Medium) -> Result<Coefficients, LibraryError> {
+    let valid = |v: Vec3| v.is_finite() && v.min_element() >= 0.0;
+    if !(valid(m.beta_rayleigh) && valid(m.beta_mie) && m.mie_g.abs() < 1.0) {
+        return Err(LibraryError::Options(SettingsError::Invalid {
+            key: "medium".into(),
+            message: format!("coefficients must be finite and ≥ 0 and |mie_g| < 1, got {m:?}"),
+        }));
+    }
+    let d = |v: Vec3| DVec3::new(v.x as f64, v.y as f64, v.z as f64);
+    Ok(Coefficients { beta_rayleigh: d(m.beta_rayleigh), beta_mie: d(m.beta_mie), mie_g: m.mie_g as f64 })
+}
