@@ -8,7 +8,8 @@
 // itself, for an application that tonemaps on its own.
 
 // The modes are pipeline constants, so each combination compiles to its own pipeline
-// with no run-time branch: 0 no in-scatter, 1 bilinear, 2 depth-aware upsampling.
+// with no run-time branch: 0 no in-scatter, 1 bilinear, 2 depth-aware upsampling,
+// 3 an image at full resolution (one load).
 override UPSAMPLE: u32 = 0u;
 // 0 no transmittance (T = 1), 1 homogeneous medium, 2 an image.
 override TRANSMITTANCE: u32 = 0u;
@@ -81,6 +82,9 @@ fn resolve(in: FullscreenOut) -> Resolved {
         }
         case 2u: {
             l_in = upsample_depth_aware(pixel, z);
+        }
+        case 3u: {
+            l_in = textureLoad(inscatter, texel, 0).rgb;
         }
         default: {}
     }

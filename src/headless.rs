@@ -94,7 +94,12 @@ impl Headless {
 
     /// The sun's shadow map (stored depth, 0 nearest the sun).
     pub fn read_shadow_map(&self) -> Image {
-        read_texture(&self.ctx.device, &self.ctx.queue, &self.renderer.shadow.map)
+        self.try_read_shadow_map().unwrap_or_else(|e| panic!("shadow map readback: {e}"))
+    }
+
+    /// The shadow map, or the error of reading it.
+    pub fn try_read_shadow_map(&self) -> Result<Image, GpuError> {
+        crate::passes::depth_copy::read_depth(&self.ctx, &self.renderer.shadow.map)
     }
 
     /// Writes the frame as the format `path`'s extension names: the tonemapped image as
@@ -118,16 +123,17 @@ impl Headless {
     pub fn dump_buffers(&self, dir: &Path) -> Result<(), OutputError> {
         std::fs::create_dir_all(dir)
             .map_err(|e| OutputError::Write { path: dir.to_path_buf(), message: e.to_string() })?;
-        let color = self.read_hdr();
+        let (device, queue) = (&self.ctx.device, &self.ctx.queue);
+        let color = try_read_texture(device, queue, self.renderer.frame_hdr())?;
         output::write_exr(&dir.join("color.exr"), &color)?;
         self.save(&dir.join("color.png"))?;
-        let depth = self.read_linear_depth();
+        let depth = try_read_texture(device, queue, &self.renderer.targets.linear_depth)?;
         output::write_exr(&dir.join("depth.exr"), &depth)?;
         let far = self.renderer.settings.camera.far;
         output::write_preview(&dir.join("depth.png"), &depth, |t| {
             [(t[0].max(1e-3).ln() / far.ln()).clamp(0.0, 1.0); 3]
         })?;
-        let shadow = self.read_shadow_map();
+        let shadow = self.try_read_shadow_map()?;
         output::write_exr(&dir.join("shadow_map.exr"), &shadow)?;
         let (lo, hi) = output::depth_range(&shadow);
         output::write_preview(&dir.join("shadow_map.png"), &shadow, |t| {
@@ -135,9 +141,17 @@ impl Headless {
         })?;
         // The technique's own buffers and what it added, named by the technique.
         for (name, texture) in self.renderer.buffers() {
-            let img = try_read_texture(&self.ctx.device, &self.ctx.queue, texture)?;
-            output::write_exr(&dir.join(format!("{name}.exr")), &img)?;
-            output::write_preview(&dir.join(format!("{name}.png")), &img, |t| [t[0], t[1], t[2]])?;
+            let img = try_read_texture(device, queue, texture)?;
+            write_buffer(dir, name, &img)?;
+        }
+        if let Some(t) = self.renderer.technique() {
+            for d in t.derived(&self.ctx.device, &self.ctx.queue) {
+                if d.png_only {
+                    output::write_preview(&dir.join(format!("{}.png", d.name)), &d.image, |t| [t[0]; 3])?;
+                } else {
+                    write_buffer(dir, d.name, &d.image)?;
+                }
+            }
         }
         let json = self.frame_json();
         output::write_atomic(&dir.join("frame.json"), |tmp| {
@@ -184,7 +198,7 @@ impl Headless {
         });
         // The technique's own entries, under the keys it chooses.
         if let (Some(t), Some(map)) = (self.renderer.technique(), json.as_object_mut()) {
-            map.extend(t.report(s));
+            map.extend(t.report(&self.ctx.device, &self.ctx.queue, s));
         }
         json
     }
@@ -203,4 +217,12 @@ fn output_texture(device: &wgpu::Device, width: u32, height: u32) -> (wgpu::Text
     });
     let v = t.create_view(&Default::default());
     (t, v)
+}
+
+/// `name.exr` and a `name.png` preview of its first three channels.
+fn write_buffer(dir: &Path, name: &str, img: &Image) -> Result<(), OutputError> {
+    output::write_exr(&dir.join(format!("{name}.exr")), img)?;
+    output::write_preview(&dir.join(format!("{name}.png")), img, |t| {
+        [t[0], t.get(1).copied().unwrap_or(t[0]), t.get(2).copied().unwrap_or(t[0])]
+    })
 }

@@ -31,7 +31,7 @@ use crate::passes::linear_depth::LinearDepthPass;
 use crate::passes::resolve::{ResolveBinding, ResolvePass, ResolveTarget};
 use crate::passes::{forward, FrameBindings};
 use crate::scene::{Camera, DepthConvention, Sun};
-use crate::settings::{RadialSettings, Settings, SettingsError, VolumetricSettings};
+use crate::settings::{EpipolarSettings, RadialSettings, Settings, SettingsError, VolumetricSettings};
 use crate::shafts::registry::{self, REGISTRY};
 use crate::shafts::{FrameInputs, ShadowDepth, ShaftTechnique, TechniqueGpu};
 use glam::{DVec3, Mat4, Vec3};
@@ -91,10 +91,14 @@ impl Default for Medium {
 /// The technique and its parameters.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ShaftOptions {
-    /// A registered technique the library offers: `volumetric` (default) or `radial-blur`.
+    /// A registered technique the library offers: `volumetric` (default), `epipolar` or
+    /// `radial-blur`.
     pub technique: String,
-    /// The ray march's parameters (units and ranges on [`VolumetricSettings`]).
+    /// The ray march's parameters (units and ranges on [`VolumetricSettings`]); epipolar
+    /// sampling shares its physics (`max_distance`, `shadow_contrast`).
     pub volumetric: VolumetricSettings,
+    /// Epipolar sampling's parameters (units and ranges on [`EpipolarSettings`]).
+    pub epipolar: EpipolarSettings,
     /// The radial blur's parameters (units and ranges on [`RadialSettings`]).
     pub radial: RadialSettings,
     /// What the air scatters.
@@ -108,6 +112,7 @@ impl Default for ShaftOptions {
         ShaftOptions {
             technique: "volumetric".into(),
             volumetric: VolumetricSettings::default(),
+            epipolar: EpipolarSettings::default(),
             radial: RadialSettings::default(),
             medium: Medium::default(),
             sun_angular_diameter_deg: 0.53,
@@ -394,6 +399,7 @@ impl LightShafts {
             shadow_depth: depth_convention,
             shadow_generation: self.generation,
             target_generation: self.generation,
+            capture: false,
         };
         let (technique, settings) = (&mut self.technique, &self.settings);
         crate::gpu::context::creating(device, "shaft buffers", "the application's device", || {
@@ -407,6 +413,7 @@ impl LightShafts {
 fn settings_of(o: &ShaftOptions) -> Result<Settings, SettingsError> {
     let mut s = Settings { technique: o.technique.clone(), ..Settings::default() };
     s.volumetric = o.volumetric.clone();
+    s.epipolar = o.epipolar.clone();
     s.radial = o.radial.clone();
     s.sun.angular_diameter_deg = o.sun_angular_diameter_deg;
     s.atmosphere.mie_g = o.medium.mie_g;

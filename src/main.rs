@@ -155,6 +155,17 @@ struct BenchArgs {
     /// Print the table and draw the plot of a saved report instead of running the sweep.
     #[arg(long, value_name = "FILE.json")]
     from_json: Option<PathBuf>,
+    /// Instead of the sweep: each technique that approximates a brute-force method
+    /// (epipolar: the full-resolution per-pixel march) against it, at --sizes: GPU ms of
+    /// both, the speed-up, and FLIP of both against the reference. JSON to --json.
+    #[arg(long, conflicts_with_all = ["single", "from_json"])]
+    speedup: bool,
+    /// Sizes for --speedup, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "640x360,1280x720", value_parser = parse_size)]
+    sizes: Vec<(u32, u32)>,
+    /// Timed frames of the brute force in --speedup.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    brute_frames: u32,
     #[command(flatten)]
     view: ViewArgs,
 }
@@ -259,6 +270,9 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         komorebi::bench::print_table(&format!("{}x{}, {} frames, medians", args.width, args.height, args.frames), &t);
         return Ok(());
     }
+    if args.speedup {
+        return speedup(args, &settings);
+    }
     let resolutions =
         if args.quick { vec![(160, 90), (320, 180)] } else { vec![(640, 360), (1280, 720), (1920, 1080)] };
     let options = komorebi::bench::sweep::SweepOptions {
@@ -277,11 +291,7 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         println!("wrote {}", plot_path.display());
         return Ok(());
     }
-    let bar = indicatif::ProgressBar::new(1);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed}]")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
+    let bar = progress_bar();
     let report = komorebi::bench::sweep::run(&settings, &options, |done, total, label| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
@@ -294,6 +304,37 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     write_plot(&report, &plot_path)?;
     println!("wrote {} and {}", args.json.display(), plot_path.display());
     Ok(())
+}
+
+fn speedup(args: &BenchArgs, settings: &Settings) -> anyhow::Result<()> {
+    use komorebi::bench::speedup;
+    let options = speedup::SpeedupOptions {
+        sizes: args.sizes.clone(),
+        frames: args.frames,
+        brute_frames: args.brute_frames,
+        quick: args.quick,
+    };
+    let bar = progress_bar();
+    let report = speedup::run(settings, &options, |done, total, label| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+        bar.set_message(label.to_string());
+    })?;
+    bar.finish_and_clear();
+    print!("{}", speedup::table(&report));
+    let json = serde_json::to_string_pretty(&report)?;
+    komorebi::output::write_atomic(&args.json, |tmp| std::fs::write(tmp, &json).map_err(|e| e.to_string()))?;
+    println!("wrote {}", args.json.display());
+    Ok(())
+}
+
+fn progress_bar() -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(1);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed}]")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
 }
 
 fn compare(args: &CompareArgs) -> anyhow::Result<()> {

@@ -130,11 +130,8 @@ pub fn write_exr(path: &Path, img: &Image) -> Result<(), OutputError> {
         let c = img.channels as usize;
         exr::prelude::write_rgba_file(tmp, img.width as usize, img.height as usize, |x, y| {
             let t = &img.data[(y * img.width as usize + x) * c..][..c];
-            if c == 1 {
-                (t[0], 0.0f32, 0.0f32, 1.0f32)
-            } else {
-                (t[0], t[1], t[2], t[3])
-            }
+            let at = |k: usize, default: f32| t.get(k).copied().unwrap_or(default);
+            (t[0], at(1, 0.0), at(2, 0.0), at(3, 1.0))
         })
         .map_err(|e| e.to_string())
     })

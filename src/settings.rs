@@ -122,6 +122,8 @@ pub struct Settings {
     pub radial: RadialSettings,
     /// The `volumetric` technique.
     pub volumetric: VolumetricSettings,
+    /// The `epipolar` technique (it shares the volumetric march's physics).
+    pub epipolar: EpipolarSettings,
 }
 
 impl Default for Settings {
@@ -136,6 +138,7 @@ impl Default for Settings {
             atmosphere: Default::default(),
             radial: Default::default(),
             volumetric: Default::default(),
+            epipolar: Default::default(),
         }
     }
 }
@@ -144,7 +147,7 @@ impl Default for Settings {
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct VolumetricSettings {
-    /// Samples per ray. Range 1 to 1024.
+    /// Samples per ray. Range 1 to 16384.
     pub samples: u32,
     /// Length of rays that hit nothing (sky), and the longest any ray marches, metres. Range 1 to 5000.
     pub max_distance: f32,
@@ -175,6 +178,54 @@ impl Default for VolumetricSettings {
             blur_radius: 3,
             depth_sigma: 0.05,
             shadow_contrast: 0.15,
+        }
+    }
+}
+
+/// Epipolar sampling with 1D min/max shadow trees (Engelhardt & Dachsbacher 2010, Yusov
+/// 2013): the volumetric march's integral, evaluated at samples along lines through
+/// the sun's screen position and interpolated back to pixels. It uses
+/// `volumetric.max_distance` and `volumetric.shadow_contrast`, so the two techniques
+/// differ only in where they sample.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct EpipolarSettings {
+    /// Lines from the sun's screen position to the screen border. Range 4 to 4096.
+    pub slices: u32,
+    /// Samples along each line. Range 8 to 4096.
+    pub samples_per_slice: u32,
+    /// Ray-marched samples every this many along a slice (halved near the sun), before
+    /// refinement. Range 1 to 256.
+    pub initial_step: u32,
+    /// Relative change of the marched in-scattering (as a fraction of its unshadowed
+    /// closed form) between two ray-marched samples of a slice that gets the run between
+    /// them split, its middle sample marched, until runs are one sample long. Depth
+    /// jumps of 25% between neighbours always get both sides marched. Range 0.001 to 1.
+    pub refinement_threshold: f32,
+    /// Skip whole lit or shadowed sections of a ray with the slice's 1D min/max tree.
+    pub min_max: bool,
+    /// Longest section one tree node covers, in shadow-map texels (a power of two). The
+    /// march reads two levels: 16-texel leaves and nodes of this length. Range 2 to 1024.
+    pub max_tree_step: u32,
+    /// Most march steps a ray takes; 0 is one per shadow-map texel the ray crosses, its
+    /// resolution along the ray (fewer alias into moiré). Range 0 to 16384.
+    pub max_samples_on_ray: u32,
+    /// Steps of the per-pixel march for pixels no slice sample matches in depth.
+    /// Range 1 to 1024.
+    pub fallback_samples: u32,
+}
+
+impl Default for EpipolarSettings {
+    fn default() -> Self {
+        Self {
+            slices: 512,
+            samples_per_slice: 256,
+            initial_step: 16,
+            refinement_threshold: 0.03,
+            min_max: true,
+            max_tree_step: 256,
+            max_samples_on_ray: 0,
+            fallback_samples: 32,
         }
     }
 }
@@ -415,12 +466,19 @@ pub const RANGES: &[KeyRange] = &[
     r("atmosphere.rayleigh_scale", 0.0, 10000.0, ""),
     r("atmosphere.mie_scale", 0.0, 10000.0, ""),
     r("atmosphere.haze", 0.0, 0.5, "1/m"),
-    r("volumetric.samples", 1.0, 1024.0, "samples"),
+    r("volumetric.samples", 1.0, 16384.0, "samples"),
     r("volumetric.max_distance", 1.0, 5000.0, "metres"),
     r("volumetric.resolution_scale", 0.1, 1.0, ""),
     r("volumetric.blur_radius", 0.0, 8.0, "texels"),
     r("volumetric.depth_sigma", 0.001, 1.0, ""),
     r("volumetric.shadow_contrast", 0.0, 1.0, ""),
+    r("epipolar.slices", 4.0, 4096.0, "slices"),
+    r("epipolar.samples_per_slice", 8.0, 4096.0, "samples"),
+    r("epipolar.initial_step", 1.0, 256.0, "samples"),
+    r("epipolar.refinement_threshold", 0.001, 1.0, ""),
+    r("epipolar.max_tree_step", 2.0, 1024.0, "texels"),
+    r("epipolar.max_samples_on_ray", 0.0, 16384.0, "steps"),
+    r("epipolar.fallback_samples", 1.0, 1024.0, "samples"),
     r("radial.resolution_scale", 0.1, 1.0, ""),
     r("radial.sun_scale", 1.0, 50.0, "sun diameters"),
     r("radial.sun_brightness", 0.0, 1000.0, "HDR units"),
@@ -525,6 +583,12 @@ impl Settings {
                     self.technique,
                     names.join(", ")
                 ),
+            });
+        }
+        if !self.epipolar.max_tree_step.is_power_of_two() {
+            return Err(SettingsError::Invalid {
+                key: "epipolar.max_tree_step".into(),
+                message: format!("must be a power of two (got {})", self.epipolar.max_tree_step),
             });
         }
         if self.radial.fade_end_deg <= self.radial.fade_start_deg {

@@ -47,7 +47,7 @@ fn quick_bench_fills_the_json_shape_and_plots() {
     assert!(["gpu-timestamps", "cpu-wall"].contains(&r["timing"].as_str().unwrap()));
     assert!(r["base_frame_ms"].as_f64().unwrap() > 0.0);
     let results = r["results"].as_array().unwrap();
-    for t in ["none", "radial-blur", "volumetric"] {
+    for t in common::techniques() {
         assert!(results.iter().any(|x| x["technique"] == t), "no {t} result");
     }
     for x in results {
@@ -123,4 +123,45 @@ fn compare_writes_four_figures_with_their_panels() {
             assert_ne!(panel(0), panel(i), "{file}: panel {i} equals panel 0");
         }
     }
+}
+
+/// `bench --speedup`: the epipolar ladder against its brute force, with the time of both,
+/// their ratio (computed from the two, not made up) and FLIP of both.
+#[test]
+fn speedup_reports_epipolar_against_its_brute_force() {
+    let dir = temp_dir("speedup");
+    let json = dir.join("speedup.json");
+    let o = Command::new(env!("CARGO_BIN_EXE_komorebi"))
+        .args(["bench", "--speedup", "--quick", "--sizes", "64x36", "--frames", "1", "--brute-frames", "1"])
+        .args([
+            "--json",
+            json.to_str().unwrap(),
+            "--set",
+            "scene.leaves_per_tree=200",
+            "--set",
+            "shadow.resolution=256",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let rows = r["rows"].as_array().unwrap();
+    let tree =
+        |on: &str| rows.iter().find(|x| x["technique"] == "epipolar" && x["label"].as_str().unwrap().contains(on));
+    for row in [tree("min_max=true").expect("tree on"), tree("min_max=false").expect("tree off")] {
+        let (own, brute) = (row["shafts_ms"].as_f64().unwrap(), row["brute_shafts_ms"].as_f64().unwrap());
+        assert!(own > 0.0 && brute > 0.0);
+        assert!((row["speedup"].as_f64().unwrap() - brute / own).abs() < 1e-9 * brute / own);
+        for k in ["flip", "brute_flip"] {
+            assert!((0.0..=1.0).contains(&row[k].as_f64().unwrap()), "{k}");
+        }
+        let fraction = row["report"]["epipolar"]["marched_fraction"].as_f64().unwrap();
+        assert!(fraction > 0.0 && fraction <= 1.0);
+        let passes: Vec<&str> = row["passes"].as_array().unwrap().iter().map(|p| p["pass"].as_str().unwrap()).collect();
+        for pass in ["epi endpoints", "epi coords", "epi refine", "epi march", "epi interpolate", "epi unwarp"] {
+            assert!(passes.contains(&pass), "{pass} missing from {passes:?}");
+        }
+    }
+    let has_tree = |row: &serde_json::Value| row["passes"].as_array().unwrap().iter().any(|p| p["pass"] == "epi tree");
+    assert!(has_tree(tree("min_max=true").unwrap()) && !has_tree(tree("min_max=false").unwrap()));
 }

@@ -71,3 +71,40 @@ fn a_pipeline_the_backend_cannot_build_is_an_error_naming_it() {
     assert!(text.contains("test occlusion pass") && text.contains("Gl"), "{text}");
     assert!(text.contains("textureLoad"), "the cause is named: {text}");
 }
+
+/// The epipolar march runs on a list that a compute pass builds: every frame of the same
+/// view must march the same samples. (wgpu's GL backend once dispatched it by a stale
+/// indirect count, and frames differed.)
+#[test]
+fn epipolar_frames_of_one_view_are_identical_on_gl() {
+    let first = render_on(wgpu::Backends::GL, "epipolar");
+    for _ in 0..3 {
+        let again = render_on(wgpu::Backends::GL, "epipolar");
+        assert!(first.data == again.data, "two GL renders of one view differ");
+    }
+}
+
+/// `--dump-buffers` on GL, which cannot copy depth textures to buffers: the shadow map
+/// goes through a colour copy, with the same values as on Vulkan.
+#[test]
+fn buffers_dump_on_gl_with_the_shadow_map_as_on_vulkan() {
+    let dir = std::env::temp_dir().join(format!("komorebi-gl-dump-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let settings = common::settings(&["technique=epipolar", "scene.leaves_per_tree=200", "shadow.resolution=256"]);
+    let shadow = |backends| {
+        let ctx = GpuContext::headless_on(backends).unwrap_or_else(|e| panic!("{backends:?}: {e}"));
+        let mut h = Headless::with_context(ctx, &settings, 64, 36).unwrap();
+        h.render().unwrap();
+        if backends == wgpu::Backends::GL {
+            h.dump_buffers(&dir).unwrap_or_else(|e| panic!("GL dump: {e}"));
+        }
+        h.try_read_shadow_map().unwrap()
+    };
+    let (gl, vk) = (shadow(wgpu::Backends::GL), shadow(wgpu::Backends::VULKAN));
+    for f in ["shadow_map.exr", "epipolar_inscatter.exr", "min_max.exr", "frame.json"] {
+        assert!(dir.join(f).is_file(), "GL dump lacks {f}");
+    }
+    let worst = gl.data.iter().zip(&vk.data).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(worst < 1e-5, "shadow maps differ by {worst}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

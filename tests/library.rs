@@ -158,6 +158,23 @@ fn shafts_appear_where_a_cpu_ray_test_says_the_air_is_lit_and_nowhere_else() {
     assert!(worst_dark < 0.02 * lit_mean, "light in shadowed air: {worst_dark} (lit rays average {lit_mean})");
 }
 
+/// Epipolar sampling on the application's frame and shadow map: the same lit air as the
+/// per-pixel march, within the interpolation's error.
+#[test]
+fn epipolar_sampling_runs_on_the_applications_frame_like_the_march() {
+    let ctx = ctx();
+    let mut o = options(BETA_MIE);
+    let (march, _, _) = shafts(&ctx, false, &o, true);
+    o.technique = "epipolar".into();
+    let (epipolar, _, _) = shafts(&ctx, false, &o, true);
+    let (a, b): (f64, f64) = march
+        .texels()
+        .zip(epipolar.texels())
+        .fold((0.0, 0.0), |(d, s), (x, y)| (d + (luminance(x) - luminance(y)).abs(), s + luminance(x)));
+    println!("epipolar against the march: {:.2}% of the in-scatter", 100.0 * a / b);
+    assert!(b > 0.0 && a / b < 0.03, "epipolar differs from the march by {:.2}% of the in-scatter", 100.0 * a / b);
+}
+
 #[test]
 fn with_zero_scattering_the_output_is_the_applications_frame() {
     let ctx = ctx();

@@ -2,13 +2,14 @@
 //! or CPU wall time per frame where the device has no timestamps.
 
 pub mod metrics;
+pub mod speedup;
 pub mod sweep;
 
 use crate::headless::Headless;
 use std::time::Instant;
 
 /// One pass's median time.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct PassTiming {
     /// The pass's name, as the profiler labels it.
     pub pass: String,

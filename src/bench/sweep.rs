@@ -30,12 +30,27 @@ pub struct Config {
     pub overrides: Vec<(String, String)>,
 }
 
+/// A rung's settings in short: `key=value` by the key's last part, or `default`.
+pub fn rung_label(pairs: &[(&str, String)]) -> String {
+    if pairs.is_empty() {
+        return "default".to_string();
+    }
+    pairs.iter().map(|(k, v)| format!("{}={v}", k.rsplit('.').next().unwrap_or(k))).collect::<Vec<_>>().join(" ")
+}
+
+/// The milliseconds of a technique's own passes: everything but the shared base
+/// frame's (shadow, forward, resolve) and the total.
+pub fn own_passes_ms(gpu_ms: &BTreeMap<String, f64>) -> f64 {
+    gpu_ms
+        .iter()
+        .filter(|(k, _)| !matches!(k.as_str(), "shadow" | "forward" | "resolve" | "total"))
+        .map(|(_, v)| v)
+        .sum::<f64>()
+        + 0.0 // an empty f64 sum is -0.0
+}
+
 fn config(technique: &'static str, pairs: &[(&str, String)]) -> Config {
-    let label = if pairs.is_empty() {
-        "default".to_string()
-    } else {
-        pairs.iter().map(|(k, v)| format!("{}={v}", k.rsplit('.').next().unwrap())).collect::<Vec<_>>().join(" ")
-    };
+    let label = rung_label(pairs);
     let mut overrides = vec![("technique".to_string(), technique.to_string())];
     overrides.extend(pairs.iter().map(|(k, v)| (k.to_string(), v.clone())));
     Config { technique, label, overrides }
@@ -129,7 +144,8 @@ pub struct Report {
     pub resolution_sweep: Vec<ResolutionPoint>,
 }
 
-fn gpu_ms(t: &Timings) -> BTreeMap<String, f64> {
+/// Median ms per pass by name, and `total`.
+pub fn gpu_ms(t: &Timings) -> BTreeMap<String, f64> {
     let mut m: BTreeMap<String, f64> = t.passes.iter().map(|p| (p.pass.clone(), p.median_ms)).collect();
     m.insert("total".into(), t.total_ms);
     m
@@ -222,14 +238,7 @@ pub fn table(r: &Report) -> String {
         "technique", "settings", "total ms", "shafts ms", "FLIP", "PSNR dB"
     );
     for x in &r.results {
-        // The technique's own passes: everything but the shared base frame's.
-        let shafts: f64 = x
-            .gpu_ms
-            .iter()
-            .filter(|(k, _)| !matches!(k.as_str(), "shadow" | "forward" | "resolve" | "total"))
-            .map(|(_, v)| v)
-            .sum::<f64>()
-            + 0.0; // an empty f64 sum is -0.0
+        let shafts = own_passes_ms(&x.gpu_ms);
         s += &format!(
             "{:<12} {:<28} {:>10.2} {:>10.2} {:>9.4} {:>9.2}\n",
             x.technique, x.label, x.gpu_ms["total"], shafts, x.flip_mean, x.psnr_db

@@ -117,10 +117,15 @@ impl GpuProfiler {
             Err(_) => return Vec::new(),
         };
         rb.unmap();
-        self.names
-            .iter()
-            .zip(ticks.chunks_exact(2))
-            .map(|(name, t)| (*name, t[1].saturating_sub(t[0]) as f64 * self.period_ns as f64 * 1e-6))
-            .collect()
+        // Passes that share a name (the levels of a tree) are one entry: their sum.
+        let mut out: PassTimes = Vec::with_capacity(self.names.len());
+        for (name, t) in self.names.iter().zip(ticks.chunks_exact(2)) {
+            let ms = t[1].saturating_sub(t[0]) as f64 * self.period_ns as f64 * 1e-6;
+            match out.iter_mut().find(|(n, _)| n == name) {
+                Some((_, total)) => *total += ms,
+                None => out.push((name, ms)),
+            }
+        }
+        out
     }
 }

@@ -33,10 +33,12 @@ fn texel_layout(format: wgpu::TextureFormat) -> (u32, u32) {
     use wgpu::TextureFormat as F;
     match format {
         F::Rgba16Float => (8, 4),
-        F::Rgba32Float => (16, 4),
+        F::Rgba32Float | F::Rgba32Uint => (16, 4),
+        F::Rg32Uint => (8, 2),
         F::Rgba8Unorm | F::Rgba8UnormSrgb | F::Bgra8Unorm | F::Bgra8UnormSrgb => (4, 4),
         F::Depth32Float | F::R32Float | F::R32Uint => (4, 1),
         F::R16Float => (2, 1),
+        F::Rg16Uint => (4, 2),
         other => panic!("readback of {other:?} is not supported"),
     }
 }
@@ -167,10 +169,13 @@ fn decode_row(format: wgpu::TextureFormat, bytes: &[u8], out: &mut Vec<f32>) {
         F::Rgba16Float | F::R16Float => {
             out.extend(bytes.chunks_exact(2).map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32()))
         }
-        // The linear-depth target holds f32 bits in R32Uint.
-        F::Rgba32Float | F::Depth32Float | F::R32Float | F::R32Uint => {
+        // Komorebi's 32-bit integer targets hold f32 bits (linear depth on GL, the
+        // epipolar coordinates and trees).
+        F::Rgba32Float | F::Depth32Float | F::R32Float | F::R32Uint | F::Rgba32Uint | F::Rg32Uint => {
             out.extend(bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])))
         }
+        // 16-bit integer targets hold indices: read by value.
+        F::Rg16Uint => out.extend(bytes.chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]]) as f32)),
         F::Bgra8Unorm | F::Bgra8UnormSrgb => {
             for px in bytes.chunks_exact(4) {
                 out.extend([px[2], px[1], px[0], px[3]].map(|c| c as f32 / 255.0));

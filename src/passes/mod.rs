@@ -3,6 +3,9 @@
 //! ([`crate::render::Renderer`], [`crate::LightShafts`]) run them in order.
 
 pub mod bilateral;
+pub mod compute;
+pub mod depth_copy;
+pub mod epipolar;
 pub mod forward;
 pub mod fullscreen;
 pub mod gauss5;
@@ -75,6 +78,34 @@ pub mod entry {
     /// The `linear_depth` target (R32Uint holding f32 bits).
     pub fn linear_depth(binding: u32) -> wgpu::BindGroupLayoutEntry {
         texture(binding, wgpu::TextureSampleType::Uint, wgpu::TextureViewDimension::D2)
+    }
+
+    /// A storage buffer, read-only or read-write, seen by fragment and compute stages.
+    pub fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+        wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }
+    }
+
+    /// A write-only 2D storage texture of `format`, seen by compute stages.
+    pub fn storage_texture(binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayoutEntry {
+        wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::StorageTexture {
+                access: wgpu::StorageTextureAccess::WriteOnly,
+                format,
+                view_dimension: wgpu::TextureViewDimension::D2,
+            },
+            count: None,
+        }
     }
 
     /// A filterable float 2D texture.

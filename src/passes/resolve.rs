@@ -30,6 +30,7 @@ impl ResolveParams {
         let (upsample, tolerance) = match o.upsample {
             Upsample::Bilinear => (1, 0.0),
             Upsample::DepthAware { tolerance } => (2, tolerance),
+            Upsample::Full => (3, 0.0),
         };
         let (transmittance, extinction) = match o.transmittance {
             Transmittance::None => (0, [0.0; 4]),

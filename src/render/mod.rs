@@ -205,6 +205,7 @@ impl Renderer {
             shadow_depth: ShadowDepth::Standard,
             shadow_generation: self.shadow_generation,
             target_generation: self.target_generation,
+            capture: self.capture_buffers,
         };
         let Some(t) = self.techniques[index].as_mut() else { return Ok(()) };
         let settings = &self.settings;

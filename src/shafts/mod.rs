@@ -11,6 +11,7 @@
 //! take their list from there. Every algorithm also exists once in plain f64 CPU code
 //! ([`mod@reference`], [`crate::atmosphere`]) that the GPU output is tested against.
 
+pub mod epipolar;
 pub mod noise;
 pub mod none;
 pub mod radial;
@@ -75,6 +76,8 @@ pub struct FrameInputs<'a> {
     pub shadow_generation: u64,
     /// Increments whenever `linear_depth` is replaced.
     pub target_generation: u64,
+    /// Whether the frame's intermediate buffers are kept for dumps and tests.
+    pub capture: bool,
 }
 
 /// How the resolve pass brings a technique's in-scatter image to full resolution.
@@ -89,6 +92,8 @@ pub enum Upsample {
         /// Relative depth difference over which a texel's weight falls by 1/e.
         tolerance: f32,
     },
+    /// Already at full resolution: one load per pixel.
+    Full,
 }
 
 /// The transmittance T of the air between the camera and each pixel.
@@ -133,6 +138,16 @@ pub struct NamedBuffer<'a> {
     pub texture: &'a wgpu::Texture,
 }
 
+/// A buffer a technique computes on the CPU from its own, for `--dump-buffers`.
+pub struct DerivedBuffer {
+    /// The file stem.
+    pub name: &'static str,
+    /// The image.
+    pub image: crate::gpu::readback::Image,
+    /// Written as a PNG only (a mask), not as an EXR with a preview.
+    pub png_only: bool,
+}
+
 /// One light-shaft technique. The renderer calls, per frame: [`configure`] (cheap when
 /// nothing changed), [`prepare`], [`record`]; then resolves [`output`].
 ///
@@ -158,8 +173,17 @@ pub trait ShaftTechnique {
     /// Its own buffers, named as `--dump-buffers` writes them.
     fn buffers(&self) -> Vec<NamedBuffer<'_>>;
     /// Its top-level entries in `frame.json` (usually one, under its settings' key),
-    /// from the last prepared frame.
-    fn report(&self, settings: &Settings) -> serde_json::Map<String, serde_json::Value>;
+    /// from the last frame (reading its buffers back where it needs to).
+    fn report(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        settings: &Settings,
+    ) -> serde_json::Map<String, serde_json::Value>;
+    /// Buffers it derives on the CPU from its own, for `--dump-buffers`.
+    fn derived(&self, _device: &wgpu::Device, _queue: &wgpu::Queue) -> Vec<DerivedBuffer> {
+        Vec::new()
+    }
 }
 
 /// Size of a technique's buffer for a frame size and scale.

@@ -14,6 +14,7 @@ pub const ENTRY: TechniqueEntry = TechniqueEntry {
     create,
     ladder: |_| vec![vec![]],
     library: false,
+    brute_force: None,
 };
 
 fn create(_: &TechniqueGpu) -> Box<dyn ShaftTechnique> {
@@ -33,7 +34,7 @@ impl ShaftTechnique for NoShafts {
     fn buffers(&self) -> Vec<NamedBuffer<'_>> {
         Vec::new()
     }
-    fn report(&self, _: &Settings) -> serde_json::Map<String, serde_json::Value> {
+    fn report(&self, _: &wgpu::Device, _: &wgpu::Queue, _: &Settings) -> serde_json::Map<String, serde_json::Value> {
         Default::default()
     }
 }

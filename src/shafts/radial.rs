@@ -31,6 +31,7 @@ pub const ENTRY: TechniqueEntry = TechniqueEntry {
         samples.iter().map(|n| vec![("radial.samples", n.to_string())]).collect()
     },
     library: true,
+    brute_force: None,
 };
 
 /// The radial blur's passes and buffers.
@@ -210,7 +211,12 @@ impl ShaftTechnique for RadialShafts {
         ]
     }
 
-    fn report(&self, settings: &Settings) -> serde_json::Map<String, serde_json::Value> {
+    fn report(
+        &self,
+        _: &wgpu::Device,
+        _: &wgpu::Queue,
+        settings: &Settings,
+    ) -> serde_json::Map<String, serde_json::Value> {
         let s = &settings.radial;
         let Some(r) = self.last else { return Default::default() };
         let entry = serde_json::json!({

@@ -20,10 +20,14 @@ pub struct TechniqueEntry {
     pub ladder: fn(quick: bool) -> Vec<Rung>,
     /// Whether [`crate::LightShafts`] offers it for an application's own frame.
     pub library: bool,
+    /// The brute-force method it approximates, as `--set` overrides of the given
+    /// settings: `bench --speedup` times both and scores both against the reference.
+    pub brute_force: Option<fn(&crate::settings::Settings) -> Rung>,
 }
 
 /// Every technique, in menu order.
-pub const REGISTRY: &[TechniqueEntry] = &[super::none::ENTRY, super::radial::ENTRY, super::volumetric::ENTRY];
+pub const REGISTRY: &[TechniqueEntry] =
+    &[super::none::ENTRY, super::radial::ENTRY, super::volumetric::ENTRY, super::epipolar::ENTRY];
 
 /// The registered names, in order.
 pub fn names() -> impl Iterator<Item = &'static str> {

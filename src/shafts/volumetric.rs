@@ -34,6 +34,7 @@ pub const ENTRY: TechniqueEntry = TechniqueEntry {
         rungs
     },
     library: true,
+    brute_force: None,
 };
 
 /// What a frame used, reported in `frame.json`.
@@ -206,7 +207,12 @@ impl ShaftTechnique for VolumetricShafts {
         vec![NamedBuffer { name: "inscatter_raw", texture: &self.raw.texture }]
     }
 
-    fn report(&self, settings: &Settings) -> serde_json::Map<String, serde_json::Value> {
+    fn report(
+        &self,
+        _: &wgpu::Device,
+        _: &wgpu::Queue,
+        settings: &Settings,
+    ) -> serde_json::Map<String, serde_json::Value> {
         let Some((v, _, _)) = self.last else { return Default::default() };
         let entry = serde_json::json!({
             "beta_rayleigh": v.coefficients.beta_rayleigh.to_array(),

@@ -8,7 +8,8 @@ use egui::Ui;
 /// One edit made in the panel: a dotted key and its new value, in `--set` syntax.
 pub type Edit = (String, String);
 
-/// The groups in display order, with their titles.
+/// The groups in display order, with their titles. Groups not listed (a new
+/// technique's) follow, titled by their key.
 const GROUPS: &[(&str, &str)] = &[
     ("sun", "Sun"),
     ("atmosphere", "Atmosphere"),
@@ -24,9 +25,13 @@ const GROUPS: &[(&str, &str)] = &[
 pub fn settings_ui(ui: &mut Ui, settings: &Settings) -> Vec<Edit> {
     let tree = settings.to_tree();
     let mut edits = Vec::new();
-    for (group, title) in GROUPS {
-        let Some(toml::Value::Table(table)) = tree.get(*group) else { continue };
-        egui::CollapsingHeader::new(*title).default_open(matches!(*group, "sun" | "volumetric")).show(ui, |ui| {
+    let Some(all) = tree.as_table() else { return edits };
+    let others = all.keys().filter(|k| all[*k].is_table() && !GROUPS.iter().any(|(g, _)| g == k));
+    let groups =
+        GROUPS.iter().map(|(g, t)| (*g, t.to_string())).chain(others.map(|k| (k.as_str(), k.replace('_', " "))));
+    for (group, title) in groups {
+        let Some(toml::Value::Table(table)) = tree.get(group) else { continue };
+        egui::CollapsingHeader::new(title).default_open(matches!(group, "sun" | "volumetric")).show(ui, |ui| {
             for (name, value) in table {
                 let key = format!("{group}.{name}");
                 if let Some(v) = leaf_ui(ui, &key, name, value) {

@@ -1,0 +1,10 @@
+// A depth texture's values as f32 bits in an R32Uint target, for readback where the
+// backend cannot copy depth textures to buffers (GL). The depth is bound as unfilterable
+// float: GLSL loads from float textures, not from depth ones.
+
+@group(0) @binding(0) var depth: texture_2d<f32>;
+
+@fragment
+fn fs_main(in: FullscreenOut) -> @location(0) u32 {
+    return bitcast<u32>(textureLoad(depth, vec2<i32>(in.clip.xy), 0).r);
+}

@@ -1,0 +1,153 @@
+// Epipolar sampling (Engelhardt & Dachsbacher 2010, Yusov 2013): what every epipolar pass
+// shares. Slices are lines from the sun's screen position (the epipole) to the screen
+// border; samples lie along them. Screen positions are NDC (y up). Precise values live
+// in integer textures as f32 bits: R32Float-class formats are not renderable on GLES 3.0.
+// CPU reference of the slice geometry: src/shafts/epipolar/geometry.rs.
+
+struct EpipolarParams {
+    // x: slices N; y: samples per slice M; z: initial step; w: 1 if the min/max tree is on.
+    counts: vec4<u32>,
+    // x: refinement threshold; y: max distance (m); z: shadow contrast; w: shadow bias,
+    // the signed offset toward the sun added to a sample's stored-depth reference.
+    values: vec4<f32>,
+    // xy: the epipole (NDC, clamped to ±100); z: 1 if the sun is in front of the camera.
+    epipole: vec4<f32>,
+    // x: shadow-map resolution; y: most steps per ray (0: one per texel); z: the trees'
+    // coarse level L (2^L = max_tree_step); w: fallback steps.
+    march: vec4<u32>,
+    // rgb: Rayleigh β (1/m); w: Mie g.
+    beta_rayleigh: vec4<f32>,
+    // rgb: Mie β (1/m).
+    beta_mie: vec4<f32>,
+    // xy: screen size in pixels.
+    screen: vec4<f32>,
+};
+
+// The ray-marched samples: `count` of them, each j | i << 16.
+struct MarchList {
+    count: atomic<u32>,
+    items: array<u32>,
+};
+
+// The same list, read by the march.
+struct MarchItems {
+    count: u32,
+    items: array<u32>,
+};
+
+// Invocations per workgroup of the march.
+const MARCH_GROUP: u32 = 64u;
+
+// The sources of a sample that does not exist (outside the screen, or an invalid slice).
+const NO_SAMPLE: u32 = 0xffffu;
+// "No occluder": off-map texels and padding in the min/max trees.
+const FAR_DEPTH: f32 = 1e30;
+// log2 of the sections per leaf of the min/max trees (when max_tree_step allows).
+const FINE_LEVEL: u32 = 4u;
+
+// The trees' leaf level: 2^fine_level sections per leaf.
+fn fine_level(p: EpipolarParams) -> u32 {
+    return min(FINE_LEVEL, p.march.z);
+}
+
+fn unpack4(v: vec4<u32>) -> vec4<f32> {
+    return bitcast<vec4<f32>>(v);
+}
+
+fn pack4(v: vec4<f32>) -> vec4<u32> {
+    return bitcast<vec4<u32>>(v);
+}
+
+// The screen rectangle through the outermost pixel centres, in NDC.
+fn screen_extent(p: EpipolarParams) -> vec2<f32> {
+    return vec2<f32>(1.0) - vec2<f32>(1.0) / p.screen.xy;
+}
+
+fn inside_screen(q: vec2<f32>, extent: vec2<f32>) -> bool {
+    return all(abs(q) <= extent + vec2<f32>(1e-5));
+}
+
+// The segment a -> a + d·t, t in [0, 1], against the rectangle |x| ≤ e: the parameters
+// where it enters and leaves (enter > leave when it misses).
+fn clip_segment(a: vec2<f32>, d: vec2<f32>, e: vec2<f32>) -> vec2<f32> {
+    var t0 = 0.0;
+    var t1 = 1.0;
+    for (var k = 0; k < 2; k++) {
+        if (abs(d[k]) < 1e-12) {
+            if (abs(a[k]) > e[k]) {
+                return vec2<f32>(1.0, 0.0);
+            }
+        } else {
+            let ta = (-e[k] - a[k]) / d[k];
+            let tb = (e[k] - a[k]) / d[k];
+            t0 = max(t0, min(ta, tb));
+            t1 = min(t1, max(ta, tb));
+        }
+    }
+    return vec2<f32>(t0, t1);
+}
+
+// Screen position of sample j of a slice (entry.xy, exit.zw).
+fn sample_position(ends: vec4<f32>, j: u32, samples: u32) -> vec2<f32> {
+    let t = f32(j) / f32(max(samples, 2u) - 1u);
+    return mix(ends.xy, ends.zw, t);
+}
+
+// NDC (y up) to texture coordinates (y down).
+fn ndc_to_uv(q: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(q.x * 0.5 + 0.5, 0.5 - q.y * 0.5);
+}
+
+// A world point in shadow-map space (uv with y down, stored depth).
+fn shadow_space(p: vec3<f32>) -> vec3<f32> {
+    let l = frame.light_view_proj * vec4<f32>(p, 1.0);
+    return vec3<f32>(l.x * 0.5 + 0.5, 0.5 - l.y * 0.5, l.z);
+}
+
+// The single-scattering coefficient toward the camera along `dir`: β_R·P_R + β_M·P_HG.
+fn scattering(p: EpipolarParams, dir: vec3<f32>) -> vec3<f32> {
+    let c = dot(dir, frame.sun_dir.xyz);
+    return p.beta_rayleigh.rgb * rayleigh_phase(c) + p.beta_mie.rgb * hg_phase(c, p.beta_rayleigh.w);
+}
+
+fn extinction(p: EpipolarParams) -> vec3<f32> {
+    return p.beta_rayleigh.rgb + p.beta_mie.rgb;
+}
+
+// ∫ exp(−β t) dt from 0 to dt, (1 − exp(−β·dt))/β, per channel, without the
+// cancellation of 1 − exp(−x) in f32 when x = β·dt is tiny (Rayleigh over a centimetre
+// is 1e-7): a series below x = 0.01.
+fn span_integral(beta: vec3<f32>, dt: f32) -> vec3<f32> {
+    let x = beta * dt;
+    let series = dt * (1.0 - x * (0.5 - x * (1.0 / 6.0 - x / 24.0)));
+    let closed = (1.0 - exp(-x)) / max(beta, vec3<f32>(1e-30));
+    return select(closed, series, x < vec3<f32>(0.01));
+}
+
+// ∫ exp(−β t) dt from t0 to t1, per channel.
+fn transmittance_integral(beta: vec3<f32>, t0: f32, t1: f32) -> vec3<f32> {
+    return exp(-beta * t0) * span_integral(beta, t1 - t0);
+}
+
+// The camera ray through an NDC position, with its length to the surface (or the
+// medium's reach for sky): (unit direction, length).
+fn camera_ray(p: EpipolarParams, q: vec2<f32>, z: f32) -> vec4<f32> {
+    let ray = view_ray(ndc_to_uv(q));
+    let reach = p.values.y;
+    let s = select(min(z * length(ray), reach), reach, is_sky(z));
+    return vec4<f32>(normalize(ray), s);
+}
+
+// The unshadowed in-scattering along a camera ray (unit direction, length) in closed
+// form (paper eq (4)): L = β(θ)·E_sun·(1 − exp(−β_ext·s))/β_ext.
+fn unshadowed(p: EpipolarParams, r: vec4<f32>) -> vec3<f32> {
+    return scattering(p, r.xyz) * frame.sun_color.rgb * transmittance_integral(extinction(p), 0.0, r.w);
+}
+
+// In-scattering as a fraction of its unshadowed closed form, per channel: what the
+// interpolation and the unwarp carry between samples. The closed form holds the fast
+// change with ray length and angle exactly; shadows vary slowly along and across
+// slices. 1 where the closed form vanishes (no air in front of the surface).
+fn lit_fraction(l: vec3<f32>, l0: vec3<f32>) -> vec3<f32> {
+    return select(vec3<f32>(1.0), l / max(l0, vec3<f32>(1e-30)), l0 > vec3<f32>(1e-30));
+}

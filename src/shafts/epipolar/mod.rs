@@ -1,0 +1,639 @@
+//! Epipolar sampling with 1D min/max shadow trees (Engelhardt & Dachsbacher 2010, Chen et
+//! al. 2011, Yusov 2013): the paper's outlook. The volumetric march's integral, evaluated
+//! only at samples along lines through the sun's screen position (where in-scattering
+//! varies slowly), ray-marched only where the light or depth breaks between them,
+//! skipping whole lit or shadowed runs of each ray with a per-slice min/max tree, and
+//! interpolated back to pixels. The same physics as `volumetric`: the same integrand,
+//! coefficients, phase functions, `volumetric.max_distance` and `shadow_contrast`.
+//!
+//! The frame, pass by pass (shaders/epipolar_*.wgsl): endpoints → coordinates →
+//! coarse (closed form, depth) → refine (grid and depth breaks) → trees → march →
+//! rounds of split + march (until the lit fraction no longer breaks between marched
+//! neighbours) → interpolate → unwarp. Two choices depart from Yusov: interpolation
+//! carries the march's result divided by the unshadowed closed form (exact where
+//! nothing is shadowed, so refinement needs no closed-form criterion), and refinement
+//! also splits on the marched light itself, which sees shadows; the closed form does not.
+
+pub mod geometry;
+
+use super::registry::TechniqueEntry;
+use super::{DerivedBuffer, FrameInputs, NamedBuffer, ShaftOutput, ShaftTechnique, Transmittance, Upsample};
+use crate::frame::FrameInfo;
+use crate::gpu::readback::{read_texture, Image};
+use crate::gpu::GpuProfiler;
+use crate::passes::epipolar::{formats, EpipolarParams, EpipolarPasses, MARCH_GROUP};
+use crate::passes::targets::Params;
+use crate::settings::Settings;
+
+/// The registry's entry.
+pub const ENTRY: TechniqueEntry = TechniqueEntry {
+    name: "epipolar",
+    summary: "epipolar sampling with 1D min/max shadow trees (Engelhardt & Dachsbacher 2010, Yusov 2013)",
+    create: |gpu| Box::new(EpipolarShafts::new(gpu.device, gpu.frame_layout)),
+    ladder: |quick| {
+        let grids: &[(u32, u32)] = if quick { &[(512, 256)] } else { &[(256, 128), (512, 256), (1024, 512)] };
+        let mut rungs = Vec::new();
+        for &(slices, samples) in grids {
+            for tree in [true, false] {
+                rungs.push(vec![
+                    ("epipolar.slices", slices.to_string()),
+                    ("epipolar.samples_per_slice", samples.to_string()),
+                    ("epipolar.min_max", tree.to_string()),
+                ]);
+            }
+        }
+        rungs
+    },
+    library: true,
+    brute_force: Some(brute_force),
+};
+
+/// Brute force, as Yusov compares: the per-pixel `volumetric` march at full resolution
+/// with as many steps as the epipolar march takes at most (one per shadow-map texel
+/// unless `max_samples_on_ray` caps it), no jitter and no blur.
+fn brute_force(s: &Settings) -> super::registry::Rung {
+    let e = &s.epipolar;
+    let steps = if e.max_samples_on_ray == 0 { s.shadow.resolution } else { e.max_samples_on_ray };
+    vec![
+        ("technique", "volumetric".to_string()),
+        ("volumetric.samples", steps.to_string()),
+        ("volumetric.resolution_scale", "1".to_string()),
+        ("volumetric.jitter", "none".to_string()),
+        ("volumetric.blur", "none".to_string()),
+    ]
+}
+
+/// A texture and its view.
+struct Target {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+}
+
+impl Target {
+    fn new(device: &wgpu::Device, label: &str, size: (u32, u32), format: wgpu::TextureFormat) -> Self {
+        Self::with_usage(device, label, size, format, wgpu::TextureUsages::RENDER_ATTACHMENT)
+    }
+
+    fn with_usage(
+        device: &wgpu::Device,
+        label: &str,
+        (w, h): (u32, u32),
+        format: wgpu::TextureFormat,
+        usage: wgpu::TextureUsages,
+    ) -> Self {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d { width: w.max(1), height: h.max(1), depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: usage | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        Target { texture, view }
+    }
+}
+
+/// Everything sized by the frame, the slice grid and the shadow map.
+struct Buffers {
+    ends: Target,
+    slice_uv: Target,
+    coords: Target,
+    coarse: Target,
+    /// Ping-pong: the refinement writes [0], each split round the other one.
+    sources: [Target; 2],
+    /// The march's output at ray-marched samples.
+    marched: Target,
+    /// The trees' fine and coarse levels.
+    trees: [Target; 2],
+    interpolated: Target,
+    unwarped: Target,
+    info: Target,
+    /// The ray-marched samples' list (a count, then j | i << 16 each).
+    list: wgpu::Buffer,
+    /// The march's indirect dispatch size.
+    dispatch: wgpu::Buffer,
+    /// One bind group per pass, in frame order; the tree levels' after.
+    groups: Groups,
+}
+
+struct Groups {
+    endpoints: wgpu::BindGroup,
+    coords: wgpu::BindGroup,
+    coarse: wgpu::BindGroup,
+    refine: wgpu::BindGroup,
+    /// Split rounds reading sources [0] and [1].
+    split: [wgpu::BindGroup; 2],
+    /// The fine and the coarse level's passes.
+    trees: [wgpu::BindGroup; 2],
+    /// Compaction of sources [0] and [1].
+    compact: [wgpu::BindGroup; 2],
+    march: wgpu::BindGroup,
+    interpolate: wgpu::BindGroup,
+    unwarp: wgpu::BindGroup,
+}
+
+/// What the buffers were made for.
+#[derive(Clone, Copy, PartialEq, Debug)]
+struct Key {
+    size: (u32, u32),
+    slices: u32,
+    samples: u32,
+    levels: u32,
+    /// Split rounds: until runs are one sample long.
+    rounds: u32,
+    shadow_resolution: u32,
+    shadow_generation: u64,
+    target_generation: u64,
+    compare: wgpu::CompareFunction,
+}
+
+/// The epipolar technique's passes, buffers and last frame's parameters.
+pub struct EpipolarShafts {
+    passes: EpipolarPasses,
+    unwarp_params: Params<[f32; 4]>,
+    samplers: [wgpu::Sampler; 2],
+    nearest: wgpu::Sampler,
+    buffers: Option<Buffers>,
+    key: Option<Key>,
+    generation: u64,
+    capture: bool,
+    toward_sun: f32,
+    last: Option<EpipolarParams>,
+    /// Whether the march is sized by the compacted list's indirect arguments. Not on GL:
+    /// there (wgpu 30 on Mesa 22.3) the dispatch sometimes read a stale count written by
+    /// the pass before, leaving listed samples unmarched from frame to frame; the march
+    /// then dispatches the list's capacity, and invocations past its count exit.
+    indirect: bool,
+}
+
+/// log2 of the sections per leaf (`FINE_LEVEL` in shaders/epipolar_common.wgsl).
+const FINE_LEVEL: u32 = 4;
+
+/// The widths of the trees' fine and coarse levels: there are up to twice the shadow
+/// map's resolution sections along a line.
+fn level_widths(shadow_resolution: u32, levels: u32) -> [u32; 2] {
+    let sections = 2 * shadow_resolution;
+    [sections.div_ceil(1 << FINE_LEVEL.min(levels)), sections.div_ceil(1 << levels)]
+}
+
+/// Rounds of the shadow-aware refinement: each halves the runs it splits, from the
+/// initial step down to single samples.
+fn split_rounds(s: &Settings) -> u32 {
+    s.epipolar.initial_step.max(1).next_power_of_two().trailing_zeros()
+}
+
+fn tree_levels(s: &Settings) -> u32 {
+    s.epipolar.max_tree_step.max(2).trailing_zeros().min(10)
+}
+
+impl EpipolarShafts {
+    /// The pipelines; buffers are allocated at the first configure.
+    pub fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout) -> Self {
+        let compare = |c| {
+            device.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some("epipolar shadow compare"),
+                mag_filter: wgpu::FilterMode::Linear,
+                min_filter: wgpu::FilterMode::Linear,
+                compare: Some(c),
+                ..Default::default()
+            })
+        };
+        EpipolarShafts {
+            passes: EpipolarPasses::new(device, frame_layout),
+            unwarp_params: Params::new(device, "epipolar unwarp params"),
+            samplers: [compare(wgpu::CompareFunction::LessEqual), compare(wgpu::CompareFunction::GreaterEqual)],
+            nearest: device
+                .create_sampler(&wgpu::SamplerDescriptor { label: Some("epipolar nearest"), ..Default::default() }),
+            buffers: None,
+            key: None,
+            generation: 0,
+            capture: false,
+            toward_sun: -1.0,
+            last: None,
+            indirect: device.adapter_info().backend != wgpu::Backend::Gl,
+        }
+    }
+
+    /// Lists the samples to march that are not marched yet, and marches them.
+    fn march_new(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        frame: &wgpu::BindGroup,
+        compact: &wgpu::BindGroup,
+        samples: u32,
+        profiler: &mut GpuProfiler,
+    ) {
+        let (Some(b), p) = (&self.buffers, &self.passes) else { return };
+        enc.clear_buffer(&b.list, 0, Some(4));
+        {
+            let ts = profiler.compute_pass("epi compact");
+            let mut c = enc
+                .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("epi compact"), timestamp_writes: ts });
+            p.compact.bind(&mut c, frame, compact);
+            c.dispatch_workgroups(samples.div_ceil(MARCH_GROUP), 1, 1);
+        }
+        {
+            let mut c = enc
+                .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("epi args"), timestamp_writes: None });
+            p.args.bind(&mut c, frame, compact);
+            c.dispatch_workgroups(1, 1, 1);
+        }
+        let ts = profiler.compute_pass("epi march");
+        let mut c =
+            enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("epi march"), timestamp_writes: ts });
+        p.march.bind(&mut c, frame, &b.groups.march);
+        if self.indirect {
+            c.dispatch_workgroups_indirect(&b.dispatch, 0);
+        } else {
+            c.dispatch_workgroups(samples.div_ceil(MARCH_GROUP), 1, 1);
+        }
+    }
+
+    /// The sources after the last split round.
+    fn final_sources(&self) -> Option<&Target> {
+        Some(&self.buffers.as_ref()?.sources[(self.key?.rounds % 2) as usize])
+    }
+
+    fn allocate(&self, device: &wgpu::Device, key: Key, inputs: &FrameInputs) -> Buffers {
+        use formats::*;
+        let (n, m) = (key.slices, key.samples);
+        let widths = level_widths(key.shadow_resolution, key.levels);
+        let grid = (m, n);
+        let t = |label, size, format| Target::new(device, label, size, format);
+        let ends = t("epipolar ends", (n, 1), PRECISE);
+        let slice_uv = t("epipolar slice lines", (n, 1), PRECISE);
+        let coords = t("epipolar coords", grid, PRECISE);
+        let coarse = t("epipolar coarse", grid, LIGHT);
+        let sources = [t("epipolar sources", grid, SOURCES), t("epipolar sources split", grid, SOURCES)];
+        let trees = [t("epipolar tree fine", (widths[0], n), TREE), t("epipolar tree coarse", (widths[1], n), TREE)];
+        let marched = Target::with_usage(device, "epipolar marched", grid, RAYS, wgpu::TextureUsages::STORAGE_BINDING);
+        let buffer = |label, size, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+        };
+        let list = buffer(
+            "epipolar march list",
+            4 + 4 * (m as u64 * n as u64),
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        );
+        let dispatch =
+            buffer("epipolar march dispatch", 12, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT);
+        let interpolated = t("epipolar inscatter", grid, LIGHT);
+        let unwarped = t("epipolar unwarped", inputs.size, LIGHT);
+        let info = t("epipolar unwarp info", inputs.size, LIGHT);
+        let final_sources = &sources[(key.rounds % 2) as usize];
+        let sampler = &self.samplers[(key.compare == wgpu::CompareFunction::GreaterEqual) as usize];
+        let p = &self.passes;
+        let params = p.params.buffer.as_entire_binding();
+        use wgpu::BindingResource::{Sampler, TextureView as V};
+        let groups = Groups {
+            endpoints: p.endpoints.make_group(device, std::slice::from_ref(&params)),
+            coords: p.coords.make_group(device, &[params.clone(), V(&ends.view), V(inputs.linear_depth)]),
+            coarse: p.coarse.make_group(device, &[params.clone(), V(&coords.view)]),
+            refine: p.refine.make_group(device, &[params.clone(), V(&coords.view), V(&coarse.view), V(&ends.view)]),
+            split: [0, 1].map(|k| {
+                p.split.make_group(device, &[params.clone(), V(&sources[k].view), V(&marched.view), V(&coarse.view)])
+            }),
+            trees: [0, 1].map(|k| {
+                // The coarse level reads the fine one; the fine pass does not read that
+                // slot, and takes the texture it does not draw into.
+                let finer = V(&trees[1 - k].view);
+                let resources =
+                    [params.clone(), V(&slice_uv.view), V(inputs.shadow_map), finer, Sampler(&self.nearest)];
+                let pass = if k == 0 { &p.tree_fine } else { &p.tree_coarse };
+                pass.make_group(device, &resources)
+            }),
+            compact: [0, 1].map(|k| {
+                let previous = V(&sources[1 - k].view);
+                let resources = [
+                    params.clone(),
+                    V(&sources[k].view),
+                    list.as_entire_binding(),
+                    dispatch.as_entire_binding(),
+                    previous,
+                ];
+                p.compact.make_group(device, &resources)
+            }),
+            march: p.march.make_group(
+                device,
+                &[
+                    params.clone(),
+                    V(&coords.view),
+                    list.as_entire_binding(),
+                    V(&slice_uv.view),
+                    V(&trees[0].view),
+                    V(&trees[1].view),
+                    V(inputs.shadow_map),
+                    Sampler(sampler),
+                    V(&marched.view),
+                ],
+            ),
+            interpolate: p.interpolate.make_group(
+                device,
+                &[params.clone(), V(&coords.view), V(&final_sources.view), V(&marched.view), V(&coarse.view)],
+            ),
+            unwarp: p.unwarp.make_group(
+                device,
+                &[
+                    params,
+                    V(&ends.view),
+                    V(&interpolated.view),
+                    V(inputs.linear_depth),
+                    V(inputs.shadow_map),
+                    Sampler(sampler),
+                    self.unwarp_params.buffer.as_entire_binding(),
+                ],
+            ),
+        };
+        Buffers {
+            ends,
+            slice_uv,
+            coords,
+            coarse,
+            sources,
+            marched,
+            trees,
+            interpolated,
+            unwarped,
+            info,
+            list,
+            dispatch,
+            groups,
+        }
+    }
+}
+
+/// Begins a pass into one target (or two), clearing it.
+fn pass<'a>(
+    enc: &'a mut wgpu::CommandEncoder,
+    label: &str,
+    targets: &[&'a wgpu::TextureView],
+    ts: Option<wgpu::RenderPassTimestampWrites<'a>>,
+) -> wgpu::RenderPass<'a> {
+    pass_with(enc, label, targets, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), ts)
+}
+
+/// Begins a pass that keeps what its targets hold outside what it draws: a clear would
+/// wipe the whole texture, scissor or not, and the tree levels share two textures.
+fn pass_with<'a>(
+    enc: &'a mut wgpu::CommandEncoder,
+    label: &str,
+    targets: &[&'a wgpu::TextureView],
+    load: wgpu::LoadOp<wgpu::Color>,
+    ts: Option<wgpu::RenderPassTimestampWrites<'a>>,
+) -> wgpu::RenderPass<'a> {
+    let attachments: Vec<Option<wgpu::RenderPassColorAttachment>> = targets
+        .iter()
+        .map(|view| {
+            Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
+            })
+        })
+        .collect();
+    enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &attachments,
+        depth_stencil_attachment: None,
+        timestamp_writes: ts,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}
+
+impl ShaftTechnique for EpipolarShafts {
+    fn configure(&mut self, device: &wgpu::Device, settings: &Settings, inputs: &FrameInputs) {
+        let e = &settings.epipolar;
+        self.capture = inputs.capture;
+        self.toward_sun = inputs.shadow_depth.toward_sun();
+        let key = Key {
+            size: inputs.size,
+            slices: e.slices,
+            samples: e.samples_per_slice,
+            levels: tree_levels(settings),
+            rounds: split_rounds(settings),
+            shadow_resolution: inputs.shadow_map.texture().width(),
+            shadow_generation: inputs.shadow_generation,
+            target_generation: inputs.target_generation,
+            compare: inputs.shadow_depth.lit_compare(),
+        };
+        if self.key == Some(key) {
+            return;
+        }
+        self.buffers = Some(self.allocate(device, key, inputs));
+        self.key = Some(key);
+        self.generation += 1;
+    }
+
+    fn prepare(&mut self, queue: &wgpu::Queue, settings: &Settings, info: &FrameInfo) {
+        let Some(key) = self.key else { return };
+        let (e, v) = (&settings.epipolar, &settings.volumetric);
+        let c = info.medium;
+        let view_proj = info.camera.view_proj().as_dmat4();
+        let (epipole, in_front) = geometry::epipole(view_proj, info.sun_direction.as_dvec3());
+        let resolution = key.shadow_resolution;
+        let most = e.max_samples_on_ray;
+        let params = EpipolarParams {
+            counts: [e.slices, e.samples_per_slice, e.initial_step, e.min_max as u32],
+            values: [
+                e.refinement_threshold,
+                v.max_distance,
+                v.shadow_contrast,
+                self.toward_sun * 2.0 * info.shadow.texel_size / info.shadow.depth_range,
+            ],
+            epipole: [epipole.x as f32, epipole.y as f32, in_front as u32 as f32, 0.0],
+            march: [resolution, most, key.levels, e.fallback_samples],
+            beta_rayleigh: (c.beta_rayleigh.as_vec3()).extend(c.mie_g as f32).to_array(),
+            beta_mie: c.beta_mie.as_vec3().extend(0.0).to_array(),
+            screen: [key.size.0 as f32, key.size.1 as f32, 0.0, 0.0],
+        };
+        self.passes.params.write(queue, &params);
+        self.unwarp_params.write(queue, &[v.depth_sigma.max(0.02) * 2.0, 0.0, 0.0, 0.0]);
+        self.last = Some(params);
+    }
+
+    fn record(
+        &mut self,
+        enc: &mut wgpu::CommandEncoder,
+        frame: &wgpu::BindGroup,
+        settings: &Settings,
+        profiler: &mut GpuProfiler,
+    ) {
+        let Some(b) = &self.buffers else { return };
+        let p = &self.passes;
+        let g = &b.groups;
+        {
+            let mut r =
+                pass(enc, "epi endpoints", &[&b.ends.view, &b.slice_uv.view], profiler.render_pass("epi endpoints"));
+            p.endpoints.draw_with(&mut r, frame, &g.endpoints);
+        }
+        {
+            let mut r = pass(enc, "epi coords", &[&b.coords.view], profiler.render_pass("epi coords"));
+            p.coords.draw_with(&mut r, frame, &g.coords);
+        }
+        {
+            let mut r = pass(enc, "epi coarse", &[&b.coarse.view], profiler.render_pass("epi coarse"));
+            p.coarse.draw_with(&mut r, frame, &g.coarse);
+        }
+        {
+            let mut r = pass(enc, "epi refine", &[&b.sources[0].view], profiler.render_pass("epi refine"));
+            p.refine.draw_with(&mut r, frame, &g.refine);
+        }
+        if settings.epipolar.min_max {
+            for (k, pipeline) in [&p.tree_fine, &p.tree_coarse].into_iter().enumerate() {
+                let mut r = pass(enc, "epi tree", &[&b.trees[k].view], profiler.render_pass("epi tree"));
+                pipeline.draw_with(&mut r, frame, &g.trees[k]);
+            }
+        }
+        {
+            // The first round's "previous sources": nothing marked.
+            let none = wgpu::LoadOp::Clear(wgpu::Color { r: 65535.0, g: 65535.0, b: 0.0, a: 0.0 });
+            pass_with(enc, "epi sources clear", &[&b.sources[1].view], none, None);
+        }
+        let samples = settings.epipolar.slices * settings.epipolar.samples_per_slice;
+        let rounds = self.key.map_or(0, |k| k.rounds);
+        for round in 0..=rounds {
+            let current = (round % 2) as usize;
+            if round > 0 {
+                let mut r = pass(enc, "epi refine", &[&b.sources[current].view], profiler.render_pass("epi refine"));
+                p.split.draw_with(&mut r, frame, &g.split[1 - current]);
+            }
+            self.march_new(enc, frame, &g.compact[current], samples, profiler);
+        }
+        {
+            let mut r = pass(enc, "epi interpolate", &[&b.interpolated.view], profiler.render_pass("epi interpolate"));
+            p.interpolate.draw_with(&mut r, frame, &g.interpolate);
+        }
+        let ts = profiler.render_pass("epi unwarp");
+        if self.capture {
+            let mut r = pass(enc, "epi unwarp", &[&b.unwarped.view, &b.info.view], ts);
+            p.unwarp_capture.draw_with(&mut r, frame, &g.unwarp);
+        } else {
+            let mut r = pass(enc, "epi unwarp", &[&b.unwarped.view], ts);
+            p.unwarp.draw_with(&mut r, frame, &g.unwarp);
+        }
+    }
+
+    fn output(&self) -> Option<ShaftOutput<'_>> {
+        let (b, last) = (self.buffers.as_ref()?, self.last?);
+        let beta = glam::Vec3::from_slice(&last.beta_rayleigh[..3]) + glam::Vec3::from_slice(&last.beta_mie[..3]);
+        Some(ShaftOutput {
+            inscatter: &b.unwarped.view,
+            upsample: Upsample::Full,
+            scale: 1.0,
+            transmittance: Transmittance::Homogeneous { beta_ext: beta, max_distance: last.values[1] },
+            added_name: "inscatter",
+            generation: self.generation,
+        })
+    }
+
+    fn buffers(&self) -> Vec<NamedBuffer<'_>> {
+        let (Some(b), Some(sources)) = (&self.buffers, self.final_sources()) else { return Vec::new() };
+        let mut out = vec![
+            NamedBuffer { name: "epipolar_coords", texture: &b.coords.texture },
+            NamedBuffer { name: "epipolar_lit_fraction", texture: &b.interpolated.texture },
+            NamedBuffer { name: "epipolar_rays", texture: &b.marched.texture },
+            NamedBuffer { name: "epipolar_ends", texture: &b.ends.texture },
+            NamedBuffer { name: "epipolar_sources", texture: &sources.texture },
+        ];
+        if self.capture {
+            out.push(NamedBuffer { name: "epipolar_unwarp", texture: &b.info.texture });
+        }
+        out
+    }
+
+    fn report(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        settings: &Settings,
+    ) -> serde_json::Map<String, serde_json::Value> {
+        let Some(b) = &self.buffers else { return Default::default() };
+        let Some(sources) = self.final_sources() else { return Default::default() };
+        let (marched, valid) = marched_counts(&read_texture(device, queue, &sources.texture));
+        let ends = read_texture(device, queue, &b.ends.texture);
+        let valid_slices = ends.texels().filter(|t| t[0] > -1e29).count();
+        let e = &settings.epipolar;
+        let entry = serde_json::json!({
+            "slices": e.slices,
+            "samples_per_slice": e.samples_per_slice,
+            "min_max": e.min_max,
+            "valid_slices": valid_slices,
+            "valid_samples": valid,
+            "marched_fraction": marched as f64 / (e.slices as f64 * e.samples_per_slice as f64),
+            "epipole": self.last.map(|p| [p.epipole[0], p.epipole[1]]),
+            "sun_in_front": self.last.map(|p| p.epipole[2] > 0.0),
+        });
+        serde_json::Map::from_iter([("epipolar".to_string(), entry)])
+    }
+
+    fn derived(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Vec<DerivedBuffer> {
+        let Some(b) = &self.buffers else { return Vec::new() };
+        let Some(sources) = self.final_sources() else { return Vec::new() };
+        let sources = read_texture(device, queue, &sources.texture);
+        let mut mask = Image { width: sources.width, height: sources.height, channels: 1, data: Vec::new() };
+        mask.data = (0..sources.height)
+            .flat_map(|i| (0..sources.width).map(move |j| (i, j)))
+            .map(|(i, j)| marched_at(sources.at(j, i), j) as u32 as f32)
+            .collect();
+        let mut inscatter = read_texture(device, queue, &b.interpolated.texture);
+        let coarse = read_texture(device, queue, &b.coarse.texture);
+        for (t, c) in inscatter.data.chunks_mut(4).zip(coarse.data.chunks(4)) {
+            for k in 0..3 {
+                t[k] *= c[k];
+            }
+        }
+        vec![
+            DerivedBuffer { name: "epipolar_inscatter", image: inscatter, png_only: false },
+            DerivedBuffer { name: "epipolar_marched", image: mask, png_only: true },
+            DerivedBuffer { name: "min_max", image: tree_levels_image(device, queue, b), png_only: false },
+        ]
+    }
+}
+
+/// A derived buffer of the last frame by its dump name (`epipolar_inscatter`,
+/// `epipolar_marched`, `min_max`), for tests.
+pub fn derived_image(h: &crate::headless::Headless, name: &str) -> Option<Image> {
+    let t = h.renderer.technique()?;
+    t.derived(&h.ctx.device, &h.ctx.queue).into_iter().find(|d| d.name == name).map(|d| d.image)
+}
+
+/// The sources of a sample that does not exist (`NO_SAMPLE` in the shaders).
+const NO_SAMPLE: f32 = 65535.0;
+
+/// Whether a sources texel (left, right) marks sample j as ray-marched: both its
+/// sources are itself.
+pub fn marched_at(sources: &[f32], j: u32) -> bool {
+    sources[0] == j as f32 && sources[1] == j as f32
+}
+
+/// (ray-marched samples, valid samples) of a sources readback.
+pub fn marched_counts(sources: &Image) -> (usize, usize) {
+    let mut counts = (0, 0);
+    for i in 0..sources.height {
+        for j in 0..sources.width {
+            let texel = sources.at(j, i);
+            counts.0 += marched_at(texel, j) as usize;
+            counts.1 += (texel[0] != NO_SAMPLE) as usize;
+        }
+    }
+    counts
+}
+
+/// Both tree levels as one image, side by side: the fine level, then the coarse one.
+fn tree_levels_image(device: &wgpu::Device, queue: &wgpu::Queue, b: &Buffers) -> Image {
+    let [fine, coarse] = [0, 1].map(|k| read_texture(device, queue, &b.trees[k].texture));
+    let width = fine.width + coarse.width;
+    let mut data = Vec::with_capacity((width * fine.height * 2) as usize);
+    for y in 0..fine.height {
+        for img in [&fine, &coarse] {
+            let row = (y * img.width * 2) as usize;
+            data.extend_from_slice(&img.data[row..row + (img.width * 2) as usize]);
+        }
+    }
+    Image { width, height: fine.height, channels: 2, data }
+}

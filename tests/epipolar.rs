@@ -1,0 +1,315 @@
+//! Epipolar sampling against the closed form, the per-pixel march, itself with the tree
+//! off, and the CPU reference of its slice geometry; every sun position covered.
+
+mod common;
+
+use common::*;
+use glam::{DVec2, Vec2, Vec3};
+use komorebi::atmosphere::scattering::inscatter_closed_form;
+use komorebi::gpu::readback::Image;
+use komorebi::headless::Headless;
+use komorebi::shafts::epipolar::{geometry, marched_at};
+
+/// Converged settings: no jitter, no blur, no shadow emphasis, full resolution.
+const EXACT: &[&str] = &[
+    "volumetric.jitter=none",
+    "volumetric.blur=none",
+    "volumetric.resolution_scale=1",
+    "volumetric.shadow_contrast=0",
+];
+
+fn render(overrides: &[&str], w: u32, h: u32) -> Headless {
+    let mut h = headless(overrides, w, h);
+    h.render().unwrap();
+    h
+}
+
+fn with(a: &[&str], b: &[&str]) -> Vec<String> {
+    a.iter().chain(b).map(|s| s.to_string()).collect()
+}
+
+fn run(overrides: &[String], w: u32, h: u32) -> Headless {
+    let o: Vec<&str> = overrides.iter().map(String::as_str).collect();
+    render(&o, w, h)
+}
+
+fn lum(t: &[f32]) -> f64 {
+    luminance(t) as f64
+}
+
+fn percentile(mut v: Vec<f64>, p: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * p).round() as usize]
+}
+
+#[test]
+fn open_ground_matches_the_closed_form_per_pixel() {
+    let o = with(EXACT, &["technique=epipolar", "scene.kind=open", "shadow.resolution=512", "atmosphere.haze=0.01"]);
+    let (w, ht) = (160, 90);
+    let h = run(&o, w, ht);
+    let inscatter = buffer(&h, "inscatter");
+    let depth = h.read_linear_depth();
+    let info = h.last.clone().unwrap();
+    let c = info.medium;
+    let max_d = h.renderer.settings.volumetric.max_distance as f64;
+    let mut errors = Vec::new();
+    for y in 0..ht {
+        for x in 0..w {
+            let uv = Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / ht as f32);
+            let ray = info.camera.ray_dir(uv).as_dvec3();
+            let z = depth.at(x, y)[0] as f64;
+            let s = if z >= info.camera.far as f64 { max_d } else { (z * ray.length()).min(max_d) };
+            let expect = inscatter_closed_form(
+                &c,
+                ray.normalize().dot(info.sun_direction.as_dvec3()),
+                info.sun_color.as_dvec3(),
+                s,
+            );
+            let got = inscatter.at(x, y);
+            for k in 0..3 {
+                errors.push((got[k] as f64 - expect[k]).abs() / expect[k].max(1e-9));
+            }
+        }
+    }
+    let (median, p95) = (percentile(errors.clone(), 0.5), percentile(errors, 0.95));
+    println!("closed form: median {median:.2e}, 95th percentile {p95:.2e}");
+    assert!(median < 0.01 && p95 < 0.03, "median {median}, p95 {p95}");
+}
+
+/// The in-scatter of the samples that two renders both ray-marched, as pairs.
+fn marched(a: &Headless, b: &Headless) -> Vec<(f64, f64)> {
+    // The march's own output, before any f16 storage.
+    let (ia, ib) = (buffer(a, "epipolar_rays"), buffer(b, "epipolar_rays"));
+    let (sa, sb) = (buffer(a, "epipolar_sources"), buffer(b, "epipolar_sources"));
+    let mut out = Vec::new();
+    for i in 0..ia.height {
+        for j in 0..ia.width {
+            if marched_at(sa.at(j, i), j) && marched_at(sb.at(j, i), j) {
+                for k in 0..3 {
+                    out.push((ia.at(j, i)[k] as f64, ib.at(j, i)[k] as f64));
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn the_min_max_tree_changes_nothing() {
+    for scene in ["window", "avenue"] {
+        let kind = format!("scene.kind={scene}");
+        let base = with(EXACT, &["technique=epipolar", &kind, "shadow.resolution=1024", "scene.leaves_per_tree=600"]);
+        let on = run(&with(&base.iter().map(String::as_str).collect::<Vec<_>>(), &["epipolar.min_max=true"]), 128, 72);
+        let off =
+            run(&with(&base.iter().map(String::as_str).collect::<Vec<_>>(), &["epipolar.min_max=false"]), 128, 72);
+        let pairs = marched(&on, &off);
+        assert!(pairs.len() > 3000, "{scene}: {} marched channels", pairs.len());
+        let worst = pairs.iter().map(|(a, b)| (a - b).abs() / b.abs().max(1e-3)).fold(0.0, f64::max);
+        println!("{scene}: tree on against off, worst relative difference {worst:.2e} over {} values", pairs.len());
+        assert!(worst < 1e-3, "{scene}: {worst}");
+    }
+}
+
+/// Pixels within 2 px of a depth break (10% relative), where interpolation across
+/// slices may miss by more than half.
+fn near_depth_break(depth: &Image, x: u32, y: u32) -> bool {
+    let z = depth.at(x, y)[0];
+    for dy in -2i32..=2 {
+        for dx in -2i32..=2 {
+            let (xx, yy) = (x as i32 + dx, y as i32 + dy);
+            if xx < 0 || yy < 0 || xx >= depth.width as i32 || yy >= depth.height as i32 {
+                continue;
+            }
+            let o = depth.at(xx as u32, yy as u32)[0];
+            if (o - z).abs() > 0.1 * z.min(o) {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+#[test]
+fn epipolar_matches_the_per_pixel_march_with_the_same_steps() {
+    for scene in ["window", "avenue"] {
+        let kind = format!("scene.kind={scene}");
+        let base = [EXACT, &[kind.as_str(), "shadow.resolution=1024", "scene.leaves_per_tree=600"]].concat();
+        let (w, ht) = (160, 90);
+        let ep = render(&[&base[..], &["technique=epipolar"]].concat(), w, ht);
+        // One step per shadow-map texel: the epipolar march's own step count.
+        let vo = render(&[&base[..], &["technique=volumetric", "volumetric.samples=1024"]].concat(), w, ht);
+        let (e, v, depth) = (buffer(&ep, "inscatter"), buffer(&vo, "inscatter"), ep.read_linear_depth());
+        let floor = v.texels().map(lum).fold(0.0, f64::max) * 1e-3;
+        let (mut sum_err, mut sum_ref, mut worst, mut excused) = (0.0, 0.0, 0.0f64, 0);
+        for y in 0..ht {
+            for x in 0..w {
+                let (a, b) = (lum(e.at(x, y)), lum(v.at(x, y)));
+                sum_err += (a - b).abs();
+                sum_ref += b;
+                // The local in-scatter: the march's 3×3 mean here.
+                let local = window_luminance(&v, x, y, 1) as f64;
+                let off = (a - b).abs() / local.max(floor);
+                if near_depth_break(&depth, x, y) {
+                    excused += 1;
+                    continue;
+                }
+                worst = worst.max(off);
+            }
+        }
+        let mean = sum_err / sum_ref;
+        println!("{scene}: mean relative error {mean:.4}, worst off-break pixel {worst:.3} of the local in-scatter ({excused} pixels near depth breaks)");
+        assert!(mean < 0.03, "{scene}: mean relative error {mean}");
+        assert!(worst <= 0.5, "{scene}: a pixel away from depth breaks is off by {worst} of its local in-scatter");
+    }
+}
+
+/// Camera settings that put the sun where a case wants it: (name, target offset from
+/// the eye in the camera's basis toward the sun).
+fn sun_cases() -> Vec<(&'static str, Vec<String>)> {
+    let eye = Vec3::new(0.4, 1.7, 18.0);
+    let sun = komorebi::scene::Sun { elevation_deg: 20.0, azimuth_deg: 0.0, angular_diameter_deg: 0.53 }.direction();
+    // An orthonormal basis around the sun direction.
+    let right = sun.cross(Vec3::Y).normalize();
+    let up = right.cross(sun).normalize();
+    let look = |yaw_deg: f32, pitch_deg: f32| {
+        let (y, p) = (yaw_deg.to_radians(), pitch_deg.to_radians());
+        let d = (sun * y.cos() * p.cos() + right * y.sin() * p.cos() + up * p.sin()).normalize();
+        let t = eye + d * 10.0;
+        vec![
+            format!("camera.position=[{}, {}, {}]", eye.x, eye.y, eye.z),
+            format!("camera.target=[{}, {}, {}]", t.x, t.y, t.z),
+        ]
+    };
+    vec![
+        ("on screen", look(8.0, 5.0)),
+        ("off the left edge", look(50.0, 0.0)),
+        ("off the right edge", look(-50.0, 0.0)),
+        ("off the top edge", look(0.0, -35.0)),
+        ("off the bottom edge", look(0.0, 35.0)),
+        ("off a corner", look(45.0, 30.0)),
+        ("off the opposite corner", look(-45.0, -30.0)),
+        ("far off screen", look(80.0, 5.0)),
+        ("behind the camera", look(160.0, 10.0)),
+        ("straight down the sun", look(0.0, 0.0)),
+    ]
+}
+
+#[test]
+fn every_sun_position_gives_every_pixel_a_finite_in_scatter() {
+    for (case, camera) in sun_cases() {
+        let mut o =
+            vec!["technique=epipolar".to_string(), "shadow.resolution=512".into(), "scene.leaves_per_tree=300".into()];
+        o.extend(camera);
+        let h = run(&o, 96, 54);
+        let (inscatter, info) = (buffer(&h, "inscatter"), buffer(&h, "epipolar_unwarp"));
+        assert!(all_finite(&inscatter), "{case}: non-finite in-scatter");
+        let mut fallback = 0;
+        for t in info.texels() {
+            let (weight, fell_back) = (t[0], t[1] > 0.5);
+            assert!(fell_back || weight >= 0.01, "{case}: a pixel with weight {weight} and no fallback");
+            fallback += fell_back as u32;
+        }
+        println!("{case}: {fallback} fallback pixels of {}", 96 * 54);
+        for (name, texture) in h.renderer.buffers() {
+            let img = komorebi::gpu::readback::read_texture(&h.ctx.device, &h.ctx.queue, texture);
+            assert!(all_finite(&img), "{case}: {name} has NaN or Inf");
+        }
+    }
+}
+
+#[test]
+fn fallback_pixels_stay_under_two_percent_in_the_default_view() {
+    let h = render(&["technique=epipolar"], 320, 180);
+    let info = buffer(&h, "epipolar_unwarp");
+    let fallback = info.texels().filter(|t| t[1] > 0.5).count();
+    let share = fallback as f64 / (320.0 * 180.0);
+    println!("default view: {fallback} fallback pixels ({:.2}%)", share * 100.0);
+    assert!(share < 0.02, "{:.2}% of pixels fell back to a per-pixel march", share * 100.0);
+}
+
+#[test]
+fn the_gpu_slice_endpoints_match_the_f64_reference() {
+    for (case, camera) in sun_cases() {
+        let mut o = vec!["technique=epipolar".to_string(), "shadow.resolution=256".into(), "scene.kind=open".into()];
+        o.extend(camera);
+        o.push("epipolar.slices=64".into());
+        o.push("epipolar.samples_per_slice=32".into());
+        let h = run(&o, 96, 54);
+        let ends = buffer(&h, "epipolar_ends");
+        let info = h.last.clone().unwrap();
+        let (epipole, _) = geometry::epipole(info.camera.view_proj().as_dmat4(), info.sun_direction.as_dvec3());
+        let mut worst = 0.0f64;
+        for i in 0..64 {
+            let gpu = ends.at(i, 0);
+            let cpu = geometry::slice_ends(i, 64, 32, epipole, 96, 54);
+            match cpu {
+                None => assert!(gpu[0] < -1e29, "{case}: slice {i} is invalid on the CPU, valid on the GPU"),
+                Some((entry, far)) => {
+                    assert!(gpu[0] > -1e29, "{case}: slice {i} is valid on the CPU, invalid on the GPU");
+                    let g = |k: usize| DVec2::new(gpu[k] as f64, gpu[k + 1] as f64);
+                    worst = worst.max((g(0) - entry).abs().max_element()).max((g(2) - far).abs().max_element());
+                }
+            }
+        }
+        assert!(worst < 1e-4, "{case}: endpoints differ by {worst} NDC");
+    }
+}
+
+#[test]
+fn no_nan_or_inf_for_any_sun_elevation_toward_or_away_from_the_sun() {
+    for elevation in [-10.0f32, -1.0, 0.0, 0.26, 1.0, 5.0, 30.0, 60.0, 90.0] {
+        for away in [false, true] {
+            let el = format!("sun.elevation_deg={elevation}");
+            let target = if away { "camera.target=[0.4, 1.7, 40]" } else { "camera.target=[0, 4.5, -20]" };
+            let h = render(
+                &["technique=epipolar", &el, target, "shadow.resolution=256", "scene.leaves_per_tree=100"],
+                64,
+                36,
+            );
+            for (name, texture) in h.renderer.buffers() {
+                let img = komorebi::gpu::readback::read_texture(&h.ctx.device, &h.ctx.queue, texture);
+                assert!(all_finite(&img), "elevation {elevation}, away {away}: {name} has NaN or Inf");
+            }
+            assert!(all_finite(&h.read_hdr()), "elevation {elevation}: the frame");
+        }
+    }
+}
+
+/// `--dump-buffers` writes the epipolar buffers the issue lists, and `frame.json` says
+/// how many samples were marched (the share the mask shows) and how many slices were
+/// valid (those whose endpoints are not marked invalid).
+#[test]
+fn dumps_hold_the_epipolar_buffers_and_report_the_marched_fraction() {
+    let dir = std::env::temp_dir().join(format!("komorebi-epipolar-dump-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let h = render(&["technique=epipolar", "shadow.resolution=512", "scene.leaves_per_tree=300"], 96, 54);
+    h.dump_buffers(&dir).unwrap();
+    for f in [
+        "epipolar_coords.exr",
+        "epipolar_inscatter.exr",
+        "epipolar_marched.png",
+        "min_max.exr",
+        "inscatter.exr",
+        "transmittance.exr",
+        "frame.json",
+    ] {
+        assert!(dir.join(f).is_file(), "missing {f}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("frame.json")).unwrap()).unwrap();
+    let e = &json["epipolar"];
+    let mask = image::open(dir.join("epipolar_marched.png")).unwrap().to_luma8();
+    let share = mask.pixels().filter(|p| p[0] > 127).count() as f64 / (mask.width() * mask.height()) as f64;
+    let fraction = e["marched_fraction"].as_f64().unwrap();
+    assert!((fraction - share).abs() < 1e-9, "marched_fraction {fraction}, mask {share}");
+    assert!(fraction > 0.0 && fraction < 1.0, "{fraction}");
+    let ends = buffer(&h, "epipolar_ends");
+    let valid = ends.texels().filter(|t| t[0] > -1e29).count() as u64;
+    assert_eq!(e["valid_slices"].as_u64(), Some(valid));
+    // Unused samples carry the invalid marker in the coordinates.
+    let coords = buffer(&h, "epipolar_coords");
+    let unused = coords.texels().filter(|t| t[3] == 0.0).count();
+    assert!(coords.texels().filter(|t| t[3] == 0.0).all(|t| t[0] < -1e29));
+    assert_eq!(unused as u64, (coords.width * coords.height) as u64 - e["valid_samples"].as_u64().unwrap());
+    let _ = std::fs::remove_dir_all(&dir);
+}
