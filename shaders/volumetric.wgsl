@@ -13,6 +13,9 @@ struct VolumetricParams {
     medium: vec4<f32>,
     // x: samples; y: jitter mode (0 none, 1 white, 2 blue, 3 interleaved); zw: march target size.
     march: vec4<u32>,
+    // x: this frame's jitter offset (mod 1), advancing by the golden ratio per frame when
+    // the march accumulates over frames; 0 otherwise.
+    temporal: vec4<f32>,
 };
 
 @group(1) @binding(0) var linear_depth: texture_2d<u32>;
@@ -38,11 +41,14 @@ fn to_shadow_space(p: vec3<f32>) -> vec3<f32> {
 
 fn start_offset(pixel: vec2<u32>) -> f32 {
     let mode = params.march.y;
-    if (mode == 0u) {
-        return 0.5;
+    var j = 0.5;
+    if (mode != 0u) {
+        let size = textureDimensions(noise).xy;
+        j = textureLoad(noise, pixel % size, mode - 1u, 0).r;
     }
-    let size = textureDimensions(noise).xy;
-    return textureLoad(noise, pixel % size, mode - 1u, 0).r;
+    // Frame 0 of an accumulation samples exactly as a single frame does.
+    let offset = params.temporal.x;
+    return select(j, fract(j + offset), offset != 0.0);
 }
 
 struct MarchOut {

@@ -75,6 +75,68 @@ impl ShadowFrustum {
     }
 }
 
+/// What a temporal technique may reuse from the frames before this one.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameHistory {
+    /// Frames since the history began: 0 on a frame with no history. Temporal
+    /// techniques advance their jitter by it, so N frames take N distinct sample sets
+    /// and the first frame samples exactly as a non-temporal one.
+    pub index: u32,
+    /// The previous frame's camera, for reprojecting its results; `None` when the
+    /// history must be dropped: the first frame, a camera cut or teleport, a resize or
+    /// a change of settings other than the camera.
+    pub previous: Option<Camera>,
+    /// Consecutive frames, this one included, in which nothing moved: the camera equals
+    /// the previous frame's and the leaves are still (no wind). 0 when something moved.
+    /// A still view converges like a progressive renderer: temporal techniques may
+    /// weight their history by n/(n+1) instead of a fixed weight.
+    pub still_frames: u32,
+}
+
+impl FrameHistory {
+    /// No history: the first frame, or the first after a cut.
+    pub const NONE: FrameHistory = FrameHistory { index: 0, previous: None, still_frames: 0 };
+
+    /// The history of the frame after one seen through `camera` with this history.
+    pub fn next(self, camera: Camera) -> FrameHistory {
+        FrameHistory { index: self.index.saturating_add(1), previous: Some(camera), still_frames: self.still_frames }
+    }
+
+    /// This history with `still_frames` counted for a frame seen through `camera`, with
+    /// leaves swaying (`animated`) or not.
+    pub fn with_stillness(mut self, camera: &Camera, animated: bool) -> FrameHistory {
+        let still = !animated && self.previous.is_some_and(|p| p == *camera);
+        self.still_frames = if still { self.still_frames.saturating_add(1) } else { 0 };
+        self
+    }
+
+    /// The weight of the history in a blend. A view still since its history began
+    /// takes n/(n+1) at frame n, the running mean of every frame so far, so it converges
+    /// instead of settling into an exponential average's endless 1 − `weight` jitter; a
+    /// view that moved takes `weight`, rising toward n/(n+1) once it has been still for
+    /// n frames. Capped at 1 − 1/1024. A `weight` of 0 turns the history off.
+    pub fn blend_weight(&self, weight: f32) -> f32 {
+        if weight <= 0.0 {
+            return 0.0;
+        }
+        let n = self.still_frames as f32;
+        let progressive = (n / (n + 1.0)).min(1.0 - 1.0 / 1024.0);
+        if self.still_frames >= self.index {
+            progressive
+        } else {
+            weight.max(progressive)
+        }
+    }
+
+    /// Whether the camera moved from `previous` to `current` too far in one frame for
+    /// reprojection to mean anything (a teleport): more than 5 m, or 30° of view direction.
+    pub fn is_cut(previous: &Camera, current: &Camera) -> bool {
+        let moved = previous.position.distance(current.position) > 5.0;
+        let turned = previous.forward().dot(current.forward()) < 30f32.to_radians().cos();
+        moved || turned || previous.aspect != current.aspect || previous.fov_y_rad != current.fov_y_rad
+    }
+}
+
 /// Everything about a frame that is worth reporting (`frame.json`) or testing.
 #[derive(Clone, Debug)]
 pub struct FrameInfo {
@@ -103,6 +165,8 @@ pub struct FrameInfo {
     /// Scattering and extinction of the air the shafts are made of, computed once per
     /// frame from `atmosphere` settings (or given by a library caller).
     pub medium: Coefficients,
+    /// What temporal techniques may reuse from earlier frames.
+    pub history: FrameHistory,
 }
 
 impl FrameInfo {
@@ -144,6 +208,7 @@ impl FrameInfo {
             sky: PreethamSky::new(settings.atmosphere.turbidity as f64, sun.elevation_deg as f64),
             shadow,
             medium,
+            history: FrameHistory::NONE,
         }
     }
 

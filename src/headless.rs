@@ -52,6 +52,22 @@ impl Headless {
         self.finish(info)
     }
 
+    /// Renders `frames` frames of the same view and waits for the last: animation time
+    /// starts at `animation.time_s` and advances by 1/`animation.frame_rate` per frame,
+    /// with `animation.wind`, so temporal techniques accumulate as they would live.
+    /// Buffers read afterwards come from the last frame.
+    pub fn render_frames(&mut self, frames: u32) -> Result<&FrameInfo, GpuError> {
+        let anim = self.renderer.settings.animation.clone();
+        let frames = frames.max(1);
+        for i in 0..frames {
+            self.renderer.time_s = anim.time_s + i as f32 / anim.frame_rate;
+            self.renderer.wind = anim.wind;
+            let info = self.renderer.render(&self.ctx, &self.output_view)?;
+            self.finish(info)?;
+        }
+        Ok(self.last.as_ref().expect("at least one frame was rendered"))
+    }
+
     /// Renders one frame with a second technique right of a divider, and waits for it.
     pub fn render_split(&mut self, split: crate::render::Split) -> Result<&FrameInfo, GpuError> {
         let info = self.renderer.render_split(&self.ctx, &self.output_view, Some(split))?;

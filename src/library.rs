@@ -25,7 +25,7 @@
 //! ```
 
 use crate::atmosphere::Coefficients;
-use crate::frame::{FrameInfo, ShadowFrustum};
+use crate::frame::{FrameHistory, FrameInfo, ShadowFrustum};
 use crate::gpu::{GpuError, GpuProfiler};
 use crate::passes::linear_depth::LinearDepthPass;
 use crate::passes::resolve::{ResolveBinding, ResolvePass, ResolveTarget};
@@ -197,6 +197,7 @@ pub struct LightShafts {
     generation: u64,
     output_format: wgpu::TextureFormat,
     profiler: GpuProfiler,
+    history: FrameHistory,
 }
 
 const DEPTH_FORMATS: &str = "Depth16Unorm, Depth24Plus or Depth32Float";
@@ -240,6 +241,7 @@ impl LightShafts {
             generation: 0,
             output_format,
             profiler: GpuProfiler::new(device, queue, false),
+            history: FrameHistory::NONE,
         })
     }
 
@@ -253,6 +255,7 @@ impl LightShafts {
         }
         self.medium = medium_of(&options.medium)?;
         self.settings = settings_of(options)?;
+        self.cut_history();
         Ok(())
     }
 
@@ -266,7 +269,15 @@ impl LightShafts {
         frame: &AppFrame,
     ) -> Result<(), LibraryError> {
         let size = self.check(frame)?;
-        let info = self.frame_info(frame, size)?;
+        let mut info = self.frame_info(frame, size)?;
+        if self.history.previous.is_some_and(|p| FrameHistory::is_cut(&p, &info.camera)) {
+            self.cut_history();
+        }
+        // An application's scene may move while its camera stands still: never treat a
+        // frame as still (which would average frames without bound).
+        self.history = self.history.with_stillness(&info.camera, true);
+        info.history = self.history;
+        self.history = self.history.next(info.camera);
         self.bind(device, frame, size)?;
         let uniforms = info.uniforms(&self.settings, 0.0, 0.0, self.settings.volumetric.max_distance);
         queue.write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
@@ -282,6 +293,12 @@ impl LightShafts {
         self.resolve.record(encoder, &self.frame, &binding, frame.output, None, 0..size.0, None);
         self.binding = Some(binding);
         Ok(())
+    }
+
+    /// Drops the temporal history (call it on a camera cut); a jump of the camera by more
+    /// than 5 m or 30° in one frame, a resize and new options do it on their own.
+    pub fn cut_history(&mut self) {
+        self.history = FrameHistory::NONE;
     }
 
     /// Checks formats, usages and sizes; returns the frame size.

@@ -163,6 +163,13 @@ struct BenchArgs {
     /// Sizes for --speedup, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "640x360,1280x720", value_parser = parse_size)]
     sizes: Vec<(u32, u32)>,
+    /// Frames of the flicker (wind) and ghosting (pan) measurements, after half as many
+    /// to warm up.
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(2..=1000))]
+    stability_frames: u32,
+    /// Frames a still view renders before it is scored (temporal techniques converge).
+    #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u32).range(1..=10000))]
+    steady_frames: u32,
     /// Timed frames of the brute force in --speedup.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=1000))]
     brute_frames: u32,
@@ -207,6 +214,10 @@ struct RenderArgs {
     /// Write color.exr, depth.exr, shadow_map.exr (32-bit float, with PNG previews) and frame.json here.
     #[arg(long, value_name = "DIR")]
     dump_buffers: Option<PathBuf>,
+    /// Render this many frames of the same view (temporal techniques accumulate; wind and
+    /// `--set animation.time_s=` animate), then write the last one and its dumps.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    frames: u32,
     #[command(flatten)]
     view: ViewArgs,
 }
@@ -234,7 +245,7 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     komorebi::output::ImageKind::of(&args.out)?;
     let settings = args.view.settings()?;
     let mut h = Headless::new(&settings, args.width, args.height)?;
-    h.render()?;
+    h.render_frames(args.frames)?;
     if let Some(dir) = &args.dump_buffers {
         h.dump_buffers(dir)?;
     }
@@ -281,6 +292,12 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         frames: args.frames,
         quick: args.quick,
         resolutions,
+        stability: komorebi::bench::stability::StabilityOptions {
+            warmup: args.stability_frames.div_ceil(2),
+            frames: args.stability_frames,
+            steady: args.steady_frames,
+            ..Default::default()
+        },
     };
     if let Some(path) = &args.from_json {
         let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
@@ -379,7 +396,7 @@ fn view_or_fallback(args: &ViewArgs, script: komorebi::viewer::Script) -> anyhow
         Err(komorebi::viewer::ViewerError::NoDisplay(why)) => {
             let out = fallback;
             eprintln!("komorebi: no display ({why}); rendering a still to {} instead", out.display());
-            render(&RenderArgs { out, width: 1280, height: 720, dump_buffers: None, view: args.clone() })
+            render(&RenderArgs { out, width: 1280, height: 720, dump_buffers: None, frames: 1, view: args.clone() })
         }
         other => other.context("viewer failed"),
     }

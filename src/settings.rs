@@ -124,6 +124,10 @@ pub struct Settings {
     pub volumetric: VolumetricSettings,
     /// The `epipolar` technique (it shares the volumetric march's physics).
     pub epipolar: EpipolarSettings,
+    /// The `froxel` technique (it shares the volumetric march's physics).
+    pub froxel: FroxelSettings,
+    /// Animation time and wind, for `render --frames` and `bench`.
+    pub animation: AnimationSettings,
 }
 
 impl Default for Settings {
@@ -139,6 +143,8 @@ impl Default for Settings {
             radial: Default::default(),
             volumetric: Default::default(),
             epipolar: Default::default(),
+            froxel: Default::default(),
+            animation: Default::default(),
         }
     }
 }
@@ -165,6 +171,14 @@ pub struct VolumetricSettings {
     /// Extra weight of shadowed samples (the paper's trick to make shafts stand out):
     /// each sample adds (v − c·(1 − v)) instead of v. 0 is the physical integral. Range 0 to 1.
     pub shadow_contrast: f32,
+    /// Accumulate the march over frames: the jitter advances every frame (a golden-ratio
+    /// offset on the noise), and the history, reprojected from depth with the previous
+    /// view-projection, is blended in unless depth says it was disoccluded; it is clamped
+    /// to the current frame's neighbourhood so moving shadows do not ghost. A frame with
+    /// no history (the first, or after a camera cut) equals the non-temporal march.
+    pub temporal: bool,
+    /// Weight of the reprojected history in the temporal blend. Range 0 to 0.99.
+    pub history_weight: f32,
 }
 
 impl Default for VolumetricSettings {
@@ -178,7 +192,93 @@ impl Default for VolumetricSettings {
             blur_radius: 3,
             depth_sigma: 0.05,
             shadow_contrast: 0.15,
+            temporal: true,
+            history_weight: 0.9,
         }
+    }
+}
+
+/// How a froxel column integrates its slices.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum FroxelIntegration {
+    /// Hillaire 2015: each slice adds ∫₀ᵈ S·e^(−σt·x) dx = S·(1 − e^(−σt·d))/σt, exact
+    /// for constant S and σt, so thick slices never add energy.
+    #[default]
+    Analytic,
+    /// S·d per slice: overshoots wherever σt·d is large (kept for comparison).
+    Naive,
+}
+
+/// Froxel volumetric fog (Wronski 2014, Hillaire 2015): the sun's in-scattering is
+/// injected into a view-aligned grid of cells, integrated front to back per column, and
+/// read by each pixel at its own depth. It uses the volumetric march's coefficients,
+/// phase functions and `volumetric.shadow_contrast`.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct FroxelSettings {
+    /// Cells across, down and in depth. Each 1 to 1024 (depth 1 to 512) and within the
+    /// device's 3D texture limit.
+    pub grid: [u32; 3],
+    /// The grid's reach along the view axis, and the longest any ray integrates, metres;
+    /// 0 uses `volumetric.max_distance`. Range 0 to 5000.
+    pub max_distance: f32,
+    /// Unreal's depth distribution scale S: slice k of Z starts at view depth
+    /// z = (2^(k/S) − O)/B, with O and B placing slice 0 at the near plane and slice Z at
+    /// `max_distance`. Small values put more slices near the camera; large ones tend to
+    /// uniform slices. Range 1 to 1024.
+    pub depth_distribution: f32,
+    /// Shadow-map comparisons per cell, spread over the cell's extent, so that leaf-scale
+    /// shadow detail is averaged instead of aliasing into flicker. Range 1 to 64.
+    pub shadow_taps: u32,
+    /// Slice integration: analytic or naive.
+    pub integration: FroxelIntegration,
+    /// Jitter the sample inside each cell every frame and blend the reprojected history.
+    pub temporal: bool,
+    /// Weight of the reprojected history in each cell. Range 0 to 0.99.
+    pub history_weight: f32,
+}
+
+impl Default for FroxelSettings {
+    fn default() -> Self {
+        Self {
+            grid: [160, 90, 64],
+            max_distance: 0.0,
+            depth_distribution: 32.0,
+            shadow_taps: 8,
+            integration: FroxelIntegration::Analytic,
+            temporal: true,
+            history_weight: 0.9,
+        }
+    }
+}
+
+impl FroxelSettings {
+    /// The grid's reach in metres: `max_distance`, or the volumetric march's if 0.
+    pub fn reach(&self, volumetric: &VolumetricSettings) -> f32 {
+        if self.max_distance > 0.0 {
+            self.max_distance
+        } else {
+            volumetric.max_distance
+        }
+    }
+}
+
+/// Animation for multi-frame renders (`render --frames`, `bench`); the viewer runs its own clock.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct AnimationSettings {
+    /// Seconds of animation time at the first frame. Range 0 to 1e6.
+    pub time_s: f32,
+    /// Wind strength that sways the leaves (0 still, 1 the viewer's breeze). Range 0 to 4.
+    pub wind: f32,
+    /// Frames per second of animation time in multi-frame renders. Range 1 to 1000.
+    pub frame_rate: f32,
+}
+
+impl Default for AnimationSettings {
+    fn default() -> Self {
+        Self { time_s: 0.0, wind: 0.0, frame_rate: 30.0 }
     }
 }
 
@@ -472,6 +572,15 @@ pub const RANGES: &[KeyRange] = &[
     r("volumetric.blur_radius", 0.0, 8.0, "texels"),
     r("volumetric.depth_sigma", 0.001, 1.0, ""),
     r("volumetric.shadow_contrast", 0.0, 1.0, ""),
+    r("volumetric.history_weight", 0.0, 0.99, ""),
+    r("froxel.grid", 1.0, 1024.0, "cells"),
+    r("froxel.max_distance", 0.0, 5000.0, "metres"),
+    r("froxel.depth_distribution", 1.0, 1024.0, ""),
+    r("froxel.shadow_taps", 1.0, 64.0, "taps"),
+    r("froxel.history_weight", 0.0, 0.99, ""),
+    r("animation.time_s", 0.0, 1e6, "seconds"),
+    r("animation.wind", 0.0, 4.0, ""),
+    r("animation.frame_rate", 1.0, 1000.0, "frames/s"),
     r("epipolar.slices", 4.0, 4096.0, "slices"),
     r("epipolar.samples_per_slice", 8.0, 4096.0, "samples"),
     r("epipolar.initial_step", 1.0, 256.0, "samples"),
@@ -500,6 +609,7 @@ pub const CHOICES: &[(&str, &[&str])] = &[
     ("shading.debug_view", &["none", "shadow", "albedo", "normal"]),
     ("volumetric.jitter", &["none", "white", "blue", "interleaved"]),
     ("volumetric.blur", &["none", "gauss", "bilateral"]),
+    ("froxel.integration", &["analytic", "naive"]),
 ];
 
 /// The names a key that holds a name accepts (empty for other keys).
@@ -589,6 +699,21 @@ impl Settings {
             return Err(SettingsError::Invalid {
                 key: "epipolar.max_tree_step".into(),
                 message: format!("must be a power of two (got {})", self.epipolar.max_tree_step),
+            });
+        }
+        if self.froxel.grid[2] > 512 {
+            return Err(SettingsError::Invalid {
+                key: "froxel.grid".into(),
+                message: format!("depth slices must be at most 512 (got {})", self.froxel.grid[2]),
+            });
+        }
+        if self.froxel.grid[2] as f32 / self.froxel.depth_distribution > 64.0 {
+            return Err(SettingsError::Invalid {
+                key: "froxel.depth_distribution".into(),
+                message: format!(
+                    "must be at least the depth slices / 64 ({}), or the last slice would be 2^64 times the first",
+                    self.froxel.grid[2] as f32 / 64.0
+                ),
             });
         }
         if self.radial.fade_end_deg <= self.radial.fade_start_deg {

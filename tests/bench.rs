@@ -31,12 +31,13 @@ fn quick_bench_fills_the_json_shape_and_plots() {
             "--json",
             json.to_str().unwrap(),
         ])
+        .args(["--stability-frames", "2", "--steady-frames", "2"])
         .args(["--set", "scene.leaves_per_tree=300"])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(stdout.contains("FLIP") && stdout.contains("volumetric"), "{stdout}");
+    assert!(stdout.contains("FLIP") && stdout.contains("volumetric") && stdout.contains("ghosting"), "{stdout}");
     let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     for k in ["adapter", "backend", "device_type", "driver"] {
         assert!(r["device"][k].is_string(), "device.{k}");
@@ -56,7 +57,15 @@ fn quick_bench_fills_the_json_shape_and_plots() {
         let flip = x["flip_mean"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&flip));
         assert!(x["psnr_db"].as_f64().unwrap() > 0.0);
+        let same = x["flip_same_shadow"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&same), "flip_same_shadow {same}");
+        assert!(x["flicker_raw"].as_f64().unwrap() >= 0.0 && x["flicker"].as_f64().unwrap().is_finite());
+        assert!((0.0..=1.0).contains(&x["ghosting"].as_f64().unwrap()));
     }
+    // Temporal on and off for the march, grid sizes for the froxels.
+    let temporal = |on: &str| results.iter().any(|x| x["settings"]["volumetric.temporal"] == on);
+    assert!(temporal("true") && temporal("false"), "the volumetric ladder has temporal on and off");
+    assert!(results.iter().filter(|x| x["technique"] == "froxel").any(|x| x["settings"]["froxel.grid"].is_string()));
     let volumetric = results.iter().find(|x| x["technique"] == "volumetric").unwrap();
     assert!(volumetric["gpu_ms"]["march"].as_f64().unwrap() > 0.0, "per-pass times");
     assert!(volumetric["settings"]["volumetric.samples"].is_string());

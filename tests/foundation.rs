@@ -138,6 +138,9 @@ fn renders_are_deterministic_and_seed_changes_trees() {
     let mut a = headless(&o, 160, 90);
     a.render().unwrap();
     let img_a = a.read_ldr();
+    // Temporal techniques accumulate over frames by design; without history, a frame
+    // must repeat exactly.
+    a.renderer.cut_history();
     a.render().unwrap();
     let img_a2 = a.read_ldr();
     let mut b = headless(&o, 160, 90);

@@ -3,6 +3,7 @@
 
 pub mod metrics;
 pub mod speedup;
+pub mod stability;
 pub mod sweep;
 
 use crate::headless::Headless;

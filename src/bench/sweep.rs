@@ -1,6 +1,7 @@
 //! The benchmark sweep: every technique over a range of quality settings, each timed
 //! per pass and scored against the converged reference; plus a resolution sweep.
 
+use super::stability::{self, StabilityOptions};
 use super::{metrics, time_frames, Timings};
 use crate::gpu::GpuContext;
 use crate::headless::Headless;
@@ -17,6 +18,19 @@ pub const REFERENCE_OVERRIDES: &[(&str, &str)] = &[
     ("volumetric.blur", "none"),
     ("volumetric.resolution_scale", "1"),
     ("shadow.resolution", "4096"),
+];
+
+/// The brute force each configuration is also scored against: the per-pixel march at
+/// full resolution, 1024 samples, no jitter, no blur, no history, with the
+/// configuration's own shadow map (the 4096² [`REFERENCE_OVERRIDES`] differ from a
+/// 2048² map by more than most techniques' own error).
+pub const SAME_SHADOW_OVERRIDES: &[(&str, &str)] = &[
+    ("technique", "volumetric"),
+    ("volumetric.samples", "1024"),
+    ("volumetric.jitter", "none"),
+    ("volumetric.blur", "none"),
+    ("volumetric.resolution_scale", "1"),
+    ("volumetric.temporal", "false"),
 ];
 
 /// One configuration of the sweep: a technique and the keys that differ from the preset.
@@ -108,6 +122,20 @@ pub struct BenchResult {
     pub flip_mean: f64,
     /// Null where the image equals the reference exactly.
     pub psnr_db: f64,
+    /// Mean FLIP against the brute-force march with this configuration's own shadow map
+    /// ([`SAME_SHADOW_OVERRIDES`]): the shafts' own error, without the shadow map's.
+    #[serde(default)]
+    pub flip_same_shadow: f64,
+    /// Flicker in excess of the brute force's under the same wind (see
+    /// [`super::stability::flicker`]): mean |Δ luminance| per frame in the shaft region.
+    #[serde(default)]
+    pub flicker: f64,
+    /// The flicker itself, before subtracting the brute force's.
+    #[serde(default)]
+    pub flicker_raw: f64,
+    /// FLIP of the last frame of a sideways pan against the converged render of its view.
+    #[serde(default)]
+    pub ghosting: f64,
 }
 
 /// One technique's frame time at one size.
@@ -170,6 +198,26 @@ pub struct SweepOptions {
     pub quick: bool,
     /// Sizes of the resolution sweep.
     pub resolutions: Vec<(u32, u32)>,
+    /// Frame counts of the steady-state, flicker and ghosting measurements.
+    pub stability: StabilityOptions,
+}
+
+/// The brute force with one shadow map: its still image, the shaft region of its wind
+/// animation, and that animation's flicker.
+struct SameShadow {
+    image: crate::gpu::readback::Image,
+    mask: Vec<bool>,
+    flicker: f64,
+}
+
+fn same_shadow(h: &mut Headless, settings: &Settings, o: &StabilityOptions) -> anyhow::Result<SameShadow> {
+    h.set_settings(&apply(settings, SAME_SHADOW_OVERRIDES)?)?;
+    let image = stability::steady_image(h, &StabilityOptions { steady: 1, ..*o })?;
+    let (ldr, added) = stability::wind_animation(h, o)?;
+    let mean = stability::mean_image(&added).ok_or_else(|| anyhow::anyhow!("the brute force added no light image"))?;
+    let mask = stability::shaft_mask(&mean);
+    let flicker = stability::flicker(&ldr, &mask);
+    Ok(SameShadow { image, mask, flicker })
 }
 
 /// Runs the sweep; `progress` is called after each step with (done, total, label).
@@ -182,14 +230,29 @@ pub fn run(base: &Settings, o: &SweepOptions, mut progress: impl FnMut(usize, us
     progress(1, total, "reference");
     let mut results = Vec::new();
     let mut timing = "gpu-timestamps";
+    let mut brute: BTreeMap<String, SameShadow> = BTreeMap::new();
+    let so = &o.stability;
     for (i, c) in configs.iter().enumerate() {
-        h.set_settings(&apply(base, &c.overrides)?)?;
+        let settings = apply(base, &c.overrides)?;
+        let shadow_key = format!("{:?}", settings.shadow);
+        if !brute.contains_key(&shadow_key) {
+            brute.insert(shadow_key.clone(), same_shadow(&mut h, &settings, so)?);
+        }
+        let b = &brute[&shadow_key];
+        h.set_settings(&settings)?;
         let t = time_frames(&mut h, 2, o.frames)?;
         timing = t.source;
         h.renderer.capture_buffers = true;
-        h.render()?;
-        let image = h.read_ldr();
+        // Temporal techniques are scored at steady state; the others' frames are all alike.
+        let image = stability::steady_image(&mut h, so)?;
+        let (ldr, _) = stability::wind_animation(&mut h, so)?;
+        let flicker_raw = stability::flicker(&ldr, &b.mask);
+        let ghosting = stability::ghosting(&mut h, &settings, so)?;
         results.push(BenchResult {
+            flip_same_shadow: metrics::flip_mean(&b.image, &image),
+            flicker: flicker_raw - b.flicker,
+            flicker_raw,
+            ghosting,
             technique: c.technique.to_string(),
             label: c.label.clone(),
             settings: c.overrides.iter().skip(1).cloned().collect(),
@@ -234,16 +297,25 @@ pub fn table(r: &Report) -> String {
         r.device.adapter, r.device.backend, r.device.device_type, r.width, r.height, r.frames, r.timing
     );
     s += &format!(
-        "{:<12} {:<28} {:>10} {:>10} {:>9} {:>9}\n",
-        "technique", "settings", "total ms", "shafts ms", "FLIP", "PSNR dB"
+        "{:<12} {:<36} {:>9} {:>9} {:>8} {:>8} {:>8} {:>9} {:>8}\n",
+        "technique", "settings", "total ms", "shafts ms", "FLIP", "FLIP ss", "PSNR dB", "flicker+", "ghosting"
     );
     for x in &r.results {
         let shafts = own_passes_ms(&x.gpu_ms);
         s += &format!(
-            "{:<12} {:<28} {:>10.2} {:>10.2} {:>9.4} {:>9.2}\n",
-            x.technique, x.label, x.gpu_ms["total"], shafts, x.flip_mean, x.psnr_db
+            "{:<12} {:<36} {:>9.2} {:>9.2} {:>8.4} {:>8.4} {:>8.2} {:>9.5} {:>8.4}\n",
+            x.technique,
+            x.label,
+            x.gpu_ms["total"],
+            shafts,
+            x.flip_mean,
+            x.flip_same_shadow,
+            x.psnr_db,
+            x.flicker,
+            x.ghosting
         );
     }
+    s += "FLIP ss: against the brute force with the same shadow map; flicker+: in excess of the brute force's under wind\n";
     if !r.resolution_sweep.is_empty() {
         s += "\nresolution sweep (total ms per frame, default settings)\n";
         for p in &r.resolution_sweep {

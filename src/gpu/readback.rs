@@ -68,7 +68,22 @@ pub fn read_texture_in_bands(
     let (w, h, format) = (texture.width(), texture.height(), texture.format());
     let (_, channels) = texel_layout(format);
     let mut data = Vec::with_capacity((w as usize) * (h as usize) * channels as usize);
-    read_rows(device, queue, texture, max_buffer_bytes, |row| decode_row(format, row, &mut data))?;
+    read_rows(device, queue, texture, 0, max_buffer_bytes, |row| decode_row(format, row, &mut data))?;
+    Ok(Image { width: w, height: h, channels, data })
+}
+
+/// Reads one depth slice (`layer`) of mip 0 of a 3D texture, or one layer of an array.
+pub fn try_read_layer(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    layer: u32,
+) -> Result<Image, GpuError> {
+    let (w, h, format) = (texture.width(), texture.height(), texture.format());
+    let (_, channels) = texel_layout(format);
+    let mut data = Vec::with_capacity((w as usize) * (h as usize) * channels as usize);
+    let max = device.limits().max_buffer_size;
+    read_rows(device, queue, texture, layer, max, |row| decode_row(format, row, &mut data))?;
     Ok(Image { width: w, height: h, channels, data })
 }
 
@@ -80,7 +95,7 @@ pub fn read_rgba8(device: &wgpu::Device, queue: &wgpu::Queue, texture: &wgpu::Te
     let bgra = matches!(format, F::Bgra8Unorm | F::Bgra8UnormSrgb);
     assert!(bgra || matches!(format, F::Rgba8Unorm | F::Rgba8UnormSrgb), "read_rgba8 of {format:?}");
     let mut out = Vec::with_capacity(texture.width() as usize * texture.height() as usize * 4);
-    read_rows(device, queue, texture, device.limits().max_buffer_size, |row| {
+    read_rows(device, queue, texture, 0, device.limits().max_buffer_size, |row| {
         if bgra {
             out.extend(row.chunks_exact(4).flat_map(|p| [p[2], p[1], p[0], p[3]]));
         } else {
@@ -97,6 +112,7 @@ fn read_rows(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     texture: &wgpu::Texture,
+    layer: u32,
     max_buffer_bytes: u64,
     mut row: impl FnMut(&[u8]),
 ) -> Result<(), GpuError> {
@@ -133,7 +149,12 @@ fn read_rows(
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut enc = device.create_command_encoder(&Default::default());
         enc.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d { x: 0, y: y0, z: 0 }, aspect },
+            wgpu::TexelCopyTextureInfo {
+                texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d { x: 0, y: y0, z: layer },
+                aspect,
+            },
             wgpu::TexelCopyBufferInfo {
                 buffer: &buffer,
                 layout: wgpu::TexelCopyBufferLayout {

@@ -15,6 +15,7 @@ pub mod radial_blur;
 pub mod resolve;
 pub mod shadow;
 pub mod targets;
+pub mod temporal;
 pub mod volumetric;
 
 /// Bind group 0, shared by every pass: the frame uniforms, in a read-only storage buffer

@@ -18,6 +18,9 @@ pub struct VolumetricParams {
     pub medium: [f32; 4],
     /// samples, jitter mode, march target width and height.
     pub march: [u32; 4],
+    /// x: this frame's jitter offset, added (mod 1) to every pixel's start offset; 0
+    /// when not accumulating over frames.
+    pub temporal: [f32; 4],
 }
 
 /// The ray march.

@@ -6,7 +6,7 @@
 //! technique runs. Each technique reads the frame's linear depth and shadow map and says
 //! what it adds; the resolve pass writes L = L₀·T + L_in and tonemaps.
 
-use crate::frame::FrameInfo;
+use crate::frame::{FrameHistory, FrameInfo};
 use crate::gpu::{GpuContext, GpuError, GpuProfiler};
 use crate::passes::resolve::{CaptureTargets, ResolveBinding, ResolvePass, ResolveTarget, CAPTURE_FORMAT};
 use crate::passes::targets::ColorTarget;
@@ -124,6 +124,8 @@ pub struct Renderer {
     pub capture_buffers: bool,
     /// The techniques the last frame ran, as registry indices (left, then right).
     last_ran: Vec<usize>,
+    /// What the next frame may reuse from this one (see [`Renderer::cut_history`]).
+    history: FrameHistory,
 }
 
 /// A second technique shown right of a vertical divider at `x` pixels.
@@ -177,10 +179,11 @@ impl Renderer {
             targets,
             captured: None,
             profiler: GpuProfiler::new(device, &ctx.queue, ctx.caps.timestamps),
-            time_s: 0.0,
-            wind: 0.0,
+            time_s: settings.animation.time_s,
+            wind: settings.animation.wind,
             capture_buffers: false,
             last_ran: Vec::new(),
+            history: FrameHistory::NONE,
         };
         r.ensure_technique(ctx, r.active_technique())?;
         Ok(r)
@@ -238,8 +241,25 @@ impl Renderer {
             self.forward.bind(device, &self.scene_gpu, &self.shadow.view);
             self.shadow_generation += 1;
         }
+        let mut without_camera = settings.clone();
+        without_camera.camera = self.settings.camera.clone();
+        without_camera.animation = self.settings.animation.clone();
+        if without_camera != self.settings {
+            self.cut_history();
+        }
+        if settings.animation != self.settings.animation {
+            self.time_s = settings.animation.time_s;
+            self.wind = settings.animation.wind;
+        }
         self.settings = settings.clone();
         self.configure_techniques(ctx)
+    }
+
+    /// Drops every temporal technique's history: the next frame is rendered as if it
+    /// were the first. The viewer calls it on bookmark jumps; a teleport (see
+    /// [`FrameHistory::is_cut`]), a resize and a settings change do it on their own.
+    pub fn cut_history(&mut self) {
+        self.history = FrameHistory::NONE;
     }
 
     /// Reallocates the frame targets (and what techniques made from them) for a new size.
@@ -249,6 +269,7 @@ impl Renderer {
             self.targets = ctx.creating("frame targets", || FrameTargets::new(&ctx.device, width, height))?;
             self.captured = None;
             self.target_generation += 1;
+            self.cut_history();
             self.configure_techniques(ctx)?;
         }
         Ok(())
@@ -298,7 +319,13 @@ impl Renderer {
             let size = self.targets.size();
             self.captured = Some(ctx.creating("capture buffers", || Captured::new(&ctx.device, size))?);
         }
-        let info = self.frame_info();
+        let mut info = self.frame_info();
+        if self.history.previous.is_some_and(|p| FrameHistory::is_cut(&p, &info.camera)) {
+            self.cut_history();
+        }
+        self.history = self.history.with_stillness(&info.camera, self.wind != 0.0);
+        info.history = self.history;
+        self.history = self.history.next(info.camera);
         // Forward aerial perspective starts where the volumetric march stops, whichever
         // technique runs, so both halves of a split agree on the shading.
         let aerial_start = self.settings.volumetric.max_distance;

@@ -12,6 +12,7 @@
 //! ([`mod@reference`], [`crate::atmosphere`]) that the GPU output is tested against.
 
 pub mod epipolar;
+pub mod froxel;
 pub mod noise;
 pub mod none;
 pub mod radial;

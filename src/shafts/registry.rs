@@ -27,7 +27,7 @@ pub struct TechniqueEntry {
 
 /// Every technique, in menu order.
 pub const REGISTRY: &[TechniqueEntry] =
-    &[super::none::ENTRY, super::radial::ENTRY, super::volumetric::ENTRY, super::epipolar::ENTRY];
+    &[super::none::ENTRY, super::radial::ENTRY, super::volumetric::ENTRY, super::epipolar::ENTRY, super::froxel::ENTRY];
 
 /// The registered names, in order.
 pub fn names() -> impl Iterator<Item = &'static str> {

@@ -11,11 +11,16 @@ use crate::frame::FrameInfo;
 use crate::gpu::GpuProfiler;
 use crate::passes::bilateral::{BlurAxisPass, BlurParams};
 use crate::passes::targets::{color_pass, ColorTarget};
+use crate::passes::temporal::{TemporalBindings, TemporalParams, TemporalPass};
 use crate::passes::volumetric::{MarchPass, VolumetricParams};
 use crate::settings::{Blur, Jitter, Settings};
 
 /// The format of every march buffer (rgb L_in, alpha linear depth).
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
+/// The temporal accumulation's format: f32, because a running mean over hundreds of
+/// frames adds increments below f16's resolution (2⁻¹¹ relative), which would stall it.
+pub const HISTORY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 
 /// The registry's entry.
 pub const ENTRY: TechniqueEntry = TechniqueEntry {
@@ -23,19 +28,45 @@ pub const ENTRY: TechniqueEntry = TechniqueEntry {
     summary: "per-pixel ray march through the shadow map with Rayleigh + Mie in-scattering (Tóth & Umenhoffer 2009)",
     create: |gpu| Box::new(VolumetricShafts::new(gpu.device, gpu.queue, gpu.frame_layout)),
     ladder: |quick| {
-        let (samples, scales): (&[u32], &[f32]) =
-            if quick { (&[8, 32], &[0.5]) } else { (&[8, 16, 32, 64], &[0.5, 1.0]) };
-        let mut rungs = Vec::new();
-        for &s in scales {
-            for &n in samples {
-                rungs.push(vec![("volumetric.samples", n.to_string()), ("volumetric.resolution_scale", s.to_string())]);
-            }
-        }
+        // (samples, resolution scale, temporal)
+        let rungs: &[(u32, f32, bool)] = if quick {
+            &[(8, 0.5, false), (32, 0.5, false), (8, 0.5, true)]
+        } else {
+            &[
+                (8, 0.5, false),
+                (16, 0.5, false),
+                (32, 0.5, false),
+                (64, 0.5, false),
+                (8, 1.0, false),
+                (16, 1.0, false),
+                (32, 1.0, false),
+                (64, 1.0, false),
+                (4, 0.5, true),
+                (8, 0.5, true),
+                (32, 0.5, true),
+                (4, 1.0, true),
+                (8, 1.0, true),
+                (16, 1.0, true),
+            ]
+        };
         rungs
+            .iter()
+            .map(|&(n, s, temporal)| {
+                vec![
+                    ("volumetric.samples", n.to_string()),
+                    ("volumetric.resolution_scale", s.to_string()),
+                    ("volumetric.temporal", temporal.to_string()),
+                ]
+            })
+            .collect()
     },
     library: true,
     brute_force: None,
 };
+
+/// The golden ratio's fractional part: frame n's jitter offset is frac(n·φ), so any N
+/// consecutive frames spread their offsets evenly over 0..1 (a Weyl sequence).
+const GOLDEN_RATIO_FRACTION: f64 = 0.618_033_988_749_894_9;
 
 /// What a frame used, reported in `frame.json`.
 #[derive(Clone, Copy, Debug, serde::Serialize)]
@@ -54,6 +85,7 @@ struct BindKey {
     shadow_generation: u64,
     target_generation: u64,
     shadow_compare: wgpu::CompareFunction,
+    temporal: bool,
 }
 
 /// The ray march's passes and buffers.
@@ -61,6 +93,7 @@ pub struct VolumetricShafts {
     march: MarchPass,
     blur_h: BlurAxisPass,
     blur_v: BlurAxisPass,
+    temporal: TemporalPass,
     noise: wgpu::TextureView,
     shadow_samplers: [wgpu::Sampler; 2],
     /// March resolution: before and after the blur (and the blur's intermediate).
@@ -68,6 +101,15 @@ pub struct VolumetricShafts {
     tmp: ColorTarget,
     /// After the separable blur.
     pub blurred: ColorTarget,
+    /// This frame's temporal accumulation at f32, its copy read by the next frame, and
+    /// the accumulation as the passes after read it.
+    accumulated: ColorTarget,
+    history: ColorTarget,
+    temporal_image: ColorTarget,
+    /// The history index of the frame `history` holds, if it holds one.
+    history_index: Option<u32>,
+    /// This frame's: whether it accumulates, whether it uses the history, its index.
+    accumulate: Option<(bool, u32)>,
     key: Option<BindKey>,
     generation: u64,
     blur: Blur,
@@ -92,11 +134,17 @@ impl VolumetricShafts {
             march: MarchPass::new(device, frame_layout, FORMAT),
             blur_h: BlurAxisPass::new(device, FORMAT),
             blur_v: BlurAxisPass::new(device, FORMAT),
+            temporal: TemporalPass::new(device, frame_layout),
             noise: upload_noise(device, queue),
             shadow_samplers: [compare(wgpu::CompareFunction::LessEqual), compare(wgpu::CompareFunction::GreaterEqual)],
             raw: tiny("inscatter raw"),
             tmp: tiny("inscatter blur tmp"),
             blurred: tiny("inscatter blurred"),
+            accumulated: tiny("inscatter accumulated"),
+            history: tiny("inscatter history"),
+            temporal_image: tiny("inscatter temporal"),
+            history_index: None,
+            accumulate: None,
             key: None,
             generation: 0,
             blur: Blur::Bilateral,
@@ -119,6 +167,7 @@ impl ShaftTechnique for VolumetricShafts {
             shadow_generation: inputs.shadow_generation,
             target_generation: inputs.target_generation,
             shadow_compare: inputs.shadow_depth.lit_compare(),
+            temporal: v.temporal,
         };
         if self.key == Some(key) {
             return;
@@ -129,10 +178,23 @@ impl ShaftTechnique for VolumetricShafts {
             self.raw = ColorTarget::new(device, "inscatter raw", low.0, low.1, FORMAT);
             self.tmp = ColorTarget::new(device, "inscatter blur tmp", low.0, low.1, FORMAT);
             self.blurred = ColorTarget::new(device, "inscatter blurred", low.0, low.1, FORMAT);
+            self.accumulated = ColorTarget::storage(device, "inscatter accumulated", low.0, low.1, HISTORY_FORMAT);
+            self.history = ColorTarget::storage(device, "inscatter history", low.0, low.1, HISTORY_FORMAT);
+            self.temporal_image = ColorTarget::storage(device, "inscatter temporal", low.0, low.1, FORMAT);
+            self.history_index = None;
         }
         let sampler = &self.shadow_samplers[(key.shadow_compare == wgpu::CompareFunction::GreaterEqual) as usize];
         self.march.bind(device, inputs.linear_depth, inputs.shadow_map, sampler, &self.noise);
-        self.blur_h.bind(device, &self.raw.view);
+        let bindings = TemporalBindings {
+            current: &self.raw.view,
+            history: &self.history.view,
+            linear_depth: inputs.linear_depth,
+            accumulated: &self.accumulated.view,
+            image: &self.temporal_image.view,
+        };
+        self.temporal.bind(device, &bindings, low);
+        let march_out = if v.temporal { &self.temporal_image } else { &self.raw };
+        self.blur_h.bind(device, &march_out.view);
         self.blur_v.bind(device, &self.tmp.view);
         self.key = Some(key);
         self.generation += 1;
@@ -151,6 +213,13 @@ impl ShaftTechnique for VolumetricShafts {
         // Two shadow texels of depth, toward the sun.
         let bias = self.toward_sun * 2.0 * info.shadow.texel_size / info.shadow.depth_range;
         let (low_w, low_h) = self.raw.size();
+        let index = info.history.index;
+        let use_history = v.temporal && index > 0 && self.history_index == Some(index - 1);
+        self.temporal
+            .params
+            .write(queue, &TemporalParams::for_frame(info, use_history, info.history.blend_weight(v.history_weight)));
+        self.accumulate = v.temporal.then_some((use_history, index));
+        let offset = if v.temporal { (index as f64 * GOLDEN_RATIO_FRACTION).fract() as f32 } else { 0.0 };
         self.march.params.write(
             queue,
             &VolumetricParams {
@@ -158,6 +227,7 @@ impl ShaftTechnique for VolumetricShafts {
                 beta_mie: rgb(c.beta_mie),
                 medium: [c.mie_g as f32, v.max_distance, v.shadow_contrast, bias],
                 march: [v.samples, jitter, low_w, low_h],
+                temporal: [offset, 0.0, 0.0, 0.0],
             },
         );
         write_blur_params(queue, &self.blur_h, &self.blur_v, v);
@@ -177,6 +247,17 @@ impl ShaftTechnique for VolumetricShafts {
             let mut p = color_pass(enc, "volumetric march", &self.raw.view, clear, profiler.render_pass("march"));
             self.march.draw(&mut p, frame);
         }
+        if let Some((_, index)) = self.accumulate {
+            self.temporal.record(enc, frame, profiler.compute_pass("reprojection"));
+            enc.copy_texture_to_texture(
+                self.accumulated.texture.as_image_copy(),
+                self.history.texture.as_image_copy(),
+                self.history.texture.size(),
+            );
+            self.history_index = Some(index);
+        } else {
+            self.history_index = None;
+        }
         if settings.volumetric.blur != Blur::None {
             {
                 let mut p = color_pass(enc, "blur h", &self.tmp.view, clear, profiler.render_pass("blur h"));
@@ -189,7 +270,8 @@ impl ShaftTechnique for VolumetricShafts {
 
     fn output(&self) -> Option<ShaftOutput<'_>> {
         let (frame, max_distance, depth_sigma) = self.last?;
-        let image = if self.blur == Blur::None { &self.raw } else { &self.blurred };
+        let unblurred = if self.accumulate.is_some() { &self.temporal_image } else { &self.raw };
+        let image = if self.blur == Blur::None { unblurred } else { &self.blurred };
         Some(ShaftOutput {
             inscatter: &image.view,
             upsample: Upsample::DepthAware { tolerance: depth_sigma },
@@ -204,7 +286,11 @@ impl ShaftTechnique for VolumetricShafts {
     }
 
     fn buffers(&self) -> Vec<NamedBuffer<'_>> {
-        vec![NamedBuffer { name: "inscatter_raw", texture: &self.raw.texture }]
+        let mut out = vec![NamedBuffer { name: "inscatter_raw", texture: &self.raw.texture }];
+        if self.accumulate.is_some() {
+            out.push(NamedBuffer { name: "inscatter_accumulated", texture: &self.temporal_image.texture });
+        }
+        out
     }
 
     fn report(
@@ -221,6 +307,9 @@ impl ShaftTechnique for VolumetricShafts {
             "sun_intensity": settings.atmosphere.sun_intensity,
             "samples": settings.volumetric.samples,
             "march_size": v.march_size,
+            "temporal": settings.volumetric.temporal,
+            "history_used": self.accumulate.is_some_and(|(used, _)| used),
+            "history_index": self.accumulate.map(|(_, i)| i),
         });
         serde_json::Map::from_iter([("volumetric".to_string(), entry)])
     }

@@ -336,7 +336,12 @@ impl State {
                 Err(e) => e.to_string(),
             };
         }
+        let cut = actions.bookmark.is_some() || actions.reset || actions.load;
         self.renderer.set_settings(&self.ctx, &settings)?;
+        if cut {
+            // A jump to a bookmark or preset is a camera cut: nothing to reproject.
+            self.renderer.cut_history();
+        }
         self.renderer.time_s += dt;
         self.renderer.wind = if self.ui.wind { 1.0 } else { 0.0 };
         Ok(())

@@ -1,0 +1,90 @@
+// Froxel injection: for each cell, the sun's visibility V averaged over `taps` shadow
+// comparisons spread through the cell (so leaf-scale shadows average instead of
+// aliasing), blended with the cell's reprojected history, and the in-scattering source
+//   S = β(θ)·E_sun·(V − c·(1 − V))   (per metre; c the volumetric shadow contrast)
+// at the cell's centre direction. Stores rgb = S, a = V; the history is this texture's
+// previous frame, read trilinearly where the cell's centre was in the previous view.
+
+@group(1) @binding(1) var shadow_map: texture_depth_2d;
+@group(1) @binding(2) var shadow_sampler: sampler_comparison;
+@group(1) @binding(3) var history: texture_2d_array<f32>;
+@group(1) @binding(4) var linear_clamp: sampler;
+@group(1) @binding(5) var injected: texture_storage_2d_array<rgba16float, write>;
+
+fn sun_visible(p: vec3<f32>) -> f32 {
+    let c = frame.light_view_proj * vec4<f32>(p, 1.0);
+    let l = vec3<f32>(c.x * 0.5 + 0.5, 0.5 - c.y * 0.5, c.z);
+    if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
+        return 1.0;
+    }
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, l.z + params.mapping.w);
+}
+
+// The radical inverse of i in base b: the Halton sequence's i-th value.
+fn radical_inverse(i: u32, b: u32) -> f32 {
+    var f = 1.0;
+    var r = 0.0;
+    var n = i;
+    while (n > 0u) {
+        f /= f32(b);
+        r += f * f32(n % b);
+        n /= b;
+    }
+    return r;
+}
+
+// A point of the cell (x, y, slice) at fractions o in 0..1 of its extent.
+fn cell_point(cell: vec3<f32>, o: vec3<f32>) -> vec3<f32> {
+    let uv = (cell.xy + o.xy) / vec2<f32>(params.size.xy);
+    return frame.camera_pos.xyz + view_ray(uv) * slice_depth(cell.z + o.z);
+}
+
+// The history of the cell whose centre is `centre`; w = 0 outside the previous grid.
+fn reprojected(centre: vec3<f32>) -> vec2<f32> {
+    let c = params.previous_view_proj * vec4<f32>(centre, 1.0);
+    if (c.w <= 1e-4) {
+        return vec2<f32>(0.0);
+    }
+    let uv = vec2<f32>(c.x / c.w * 0.5 + 0.5, 0.5 - c.y / c.w * 0.5);
+    let z = dot(centre - params.previous_pos.xyz, params.previous_fwd.xyz);
+    let w = depth_slice(z);
+    if (any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) || w < 0.0 || w > f32(params.size.z)) {
+        return vec2<f32>(0.0);
+    }
+    return vec2<f32>(sample_volume(history, linear_clamp, uv, w).a, 1.0);
+}
+
+@compute @workgroup_size(4, 4, 4)
+fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if (any(id >= params.size.xyz)) {
+        return;
+    }
+    let cell = vec3<f32>(id);
+    let taps = max(params.size.w, 1u);
+    var v = 0.0;
+    var lo = 1.0;
+    var hi = 0.0;
+    for (var t = 0u; t < taps; t++) {
+        // Taps at Halton points of the cell, the whole set shifted by this frame's jitter.
+        let h = vec3<f32>(radical_inverse(t, 2u), radical_inverse(t, 3u), radical_inverse(t, 5u));
+        let o = fract(h + 0.5 + params.jitter.xyz);
+        let s = sun_visible(cell_point(cell, o));
+        v += s;
+        lo = min(lo, s);
+        hi = max(hi, s);
+    }
+    v /= f32(taps);
+    let centre = cell_point(cell, vec3<f32>(0.5));
+    if (params.mapping.z > 0.0) {
+        let h = reprojected(centre);
+        if (h.y > 0.0) {
+            // Clamped to what this frame's taps saw, so a moved shadow cannot linger.
+            let past = select(h.x, clamp(h.x, lo, hi), params.jitter.w > 0.5);
+            v = mix(v, past, params.mapping.z);
+        }
+    }
+    let dir = normalize(centre - frame.camera_pos.xyz);
+    let contrast = params.grid.w;
+    let s = scattering(dot(dir, frame.sun_dir.xyz)) * frame.sun_color.rgb * (v - contrast * (1.0 - v));
+    textureStore(injected, id.xy, id.z, vec4<f32>(s, v));
+}
