@@ -274,11 +274,21 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     komorebi::output::ImageKind::of_ldr(&plot_path)?;
     let settings = args.view.settings()?;
     if args.single {
-        let mut h = Headless::new(&settings, args.width, args.height)?;
-        let t = komorebi::bench::time_frames(&mut h, 3, args.frames)?;
+        // Both frames a user sees: the sun (or wind) moving, so the shadow map is redrawn
+        // every frame, and a static view that reuses it.
+        let mut moving = settings.clone();
+        moving.shadow.cache = false;
+        let mut h = Headless::new(&moving, args.width, args.height)?;
         let adapter = &h.ctx.caps.adapter;
         println!("adapter: {} ({:?}, {:?})", adapter.name, adapter.backend, adapter.device_type);
-        komorebi::bench::print_table(&format!("{}x{}, {} frames, medians", args.width, args.height, args.frames), &t);
+        let size = format!("{}x{}, {} frames, medians", args.width, args.height, args.frames);
+        let t = komorebi::bench::time_frames(&mut h, 3, args.frames)?;
+        komorebi::bench::print_table(&format!("moving sun (shadow map redrawn every frame), {size}"), &t);
+        let mut still = settings.clone();
+        still.shadow.cache = true;
+        h.set_settings(&still)?;
+        let t = komorebi::bench::time_frames(&mut h, 3, args.frames)?;
+        komorebi::bench::print_table(&format!("static (shadow map reused), {size}"), &t);
         return Ok(());
     }
     if args.speedup {

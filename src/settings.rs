@@ -82,6 +82,20 @@ pub enum Blur {
     Bilateral,
 }
 
+/// How the radial blur sums its samples.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum RadialMode {
+    /// Mitchell's loop (GPU Gems 3, ch. 13), `samples` taps per pixel, as the paper built
+    /// it: the default, because the fast mode's image differs from it by FLIP 0.04–0.21.
+    #[default]
+    Mitchell,
+    /// Three passes of ⌈∛samples⌉ taps, each blurring the previous pass along the same
+    /// rays (Sousa 2008): Mitchell's sum with geometric sample spacing, at a fraction of
+    /// the taps.
+    Hierarchical,
+}
+
 /// Optional diagnostic output of the forward pass.
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[serde(rename_all = "lowercase")]
@@ -335,6 +349,9 @@ impl Default for EpipolarSettings {
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct RadialSettings {
+    /// The blur: `mitchell` (the paper's loop of `samples` taps) or `hierarchical`
+    /// (three passes of ∛samples taps with the same five parameters: Sousa 2008).
+    pub mode: RadialMode,
     /// Occlusion and blur buffers' size relative to the frame. Range 0.1 to 1.
     pub resolution_scale: f32,
     /// The occlusion image's sun disk, as a multiple of the sun's angular size. Range 1 to 50.
@@ -368,6 +385,7 @@ pub struct RadialSettings {
 impl Default for RadialSettings {
     fn default() -> Self {
         Self {
+            mode: RadialMode::Mitchell,
             resolution_scale: 0.5,
             sun_scale: 6.0,
             sun_brightness: 40.0,
@@ -443,6 +461,10 @@ pub struct ShadowSettings {
     pub normal_offset: f32,
     /// PCF radius in texels: (2r)² bilinear compares filter a (2r+1)² texel tent; 0 is one tap. Range 0 to 3.
     pub pcf_radius: u32,
+    /// Reuse the last frame's map while nothing it depends on changed (the sun, the
+    /// scene, these settings, swaying leaves, a fit that moved by a texel); false redraws
+    /// it every frame.
+    pub cache: bool,
 }
 
 /// Surface shading.
@@ -506,6 +528,7 @@ impl Default for ShadowSettings {
             constant_bias: 1.0,
             normal_offset: 1.5,
             pcf_radius: 1,
+            cache: true,
         }
     }
 }
@@ -610,6 +633,7 @@ pub const CHOICES: &[(&str, &[&str])] = &[
     ("volumetric.jitter", &["none", "white", "blue", "interleaved"]),
     ("volumetric.blur", &["none", "gauss", "bilateral"]),
     ("froxel.integration", &["analytic", "naive"]),
+    ("radial.mode", &["mitchell", "hierarchical"]),
 ];
 
 /// The names a key that holds a name accepts (empty for other keys).

@@ -17,7 +17,8 @@ const MARGIN_BYTES: u64 = 24 << 20;
 fn every_technique_renders_hundreds_of_frames_in_flat_memory() {
     for technique in common::techniques() {
         let t = format!("technique={technique}");
-        let mut h = common::headless(&[&t, "scene.leaves_per_tree=100", "shadow.resolution=256"], 48, 27);
+        let small = ["scene.leaves_per_tree=100", "shadow.resolution=256", "froxel.grid=[16, 9, 16]"];
+        let mut h = common::headless(&[&[t.as_str()], &small[..]].concat(), 48, 27);
         for _ in 0..WARMUP {
             h.render().unwrap();
         }

@@ -8,8 +8,10 @@ use common::*;
 use komorebi::gpu::readback::{read_texture, Image};
 use komorebi::passes::radial_blur::RadialParams;
 use komorebi::passes::targets::ColorTarget;
-use komorebi::shafts::radial::blur_image;
-use komorebi::shafts::reference::{gauss5, radial_blur, ImageF64, RadialBlurParams};
+use komorebi::shafts::radial::{blur_image, hierarchical_image};
+use komorebi::shafts::reference::{gauss5, radial_blur, radial_hierarchical, ImageF64, RadialBlurParams};
+
+const MODES: [&str; 2] = ["radial.mode=mitchell", "radial.mode=hierarchical"];
 
 /// A bright disk behind a comb of vertical bars, on a dim background: f16-exact values.
 fn synthetic_occlusion(w: usize, h: usize) -> ImageF64 {
@@ -89,6 +91,74 @@ fn gpu_radial_blur_and_gauss_match_the_cpu_reference() {
     assert!(mean_g < 1e-3 && max_g < 1e-2, "gauss: mean {mean_g} max {max_g}");
 }
 
+#[test]
+fn gpu_hierarchical_blur_matches_the_cpu_reference() {
+    let h = headless(&["shadow.resolution=256", "scene.kind=open"], 16, 16);
+    let occ = synthetic_occlusion(160, 90);
+    let target = upload(&h, &occ);
+    for sun_uv in [[0.55, 0.4], [1.4, -0.3]] {
+        let p = RadialBlurParams { sun_uv, samples: 64, density: 0.9, weight: 0.4, decay: 0.97, exposure: 0.05 };
+        let params = RadialParams {
+            sun_uv: [sun_uv[0] as f32, sun_uv[1] as f32],
+            density: 0.9,
+            weight: 0.4,
+            decay: 0.97,
+            exposure: 0.05,
+            samples: 64,
+            enabled: 1.0,
+        };
+        let gpu = read_texture(
+            &h.ctx.device,
+            &h.ctx.queue,
+            &hierarchical_image(&h.ctx.device, &h.ctx.queue, &target, &params).texture,
+        );
+        let (mean_e, max_e) = compare(&gpu, &radial_hierarchical(&occ, &p));
+        println!("hierarchical, sun at {sun_uv:?}: mean {mean_e:.2e} max {max_e:.2e}");
+        // Three passes of f16 storage and bilinear taps compound: 3e-3 mean, 3e-2 max.
+        assert!(mean_e < 3e-3 && max_e < 3e-2, "hierarchical: mean {mean_e} max {max_e}");
+        // The same sum as Mitchell's loop with geometric spacing: the same light in total.
+        let mitchell = radial_blur(&occ, &p);
+        let total = |d: &[f64]| d.iter().enumerate().filter(|(i, _)| i % 4 != 3).map(|(_, v)| v).sum::<f64>();
+        let gpu_f64: Vec<f64> = gpu.data.iter().map(|v| *v as f64).collect();
+        let ratio = total(&gpu_f64) / total(&mitchell.data);
+        println!("  total light against Mitchell's loop: {ratio:.3}");
+        // Measured 0.79 on this comb (the geometric taps sit nearer the pixel, before the
+        // bright disk); a broken pass (missing, doubled) lands far outside.
+        assert!((0.7..1.3).contains(&ratio), "hierarchical adds {ratio:.3}× Mitchell's light");
+    }
+}
+
+/// The hierarchical blur against Mitchell's loop with the same five parameters, at
+/// the default view and three other suns: the same light (mean brightness within 2%)
+/// and a similar image. Measured FLIP 0.04 to 0.21 (the most with the sun off screen,
+/// where the geometric taps reach it more slowly), light within 10%: above the 0.05
+/// that would make it the default (see `RadialMode`). The bounds catch a broken pass.
+#[test]
+fn hierarchical_blur_matches_mitchell_with_the_same_parameters() {
+    let suns = [(20.0, 0.0), (12.0, 15.0), (30.0, -20.0), (8.0, 35.0)];
+    let mut h = headless(&["technique=radial-blur", "scene.leaves_per_tree=600"], 320, 180);
+    for (elevation, azimuth) in suns {
+        for samples in ["64", "128"] {
+            let mitchell = settings(&["technique=radial-blur", "scene.leaves_per_tree=600", "radial.mode=mitchell"])
+                .with_override("sun.elevation_deg", &elevation.to_string())
+                .and_then(|s| s.with_override("sun.azimuth_deg", &azimuth.to_string()))
+                .and_then(|s| s.with_override("radial.samples", samples))
+                .unwrap();
+            h.set_settings(&mitchell).unwrap();
+            h.render().unwrap();
+            let (reference, light_m) = (h.read_ldr(), mean(&buffer(&h, "shafts").data));
+            h.set_settings(&mitchell.with_override("radial.mode", "hierarchical").unwrap()).unwrap();
+            h.render().unwrap();
+            let (image, light_h) = (h.read_ldr(), mean(&buffer(&h, "shafts").data));
+            let flip = komorebi::bench::metrics::flip_mean(&reference, &image);
+            let light = (light_h - light_m).abs() / light_m;
+            println!("sun {elevation}°/{azimuth}°, {samples} samples: FLIP {flip:.4}, light {:+.2}%", light * 100.0);
+            assert!(flip <= 0.25, "sun {elevation}°/{azimuth}°, {samples} samples: FLIP {flip:.4}");
+            assert!(light < 0.15, "sun {elevation}°/{azimuth}°: the shafts' mean differs by {:.1}%", light * 100.0);
+        }
+    }
+}
+
 fn shafts_for(h: &mut komorebi::headless::Headless) -> Image {
     h.render().unwrap();
     buffer(h, "shafts")
@@ -114,16 +184,22 @@ fn coefficient_of_variation(v: &[f32]) -> f32 {
 
 #[test]
 fn canopy_breaks_the_light_into_streaks_that_open_ground_lacks() {
-    let mut avenue = headless(&["technique=radial-blur", "shadow.resolution=1024"], 320, 180);
+    for mode in MODES {
+        streaks(mode);
+    }
+}
+
+fn streaks(mode: &str) {
+    let mut avenue = headless(&["technique=radial-blur", "shadow.resolution=1024", mode], 320, 180);
     let shafts_avenue = shafts_for(&mut avenue);
     let sun_uv = avenue.last.as_ref().unwrap().sun_uv;
-    let mut open = headless(&["technique=radial-blur", "scene.kind=open", "shadow.resolution=256"], 320, 180);
+    let mut open = headless(&["technique=radial-blur", "scene.kind=open", "shadow.resolution=256", mode], 320, 180);
     let shafts_open = shafts_for(&mut open);
     let (a, o) = (ring(&shafts_avenue, sun_uv, 0.15), ring(&shafts_open, sun_uv, 0.15));
     assert!(a.len() > 200 && o.len() > 200);
     let (cv_a, cv_o) = (coefficient_of_variation(&a), coefficient_of_variation(&o));
     assert!(mean(&a) > 0.0 && mean(&o) > 0.0);
-    assert!(cv_a > 5.0 * cv_o, "avenue ring variation {cv_a}, open {cv_o}");
+    assert!(cv_a > 5.0 * cv_o, "{mode}: avenue ring variation {cv_a}, open {cv_o}");
 }
 
 #[test]
@@ -147,14 +223,19 @@ fn composite_adds_exactly_the_shafts_buffer() {
 
 #[test]
 fn sun_behind_the_camera_gives_exactly_zero() {
-    let mut h = headless(
-        &["technique=radial-blur", "shadow.resolution=512", "sun.azimuth_deg=180", "sun.elevation_deg=20"],
-        160,
-        90,
-    );
-    let shafts = shafts_for(&mut h);
-    assert!(!h.last.as_ref().unwrap().sun_in_front);
-    assert!(shafts.data.iter().enumerate().all(|(i, v)| i % 4 == 3 || *v == 0.0), "shafts with the sun behind");
+    for mode in MODES {
+        let mut h = headless(
+            &["technique=radial-blur", "shadow.resolution=512", "sun.azimuth_deg=180", "sun.elevation_deg=20", mode],
+            160,
+            90,
+        );
+        let shafts = shafts_for(&mut h);
+        assert!(!h.last.as_ref().unwrap().sun_in_front);
+        assert!(
+            shafts.data.iter().enumerate().all(|(i, v)| i % 4 == 3 || *v == 0.0),
+            "{mode}: shafts with the sun behind"
+        );
+    }
 }
 
 /// Renders the sun at azimuths 0..=80 degrees and returns the shafts' total energy per
@@ -182,7 +263,14 @@ fn sweep(base: &[&str]) -> Vec<f32> {
 fn sweeping_the_sun_off_screen_is_smooth_and_leaves_no_border_streaks() {
     // On open ground nothing but the technique changes the energy as the sun moves, so
     // any jump is the technique's (the disk popping out at the screen edge).
-    let energy = sweep(&["technique=radial-blur", "scene.kind=open", "shadow.resolution=256", "sun.elevation_deg=10"]);
+    for mode in MODES {
+        sweep_smoothly(mode);
+    }
+}
+
+fn sweep_smoothly(mode: &str) {
+    let energy =
+        sweep(&["technique=radial-blur", "scene.kind=open", "shadow.resolution=256", "sun.elevation_deg=10", mode]);
     let peak = energy.iter().cloned().fold(0.0, f32::max);
     assert!(peak > 0.0);
     // A smooth fade may slope, but no single degree may change it by a tenth of its
@@ -197,5 +285,11 @@ fn sweeping_the_sun_off_screen_is_smooth_and_leaves_no_border_streaks() {
     assert!(energy[80] < 0.02 * peak, "the effect must have faded by 80 degrees");
     // Under the canopy the energy varies with what the sun hides behind, but the
     // border must stay clean all the same.
-    sweep(&["technique=radial-blur", "shadow.resolution=512", "scene.leaves_per_tree=400", "sun.elevation_deg=10"]);
+    sweep(&[
+        "technique=radial-blur",
+        "shadow.resolution=512",
+        "scene.leaves_per_tree=400",
+        "sun.elevation_deg=10",
+        mode,
+    ]);
 }

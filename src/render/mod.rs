@@ -6,6 +6,8 @@
 //! technique runs. Each technique reads the frame's linear depth and shadow map and says
 //! what it adds; the resolve pass writes L = L₀·T + L_in and tonemaps.
 
+pub mod shadow_cache;
+
 use crate::frame::{FrameHistory, FrameInfo};
 use crate::gpu::{GpuContext, GpuError, GpuProfiler};
 use crate::passes::resolve::{CaptureTargets, ResolveBinding, ResolvePass, ResolveTarget, CAPTURE_FORMAT};
@@ -16,6 +18,7 @@ use crate::scene::Scene;
 use crate::settings::{DebugView, Settings};
 use crate::shafts::registry::{self, REGISTRY};
 use crate::shafts::{FrameInputs, ShadowDepth, ShaftTechnique, TechniqueGpu, Transmittance};
+use shadow_cache::ShadowCache;
 
 /// Textures sized to the output.
 pub struct FrameTargets {
@@ -126,6 +129,10 @@ pub struct Renderer {
     last_ran: Vec<usize>,
     /// What the next frame may reuse from this one (see [`Renderer::cut_history`]).
     history: FrameHistory,
+    /// What the shadow map holds, for reuse while nothing it depends on changes.
+    shadow_cache: Option<ShadowCache>,
+    /// Whether the last frame reused the shadow map instead of redrawing it.
+    pub shadow_cached: bool,
 }
 
 /// A second technique shown right of a vertical divider at `x` pixels.
@@ -184,6 +191,8 @@ impl Renderer {
             capture_buffers: false,
             last_ran: Vec::new(),
             history: FrameHistory::NONE,
+            shadow_cache: None,
+            shadow_cached: false,
         };
         r.ensure_technique(ctx, r.active_technique())?;
         Ok(r)
@@ -326,6 +335,14 @@ impl Renderer {
         self.history = self.history.with_stillness(&info.camera, self.wind != 0.0);
         info.history = self.history;
         self.history = self.history.next(info.camera);
+        let reuse = self.shadow_cache.filter(|_| self.settings.shadow.cache).and_then(|c| {
+            let res = self.settings.shadow.resolution;
+            c.reusable(&info.shadow, self.shadow_generation, self.time_s, self.wind, &self.scene.bounds, res)
+        });
+        if let Some(frustum) = reuse {
+            info.shadow = frustum;
+        }
+        self.shadow_cached = reuse.is_some();
         // Forward aerial perspective starts where the volumetric march stops, whichever
         // technique runs, so both halves of a split agree on the shading.
         let aerial_start = self.settings.volumetric.max_distance;
@@ -334,7 +351,10 @@ impl Renderer {
         let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         self.scene_gpu.sort_foliage_for_sun(&ctx.queue, &self.scene, info.sun_direction);
         self.profiler.begin_frame();
-        self.shadow.record(&mut enc, &self.frame, &self.scene_gpu, self.profiler.render_pass("shadow"));
+        if !self.shadow_cached {
+            self.shadow.record(&mut enc, &self.frame, &self.scene_gpu, self.profiler.render_pass("shadow"));
+            self.shadow_cache = Some(ShadowCache::new(info.shadow, self.shadow_generation, self.time_s, self.wind));
+        }
         let ts = self.profiler.render_pass("forward");
         let t = &self.targets;
         let targets =

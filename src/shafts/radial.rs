@@ -12,9 +12,9 @@ use crate::frame::FrameInfo;
 use crate::gpu::GpuProfiler;
 use crate::passes::gauss5::Gauss5Pass;
 use crate::passes::occlusion::{OcclusionParams, OcclusionPass};
-use crate::passes::radial_blur::{RadialBlurPass, RadialParams};
+use crate::passes::radial_blur::{HierarchicalPass, RadialBlurPass, RadialParams, HIERARCHICAL_PASSES};
 use crate::passes::targets::{color_pass, linear_clamp_sampler, ColorTarget};
-use crate::settings::Settings;
+use crate::settings::{RadialMode, Settings};
 use glam::Vec2;
 
 /// The format of every radial-blur buffer.
@@ -28,7 +28,16 @@ pub const ENTRY: TechniqueEntry = TechniqueEntry {
     create: |gpu| Box::new(RadialShafts::new(gpu.device, gpu.frame_layout)),
     ladder: |quick| {
         let samples: &[u32] = if quick { &[32] } else { &[32, 64, 128] };
-        samples.iter().map(|n| vec![("radial.samples", n.to_string())]).collect()
+        let modes: &[&str] = &["mitchell", "hierarchical"];
+        let mut rungs: Vec<_> = modes
+            .iter()
+            .flat_map(|m| {
+                samples.iter().map(move |n| vec![("radial.mode", m.to_string()), ("radial.samples", n.to_string())])
+            })
+            .collect();
+        // The fast mode at quarter resolution: what it takes to stay within 10% of the frame.
+        rungs.push(vec![("radial.mode", "hierarchical".into()), ("radial.resolution_scale", "0.25".into())]);
+        rungs
     },
     library: true,
     brute_force: None,
@@ -38,12 +47,15 @@ pub const ENTRY: TechniqueEntry = TechniqueEntry {
 pub struct RadialShafts {
     occlusion_pass: OcclusionPass,
     blur_pass: RadialBlurPass,
+    hierarchical: HierarchicalPass,
     gauss_pass: Gauss5Pass,
     sampler: wgpu::Sampler,
     /// The occlusion image (scene black, sky in its colour, the sun a disk).
     pub occlusion: ColorTarget,
-    /// Mitchell's loop over the occlusion image.
+    /// Mitchell's loop over the occlusion image (or the hierarchical blur's last pass).
     pub radial: ColorTarget,
+    /// The hierarchical blur's first two passes.
+    passes: [ColorTarget; 2],
     /// The paper's 5×5 Gaussian of the loop's result.
     pub blurred: ColorTarget,
     /// What the last configure bound: the frame size, scale and depth target.
@@ -104,10 +116,12 @@ impl RadialShafts {
         RadialShafts {
             occlusion_pass: OcclusionPass::new(device, frame_layout, FORMAT),
             blur_pass: RadialBlurPass::new(device, FORMAT),
+            hierarchical: HierarchicalPass::new(device, FORMAT),
             gauss_pass: Gauss5Pass::new(device, FORMAT),
             sampler: linear_clamp_sampler(device),
             occlusion: tiny("occlusion"),
             radial: tiny("radial blur"),
+            passes: [tiny("radial pass 1"), tiny("radial pass 2")],
             blurred: tiny("radial gauss"),
             key: None,
             generation: 0,
@@ -130,7 +144,10 @@ impl ShaftTechnique for RadialShafts {
         self.radial = ColorTarget::new(device, "radial blur", low.0, low.1, FORMAT);
         self.blurred = ColorTarget::new(device, "radial gauss", low.0, low.1, FORMAT);
         self.occlusion_pass.bind(device, inputs.linear_depth);
+        self.passes = ["radial pass 1", "radial pass 2"].map(|l| ColorTarget::new(device, l, low.0, low.1, FORMAT));
         self.blur_pass.bind(device, &self.occlusion.view, &self.sampler);
+        let sources = [&self.occlusion.view, &self.passes[0].view, &self.passes[1].view];
+        self.hierarchical.bind(device, sources, &self.occlusion.view, &self.sampler);
         self.gauss_pass.bind(device, &self.radial.view);
         self.key = Some(key);
         self.generation += 1;
@@ -155,18 +172,19 @@ impl ShaftTechnique for RadialShafts {
                 target: [low_w, low_h],
             },
         );
-        self.blur_pass.params.write(
-            queue,
-            &RadialParams {
-                sun_uv: sun_uv.to_array(),
-                density: s.density,
-                weight: s.weight,
-                decay: s.decay,
-                exposure: s.exposure,
-                samples: s.samples,
-                enabled: if fade > 0.0 { 1.0 } else { 0.0 },
-            },
-        );
+        let params = RadialParams {
+            sun_uv: sun_uv.to_array(),
+            density: s.density,
+            weight: s.weight,
+            decay: s.decay,
+            exposure: s.exposure,
+            samples: s.samples,
+            enabled: if fade > 0.0 { 1.0 } else { 0.0 },
+        };
+        match s.mode {
+            RadialMode::Mitchell => self.blur_pass.params.write(queue, &params),
+            RadialMode::Hierarchical => self.hierarchical.write(queue, &params),
+        }
         self.last = Some(RadialFrame { sun_uv: sun_uv.to_array(), fade, occlusion_size: [low_w, low_h] });
     }
 
@@ -182,9 +200,20 @@ impl ShaftTechnique for RadialShafts {
             let mut p = color_pass(enc, "occlusion", &self.occlusion.view, clear, profiler.render_pass("occlusion"));
             self.occlusion_pass.draw(&mut p, frame);
         }
-        {
-            let mut p = color_pass(enc, "radial blur", &self.radial.view, clear, profiler.render_pass("radial blur"));
-            self.blur_pass.draw(&mut p);
+        match settings.radial.mode {
+            RadialMode::Mitchell => {
+                let ts = profiler.render_pass("radial blur");
+                let mut p = color_pass(enc, "radial blur", &self.radial.view, clear, ts);
+                self.blur_pass.draw(&mut p);
+            }
+            RadialMode::Hierarchical => {
+                const NAMES: [&str; HIERARCHICAL_PASSES] = ["radial pass 1", "radial pass 2", "radial pass 3"];
+                let targets = [&self.passes[0].view, &self.passes[1].view, &self.radial.view];
+                for (i, target) in targets.into_iter().enumerate() {
+                    let mut p = color_pass(enc, NAMES[i], target, clear, profiler.render_pass(NAMES[i]));
+                    self.hierarchical.draw(&mut p, i);
+                }
+            }
         }
         if settings.radial.gauss {
             let mut p = color_pass(enc, "gauss 5x5", &self.blurred.view, clear, profiler.render_pass("gauss 5x5"));
@@ -220,6 +249,8 @@ impl ShaftTechnique for RadialShafts {
         let s = &settings.radial;
         let Some(r) = self.last else { return Default::default() };
         let entry = serde_json::json!({
+            "mode": s.mode,
+            "taps_per_pass": crate::passes::radial_blur::hierarchical_taps(s.samples),
             "samples": s.samples,
             "density": s.density,
             "weight": s.weight,
@@ -266,4 +297,28 @@ pub fn blur_image(
     }
     queue.submit([enc.finish()]);
     (radial, blurred)
+}
+
+/// Runs the hierarchical blur's three passes alone on a given occlusion image, for
+/// tests against the CPU reference ([`super::reference::radial_hierarchical`]).
+pub fn hierarchical_image(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    occlusion: &ColorTarget,
+    params: &RadialParams,
+) -> ColorTarget {
+    let (w, h) = occlusion.size();
+    let sampler = linear_clamp_sampler(device);
+    let mut pass = HierarchicalPass::new(device, FORMAT);
+    let targets = ["pass 1", "pass 2", "pass 3"].map(|l| ColorTarget::new(device, l, w, h, FORMAT));
+    pass.bind(device, [&occlusion.view, &targets[0].view, &targets[1].view], &occlusion.view, &sampler);
+    pass.write(queue, params);
+    let mut enc = device.create_command_encoder(&Default::default());
+    for (i, t) in targets.iter().enumerate() {
+        let mut p = color_pass(&mut enc, "radial hierarchical", &t.view, wgpu::LoadOp::Clear(wgpu::Color::BLACK), None);
+        pass.draw(&mut p, i);
+    }
+    queue.submit([enc.finish()]);
+    let [_, _, last] = targets;
+    last
 }

@@ -100,6 +100,55 @@ pub fn radial_blur(occlusion: &ImageF64, p: &RadialBlurParams) -> ImageF64 {
     out
 }
 
+/// The hierarchical radial blur, pass by pass exactly as in
+/// shaders/radial_hierarchical.wgsl: three passes of m = ⌈∛samples⌉ taps, tap k of pass
+/// p at sun + (uv − sun)·exp(−k·m^(p−1)·s) (s from [`crate::passes::radial_blur::geometric_step`]),
+/// decay^(m^(p−1)) between taps;
+/// pass 1 reads the occlusion clamp-to-edge from tap 1, later passes read 0 outside the
+/// image; the last adds the centre and scales: exposure·(O + weight·Σ).
+pub fn radial_hierarchical(occlusion: &ImageF64, p: &RadialBlurParams) -> ImageF64 {
+    let m = crate::passes::radial_blur::hierarchical_taps(p.samples);
+    let fine = crate::passes::radial_blur::geometric_step(p.density as f32, p.samples, p.decay as f32) as f64;
+    let (w, h, ch) = (occlusion.width, occlusion.height, occlusion.channels);
+    let mut source = occlusion.clone();
+    let mut s = vec![0.0; ch];
+    for pass in 0..crate::passes::radial_blur::HIERARCHICAL_PASSES {
+        let span = m.pow(pass as u32);
+        let (step, decay) = (fine * span as f64, p.decay.powi(span as i32));
+        let first = if pass == 0 { 1.0 } else { 0.0 };
+        let mut out = ImageF64::new(w, h, ch);
+        for y in 0..h {
+            for x in 0..w {
+                let uv = [(x as f64 + 0.5) / w as f64, (y as f64 + 0.5) / h as f64];
+                let ray = [uv[0] - p.sun_uv[0], uv[1] - p.sun_uv[1]];
+                let mut sum = vec![0.0; ch];
+                let mut weight = 1.0;
+                for q in 0..m {
+                    let f = (-(first + q as f64) * step).exp();
+                    let (u, v) = (p.sun_uv[0] + ray[0] * f, p.sun_uv[1] + ray[1] * f);
+                    let outside = !(0.0..=1.0).contains(&u) || !(0.0..=1.0).contains(&v);
+                    if !(pass > 0 && outside) {
+                        source.sample_bilinear(u, v, &mut s);
+                        sum.iter_mut().zip(&s).for_each(|(a, b)| *a += b * weight);
+                    }
+                    weight *= decay;
+                }
+                out.at_mut(x, y).copy_from_slice(&sum);
+            }
+        }
+        source = out;
+    }
+    for y in 0..h {
+        for x in 0..w {
+            let centre = occlusion.at(x, y).to_vec();
+            for (o, c) in source.at_mut(x, y).iter_mut().zip(centre) {
+                *o = (c + p.weight * *o) * p.exposure;
+            }
+        }
+    }
+    source
+}
+
 /// The paper's 5×5 Gaussian with clamp-to-edge.
 pub fn gauss5(img: &ImageF64) -> ImageF64 {
     let k = crate::passes::gauss5::KERNEL_273;

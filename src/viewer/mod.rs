@@ -408,7 +408,7 @@ impl State {
         let cpu_ms = now.elapsed().as_secs_f64() * 1e3;
         let passes = self.renderer.profiler.read(&self.ctx.device);
         let gpu = !passes.is_empty();
-        self.ui.timings.update(passes, cpu_ms, gpu);
+        self.ui.timings.update(passes, cpu_ms, gpu, self.renderer.shadow_cached);
         if screenshot {
             self.screenshot(&unused_screenshot_path(), &jobs, ppp)?;
         }

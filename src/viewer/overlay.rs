@@ -9,12 +9,15 @@ pub struct Timings {
     /// CPU milliseconds for the whole frame, the fallback without timestamps.
     pub cpu_frame_ms: f64,
     pub gpu: bool,
+    /// The last frame reused the shadow map: its row reads "cached".
+    pub shadow_cached: bool,
     fps: f64,
 }
 
 impl Timings {
-    pub fn update(&mut self, passes: Vec<(&'static str, f64)>, cpu_frame_ms: f64, gpu: bool) {
+    pub fn update(&mut self, passes: Vec<(&'static str, f64)>, cpu_frame_ms: f64, gpu: bool, shadow_cached: bool) {
         self.passes = passes;
+        self.shadow_cached = shadow_cached;
         self.cpu_frame_ms = cpu_frame_ms;
         self.gpu = gpu;
         let fps = 1000.0 / cpu_frame_ms.max(1e-3);
@@ -30,6 +33,12 @@ impl Timings {
         let total: f64 = self.passes.iter().map(|(_, ms)| ms).sum();
         ui.label(format!("GPU {total:.2} ms (timestamp queries)"));
         let widest = self.passes.iter().map(|(_, ms)| *ms).fold(1e-6, f64::max);
+        if self.shadow_cached {
+            ui.horizontal(|ui| {
+                ui.add_sized([90.0, 14.0], egui::Label::new("shadow"));
+                ui.add_sized([60.0, 14.0], egui::Label::new("cached"));
+            });
+        }
         for (name, ms) in &self.passes {
             ui.horizontal(|ui| {
                 ui.add_sized([90.0, 14.0], egui::Label::new(*name));

@@ -1,0 +1,77 @@
+//! The shadow map is redrawn only when something it depends on changed, and reusing it
+//! changes nothing in the image.
+
+mod common;
+
+use common::*;
+use komorebi::gpu::readback::Image;
+use komorebi::headless::Headless;
+
+const BASE: [&str; 2] = ["shadow.resolution=512", "scene.leaves_per_tree=300"];
+
+fn frame(h: &mut Headless) -> (Image, bool) {
+    h.render().unwrap();
+    (h.read_ldr(), h.renderer.shadow_cached)
+}
+
+fn with(h: &Headless, key: &str, value: &str) -> komorebi::Settings {
+    h.renderer.settings.with_override(key, value).unwrap()
+}
+
+#[test]
+fn a_static_view_renders_bit_identically_with_the_cache_on_and_off() {
+    let mut on = headless(&BASE, 160, 90);
+    let mut off = headless(&[&BASE[..], &["shadow.cache=false"]].concat(), 160, 90);
+    for i in 0..4 {
+        let ((a, cached), (b, redrawn_cached)) = (frame(&mut on), frame(&mut off));
+        assert_eq!(cached, i > 0, "frame {i}: only the first frame draws the map");
+        assert!(!redrawn_cached, "with the cache off every frame draws the map");
+        assert_eq!(a.data, b.data, "frame {i}: the cached map changed the image");
+    }
+}
+
+#[test]
+fn the_sun_swaying_leaves_and_a_moved_fit_redraw_the_map() {
+    let mut h = headless(&BASE, 160, 90);
+    frame(&mut h);
+    let before = h.read_shadow_map();
+    // Time passing with still leaves reuses the map.
+    h.renderer.time_s = 1.0;
+    assert!(frame(&mut h).1, "still leaves: the map is reused");
+    // The sun moves: redrawn, and different.
+    h.set_settings(&with(&h, "sun.elevation_deg", "24")).unwrap();
+    assert!(!frame(&mut h).1, "a new sun must redraw the map");
+    assert_ne!(h.read_shadow_map().data, before.data);
+    // Wind: every new time redraws.
+    h.renderer.wind = 1.0;
+    assert!(!frame(&mut h).1);
+    assert!(frame(&mut h).1, "the same wind time: reused");
+    h.renderer.time_s = 1.5;
+    let swayed = h.read_shadow_map();
+    assert!(!frame(&mut h).1, "the leaves moved: redrawn");
+    assert_ne!(h.read_shadow_map().data, swayed.data, "swaying leaves move their shadows");
+    h.renderer.wind = 0.0;
+    frame(&mut h);
+    // A camera step far below a texel keeps the fit; a long move changes it.
+    let p = h.renderer.settings.camera.position;
+    h.set_settings(&with(&h, "camera.position", &format!("[{}, {}, {}]", p[0] + 1e-4, p[1], p[2]))).unwrap();
+    assert!(frame(&mut h).1, "a sub-texel camera step reuses the map");
+    h.set_settings(&with(&h, "camera.position", "[0.4, 30.0, 60.0]")).unwrap();
+    assert!(!frame(&mut h).1, "a camera far away moves the fit: redrawn");
+}
+
+#[test]
+fn no_stale_shadows_after_new_settings_or_a_new_scene() {
+    let mut h = headless(&BASE, 160, 90);
+    frame(&mut h);
+    for (key, value) in [("scene.seed", "11"), ("shadow.resolution", "1024"), ("shadow.max_distance", "40")] {
+        let s = with(&h, key, value);
+        h.set_settings(&s).unwrap();
+        let (image, cached) = frame(&mut h);
+        let mut fresh = Headless::new(&s, 160, 90).unwrap();
+        let (expected, _) = frame(&mut fresh);
+        assert!(!cached, "{key}: the map must be redrawn");
+        assert_eq!(h.read_shadow_map().data, fresh.read_shadow_map().data, "{key}: a stale shadow map");
+        assert_eq!(image.data, expected.data, "{key}: the frame differs from a fresh renderer's");
+    }
+}
