@@ -13,7 +13,9 @@
 //! shadow contrast. [`slice_depth`] and [`integrate_column`] are the CPU references.
 
 use super::registry::TechniqueEntry;
-use super::{DerivedBuffer, FrameInputs, NamedBuffer, ShaftOutput, ShaftTechnique, Transmittance, Upsample};
+use super::{
+    DerivedBuffer, FrameInputs, NamedBuffer, ShadowSamplers, ShaftOutput, ShaftTechnique, Transmittance, Upsample,
+};
 use crate::frame::FrameInfo;
 use crate::gpu::readback::{try_read_layer, Image};
 use crate::gpu::GpuProfiler;
@@ -232,7 +234,7 @@ pub struct FroxelShafts {
     integrate: ComputePass,
     apply: FullscreenPass,
     params: Params<FroxelParams>,
-    shadow_samplers: [wgpu::Sampler; 2],
+    shadow_samplers: ShadowSamplers,
     linear: wgpu::Sampler,
     volumes: Option<Volumes>,
     applied: Option<Applied>,
@@ -288,21 +290,12 @@ impl FroxelShafts {
                 fragment: "fs_main",
             },
         );
-        let compare = |compare| {
-            device.create_sampler(&wgpu::SamplerDescriptor {
-                label: Some("froxel shadow compare"),
-                mag_filter: wgpu::FilterMode::Linear,
-                min_filter: wgpu::FilterMode::Linear,
-                compare: Some(compare),
-                ..Default::default()
-            })
-        };
         FroxelShafts {
             inject,
             integrate,
             apply,
             params: Params::new(device, "froxel params"),
-            shadow_samplers: [compare(wgpu::CompareFunction::LessEqual), compare(wgpu::CompareFunction::GreaterEqual)],
+            shadow_samplers: ShadowSamplers::new(device, "froxel shadow compare"),
             linear: linear_clamp_sampler(device),
             volumes: None,
             applied: None,
@@ -317,7 +310,7 @@ impl FroxelShafts {
 
     fn bind(&mut self, device: &wgpu::Device, inputs: &FrameInputs, compare: wgpu::CompareFunction) {
         let Some(v) = &self.volumes else { return };
-        let shadow_sampler = &self.shadow_samplers[(compare == wgpu::CompareFunction::GreaterEqual) as usize];
+        let shadow_sampler = self.shadow_samplers.get(compare);
         let tv = wgpu::BindingResource::TextureView;
         let params = self.params.buffer.as_entire_binding();
         let inject = self.inject.make_group(

@@ -63,6 +63,31 @@ impl ShadowDepth {
     }
 }
 
+/// Bilinear comparison samplers for a shadow map in either depth convention, made once
+/// per technique: the frame picks the one whose comparison means "lit".
+pub struct ShadowSamplers([wgpu::Sampler; 2]);
+
+impl ShadowSamplers {
+    /// Both samplers (`LessEqual` and `GreaterEqual`), labelled `label`.
+    pub fn new(device: &wgpu::Device, label: &str) -> Self {
+        let make = |compare| {
+            device.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some(label),
+                mag_filter: wgpu::FilterMode::Linear,
+                min_filter: wgpu::FilterMode::Linear,
+                compare: Some(compare),
+                ..Default::default()
+            })
+        };
+        ShadowSamplers([make(wgpu::CompareFunction::LessEqual), make(wgpu::CompareFunction::GreaterEqual)])
+    }
+
+    /// The sampler for `compare` ([`ShadowDepth::lit_compare`]).
+    pub fn get(&self, compare: wgpu::CompareFunction) -> &wgpu::Sampler {
+        &self.0[(compare == wgpu::CompareFunction::GreaterEqual) as usize]
+    }
+}
+
 /// The shaded frame's buffers that techniques read.
 pub struct FrameInputs<'a> {
     /// The frame's size in pixels.

@@ -5,7 +5,9 @@
 
 use super::noise;
 use super::registry::TechniqueEntry;
-use super::{scaled_size, FrameInputs, NamedBuffer, ShaftOutput, ShaftTechnique, Transmittance, Upsample};
+use super::{
+    scaled_size, FrameInputs, NamedBuffer, ShadowSamplers, ShaftOutput, ShaftTechnique, Transmittance, Upsample,
+};
 use crate::atmosphere::Coefficients;
 use crate::frame::FrameInfo;
 use crate::gpu::GpuProfiler;
@@ -95,7 +97,7 @@ pub struct VolumetricShafts {
     blur_v: BlurAxisPass,
     temporal: TemporalPass,
     noise: wgpu::TextureView,
-    shadow_samplers: [wgpu::Sampler; 2],
+    shadow_samplers: ShadowSamplers,
     /// March resolution: before and after the blur (and the blur's intermediate).
     pub raw: ColorTarget,
     tmp: ColorTarget,
@@ -121,22 +123,13 @@ impl VolumetricShafts {
     /// The passes and the jitter textures; buffers are allocated at the first configure.
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, frame_layout: &wgpu::BindGroupLayout) -> Self {
         let tiny = |label| ColorTarget::new(device, label, 1, 1, FORMAT);
-        let compare = |compare| {
-            device.create_sampler(&wgpu::SamplerDescriptor {
-                label: Some("volume shadow compare"),
-                mag_filter: wgpu::FilterMode::Linear,
-                min_filter: wgpu::FilterMode::Linear,
-                compare: Some(compare),
-                ..Default::default()
-            })
-        };
         VolumetricShafts {
             march: MarchPass::new(device, frame_layout, FORMAT),
             blur_h: BlurAxisPass::new(device, FORMAT),
             blur_v: BlurAxisPass::new(device, FORMAT),
             temporal: TemporalPass::new(device, frame_layout),
             noise: upload_noise(device, queue),
-            shadow_samplers: [compare(wgpu::CompareFunction::LessEqual), compare(wgpu::CompareFunction::GreaterEqual)],
+            shadow_samplers: ShadowSamplers::new(device, "volume shadow compare"),
             raw: tiny("inscatter raw"),
             tmp: tiny("inscatter blur tmp"),
             blurred: tiny("inscatter blurred"),
@@ -183,7 +176,7 @@ impl ShaftTechnique for VolumetricShafts {
             self.temporal_image = ColorTarget::storage(device, "inscatter temporal", low.0, low.1, FORMAT);
             self.history_index = None;
         }
-        let sampler = &self.shadow_samplers[(key.shadow_compare == wgpu::CompareFunction::GreaterEqual) as usize];
+        let sampler = self.shadow_samplers.get(key.shadow_compare);
         self.march.bind(device, inputs.linear_depth, inputs.shadow_map, sampler, &self.noise);
         let bindings = TemporalBindings {
             current: &self.raw.view,

@@ -17,7 +17,9 @@
 pub mod geometry;
 
 use super::registry::TechniqueEntry;
-use super::{DerivedBuffer, FrameInputs, NamedBuffer, ShaftOutput, ShaftTechnique, Transmittance, Upsample};
+use super::{
+    DerivedBuffer, FrameInputs, NamedBuffer, ShadowSamplers, ShaftOutput, ShaftTechnique, Transmittance, Upsample,
+};
 use crate::frame::FrameInfo;
 use crate::gpu::readback::{read_texture, Image};
 use crate::gpu::GpuProfiler;
@@ -154,7 +156,7 @@ struct Key {
 pub struct EpipolarShafts {
     passes: EpipolarPasses,
     unwarp_params: Params<[f32; 4]>,
-    samplers: [wgpu::Sampler; 2],
+    samplers: ShadowSamplers,
     nearest: wgpu::Sampler,
     buffers: Option<Buffers>,
     key: Option<Key>,
@@ -192,19 +194,10 @@ fn tree_levels(s: &Settings) -> u32 {
 impl EpipolarShafts {
     /// The pipelines; buffers are allocated at the first configure.
     pub fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout) -> Self {
-        let compare = |c| {
-            device.create_sampler(&wgpu::SamplerDescriptor {
-                label: Some("epipolar shadow compare"),
-                mag_filter: wgpu::FilterMode::Linear,
-                min_filter: wgpu::FilterMode::Linear,
-                compare: Some(c),
-                ..Default::default()
-            })
-        };
         EpipolarShafts {
             passes: EpipolarPasses::new(device, frame_layout),
             unwarp_params: Params::new(device, "epipolar unwarp params"),
-            samplers: [compare(wgpu::CompareFunction::LessEqual), compare(wgpu::CompareFunction::GreaterEqual)],
+            samplers: ShadowSamplers::new(device, "epipolar shadow compare"),
             nearest: device
                 .create_sampler(&wgpu::SamplerDescriptor { label: Some("epipolar nearest"), ..Default::default() }),
             buffers: None,
@@ -284,7 +277,7 @@ impl EpipolarShafts {
         let unwarped = t("epipolar unwarped", inputs.size, LIGHT);
         let info = t("epipolar unwarp info", inputs.size, LIGHT);
         let final_sources = &sources[(key.rounds % 2) as usize];
-        let sampler = &self.samplers[(key.compare == wgpu::CompareFunction::GreaterEqual) as usize];
+        let sampler = self.samplers.get(key.compare);
         let p = &self.passes;
         let params = p.params.buffer.as_entire_binding();
         use wgpu::BindingResource::{Sampler, TextureView as V};
