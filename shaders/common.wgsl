@@ -33,6 +33,16 @@ struct Frame {
     aerial_rayleigh: vec4<f32>,
     // Clear-air Mie β (1/m); w: Henyey–Greenstein g.
     aerial_mie: vec4<f32>,
+    // x: tan of the sun's angular radius; y: fraction of the disk the moon leaves visible;
+    // zw: the moon's centre relative to the sun's, in sun radii, along the shadow map's axes.
+    sun_disk: vec4<f32>,
+    // xyz: the shadow map's x (y) axis in world space; w: the map's width (height), metres.
+    shadow_x: vec4<f32>,
+    shadow_y: vec4<f32>,
+    // x: 1 for sun_disk soft shadows; y: filter taps; z: blocker taps; w: taps per march sample (0 = hard).
+    shadow_soft: vec4<f32>,
+    // x: metres per unit of shadow-map depth; y: map depth of the casters' top.
+    shadow_depth: vec4<f32>,
 };
 
 @group(0) @binding(0) var<storage, read> frame: Frame;

@@ -21,12 +21,27 @@
 @group(1) @binding(6) var shadow_map: texture_depth_2d;
 @group(1) @binding(7) var shadow_sampler: sampler_comparison;
 @group(1) @binding(8) var marched: texture_storage_2d<rgba32float, write>;
+// The shadow map read as depths, for `volumetric.soft_shadows`' blocker search.
+@group(1) @binding(9) var shadow_texels: texture_2d<f32>;
+
+// The kernel's rotation for this invocation's sample, advanced by the golden angle at
+// every soft lookup (`volumetric.soft_shadows`), so successive samples differ.
+var<private> march_phi: f32;
+
+// One comparison, or with `volumetric.soft_shadows` the lit fraction of the sun's disk.
+fn shadow_tap(l: vec3<f32>, bias: f32) -> f32 {
+    if (soft_march()) {
+        march_phi += GOLDEN_ANGLE;
+        return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, l, l.z + bias, march_phi);
+    }
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, l.z + bias);
+}
 
 fn visible(l: vec3<f32>) -> f32 {
     if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
         return 1.0;
     }
-    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, l.z + params.values.w);
+    return shadow_tap(l, params.values.w);
 }
 
 fn weight(v: f32) -> f32 {
@@ -82,8 +97,7 @@ fn leaf(q: Sections, k: u32) -> f32 {
     if (k == q.first || k == q.last) {
         return visible(end_midpoint(q, k));
     }
-    let l = midpoint(q, k);
-    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, l.z + params.values.w);
+    return shadow_tap(midpoint(q, k), params.values.w);
 }
 
 // ∫ exp(−β t) dt over sections [k, k + span) clipped to the ray's part in the map;
@@ -113,7 +127,7 @@ fn march_sections(q: Sections, beta: vec3<f32>) -> vec3<f32> {
     let contrast = params.values.z;
     for (var k = q.first + 1u; k < q.last; k++) {
         let l = midpoint(q, k);
-        let v = textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, l.z + bias);
+        let v = shadow_tap(l, bias);
         sum += (v - contrast * (1.0 - v)) * (t * unit);
         t *= hop;
     }
@@ -265,7 +279,8 @@ fn march(r: vec4<f32>, line: vec4<f32>, row: u32) -> vec3<f32> {
     q.l_step = (l1 - l0) / (b * r.w);
     q.z_step = q.l_step.z;
     q.row = row;
-    if (params.counts.w == 0u) {
+    // The tree knows only the texels on the slice's line; the disk reaches beside it.
+    if (params.counts.w == 0u || soft_march()) {
         return outside + march_sections(q, beta);
     }
     return outside + march_tree(q, beta);
@@ -282,6 +297,7 @@ fn cs_march(@builtin(global_invocation_id) id: vec3<u32>) {
     let i = item >> 16u;
     let c = unpack4(textureLoad(coords, vec2<u32>(j, i), 0));
     let r = camera_ray(params, c.xy, c.z);
+    march_phi = interleaved_gradient_noise(vec2<f32>(f32(j), f32(i))) * 6.2831853;
     let line = unpack4(textureLoad(slice_uv, vec2<u32>(i, 0u), 0));
     let sum = march(r, line, i);
     let l_in = max(scattering(params, r.xyz) * frame.sun_color.rgb * sum, vec3<f32>(0.0));

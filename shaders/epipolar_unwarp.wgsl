@@ -17,6 +17,8 @@
 @group(1) @binding(5) var shadow_sampler: sampler_comparison;
 // x: relative depth tolerance of the weights.
 @group(1) @binding(6) var<storage, read> unwarp: vec4<f32>;
+// The shadow map read as depths, for `volumetric.soft_shadows`' blocker search.
+@group(1) @binding(7) var shadow_texels: texture_2d<f32>;
 
 struct Unwarped {
     @location(0) inscatter: vec4<f32>,
@@ -51,9 +53,16 @@ fn perimeter(e: vec2<f32>, q: vec2<f32>, extent: vec2<f32>) -> f32 {
     return (3.0 + (extent.x - x.x) / (2.0 * extent.x)) / 4.0;
 }
 
+// The soft kernel's rotation (`volumetric.soft_shadows`), per pixel and per step.
+var<private> march_phi: f32;
+
 fn visible(l: vec3<f32>) -> f32 {
     if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
         return 1.0;
+    }
+    if (soft_march()) {
+        march_phi += GOLDEN_ANGLE;
+        return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, l, l.z + params.values.w, march_phi);
     }
     return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, l.z + params.values.w);
 }
@@ -77,6 +86,7 @@ fn unwarp_pixel(in: FullscreenOut) -> Pixel {
     let n = params.counts.x;
     let m = params.counts.y;
     let texel = vec2<i32>(in.clip.xy);
+    march_phi = interleaved_gradient_noise(in.clip.xy) * 6.2831853;
     let z = load_linear_depth(linear_depth, texel);
     let q = vec2<f32>(in.clip.x / params.screen.x * 2.0 - 1.0, 1.0 - in.clip.y / params.screen.y * 2.0);
     let extent = screen_extent(params);

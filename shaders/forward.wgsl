@@ -1,10 +1,13 @@
-// Forward shading into the HDR target: Blinn-Phong with textures, a PCF shadow-map
-// lookup with normal offset, sky ambient, and light transmitted through leaves.
+// Forward shading into the HDR target: Blinn-Phong with textures, the sun's shadow
+// (hard PCF, or the sun's disk: sun_disk.wgsl) with normal offset, sky ambient, and
+// light transmitted through leaves.
 
 @group(1) @binding(0) var materials: texture_2d_array<f32>;
 @group(1) @binding(1) var material_sampler: sampler;
 @group(1) @binding(2) var shadow_map: texture_depth_2d;
 @group(1) @binding(3) var shadow_sampler: sampler_comparison;
+// The same map read as depths (GLSL cannot load from a comparison-sampled texture).
+@group(1) @binding(4) var shadow_texels: texture_2d<f32>;
 
 struct SurfaceOut {
     @builtin(position) clip: vec4<f32>,
@@ -28,22 +31,19 @@ fn vs_main(v: VertexIn) -> SurfaceOut {
     return out;
 }
 
-// Fraction of the sun visible from `world`. Normal offset (Holbert 2011) moves the
-// lookup off the surface by a few shadow texels, growing as the surface turns away
-// from the light; the pipeline adds slope-scaled bias on the caster side.
-fn sun_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
-    let l = frame.sun_dir.xyz;
-    let n_dot_l = clamp(dot(n, l), 0.0, 1.0);
-    let texel = frame.shadow.x;
-    let offset = n * texel * frame.shadow.y * (1.0 - 0.5 * n_dot_l);
+// The shadow-map position of `world`, moved off the surface by the normal offset
+// (Holbert 2011): a few shadow texels, growing as the surface turns away from the light.
+// The pipeline adds slope-scaled bias on the caster side.
+fn shadow_position(world: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    let n_dot_l = clamp(dot(n, frame.sun_dir.xyz), 0.0, 1.0);
+    let offset = n * frame.shadow.x * frame.shadow.y * (1.0 - 0.5 * n_dot_l);
     let p = frame.light_view_proj * vec4<f32>(world + offset, 1.0);
-    let uv = vec2<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5);
-    if (any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) || p.z > 1.0) {
-        return 1.0;
-    }
-    let depth = p.z - frame.shadow.z;
-    // Bilinear compares at half-texel offsets: (2r)² taps give a (2r+1)² texel tent,
-    // so r = 1 filters like 3×3 PCF at the cost of 4 taps.
+    return vec3<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5, p.z - frame.shadow.z);
+}
+
+// `hard`: a tent PCF. Bilinear compares at half-texel offsets: (2r)² taps give a
+// (2r+1)² texel tent, so r = 1 filters like 3×3 PCF at the cost of 4 taps.
+fn hard_visibility(uv: vec2<f32>, depth: f32) -> f32 {
     let r = i32(frame.shadow.w);
     if (r == 0) {
         return textureSampleCompareLevel(shadow_map, shadow_sampler, uv, depth);
@@ -61,13 +61,41 @@ fn sun_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
     return sum / count;
 }
 
-fn shade(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f32, sky_view: f32) -> vec3<f32> {
+// Lit fraction of the part of the sun's disk the moon leaves visible, from `world`:
+// `hard` PCF, or `sun_disk` (sun_disk.wgsl) with its kernel turned per pixel. Its
+// narrowest filter is the hard tent's half-width, so it is never sharper than `hard`.
+fn sun_visibility(world: vec3<f32>, n: vec3<f32>, pixel: vec2<f32>) -> f32 {
+    let p = shadow_position(world, n);
+    if (any(p.xy < vec2<f32>(0.0)) || any(p.xy > vec2<f32>(1.0)) || p.z > 1.0) {
+        return 1.0;
+    }
+    if (frame.shadow_soft.x < 0.5) {
+        return hard_visibility(p.xy, p.z);
+    }
+    let r = Receiver(p.xy, p.z, receiver_slope(n));
+    let phi = interleaved_gradient_noise(pixel) * 6.2831853;
+    let texel = max(frame.shadow_x.w, frame.shadow_y.w) / f32(textureDimensions(shadow_map).x);
+    let taps = u32(frame.shadow_soft.y);
+    return sun_disk_lit(shadow_texels, shadow_map, shadow_sampler, r, u32(frame.shadow_soft.z), taps, phi, (frame.shadow.w + 0.5) * texel);
+}
+
+// The shaded radiance (rgb) and the fraction of the whole sun disk visible (a).
+// An opaque surface facing away from the sun hides the disk itself: no lookup.
+fn shade(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f32, sky_view: f32, pixel: vec2<f32>) -> vec4<f32> {
+    var vis = 0.0;
+    if (translucency > 0.0 || dot(n, frame.sun_dir.xyz) > 0.0) {
+        vis = sun_visibility(world, n, pixel);
+    }
+    return vec4<f32>(shade_lit(world, n, albedo, translucency, sky_view, vis), vis * frame.sun_disk.y);
+}
+
+// `vis`: lit fraction of the visible disk; `frame.sun_color` already carries the eclipse.
+fn shade_lit(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f32, sky_view: f32, vis: f32) -> vec3<f32> {
     let l = frame.sun_dir.xyz;
     let v = normalize(frame.camera_pos.xyz - world);
-    let vis = sun_visibility(world, n);
     let debug = u32(frame.shading.w);
     if (debug == 1u) {
-        return vec3<f32>(vis);
+        return vec3<f32>(vis * frame.sun_disk.y);
     }
     if (debug == 2u) {
         return albedo;
@@ -110,22 +138,23 @@ fn aerial_perspective(color: vec3<f32>, world: vec3<f32>) -> vec3<f32> {
     return color * f_ex + l_in;
 }
 
-// The shaded radiance, and the linear view depth (paper eq (3)'s z, exact here) that
-// every later pass reads instead of the depth buffer.
+// The shaded radiance with the sun's visible fraction in alpha (the `sun_visibility`
+// dump; nothing blends with it), and the linear view depth (paper eq (3)'s z, exact
+// here) that every later pass reads instead of the depth buffer.
 struct ForwardOut {
     @location(0) color: vec4<f32>,
     @location(1) linear_depth: u32,
 };
 
-fn forward_out(c: vec3<f32>, world: vec3<f32>) -> ForwardOut {
+fn forward_out(c: vec4<f32>, world: vec3<f32>) -> ForwardOut {
     let z = dot(world - frame.camera_pos.xyz, frame.camera_fwd.xyz);
-    return ForwardOut(vec4<f32>(aerial_perspective(c, world), 1.0), bitcast<u32>(z));
+    return ForwardOut(vec4<f32>(aerial_perspective(c.rgb, world), c.a), bitcast<u32>(z));
 }
 
 @fragment
 fn fs_opaque(in: SurfaceOut) -> ForwardOut {
     let albedo = textureSample(materials, material_sampler, in.uv, in.layer).rgb;
-    return forward_out(shade(in.world, normalize(in.normal), albedo, 0.0, in.sky_view), in.world);
+    return forward_out(shade(in.world, normalize(in.normal), albedo, 0.0, in.sky_view, in.clip.xy), in.world);
 }
 
 @fragment
@@ -135,5 +164,5 @@ fn fs_foliage(in: SurfaceOut, @builtin(front_facing) front: bool) -> ForwardOut 
         discard;
     }
     let n = normalize(in.normal) * select(-1.0, 1.0, front);
-    return forward_out(shade(in.world, n, texel.rgb, 0.6, in.sky_view), in.world);
+    return forward_out(shade(in.world, n, texel.rgb, 0.6, in.sky_view, in.clip.xy), in.world);
 }

@@ -1,7 +1,7 @@
 // The radial blur's occlusion image (Mitchell 2007), built from the frame's depth
 // buffer instead of a second geometry pass: geometry black (leaves included, exactly
 // as alpha-tested in the forward pass), the sky in its own colour, the sun a white
-// disk. Each texel averages its full-resolution footprint, so leaf edges are
+// disk (a crescent in an eclipse, as the sky's). Each texel averages its full-resolution footprint, so leaf edges are
 // antialiased rather than aliased at the lower resolution.
 
 struct OcclusionParams {
@@ -51,7 +51,8 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     // Analytic coverage of the disk over this texel: a one-texel ramp at its rim keeps
     // the disk's total energy constant as it moves by fractions of a texel.
     let angle = acos(clamp(dot(dir, frame.sun_dir.xyz), -1.0, 1.0));
-    let cover = clamp((params.disk_radius - angle) / params.texel_angle + 0.5, 0.0, 1.0);
+    let cover = clamp((params.disk_radius - angle) / params.texel_angle + 0.5, 0.0, 1.0)
+        * moon_clear(dir, params.disk_radius, params.texel_angle);
     // The disk takes the sunlight's colour: white at noon, orange-red at sunset.
     let tint = frame.sun_color.rgb / max(max(frame.sun_color.r, max(frame.sun_color.g, frame.sun_color.b)), 1e-6);
     let disk = tint * cover * params.disk_brightness * frame.sun_color.w;

@@ -3,7 +3,8 @@
 // summing single scattering as a Riemann integral:
 //   L_in = Σ β(θ)·E_sun·V(t_i)·exp(−β_ext·t_i)·Δt,   t_i = (i + j)·Δt
 // with β(θ) = β_R·P_R(θ) + β_M·P_HG(θ). j is 0.5 (midpoint rule) without jitter, else a
-// per-pixel noise value. CPU reference: src/atmosphere/scattering.rs.
+// per-pixel noise value. CPU reference: src/atmosphere/scattering.rs. With
+// `volumetric.soft_shadows`, V is the lit fraction of the sun's disk (sun_disk.wgsl).
 
 struct VolumetricParams {
     beta_rayleigh: vec4<f32>,
@@ -23,6 +24,8 @@ struct VolumetricParams {
 @group(1) @binding(2) var shadow_sampler: sampler_comparison;
 @group(1) @binding(3) var noise: texture_2d_array<f32>;
 @group(1) @binding(4) var<storage, read> params: VolumetricParams;
+// The shadow map read as depths, for the sun disk's blocker search.
+@group(1) @binding(5) var shadow_texels: texture_2d<f32>;
 
 // Sun visibility at a point given in shadow-map space (uv, depth).
 fn sun_visible(l: vec3<f32>) -> f32 {
@@ -85,8 +88,17 @@ fn fs_main(in: FullscreenOut) -> MarchOut {
     var transmittance = exp(-ext * (j * dt));
     let t_step = exp(-ext * dt);
     var sum = vec3<f32>(0.0);
+    let soft = soft_march();
+    // The disk kernel's turn: per pixel, per step and (through the temporal offset) per frame.
+    let turn = interleaved_gradient_noise(in.clip.xy) + params.temporal.x;
     for (var i = 0u; i < n; i++) {
-        let v = sun_visible(l0 + l_step * f32(i));
+        let l = l0 + l_step * f32(i);
+        var v: f32;
+        if (soft) {
+            v = march_sun_disk(shadow_texels, shadow_map, shadow_sampler, l, l.z + params.medium.w, (turn + f32(i) * 0.618034) * 6.2831853);
+        } else {
+            v = sun_visible(l);
+        }
         // Shadow emphasis: shadowed samples count against the lit ones.
         let w = v - contrast * (1.0 - v);
         sum += transmittance * w;

@@ -4,8 +4,9 @@
 
 use crate::atmosphere::preetham::PreethamSky;
 use crate::atmosphere::{sunlight, Coefficients};
+use crate::scene::sun::Eclipse;
 use crate::scene::{Aabb, Camera, Sun};
-use crate::settings::{DebugView, Settings};
+use crate::settings::{DebugView, Settings, ShadowSoftness};
 use glam::{DVec3, Mat4, Vec2, Vec3, Vec4};
 
 /// Mirrors `struct Frame` in shaders/common.wgsl.
@@ -46,6 +47,21 @@ pub struct FrameUniforms {
     pub aerial_rayleigh: [f32; 4],
     /// Clear-air Mie β (m⁻¹); w: Henyey–Greenstein g.
     pub aerial_mie: [f32; 4],
+    /// x: tan of the sun's angular radius; y: fraction of the disk the moon leaves
+    /// visible; zw: the moon's centre relative to the sun's, in sun radii, along the
+    /// shadow map's x and y axes (far away when there is no eclipse).
+    pub sun_disk: [f32; 4],
+    /// xyz: the shadow map's x axis in world space; w: the map's width, metres.
+    pub shadow_x: [f32; 4],
+    /// xyz: the shadow map's y axis in world space; w: the map's height, metres.
+    pub shadow_y: [f32; 4],
+    /// x: 1 for `sun_disk` soft shadows, 0 for hard; y: filter taps; z: blocker-search
+    /// taps; w: taps per march sample with `volumetric.soft_shadows` (0 = hard march).
+    pub shadow_soft: [f32; 4],
+    /// x: metres per unit of shadow-map depth, negative where depth grows toward the
+    /// sun; y: the map depth of the casters' top (where a blocker search can stop
+    /// looking); zw: unused.
+    pub shadow_depth: [f32; 4],
 }
 
 /// The orthographic sun camera covering what the main camera sees.
@@ -57,11 +73,31 @@ pub struct ShadowFrustum {
     pub texel_size: f32,
     /// Depth range of the orthographic projection, metres.
     pub depth_range: f32,
+    /// Map depth (0..1) of the casters' side nearest the sun: no blocker sits above it.
+    pub caster_top: f32,
+    /// 1 where map depth grows away from the sun (Komorebi's own map), −1 where it
+    /// grows toward it (a reversed-Z map of the application's).
+    pub depth_sign: f32,
 }
 
 impl ShadowFrustum {
+    /// The same frustum for a reversed-Z map: depth 1 nearest the sun.
+    pub fn reversed(self) -> Self {
+        ShadowFrustum { caster_top: 1.0, depth_sign: -1.0, ..self }
+    }
+
+    /// The map's x (`i` = 0) or y (1) axis as a world-space unit vector, with the map's
+    /// extent along it in metres as w: read off the orthographic matrix's rows.
+    pub fn axis(&self, i: usize) -> Vec4 {
+        let row = self.view_proj.row(i).truncate();
+        let scale = row.length().max(1e-12);
+        (row / scale).extend(2.0 / scale)
+    }
+
     /// The frustum of a caller's own orthographic sun shadow map: texel size and depth
-    /// range read off the matrix. `None` if the projection is not orthographic.
+    /// range read off the matrix, for a map in standard depth with no known casters'
+    /// top ([`ShadowFrustum::reversed`] turns it). `None` if the projection is not
+    /// orthographic.
     pub fn from_light_matrix(view_proj: Mat4, resolution: u32) -> Option<Self> {
         let row = |i: usize| view_proj.row(i);
         let affine = row(3).truncate().length() < 1e-6 && (row(3).w - 1.0).abs() < 1e-6;
@@ -71,7 +107,7 @@ impl ShadowFrustum {
         }
         // Clip x and y span 2 over the map's width and height; depth spans 1.
         let texel_size = (2.0 / x).max(2.0 / y) / resolution.max(1) as f32;
-        Some(ShadowFrustum { view_proj, texel_size, depth_range: 1.0 / z })
+        Some(ShadowFrustum { view_proj, texel_size, depth_range: 1.0 / z, caster_top: 0.0, depth_sign: 1.0 })
     }
 }
 
@@ -154,7 +190,8 @@ pub struct FrameInfo {
     pub sun_uv: Vec2,
     /// Whether the sun is in front of the camera (`sun_uv` is meaningful).
     pub sun_in_front: bool,
-    /// Sunlight reaching the scene, linear RGB (HDR units × π): E_sun·T·(disk above the horizon).
+    /// Sunlight reaching the scene, linear RGB (HDR units × π): E_sun·T·(disk above the
+    /// horizon)·(disk the moon leaves visible).
     pub sun_color: Vec3,
     /// Linear RGB transmittance of direct sunlight through the atmosphere.
     pub sun_transmittance: Vec3,
@@ -195,6 +232,7 @@ impl FrameInfo {
         medium: Coefficients,
     ) -> Self {
         let dir = sun.direction();
+        let eclipsed = Eclipse::from_settings(&settings.sun).visible_fraction() as f32;
         FrameInfo {
             width,
             height,
@@ -203,7 +241,7 @@ impl FrameInfo {
             sun_direction: dir,
             sun_uv: camera.project_direction(dir),
             sun_in_front: camera.forward().dot(dir) > 0.0,
-            sun_color,
+            sun_color: sun_color * eclipsed,
             sun_transmittance: Vec3::ONE,
             sky: PreethamSky::new(settings.atmosphere.turbidity as f64, sun.elevation_deg as f64),
             shadow,
@@ -263,7 +301,32 @@ impl FrameInfo {
             sky_norm: [f(norm[0]), f(norm[1]), f(norm[2]), f(self.sky.twilight)],
             aerial_rayleigh: clear.beta_rayleigh.as_vec3().extend(aerial_start).to_array(),
             aerial_mie: clear.beta_mie.as_vec3().extend(f(clear.mie_g)).to_array(),
+            sun_disk: self.sun_disk(settings),
+            shadow_x: self.shadow.axis(0).to_array(),
+            shadow_y: self.shadow.axis(1).to_array(),
+            shadow_soft: [
+                (sh.softness == ShadowSoftness::SunDisk) as u32 as f32,
+                sh.sun_disk_taps as f32,
+                sh.blocker_taps as f32,
+                if settings.volumetric.soft_shadows { settings.volumetric.soft_shadow_taps as f32 } else { 0.0 },
+            ],
+            shadow_depth: [self.shadow.depth_range * self.shadow.depth_sign, self.shadow.caster_top, 0.0, 0.0],
         }
+    }
+
+    /// The `sun_disk` uniform: the disk's angular radius and the eclipse, the moon placed
+    /// along the shadow map's axes.
+    fn sun_disk(&self, settings: &Settings) -> [f32; 4] {
+        let radius = (self.sun.angular_diameter_deg.to_radians() * 0.5).tan();
+        let eclipse = Eclipse::from_settings(&settings.sun);
+        let (x, y) = (self.shadow.axis(0).truncate(), self.shadow.axis(1).truncate());
+        let moon = if eclipse.magnitude > 0.0 {
+            let m = eclipse.moon_offset(self.sun_direction.as_dvec3()).as_vec3();
+            Vec2::new(m.dot(x), m.dot(y))
+        } else {
+            Vec2::splat(8.0)
+        };
+        [radius, eclipse.visible_fraction() as f32, moon.x, moon.y]
     }
 
     /// Sky radiance at the zenith and averaged around the horizon: the ambient light's
@@ -337,13 +400,28 @@ pub fn fit_shadow(
     // Looking down -z: near/far are distances, with a margin so nothing clips.
     let (near, far) = (-zhi - 1.0, -zlo + 1.0);
     let proj = glam::camera::rh::proj::directx::orthographic(left, right, bottom, top, near, far);
-    ShadowFrustum { view_proj: proj * light_view, texel_size: texel, depth_range: far - near }
+    let caster_top = if casters.is_empty() {
+        0.0
+    } else {
+        let top = casters.corners().iter().map(|c| light_view.transform_point3(*c).z).fold(f32::NEG_INFINITY, f32::max);
+        ((-top - near) / (far - near)).clamp(0.0, 1.0)
+    };
+    ShadowFrustum {
+        view_proj: proj * light_view,
+        texel_size: texel,
+        depth_range: far - near,
+        caster_top,
+        depth_sign: 1.0,
+    }
 }
 
+/// The box around the view out to `distance`, the eye included: rays start at the eye,
+/// and the stretch before the near plane must be in the shadow map too, or it reads as
+/// lit (a narrow view under an overhead sun showed it).
 fn view_slice_bounds(camera: &Camera, distance: f32) -> Aabb {
     let inv = camera.view_proj().inverse();
     let far_depth = camera.project(camera.position + camera.forward() * distance).map_or(0.0, |p| p.1);
-    let mut b = Aabb::EMPTY;
+    let mut b = Aabb::EMPTY.grow(camera.position);
     for z in [1.0, far_depth] {
         for (x, y) in [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {
             let p = inv * Vec4::new(x, y, z, 1.0);

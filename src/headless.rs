@@ -108,6 +108,20 @@ impl Headless {
         img
     }
 
+    /// Per pixel, the fraction of the sun's disk visible from the surface (0..1, eclipse
+    /// included; sky pixels 1): the forward pass writes it into its HDR target's alpha.
+    pub fn read_sun_visibility(&self) -> Image {
+        self.try_read_sun_visibility().unwrap_or_else(|e| panic!("sun visibility readback: {e}"))
+    }
+
+    /// [`Headless::read_sun_visibility`], or the error of reading it.
+    pub fn try_read_sun_visibility(&self) -> Result<Image, GpuError> {
+        let hdr = try_read_texture(&self.ctx.device, &self.ctx.queue, &self.renderer.targets.hdr)?;
+        let n = hdr.channels as usize;
+        let data = hdr.data.chunks_exact(n).map(|t| t[n - 1]).collect();
+        Ok(Image { width: hdr.width, height: hdr.height, channels: 1, data })
+    }
+
     /// The sun's shadow map (stored depth, 0 nearest the sun).
     pub fn read_shadow_map(&self) -> Image {
         self.try_read_shadow_map().unwrap_or_else(|e| panic!("shadow map readback: {e}"))
@@ -135,7 +149,8 @@ impl Headless {
         }
     }
 
-    /// `color.exr`, `depth.exr`, `shadow_map.exr` with PNG previews, and `frame.json`.
+    /// `color.exr`, `depth.exr`, `sun_visibility.exr`, `shadow_map.exr` with PNG
+    /// previews, the technique's buffers, and `frame.json`.
     pub fn dump_buffers(&self, dir: &Path) -> Result<(), OutputError> {
         std::fs::create_dir_all(dir)
             .map_err(|e| OutputError::Write { path: dir.to_path_buf(), message: e.to_string() })?;
@@ -149,6 +164,9 @@ impl Headless {
         output::write_preview(&dir.join("depth.png"), &depth, |t| {
             [(t[0].max(1e-3).ln() / far.ln()).clamp(0.0, 1.0); 3]
         })?;
+        let visibility = self.try_read_sun_visibility()?;
+        output::write_exr(&dir.join("sun_visibility.exr"), &visibility)?;
+        output::write_preview(&dir.join("sun_visibility.png"), &visibility, |t| [t[0]; 3])?;
         let shadow = self.try_read_shadow_map()?;
         output::write_exr(&dir.join("shadow_map.exr"), &shadow)?;
         let (lo, hi) = output::depth_range(&shadow);

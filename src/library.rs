@@ -367,6 +367,10 @@ impl LightShafts {
         let map = frame.shadow.map.texture();
         let shadow = ShadowFrustum::from_light_matrix(frame.shadow.light_view_proj, map.width().max(map.height()))
             .ok_or(LibraryError::ShadowProjection)?;
+        let shadow = match frame.shadow.depth {
+            DepthConvention::Standard => shadow,
+            DepthConvention::Reversed => shadow.reversed(),
+        };
         let sun = Sun::from_direction(frame.sun.direction, self.settings.sun.angular_diameter_deg);
         Ok(FrameInfo::from_parts(&self.settings, size, camera, sun, frame.sun.illuminance, shadow, self.medium))
     }

@@ -179,7 +179,7 @@ struct BenchArgs {
 
 #[derive(Args, Clone, Default)]
 struct ViewArgs {
-    /// Preset: a built-in name (day, sunset) or a path to a TOML file.
+    /// Preset: a built-in name (day, sunset, eclipse) or a path to a TOML file.
     #[arg(long, value_name = "NAME|FILE")]
     preset: Option<String>,
     /// Scene to build; shorthand for --set scene.kind=...
@@ -198,6 +198,7 @@ enum SceneArg {
     Avenue,
     Window,
     Open,
+    Pinhole,
 }
 
 #[derive(Args)]
@@ -211,7 +212,7 @@ struct RenderArgs {
     /// Image height in pixels.
     #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=65536))]
     height: u32,
-    /// Write color.exr, depth.exr, shadow_map.exr (32-bit float, with PNG previews) and frame.json here.
+    /// Write color.exr, depth.exr, shadow_map.exr, sun_visibility.exr (32-bit float, with PNG previews), the technique's buffers and frame.json here.
     #[arg(long, value_name = "DIR")]
     dump_buffers: Option<PathBuf>,
     /// Render this many frames of the same view (temporal techniques accumulate; wind and
@@ -230,6 +231,7 @@ impl ViewArgs {
                 SceneArg::Avenue => SceneKind::Avenue,
                 SceneArg::Window => SceneKind::Window,
                 SceneArg::Open => SceneKind::Open,
+                SceneArg::Pinhole => SceneKind::Pinhole,
             };
             overrides.push(format!("scene.kind={}", serde_json::to_value(kind)?.as_str().unwrap()));
         }

@@ -52,6 +52,22 @@ pub enum SceneKind {
     Window,
     /// A ground plane with no occluders: the analytic test case.
     Open,
+    /// A thin opaque 30 m × 30 m plate with six square holes over the ground: the
+    /// sunfleck (pinhole image) test case.
+    Pinhole,
+}
+
+/// How the sun's shadow-map lookup filters.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ShadowSoftness {
+    /// A tent PCF of `shadow.pcf_radius`: the same sharp edge at any blocker distance.
+    Hard,
+    /// The sun as a disk of `sun.angular_diameter_deg` (PCSS for a light at infinity):
+    /// a blocker search, then a disk-shaped filter whose radius on the receiver is
+    /// (d_receiver − d_blocker)·tan(α/2). Small gaps cast round images of the sun.
+    #[default]
+    SunDisk,
 }
 
 /// Per-pixel offset of the ray march's first sample along the ray.
@@ -193,6 +209,15 @@ pub struct VolumetricSettings {
     pub temporal: bool,
     /// Weight of the reprojected history in the temporal blend. Range 0 to 0.99.
     pub history_weight: f32,
+    /// Light each march sample through the sun's disk (a few-tap version of
+    /// `shadow.softness = sun_disk`, its taps rotated per pixel and per step): a shaft
+    /// under a small gap widens by L·α and dims as the fleck it lands on does. Also
+    /// used by `epipolar`, whose min/max trees then only skip sections lit or shadowed
+    /// over the whole disk.
+    pub soft_shadows: bool,
+    /// Shadow-map comparisons per march sample with `soft_shadows` (the blocker search
+    /// takes as many reads). Range 1 to 32.
+    pub soft_shadow_taps: u32,
 }
 
 impl Default for VolumetricSettings {
@@ -208,6 +233,8 @@ impl Default for VolumetricSettings {
             shadow_contrast: 0.15,
             temporal: true,
             history_weight: 0.9,
+            soft_shadows: false,
+            soft_shadow_taps: 4,
         }
     }
 }
@@ -407,7 +434,7 @@ impl Default for RadialSettings {
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct SceneSettings {
-    /// Which scene to build: `avenue`, `window` or `open`.
+    /// Which scene to build: `avenue`, `window`, `open` or `pinhole`.
     pub kind: SceneKind,
     /// Seed of the procedural generator; same seed, same trees. Range 0 to 2^31-1.
     pub seed: u32,
@@ -415,6 +442,8 @@ pub struct SceneSettings {
     pub trees_per_row: u32,
     /// Leaf cards per tree; 0 leaves bare trunks and branches. Range 0 to 20000.
     pub leaves_per_tree: u32,
+    /// Height of the `pinhole` scene's plate above the ground, metres. Range 0.5 to 100.
+    pub pinhole_height: f32,
 }
 
 /// The sun.
@@ -427,6 +456,13 @@ pub struct SunSettings {
     pub azimuth_deg: f32,
     /// Apparent diameter of the sun disk in degrees. Range 0.1 to 20.
     pub angular_diameter_deg: f32,
+    /// Partial eclipse: the fraction of the sun's diameter the moon covers (the
+    /// eclipse's magnitude), the moon's disk taken as large as the sun's. 0 is no
+    /// eclipse, 1 total. Range 0 to 1.
+    pub eclipse: f32,
+    /// Where the moon sits on the disk, as seen looking at the sun: degrees clockwise
+    /// from the top of the disk (toward the zenith). Range -360 to 360.
+    pub eclipse_angle_deg: f32,
 }
 
 /// The camera.
@@ -460,7 +496,15 @@ pub struct ShadowSettings {
     /// Normal offset (Holbert 2011) in shadow-map texels. Range 0 to 8.
     pub normal_offset: f32,
     /// PCF radius in texels: (2r)² bilinear compares filter a (2r+1)² texel tent; 0 is one tap. Range 0 to 3.
+    /// Used by `hard`; `sun_disk` never filters narrower than it.
     pub pcf_radius: u32,
+    /// Shadow filter: `hard` or `sun_disk`.
+    pub softness: ShadowSoftness,
+    /// Bilinear comparisons of the `sun_disk` filter, on a rotated Vogel spiral over the
+    /// visible part of the disk. Range 4 to 256.
+    pub sun_disk_taps: u32,
+    /// Shadow-map reads of the `sun_disk` blocker search. Range 4 to 128.
+    pub blocker_taps: u32,
     /// Reuse the last frame's map while nothing it depends on changed (the sun, the
     /// scene, these settings, swaying leaves, a fit that moved by a texel); false redraws
     /// it every frame.
@@ -503,13 +547,19 @@ pub struct AtmosphereSettings {
 
 impl Default for SceneSettings {
     fn default() -> Self {
-        Self { kind: SceneKind::Avenue, seed: 7, trees_per_row: 8, leaves_per_tree: 1300 }
+        Self { kind: SceneKind::Avenue, seed: 7, trees_per_row: 8, leaves_per_tree: 1300, pinhole_height: 10.0 }
     }
 }
 
 impl Default for SunSettings {
     fn default() -> Self {
-        Self { elevation_deg: 20.0, azimuth_deg: 0.0, angular_diameter_deg: 0.53 }
+        Self {
+            elevation_deg: 20.0,
+            azimuth_deg: 0.0,
+            angular_diameter_deg: 0.53,
+            eclipse: 0.0,
+            eclipse_angle_deg: 45.0,
+        }
     }
 }
 
@@ -528,6 +578,9 @@ impl Default for ShadowSettings {
             constant_bias: 1.0,
             normal_offset: 1.5,
             pcf_radius: 1,
+            softness: ShadowSoftness::SunDisk,
+            sun_disk_taps: 32,
+            blocker_taps: 24,
             cache: true,
         }
     }
@@ -566,9 +619,12 @@ pub const RANGES: &[KeyRange] = &[
     r("scene.seed", 0.0, 2147483647.0, ""),
     r("scene.trees_per_row", 2.0, 32.0, "trees"),
     r("scene.leaves_per_tree", 0.0, 20000.0, "leaf cards"),
+    r("scene.pinhole_height", 0.5, 100.0, "metres"),
     r("sun.elevation_deg", -90.0, 90.0, "degrees"),
     r("sun.azimuth_deg", -360.0, 360.0, "degrees"),
     r("sun.angular_diameter_deg", 0.1, 20.0, "degrees"),
+    r("sun.eclipse", 0.0, 1.0, "of the diameter"),
+    r("sun.eclipse_angle_deg", -360.0, 360.0, "degrees"),
     r("camera.position", -1000.0, 1000.0, "metres"),
     r("camera.target", -1000.0, 1000.0, "metres"),
     r("camera.fov_deg", 5.0, 150.0, "degrees"),
@@ -580,6 +636,8 @@ pub const RANGES: &[KeyRange] = &[
     r("shadow.constant_bias", 0.0, 16.0, "texels"),
     r("shadow.normal_offset", 0.0, 8.0, "texels"),
     r("shadow.pcf_radius", 0.0, 3.0, "texels"),
+    r("shadow.sun_disk_taps", 4.0, 256.0, "taps"),
+    r("shadow.blocker_taps", 4.0, 128.0, "taps"),
     r("shading.exposure_ev", -16.0, 16.0, "stops"),
     r("shading.ambient", 0.0, 10.0, ""),
     r("shading.shininess", 1.0, 1024.0, ""),
@@ -596,6 +654,7 @@ pub const RANGES: &[KeyRange] = &[
     r("volumetric.depth_sigma", 0.001, 1.0, ""),
     r("volumetric.shadow_contrast", 0.0, 1.0, ""),
     r("volumetric.history_weight", 0.0, 0.99, ""),
+    r("volumetric.soft_shadow_taps", 1.0, 32.0, "taps"),
     r("froxel.grid", 1.0, 1024.0, "cells"),
     r("froxel.max_distance", 0.0, 5000.0, "metres"),
     r("froxel.depth_distribution", 1.0, 1024.0, ""),
@@ -628,7 +687,8 @@ pub const RANGES: &[KeyRange] = &[
 /// The keys that hold a name, and the names each accepts: for menus and for the tests
 /// that every name parses. `technique` takes its names from the registry ([`choices`]).
 pub const CHOICES: &[(&str, &[&str])] = &[
-    ("scene.kind", &["avenue", "window", "open"]),
+    ("scene.kind", &["avenue", "window", "open", "pinhole"]),
+    ("shadow.softness", &["hard", "sun_disk"]),
     ("shading.debug_view", &["none", "shadow", "albedo", "normal"]),
     ("volumetric.jitter", &["none", "white", "blue", "interleaved"]),
     ("volumetric.blur", &["none", "gauss", "bilateral"]),
@@ -654,8 +714,11 @@ pub fn range_of(key: &str) -> Option<&'static KeyRange> {
     RANGES.iter().find(|r| r.key == key)
 }
 
-const BUILTIN_PRESETS: &[(&str, &str)] =
-    &[("day", include_str!("../presets/day.toml")), ("sunset", include_str!("../presets/sunset.toml"))];
+const BUILTIN_PRESETS: &[(&str, &str)] = &[
+    ("day", include_str!("../presets/day.toml")),
+    ("sunset", include_str!("../presets/sunset.toml")),
+    ("eclipse", include_str!("../presets/eclipse.toml")),
+];
 
 /// The names of the presets built into the binary.
 pub fn builtin_preset_names() -> Vec<&'static str> {
@@ -687,12 +750,29 @@ impl Settings {
     }
 
     fn from_tree(tree: toml::Value) -> Result<Self, SettingsError> {
-        let settings: Settings = tree.clone().try_into().map_err(|e: toml::de::Error| SettingsError::Invalid {
+        let mut settings: Settings = tree.clone().try_into().map_err(|e: toml::de::Error| SettingsError::Invalid {
             key: "settings".into(),
             message: e.message().to_string(),
         })?;
         settings.validate()?;
+        settings.place_default_camera();
         Ok(settings)
+    }
+
+    /// The `pinhole` scene's default camera: the built-in camera stands on the avenue's
+    /// path, so on the pinhole scene an untouched camera is moved under the plate,
+    /// looking at the row of sunflecks (where they fall depends on the sun).
+    fn place_default_camera(&mut self) {
+        if self.scene.kind != SceneKind::Pinhole || self.camera != CameraSettings::default() {
+            return;
+        }
+        let sun = crate::scene::Sun::from_settings(&self.sun).direction();
+        let target = crate::scene::pinhole::fleck_row_centre(sun, self.scene.pinhole_height);
+        // 5 m back from the row and 6 m up, on whichever side stays under the plate.
+        let back = if (target.z + 5.0).abs() <= 14.0 { 5.0 } else { -5.0 };
+        let position = glam::Vec3::new(target.x, 6.0, (target.z + back).clamp(-14.0, 14.0));
+        self.camera.position = position.to_array();
+        self.camera.target = target.to_array();
     }
 
     /// Checks every range in [`RANGES`] plus the cross-field rules.

@@ -63,12 +63,19 @@ fn linear_depth_dump_matches_ground_plane_geometry() {
 
 #[test]
 fn trunk_shadow_on_ground_is_darker_than_lit_ground_beside_it() {
+    for softness in ["shadow.softness=hard", "shadow.softness=sun_disk"] {
+        trunk_shadow_is_darker(softness);
+    }
+}
+
+fn trunk_shadow_is_darker(softness: &str) {
     let overrides = [
         "technique=none",
         "scene.leaves_per_tree=0",
         "sun.elevation_deg=35",
         "sun.azimuth_deg=15",
         "shadow.resolution=2048",
+        softness,
     ];
     let (w, ht) = (320, 180);
     let mut h = headless(&overrides, w, ht);
@@ -101,7 +108,11 @@ fn trunk_shadow_on_ground_is_darker_than_lit_ground_beside_it() {
     lit.sort_by(f32::total_cmp);
     let lit_median = lit[lit.len() / 2];
     let dark = shadowed.iter().filter(|&&l| l < 0.6 * lit_median).count() as f32 / shadowed.len() as f32;
-    assert!(dark > 0.9, "only {:.0}% of trunk-shadowed ground is darker than 0.6x lit ground", dark * 100.0);
+    assert!(
+        dark > 0.9,
+        "{softness}: only {:.0}% of trunk-shadowed ground is darker than 0.6x lit ground",
+        dark * 100.0
+    );
 }
 
 fn ground_visibility(overrides: &[&str]) -> Vec<f32> {
@@ -118,17 +129,20 @@ fn ground_visibility(overrides: &[&str]) -> Vec<f32> {
 
 #[test]
 fn lit_open_ground_shows_no_acne() {
-    let vis = ground_visibility(&[]);
-    assert!(vis.len() > 10_000);
-    let min = vis.iter().cloned().fold(f32::INFINITY, f32::min);
-    assert!(min > 0.99, "min visibility {min}");
-    assert!(variance(&vis) < 1e-5, "visibility variance {}", variance(&vis));
+    for softness in ["shadow.softness=hard", "shadow.softness=sun_disk"] {
+        let vis = ground_visibility(&[softness]);
+        assert!(vis.len() > 10_000);
+        let min = vis.iter().cloned().fold(f32::INFINITY, f32::min);
+        assert!(min > 0.99, "{softness}: min visibility {min}");
+        assert!(variance(&vis) < 1e-5, "{softness}: visibility variance {}", variance(&vis));
+    }
 }
 
 #[test]
 fn acne_test_detects_acne_without_bias() {
     // The check above must be able to fail: with every bias off, the flat ground shadows itself.
-    let vis = ground_visibility(&["shadow.slope_bias=0", "shadow.constant_bias=0", "shadow.normal_offset=0"]);
+    let o = ["shadow.softness=hard", "shadow.slope_bias=0", "shadow.constant_bias=0", "shadow.normal_offset=0"];
+    let vis = ground_visibility(&o);
     assert!(variance(&vis) > 1e-3, "variance {}", variance(&vis));
 }
 
@@ -190,15 +204,24 @@ fn sun_uv_points_at_the_sun_disk() {
 
 #[test]
 fn no_nan_for_extreme_suns_and_views() {
-    for (el, target) in
-        [(-5.0, "[0, 4.5, 0]"), (0.0, "[0, 4.5, 0]"), (90.0, "[0.6, 100, 34]"), (1.0, "[0.6, -100, 34.01]")]
-    {
+    // Each sun and view, with the sun's disk (a total eclipse in the last) lighting the
+    // shadows and the march.
+    let cases = [
+        (-5.0, "[0, 4.5, 0]", 0.0),
+        (0.0, "[0, 4.5, 0]", 0.5),
+        (90.0, "[0.6, 100, 34]", 0.0),
+        (1.0, "[0.6, -100, 34.01]", 1.0),
+    ];
+    for (el, target, eclipse) in cases {
         let el = format!("sun.elevation_deg={el}");
         let t = format!("camera.target={target}");
-        let mut h = headless(&[&el, &t, "shadow.resolution=512", "scene.leaves_per_tree=200"], 96, 54);
+        let e = format!("sun.eclipse={eclipse}");
+        let o = [&el, &t, &e, "shadow.resolution=512", "scene.leaves_per_tree=200", "volumetric.soft_shadows=true"];
+        let mut h = headless(&o, 96, 54);
         h.render().unwrap();
-        assert!(all_finite(&h.read_hdr()), "{el} {t}");
-        assert!(all_finite(&h.read_linear_depth()), "{el} {t}");
+        assert!(all_finite(&h.read_hdr()), "{el} {t} {e}");
+        assert!(all_finite(&h.read_linear_depth()), "{el} {t} {e}");
+        assert!(all_finite(&h.read_sun_visibility()), "{el} {t} {e}");
     }
 }
 
@@ -244,6 +267,12 @@ fn wind_moves_the_shadows_with_the_leaves_and_leaves_no_stale_state() {
 
 #[test]
 fn shadows_touch_the_trunk_bases() {
+    for softness in ["shadow.softness=hard", "shadow.softness=sun_disk"] {
+        shadow_touches_trunk_bases(softness);
+    }
+}
+
+fn shadow_touches_trunk_bases(softness: &str) {
     // No peter-panning: ground right behind a trunk (seen from the sun) is in its shadow.
     let o = [
         "technique=none",
@@ -251,6 +280,7 @@ fn shadows_touch_the_trunk_bases() {
         "sun.elevation_deg=35",
         "sun.azimuth_deg=15",
         "shading.debug_view=shadow",
+        softness,
     ];
     let (w, ht) = (320, 180);
     let mut h = headless(&o, w, ht);
@@ -274,7 +304,12 @@ fn shadows_touch_the_trunk_bases() {
         if expect > 25.0 || (depth.at(x, y)[0] - expect).abs() > 0.03 * expect {
             continue; // too far to resolve, or hidden behind the trunk itself
         }
-        assert!(vis.at(x, y)[0] < 0.5, "ground 5 cm behind the trunk at {:?} is lit: {}", trunk.a, vis.at(x, y)[0]);
+        assert!(
+            vis.at(x, y)[0] < 0.5,
+            "{softness}: ground 5 cm behind the trunk at {:?} is lit: {}",
+            trunk.a,
+            vis.at(x, y)[0]
+        );
         checked += 1;
     }
     assert!(checked >= 2, "only {checked} trunk bases were visible");

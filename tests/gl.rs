@@ -8,9 +8,10 @@ use komorebi::bench::metrics::flip_mean;
 use komorebi::gpu::GpuContext;
 use komorebi::headless::Headless;
 
-fn render_on(backends: wgpu::Backends, technique: &str) -> komorebi::gpu::readback::Image {
+fn render_on(backends: wgpu::Backends, technique: &str, soft: bool) -> komorebi::gpu::readback::Image {
     let ctx = GpuContext::headless_on(backends).unwrap_or_else(|e| panic!("{backends:?}: {e}"));
-    let settings = common::settings(&[&format!("technique={technique}"), "scene.leaves_per_tree=400"]);
+    let soft = format!("volumetric.soft_shadows={soft}");
+    let settings = common::settings(&[&format!("technique={technique}"), "scene.leaves_per_tree=400", &soft]);
     let mut h = Headless::with_context(ctx, &settings, 64, 36).unwrap_or_else(|e| panic!("{backends:?}: {e}"));
     h.render().unwrap();
     h.read_ldr()
@@ -18,14 +19,17 @@ fn render_on(backends: wgpu::Backends, technique: &str) -> komorebi::gpu::readba
 
 #[test]
 fn every_technique_renders_on_gl_like_on_vulkan() {
-    for technique in common::techniques() {
-        let gl = render_on(wgpu::Backends::GL, technique);
-        let vk = render_on(wgpu::Backends::VULKAN, technique);
+    // The marches with hard and with sun-disk shadows: each reads the shadow map its own way.
+    let marches = ["volumetric", "epipolar"];
+    let cases = common::techniques().into_iter().map(|t| (t, false)).chain(marches.map(|t| (t, true)));
+    for (technique, soft) in cases {
+        let gl = render_on(wgpu::Backends::GL, technique, soft);
+        let vk = render_on(wgpu::Backends::VULKAN, technique, soft);
         assert!(common::all_finite(&gl), "{}: non-finite GL image", technique);
         let mean = gl.data.iter().sum::<f32>() / gl.data.len() as f32;
         assert!(mean > 0.05, "{}: GL image is black ({mean})", technique);
         let flip = flip_mean(&vk, &gl);
-        println!("{}: FLIP(Vulkan, GL) = {flip:.4}", technique);
+        println!("{technique} (soft shadows {soft}): FLIP(Vulkan, GL) = {flip:.4}");
         assert!(flip < 0.02, "{}: GL differs from Vulkan, FLIP {flip}", technique);
     }
 }
@@ -77,9 +81,9 @@ fn a_pipeline_the_backend_cannot_build_is_an_error_naming_it() {
 /// indirect count, and frames differed.)
 #[test]
 fn epipolar_frames_of_one_view_are_identical_on_gl() {
-    let first = render_on(wgpu::Backends::GL, "epipolar");
+    let first = render_on(wgpu::Backends::GL, "epipolar", false);
     for _ in 0..3 {
-        let again = render_on(wgpu::Backends::GL, "epipolar");
+        let again = render_on(wgpu::Backends::GL, "epipolar", false);
         assert!(first.data == again.data, "two GL renders of one view differ");
     }
 }

@@ -136,6 +136,7 @@ impl EpipolarPasses {
                     depth(6),
                     compare(7),
                     entry::storage_texture(8, RAYS),
+                    float(9),
                 ],
             ),
             interpolate: pass(
@@ -148,14 +149,14 @@ impl EpipolarPasses {
             unwarp: pass(
                 "epi unwarp",
                 "epipolar_unwarp",
-                &[p, uint(1), float(2), uint(3), depth(4), compare(5), params_entry(6)],
+                &[p, uint(1), float(2), uint(3), depth(4), compare(5), params_entry(6), float(7)],
                 "fs_main",
                 &[LIGHT],
             ),
             unwarp_capture: pass(
                 "epi unwarp",
                 "epipolar_unwarp",
-                &[p, uint(1), float(2), uint(3), depth(4), compare(5), params_entry(6)],
+                &[p, uint(1), float(2), uint(3), depth(4), compare(5), params_entry(6), float(7)],
                 "fs_capture",
                 &[LIGHT, LIGHT],
             ),

@@ -57,6 +57,8 @@ impl ForwardPass {
                 entry::sampler(1, wgpu::SamplerBindingType::Filtering),
                 entry::texture(2, wgpu::TextureSampleType::Depth, wgpu::TextureViewDimension::D2),
                 entry::sampler(3, wgpu::SamplerBindingType::Comparison),
+                // The same map read as depths, for the sun disk's blocker search.
+                entry::texture(4, wgpu::TextureSampleType::Float { filterable: false }, wgpu::TextureViewDimension::D2),
             ],
         });
         let pl = pipeline_layout(device, "forward", &[&frame.layout, &layout]);
@@ -129,6 +131,7 @@ impl ForwardPass {
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&scene.material_sampler) },
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(shadow_map) },
                 wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(&self.shadow_sampler) },
+                wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(shadow_map) },
             ],
         }));
     }

@@ -49,6 +49,12 @@ impl MarchPass {
                         wgpu::TextureViewDimension::D2Array,
                     ),
                     params_entry(4),
+                    // The shadow map read as depths, for `volumetric.soft_shadows`.
+                    entry::texture(
+                        5,
+                        wgpu::TextureSampleType::Float { filterable: false },
+                        wgpu::TextureViewDimension::D2,
+                    ),
                 ],
                 targets: &[Some(format.into())],
                 frame: Some(frame),
@@ -73,6 +79,7 @@ impl MarchPass {
             wgpu::BindingResource::Sampler(shadow_sampler),
             wgpu::BindingResource::TextureView(noise),
             self.params.buffer.as_entire_binding(),
+            wgpu::BindingResource::TextureView(shadow_map),
         ];
         self.pass.bind(device, &resources);
     }

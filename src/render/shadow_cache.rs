@@ -63,7 +63,7 @@ mod tests {
 
     fn frustum(shift: f32) -> ShadowFrustum {
         let m = glam::camera::rh::proj::directx::orthographic(-10.0 + shift, 10.0 + shift, -10.0, 10.0, 0.0, 50.0);
-        ShadowFrustum { view_proj: m, texel_size: 20.0 / 1000.0, depth_range: 50.0 }
+        ShadowFrustum { view_proj: m, texel_size: 20.0 / 1000.0, depth_range: 50.0, caster_top: 0.0, depth_sign: 1.0 }
     }
 
     #[test]

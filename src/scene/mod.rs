@@ -6,10 +6,12 @@ pub mod camera;
 pub mod gpu;
 pub mod mesh;
 pub mod sun;
+pub mod sunfleck;
 pub mod textures;
 
 mod avenue;
 mod open;
+pub mod pinhole;
 pub mod window_room;
 
 pub use camera::{Camera, DepthConvention};
@@ -58,6 +60,7 @@ impl Scene {
             SceneKind::Avenue => avenue::build(settings),
             SceneKind::Window => window_room::build(),
             SceneKind::Open => open::build(),
+            SceneKind::Pinhole => pinhole::build(settings),
         };
         scene.bounds = scene.opaque.bounds().union(&scene.foliage.bounds());
         let solid = scene

@@ -10,6 +10,7 @@ macro_rules! wgsl {
 
 const FILES: &[(&str, &str)] = &[
     wgsl!("common.wgsl"),
+    wgsl!("sun_disk.wgsl"),
     wgsl!("fullscreen.wgsl"),
     wgsl!("sky_model.wgsl"),
     wgsl!("occlusion.wgsl"),
@@ -46,8 +47,8 @@ const FILES: &[(&str, &str)] = &[
 /// Each shader module: its name and the files it is made of, in order.
 pub const MODULES: &[(&str, &[&str])] = &[
     ("shadow", &["common.wgsl", "mesh.wgsl", "shadow.wgsl"]),
-    ("forward", &["common.wgsl", "mesh.wgsl", "forward.wgsl"]),
-    ("sky", &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "sky.wgsl"]),
+    ("forward", &["common.wgsl", "mesh.wgsl", "sun_disk.wgsl", "forward.wgsl"]),
+    ("sky", &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "sun_disk.wgsl", "sky.wgsl"]),
     ("resolve", &["common.wgsl", "fullscreen.wgsl", "resolve.wgsl"]),
     ("temporal", &["common.wgsl", "temporal.wgsl"]),
     ("froxel_inject", &["common.wgsl", "froxel_common.wgsl", "froxel_inject.wgsl"]),
@@ -62,14 +63,17 @@ pub const MODULES: &[(&str, &[&str])] = &[
     ("epipolar_split", &["common.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_split.wgsl"]),
     ("epipolar_minmax", &["common.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_minmax.wgsl"]),
     ("epipolar_compact", &["common.wgsl", "epipolar_common.wgsl", "epipolar_compact.wgsl"]),
-    ("epipolar_march", &["common.wgsl", "epipolar_common.wgsl", "epipolar_march.wgsl"]),
+    ("epipolar_march", &["common.wgsl", "sun_disk.wgsl", "epipolar_common.wgsl", "epipolar_march.wgsl"]),
     ("epipolar_interpolate", &["common.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_interpolate.wgsl"]),
-    ("epipolar_unwarp", &["common.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_unwarp.wgsl"]),
-    ("occlusion", &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "occlusion.wgsl"]),
+    (
+        "epipolar_unwarp",
+        &["common.wgsl", "fullscreen.wgsl", "sun_disk.wgsl", "epipolar_common.wgsl", "epipolar_unwarp.wgsl"],
+    ),
+    ("occlusion", &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "sun_disk.wgsl", "occlusion.wgsl"]),
     ("radial_blur", &["fullscreen.wgsl", "radial_blur.wgsl"]),
     ("radial_hierarchical", &["fullscreen.wgsl", "radial_hierarchical.wgsl"]),
     ("gauss5", &["fullscreen.wgsl", "gauss5.wgsl"]),
-    ("volumetric", &["common.wgsl", "fullscreen.wgsl", "volumetric.wgsl"]),
+    ("volumetric", &["common.wgsl", "fullscreen.wgsl", "sun_disk.wgsl", "volumetric.wgsl"]),
     ("bilateral", &["fullscreen.wgsl", "bilateral.wgsl"]),
 ];
 

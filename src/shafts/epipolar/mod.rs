@@ -321,6 +321,7 @@ impl EpipolarShafts {
                     V(inputs.shadow_map),
                     Sampler(sampler),
                     V(&marched.view),
+                    V(inputs.shadow_map),
                 ],
             ),
             interpolate: p.interpolate.make_group(
@@ -337,6 +338,7 @@ impl EpipolarShafts {
                     V(inputs.shadow_map),
                     Sampler(sampler),
                     self.unwarp_params.buffer.as_entire_binding(),
+                    V(inputs.shadow_map),
                 ],
             ),
         };
