@@ -24,13 +24,17 @@
 // The shadow map read as depths, for `volumetric.soft_shadows`' blocker search.
 @group(1) @binding(9) var shadow_texels: texture_2d<f32>;
 
+// `volumetric.soft_shadows`: a pipeline constant, so the hard march carries none of the
+// disk's loops.
+override SOFT_SHADOWS: bool = false;
+
 // The kernel's rotation for this invocation's sample, advanced by the golden angle at
 // every soft lookup (`volumetric.soft_shadows`), so successive samples differ.
 var<private> march_phi: f32;
 
 // One comparison, or with `volumetric.soft_shadows` the lit fraction of the sun's disk.
 fn shadow_tap(l: vec3<f32>, bias: f32) -> f32 {
-    if (soft_march()) {
+    if (SOFT_SHADOWS) {
         march_phi += GOLDEN_ANGLE;
         return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, l, l.z + bias, march_phi);
     }
@@ -280,7 +284,7 @@ fn march(r: vec4<f32>, line: vec4<f32>, row: u32) -> vec3<f32> {
     q.z_step = q.l_step.z;
     q.row = row;
     // The tree knows only the texels on the slice's line; the disk reaches beside it.
-    if (params.counts.w == 0u || soft_march()) {
+    if (params.counts.w == 0u || SOFT_SHADOWS) {
         return outside + march_sections(q, beta);
     }
     return outside + march_tree(q, beta);
@@ -297,7 +301,7 @@ fn cs_march(@builtin(global_invocation_id) id: vec3<u32>) {
     let i = item >> 16u;
     let c = unpack4(textureLoad(coords, vec2<u32>(j, i), 0));
     let r = camera_ray(params, c.xy, c.z);
-    march_phi = interleaved_gradient_noise(vec2<f32>(f32(j), f32(i))) * 6.2831853;
+    march_phi = pixel_noise(vec2<f32>(f32(j), f32(i))) * 6.2831853;
     let line = unpack4(textureLoad(slice_uv, vec2<u32>(i, 0u), 0));
     let sum = march(r, line, i);
     let l_in = max(scattering(params, r.xyz) * frame.sun_color.rgb * sum, vec3<f32>(0.0));

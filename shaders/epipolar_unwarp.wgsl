@@ -20,6 +20,9 @@
 // The shadow map read as depths, for `volumetric.soft_shadows`' blocker search.
 @group(1) @binding(7) var shadow_texels: texture_2d<f32>;
 
+// `volumetric.soft_shadows`: a pipeline constant (see epipolar_march.wgsl).
+override SOFT_SHADOWS: bool = false;
+
 struct Unwarped {
     @location(0) inscatter: vec4<f32>,
     @location(1) info: vec4<f32>,
@@ -60,7 +63,7 @@ fn visible(l: vec3<f32>) -> f32 {
     if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
         return 1.0;
     }
-    if (soft_march()) {
+    if (SOFT_SHADOWS) {
         march_phi += GOLDEN_ANGLE;
         return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, l, l.z + params.values.w, march_phi);
     }
@@ -86,7 +89,7 @@ fn unwarp_pixel(in: FullscreenOut) -> Pixel {
     let n = params.counts.x;
     let m = params.counts.y;
     let texel = vec2<i32>(in.clip.xy);
-    march_phi = interleaved_gradient_noise(in.clip.xy) * 6.2831853;
+    march_phi = pixel_noise(in.clip.xy) * 6.2831853;
     let z = load_linear_depth(linear_depth, texel);
     let q = vec2<f32>(in.clip.x / params.screen.x * 2.0 - 1.0, 1.0 - in.clip.y / params.screen.y * 2.0);
     let extent = screen_extent(params);

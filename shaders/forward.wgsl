@@ -9,6 +9,10 @@
 // The same map read as depths (GLSL cannot load from a comparison-sampled texture).
 @group(1) @binding(4) var shadow_texels: texture_2d<f32>;
 
+// `shadow.softness = sun_disk`: a pipeline constant, so the hard pipeline carries none of
+// the disk's loops.
+override SUN_DISK: bool = true;
+
 struct SurfaceOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,
@@ -69,11 +73,11 @@ fn sun_visibility(world: vec3<f32>, n: vec3<f32>, pixel: vec2<f32>) -> f32 {
     if (any(p.xy < vec2<f32>(0.0)) || any(p.xy > vec2<f32>(1.0)) || p.z > 1.0) {
         return 1.0;
     }
-    if (frame.shadow_soft.x < 0.5) {
+    if (!SUN_DISK) {
         return hard_visibility(p.xy, p.z);
     }
     let r = Receiver(p.xy, p.z, receiver_slope(n));
-    let phi = interleaved_gradient_noise(pixel) * 6.2831853;
+    let phi = pixel_noise(pixel) * 6.2831853;
     let texel = max(frame.shadow_x.w, frame.shadow_y.w) / f32(textureDimensions(shadow_map).x);
     let taps = u32(frame.shadow_soft.y);
     return sun_disk_lit(shadow_texels, shadow_map, shadow_sampler, r, u32(frame.shadow_soft.z), taps, phi, (frame.shadow.w + 0.5) * texel);

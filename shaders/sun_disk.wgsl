@@ -18,10 +18,16 @@ fn vogel_point(i: u32, n: u32, phi: f32) -> vec2<f32> {
     return r * vec2<f32>(cos(t), sin(t));
 }
 
-// Interleaved gradient noise (Jimenez 2014) at a pixel, 0..1: the kernel's rotation, so
-// neighbouring pixels sample different parts of the disk.
-fn interleaved_gradient_noise(p: vec2<f32>) -> f32 {
-    return fract(52.9829189 * fract(dot(p, vec2<f32>(0.06711056, 0.00583715))));
+// A per-pixel value in 0..1 (the PCG hash, Jarzynski & Olano 2020): the kernel's
+// rotation, so neighbouring pixels sample different parts of the disk. A hash, not
+// interleaved gradient noise: under a tiny gap only a few taps land in it, and that
+// noise's regular gradients then show as moiré stripes, where a hash shows grain.
+fn pixel_noise(p: vec2<f32>) -> f32 {
+    let q = vec2<u32>(p);
+    var h = q.x * 747796405u + q.y * 2891336453u + 2891336453u;
+    h = ((h >> ((h >> 28u) + 4u)) ^ h) * 277803737u;
+    h = (h >> 22u) ^ h;
+    return f32(h) / 4294967296.0;
 }
 
 // Whether the moon hides the disk point `s` (sun radii along the map's axes).
@@ -60,9 +66,10 @@ fn metres_to_uv(o: vec2<f32>) -> vec2<f32> {
 // |o| ≤ gap·tan(α/2): under a multi-layer canopy, high leaves beside the cone cannot
 // shade the receiver, and averaging them in would overestimate the penumbra.
 // The search reaches as far as the highest caster could matter. Its first quarter of
-// taps finds the highest blocker actually near, and the rest search only as far as that
-// one's cone: most taps then land where a blocker can count, so the thin slivers of
-// blocked disk at a penumbra's inner rim are found.
+// taps (scouts) finds the highest blocker actually near, and the rest search only as
+// far as that one's cone: most taps then land where a blocker can count, so the thin
+// slivers of blocked disk at a penumbra's inner rim are found. Where the scouts find
+// nothing above the receiver at all, the search ends early.
 fn blocker_gap(texels: texture_2d<f32>, r: Receiver, taps: u32, phi: f32) -> f32 {
     let metres = frame.shadow_depth.x;
     var reach = max((r.depth - frame.shadow_depth.y) * metres, 0.0) * frame.sun_disk.x;
@@ -71,16 +78,24 @@ fn blocker_gap(texels: texture_2d<f32>, r: Receiver, taps: u32, phi: f32) -> f32
     var sum = 0.0;
     var count = 0.0;
     for (var i = 0u; i < taps; i++) {
-        if (i == scout && highest > 0.0) {
-            reach = min(reach, highest * frame.sun_disk.x);
+        if (i == scout) {
+            // Nothing at all above the receiver anywhere four or more scouts looked: lit
+            // open ground, which is most of a sunny frame, stops here.
+            if (highest <= 0.0 && scout >= 4u) {
+                break;
+            }
+            if (highest > 0.0) {
+                reach = min(reach, highest * frame.sun_disk.x);
+            }
         }
-        // Scouts spread evenly over the area; after them every fourth tap crowds toward
-        // the centre, for low blockers and their narrow cones.
+        // Of four or more scouts the first reads the centre; scouts spread evenly over the area;
+        // after them every fourth tap crowds toward the centre, for low blockers and
+        // their narrow cones.
         let k = select(i - scout, i, i < scout);
         let n = select(taps - scout, scout, i < scout);
         let u = (f32(k) + 0.5) / f32(n);
         let t = f32(i) * GOLDEN_ANGLE + phi;
-        let radius = select(sqrt(u), u * u, i >= scout && k % 4u == 0u);
+        let radius = select(select(sqrt(u), u * u, i >= scout && k % 4u == 0u), 0.0, i == 0u && scout >= 4u);
         let o = vec2<f32>(cos(t), sin(t)) * (radius * reach);
         let gap = blocker_height(texels, r, o);
         highest = max(highest, gap);
@@ -143,11 +158,6 @@ fn march_sun_disk(texels: texture_2d<f32>, map: texture_depth_2d, cmp: sampler_c
     let taps = u32(frame.shadow_soft.w);
     let texel = max(frame.shadow_x.w, frame.shadow_y.w) / f32(textureDimensions(map).x);
     return sun_disk_lit(texels, map, cmp, Receiver(l.xy, depth, vec2<f32>(0.0)), taps, taps, phi, texel);
-}
-
-// Whether marches light their samples through the disk (`volumetric.soft_shadows`).
-fn soft_march() -> bool {
-    return frame.shadow_soft.w > 0.0;
 }
 
 // Where `dir` points on a sun disk of angular radius atan(`tan_radius`), in radii along

@@ -27,6 +27,10 @@ struct VolumetricParams {
 // The shadow map read as depths, for the sun disk's blocker search.
 @group(1) @binding(5) var shadow_texels: texture_2d<f32>;
 
+// `volumetric.soft_shadows`: a pipeline constant, so the hard march carries none of the
+// disk's loops.
+override SOFT_SHADOWS: bool = false;
+
 // Sun visibility at a point given in shadow-map space (uv, depth).
 fn sun_visible(l: vec3<f32>) -> f32 {
     if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
@@ -88,9 +92,9 @@ fn fs_main(in: FullscreenOut) -> MarchOut {
     var transmittance = exp(-ext * (j * dt));
     let t_step = exp(-ext * dt);
     var sum = vec3<f32>(0.0);
-    let soft = soft_march();
+    let soft = SOFT_SHADOWS;
     // The disk kernel's turn: per pixel, per step and (through the temporal offset) per frame.
-    let turn = interleaved_gradient_noise(in.clip.xy) + params.temporal.x;
+    let turn = pixel_noise(in.clip.xy) + params.temporal.x;
     for (var i = 0u; i < n; i++) {
         let l = l0 + l_step * f32(i);
         var v: f32;

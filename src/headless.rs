@@ -222,6 +222,13 @@ impl Headless {
             "shadow": {
                 "resolution": s.shadow.resolution,
                 "texel_size_m": info.shadow.texel_size,
+                "softness": s.shadow.softness,
+            },
+            "sun_disk": {
+                "angular_diameter_deg": info.sun.angular_diameter_deg,
+                "eclipse": s.sun.eclipse,
+                "eclipse_angle_deg": s.sun.eclipse_angle_deg,
+                "visible_fraction": crate::scene::sun::Eclipse::from_settings(&s.sun).visible_fraction(),
             },
             "adapter": {
                 "name": self.ctx.caps.adapter.name,

@@ -32,7 +32,7 @@ enum Command {
     /// Sweep every technique and quality setting: GPU ms per pass, FLIP and PSNR against
     /// the converged reference, a table, a JSON report and a Pareto plot.
     Bench(BenchArgs),
-    /// Write the paper's comparison figures (fig5, fig8, fig9, fig10) as labelled PNG grids.
+    /// Write the paper's comparison figures (fig5, fig8, fig9, fig10) and the sun-disk figures (sunflecks, pinhole, eclipse) as labelled PNG grids.
     Compare(CompareArgs),
     /// Render the converged reference of a view (1024 samples, no jitter, full resolution,
     /// 4096² shadow map) as 32-bit float EXR, with a PNG preview beside it.

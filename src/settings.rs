@@ -768,9 +768,9 @@ impl Settings {
         }
         let sun = crate::scene::Sun::from_settings(&self.sun).direction();
         let target = crate::scene::pinhole::fleck_row_centre(sun, self.scene.pinhole_height);
-        // 5 m back from the row and 6 m up, on whichever side stays under the plate.
-        let back = if (target.z + 5.0).abs() <= 14.0 { 5.0 } else { -5.0 };
-        let position = glam::Vec3::new(target.x, 6.0, (target.z + back).clamp(-14.0, 14.0));
+        // 3.5 m back from the row and 4 m up, on whichever side stays under the plate.
+        let back = if (target.z + 3.5).abs() <= 14.0 { 3.5 } else { -3.5 };
+        let position = glam::Vec3::new(target.x, 4.0, (target.z + back).clamp(-14.0, 14.0));
         self.camera.position = position.to_array();
         self.camera.target = target.to_array();
     }

@@ -109,12 +109,12 @@ fn volumetric_error_falls_as_samples_rise() {
 }
 
 #[test]
-fn compare_writes_four_figures_with_their_panels() {
+fn compare_writes_every_figure_with_its_panels() {
     let dir = temp_dir("figures");
     let (w, h) = (128, 72);
     let s = settings(&["scene.leaves_per_tree=300", "shadow.resolution=512"]);
     let written = komorebi::figures::compare(&s, &dir, w, h).unwrap();
-    assert_eq!(written.len(), 4);
+    assert_eq!(written.len(), komorebi::figures::figures().len());
     for (file, panels, columns) in komorebi::figures::figures() {
         let img = image::open(dir.join(file)).unwrap();
         let expect = komorebi::figures::grid::composed_size(panels, columns, w, h);

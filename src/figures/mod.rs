@@ -1,9 +1,11 @@
 //! The paper's comparison figures, rebuilt from Komorebi's own renders as labelled PNG
 //! grids: Fig. 5 (depth and shadow map), Fig. 8 (radial blur against volumetric), Fig. 9
-//! (volumetric at 10 samples, four ways), Fig. 10 (day against sunset).
+//! (volumetric at 10 samples, four ways), Fig. 10 (day against sunset); and the sun as
+//! a disk: the avenue's sunflecks, the pinhole row and eclipse crescents.
 
 pub mod grid;
 pub mod plot;
+mod sunflecks;
 pub mod text;
 
 use crate::bench::sweep::apply;
@@ -112,11 +114,23 @@ pub fn compare(base: &Settings, dir: &Path, width: u32, height: u32) -> anyhow::
         panels.push(Panel { image: to_rgba(&h.read_ldr(), |t| [t[0], t[1], t[2]], false), caption: caption.into() });
     }
     save("fig10.png", compose("Fig. 10: Preetham sky, day and sunset", &panels, 2))?;
+    save("sunflecks.png", sunflecks::softness(&mut h, base)?)?;
+    save("pinhole.png", sunflecks::pinhole(&mut h, base)?)?;
+    save("eclipse.png", sunflecks::eclipse(&mut h, base)?)?;
     Ok(written)
 }
 
 /// Panel counts and column counts of the figures, for checks: (file, panels, columns).
-pub fn figures() -> [(&'static str, u32, u32); 4] {
+pub fn figures() -> [(&'static str, u32, u32); 7] {
     let techniques = REGISTRY.iter().filter(|e| e.name != "none").count() as u32;
-    [("fig5.png", 2, 2), ("fig8.png", techniques, 2), ("fig9.png", 4, 2), ("fig10.png", 2, 2)]
+    let holes = crate::scene::pinhole::HOLE_X.len() as u32;
+    [
+        ("fig5.png", 2, 2),
+        ("fig8.png", techniques, 2),
+        ("fig9.png", 4, 2),
+        ("fig10.png", 2, 2),
+        ("sunflecks.png", 2, 2),
+        ("pinhole.png", 2 * holes, holes),
+        ("eclipse.png", 2, 2),
+    ]
 }

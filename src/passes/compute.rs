@@ -9,6 +9,13 @@ pub struct ComputePass {
     pub pipeline: wgpu::ComputePipeline,
     /// The inputs' layout (group 1).
     pub layout: wgpu::BindGroupLayout,
+    /// A second specialisation of the same shader and layout ([`ComputePass::with_variant`]).
+    variant: Option<wgpu::ComputePipeline>,
+    /// Dispatch with `variant` instead of `pipeline`.
+    pub variant_on: bool,
+    pipeline_layout: wgpu::PipelineLayout,
+    module: wgpu::ShaderModule,
+    entry_point: String,
 }
 
 impl ComputePass {
@@ -24,15 +31,40 @@ impl ComputePass {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries });
         let pl = pipeline_layout(device, label, &[frame, &layout]);
         let module = crate::shaders::create(device, module);
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(label),
-            layout: Some(&pl),
-            module: &module,
+        let pipeline = Self::pipeline(device, &pl, &module, entry_point, &[]);
+        ComputePass {
+            pipeline,
+            layout,
+            variant: None,
+            variant_on: false,
+            pipeline_layout: pl,
+            module,
+            entry_point: entry_point.to_string(),
+        }
+    }
+
+    /// Adds a second pipeline of the same shader and layout with other `override`
+    /// constants (`variant_on` picks it); the bind groups serve both.
+    pub fn with_variant(mut self, device: &wgpu::Device, constants: &[(&str, f64)]) -> Self {
+        self.variant = Some(Self::pipeline(device, &self.pipeline_layout, &self.module, &self.entry_point, constants));
+        self
+    }
+
+    fn pipeline(
+        device: &wgpu::Device,
+        layout: &wgpu::PipelineLayout,
+        module: &wgpu::ShaderModule,
+        entry_point: &str,
+        constants: &[(&str, f64)],
+    ) -> wgpu::ComputePipeline {
+        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(entry_point),
+            layout: Some(layout),
+            module,
             entry_point: Some(entry_point),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
             cache: None,
-        });
-        ComputePass { pipeline, layout }
+        })
     }
 
     /// A bind group of this pass's inputs: binding `i` is `resources[i]`.
@@ -52,7 +84,7 @@ impl ComputePass {
         frame: &'a wgpu::BindGroup,
         inputs: &'a wgpu::BindGroup,
     ) {
-        pass.set_pipeline(&self.pipeline);
+        pass.set_pipeline(self.variant.as_ref().filter(|_| self.variant_on).unwrap_or(&self.pipeline));
         pass.set_bind_group(0, frame, &[]);
         pass.set_bind_group(1, inputs, &[]);
     }

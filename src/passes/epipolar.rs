@@ -106,6 +106,21 @@ impl EpipolarPasses {
                     &FullscreenDesc { label, module, entries, targets: &targets, fragment, frame: Some(frame) },
                 )
             };
+        // The unwarp's fallback march, hard and with `volumetric.soft_shadows`.
+        let unwarp = |fragment, targets: &[wgpu::TextureFormat]| {
+            let targets: Vec<Option<wgpu::ColorTargetState>> = targets.iter().map(|f| Some((*f).into())).collect();
+            let entries =
+                [params_entry(0), uint(1), float(2), uint(3), depth(4), compare(5), params_entry(6), float(7)];
+            let desc = FullscreenDesc {
+                label: "epi unwarp",
+                module: "epipolar_unwarp",
+                entries: &entries,
+                targets: &targets,
+                fragment,
+                frame: Some(frame),
+            };
+            FullscreenPass::new(device, &desc).with_variant(device, &desc, &[("SOFT_SHADOWS", 1.0)])
+        };
         use formats::*;
         let p = params_entry(0);
         let compact = [p, uint(1), entry::storage(2, false), entry::storage(3, false), uint(4)];
@@ -138,7 +153,8 @@ impl EpipolarPasses {
                     entry::storage_texture(8, RAYS),
                     float(9),
                 ],
-            ),
+            )
+            .with_variant(device, &[("SOFT_SHADOWS", 1.0)]),
             interpolate: pass(
                 "epi interpolate",
                 "epipolar_interpolate",
@@ -146,20 +162,8 @@ impl EpipolarPasses {
                 "fs_main",
                 &[LIGHT],
             ),
-            unwarp: pass(
-                "epi unwarp",
-                "epipolar_unwarp",
-                &[p, uint(1), float(2), uint(3), depth(4), compare(5), params_entry(6), float(7)],
-                "fs_main",
-                &[LIGHT],
-            ),
-            unwarp_capture: pass(
-                "epi unwarp",
-                "epipolar_unwarp",
-                &[p, uint(1), float(2), uint(3), depth(4), compare(5), params_entry(6), float(7)],
-                "fs_capture",
-                &[LIGHT, LIGHT],
-            ),
+            unwarp: unwarp("fs_main", &[LIGHT]),
+            unwarp_capture: unwarp("fs_capture", &[LIGHT, LIGHT]),
             params: Params::new(device, "epipolar params"),
         }
     }

@@ -35,8 +35,11 @@ pub struct ForwardTargets<'a> {
 
 /// The forward pass's pipelines (opaque, foliage, sky) and its material and shadow bindings.
 pub struct ForwardPass {
-    opaque: wgpu::RenderPipeline,
-    foliage: wgpu::RenderPipeline,
+    /// Opaque and foliage pipelines: [hard, sun_disk] (the shader's `SUN_DISK` constant).
+    opaque: [wgpu::RenderPipeline; 2],
+    foliage: [wgpu::RenderPipeline; 2],
+    /// Which shadow filter [`ForwardPass::record`] draws with: `shadow.softness = sun_disk`.
+    pub sun_disk: bool,
     sky: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
     shadow_sampler: wgpu::Sampler,
@@ -63,7 +66,9 @@ impl ForwardPass {
         });
         let pl = pipeline_layout(device, "forward", &[&frame.layout, &layout]);
         let module = crate::shaders::create(device, "forward");
-        let surface = |label, fragment, cull| {
+        let surface = |label, fragment, cull, sun_disk: bool| {
+            let constants = [("SUN_DISK", sun_disk as u32 as f64)];
+            let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(&pl),
@@ -71,7 +76,7 @@ impl ForwardPass {
                     module: &module,
                     entry_point: Some("vs_main"),
                     buffers: &[Some(Vertex::layout())],
-                    compilation_options: Default::default(),
+                    compilation_options: options.clone(),
                 },
                 primitive: wgpu::PrimitiveState { cull_mode: cull, ..Default::default() },
                 depth_stencil: Some(depth_state(true, wgpu::CompareFunction::Greater)),
@@ -80,14 +85,16 @@ impl ForwardPass {
                     module: &module,
                     entry_point: Some(fragment),
                     targets: &TARGETS,
-                    compilation_options: Default::default(),
+                    compilation_options: options.clone(),
                 }),
                 multiview_mask: None,
                 cache: None,
             })
         };
-        let opaque = surface("forward opaque", "fs_opaque", Some(wgpu::Face::Back));
-        let foliage = surface("forward foliage", "fs_foliage", None);
+        // Specialised, not branched: the sun disk's loops inside the hard shader's code cost
+        // it a quarter of its time on lavapipe even when never taken.
+        let opaque = [false, true].map(|s| surface("forward opaque", "fs_opaque", Some(wgpu::Face::Back), s));
+        let foliage = [false, true].map(|s| surface("forward foliage", "fs_foliage", None, s));
         let sky_module = crate::shaders::create(device, "sky");
         let sky_layout = pipeline_layout(device, "sky", &[&frame.layout]);
         let sky = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -118,7 +125,7 @@ impl ForwardPass {
             compare: Some(wgpu::CompareFunction::LessEqual),
             ..Default::default()
         });
-        ForwardPass { opaque, foliage, sky, layout, shadow_sampler, group: None }
+        ForwardPass { opaque, foliage, sun_disk: true, sky, layout, shadow_sampler, group: None }
     }
 
     /// Binds the materials and the current shadow map; call again when either changes.
@@ -173,11 +180,11 @@ impl ForwardPass {
         pass.set_bind_group(0, &frame.group, &[]);
         pass.set_bind_group(1, self.group.as_ref().expect("ForwardPass::bind first"), &[]);
         if let Some(m) = &scene.opaque {
-            pass.set_pipeline(&self.opaque);
+            pass.set_pipeline(&self.opaque[self.sun_disk as usize]);
             m.draw(&mut pass);
         }
         if let Some(m) = &scene.foliage {
-            pass.set_pipeline(&self.foliage);
+            pass.set_pipeline(&self.foliage[self.sun_disk as usize]);
             m.draw(&mut pass);
         }
         pass.set_pipeline(&self.sky);

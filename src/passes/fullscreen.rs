@@ -13,6 +13,10 @@ pub struct FullscreenPass {
     pub group: Option<wgpu::BindGroup>,
     /// Whether the frame uniforms are bound at group 0 (inputs then at group 1).
     uses_frame: bool,
+    /// A second specialisation of the same shader and layout ([`FullscreenPass::with_variant`]).
+    variant: Option<wgpu::RenderPipeline>,
+    /// Draw with `variant` instead of `pipeline`.
+    pub variant_on: bool,
 }
 
 /// What a full-screen pass is made of.
@@ -49,11 +53,40 @@ impl FullscreenPass {
         layout: wgpu::BindGroupLayout,
         constants: &[(&str, f64)],
     ) -> Self {
+        let pipeline = Self::pipeline(device, d, &layout, constants);
+        FullscreenPass {
+            pipeline,
+            layout,
+            group: None,
+            uses_frame: d.frame.is_some(),
+            variant: None,
+            variant_on: false,
+        }
+    }
+
+    /// Adds a second pipeline of the same shader and layout with other `override`
+    /// constants (`variant_on` picks it); the bind groups serve both.
+    pub fn with_variant(mut self, device: &wgpu::Device, d: &FullscreenDesc, constants: &[(&str, f64)]) -> Self {
+        self.variant = Some(Self::pipeline(device, d, &self.layout, constants));
+        self
+    }
+
+    /// The pipeline `variant_on` selects.
+    fn active(&self) -> &wgpu::RenderPipeline {
+        self.variant.as_ref().filter(|_| self.variant_on).unwrap_or(&self.pipeline)
+    }
+
+    fn pipeline(
+        device: &wgpu::Device,
+        d: &FullscreenDesc,
+        layout: &wgpu::BindGroupLayout,
+        constants: &[(&str, f64)],
+    ) -> wgpu::RenderPipeline {
         let options = wgpu::PipelineCompilationOptions { constants, ..Default::default() };
-        let groups: Vec<&wgpu::BindGroupLayout> = d.frame.into_iter().chain([&layout]).collect();
+        let groups: Vec<&wgpu::BindGroupLayout> = d.frame.into_iter().chain([layout]).collect();
         let pl = pipeline_layout(device, d.label, &groups);
         let module = crate::shaders::create(device, d.module);
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(d.label),
             layout: Some(&pl),
             vertex: wgpu::VertexState {
@@ -73,8 +106,7 @@ impl FullscreenPass {
             }),
             multiview_mask: None,
             cache: None,
-        });
-        FullscreenPass { pipeline, layout, group: None, uses_frame: d.frame.is_some() }
+        })
     }
 
     /// Binds the inputs: binding `i` is `resources[i]`.
@@ -94,7 +126,7 @@ impl FullscreenPass {
 
     /// Draws with a caller's bind groups (the frame's at 0, the inputs at 1).
     pub fn draw_with(&self, pass: &mut wgpu::RenderPass, frame: &wgpu::BindGroup, inputs: &wgpu::BindGroup) {
-        pass.set_pipeline(&self.pipeline);
+        pass.set_pipeline(self.active());
         pass.set_bind_group(0, frame, &[]);
         pass.set_bind_group(1, inputs, &[]);
         pass.draw(0..3, 0..1);
@@ -102,7 +134,7 @@ impl FullscreenPass {
 
     /// Draws into an already begun pass.
     pub fn draw(&self, pass: &mut wgpu::RenderPass, frame: Option<&wgpu::BindGroup>) {
-        pass.set_pipeline(&self.pipeline);
+        pass.set_pipeline(self.active());
         let mut index = 0;
         if self.uses_frame {
             pass.set_bind_group(0, frame.expect("this pass reads the frame uniforms"), &[]);

@@ -34,33 +34,29 @@ impl MarchPass {
     /// The pipeline, writing `format`.
     pub fn new(device: &wgpu::Device, frame: &wgpu::BindGroupLayout, format: wgpu::TextureFormat) -> Self {
         let depth = wgpu::TextureSampleType::Depth;
-        let pass = FullscreenPass::new(
-            device,
-            &FullscreenDesc {
-                label: "volumetric march",
-                module: "volumetric",
-                entries: &[
-                    entry::linear_depth(0),
-                    entry::texture(1, depth, wgpu::TextureViewDimension::D2),
-                    entry::sampler(2, wgpu::SamplerBindingType::Comparison),
-                    entry::texture(
-                        3,
-                        wgpu::TextureSampleType::Float { filterable: false },
-                        wgpu::TextureViewDimension::D2Array,
-                    ),
-                    params_entry(4),
-                    // The shadow map read as depths, for `volumetric.soft_shadows`.
-                    entry::texture(
-                        5,
-                        wgpu::TextureSampleType::Float { filterable: false },
-                        wgpu::TextureViewDimension::D2,
-                    ),
-                ],
-                targets: &[Some(format.into())],
-                frame: Some(frame),
-                fragment: "fs_main",
-            },
-        );
+        let desc = FullscreenDesc {
+            label: "volumetric march",
+            module: "volumetric",
+            entries: &[
+                entry::linear_depth(0),
+                entry::texture(1, depth, wgpu::TextureViewDimension::D2),
+                entry::sampler(2, wgpu::SamplerBindingType::Comparison),
+                entry::texture(
+                    3,
+                    wgpu::TextureSampleType::Float { filterable: false },
+                    wgpu::TextureViewDimension::D2Array,
+                ),
+                params_entry(4),
+                // The shadow map read as depths, for `volumetric.soft_shadows`.
+                entry::texture(5, wgpu::TextureSampleType::Float { filterable: false }, wgpu::TextureViewDimension::D2),
+            ],
+            targets: &[Some(format.into())],
+            frame: Some(frame),
+            fragment: "fs_main",
+        };
+        // Hard and soft (`volumetric.soft_shadows`) marches: specialised, because the
+        // disk's loops inside the hard loop's code slow it 3.5× on lavapipe untaken.
+        let pass = FullscreenPass::new(device, &desc).with_variant(device, &desc, &[("SOFT_SHADOWS", 1.0)]);
         MarchPass { pass, params: Params::new(device, "volumetric params") }
     }
 
@@ -87,5 +83,10 @@ impl MarchPass {
     /// Draws into an already begun pass.
     pub fn draw(&self, pass: &mut wgpu::RenderPass, frame: &wgpu::BindGroup) {
         self.pass.draw(pass, Some(frame));
+    }
+
+    /// March with the sun's disk (`volumetric.soft_shadows`) or hard comparisons.
+    pub fn set_soft_shadows(&mut self, soft: bool) {
+        self.pass.variant_on = soft;
     }
 }

@@ -359,6 +359,7 @@ impl Renderer {
         let t = &self.targets;
         let targets =
             forward::ForwardTargets { hdr: &t.hdr_view, depth: &t.depth_view, linear_depth: &t.linear_depth_view };
+        self.forward.sun_disk = self.settings.shadow.softness == crate::settings::ShadowSoftness::SunDisk;
         self.forward.record(&mut enc, &self.frame, &self.scene_gpu, targets, info.camera.far, ts);
         for &t in &sides {
             let technique = self.techniques[t].as_mut().expect("ensured above");

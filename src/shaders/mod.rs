@@ -88,16 +88,34 @@ pub struct Specialization {
 
 /// The specialisations each module with `override` constants is built in. Modules not
 /// listed have none.
-pub const SPECIALIZATIONS: &[(&str, &[Specialization])] = &[(
-    "resolve",
-    &[
-        Specialization { name: "plain", constants: &[("UPSAMPLE", 0.0), ("TRANSMITTANCE", 0.0)] },
-        Specialization { name: "bilinear", constants: &[("UPSAMPLE", 1.0), ("TRANSMITTANCE", 0.0)] },
-        Specialization { name: "depth_aware", constants: &[("UPSAMPLE", 2.0), ("TRANSMITTANCE", 1.0)] },
-        Specialization { name: "image", constants: &[("UPSAMPLE", 1.0), ("TRANSMITTANCE", 2.0)] },
-        Specialization { name: "full", constants: &[("UPSAMPLE", 3.0), ("TRANSMITTANCE", 1.0)] },
-    ],
-)];
+pub const SPECIALIZATIONS: &[(&str, &[Specialization])] = &[
+    (
+        "resolve",
+        &[
+            Specialization { name: "plain", constants: &[("UPSAMPLE", 0.0), ("TRANSMITTANCE", 0.0)] },
+            Specialization { name: "bilinear", constants: &[("UPSAMPLE", 1.0), ("TRANSMITTANCE", 0.0)] },
+            Specialization { name: "depth_aware", constants: &[("UPSAMPLE", 2.0), ("TRANSMITTANCE", 1.0)] },
+            Specialization { name: "image", constants: &[("UPSAMPLE", 1.0), ("TRANSMITTANCE", 2.0)] },
+            Specialization { name: "full", constants: &[("UPSAMPLE", 3.0), ("TRANSMITTANCE", 1.0)] },
+        ],
+    ),
+    ("forward", SHADOW_FILTERS),
+    ("volumetric", SOFT_MARCH),
+    ("epipolar_march", SOFT_MARCH),
+    ("epipolar_unwarp", SOFT_MARCH),
+];
+
+/// `shadow.softness`: the forward pass's two shadow filters.
+const SHADOW_FILTERS: &[Specialization] = &[
+    Specialization { name: "hard", constants: &[("SUN_DISK", 0.0)] },
+    Specialization { name: "sun_disk", constants: &[("SUN_DISK", 1.0)] },
+];
+
+/// `volumetric.soft_shadows`: the marches with hard and with sun-disk shadows.
+const SOFT_MARCH: &[Specialization] = &[
+    Specialization { name: "hard", constants: &[("SOFT_SHADOWS", 0.0)] },
+    Specialization { name: "soft", constants: &[("SOFT_SHADOWS", 1.0)] },
+];
 
 /// The specialisations of a module (one with no constants if it has no overrides).
 pub fn specializations(module: &str) -> &'static [Specialization] {

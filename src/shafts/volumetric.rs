@@ -212,6 +212,7 @@ impl ShaftTechnique for VolumetricShafts {
             .params
             .write(queue, &TemporalParams::for_frame(info, use_history, info.history.blend_weight(v.history_weight)));
         self.accumulate = v.temporal.then_some((use_history, index));
+        self.march.set_soft_shadows(v.soft_shadows);
         let offset = if v.temporal { (index as f64 * GOLDEN_RATIO_FRACTION).fract() as f32 } else { 0.0 };
         self.march.params.write(
             queue,

@@ -447,6 +447,9 @@ impl ShaftTechnique for EpipolarShafts {
             screen: [key.size.0 as f32, key.size.1 as f32, 0.0, 0.0],
         };
         self.passes.params.write(queue, &params);
+        let soft = v.soft_shadows;
+        (self.passes.march.variant_on, self.passes.unwarp.variant_on, self.passes.unwarp_capture.variant_on) =
+            (soft, soft, soft);
         self.unwarp_params.write(queue, &[v.depth_sigma.max(0.02) * 2.0, 0.0, 0.0, 0.0]);
         self.last = Some(params);
     }
