@@ -234,6 +234,14 @@ impl Headless {
                 "name": self.ctx.caps.adapter.name,
                 "backend": format!("{:?}", self.ctx.caps.adapter.backend),
             },
+            "scene_file": self.renderer.scene_file.as_ref().map(|f| serde_json::json!({
+                "path": f.path,
+                "triangles": f.triangles,
+                "materials": f.materials,
+                "bounds": [self.renderer.scene.bounds.min.to_array(), self.renderer.scene.bounds.max.to_array()],
+                "camera_from_file": f.camera.is_some(),
+                "warnings": f.warnings,
+            })),
             "technique": s.technique,
             "settings": serde_json::to_value(s).unwrap(),
         });

@@ -40,6 +40,18 @@ enum Command {
     /// Write every pass's shaders as GLSL, HLSL, MSL, SPIR-V or WGSL (naga's back ends),
     /// one file per entry point, with an index.json of stages, bindings and sources.
     ExportShaders(ExportArgs),
+    /// Write a built-in scene as binary glTF 2.0 (.glb): meshes, material textures (the
+    /// leaves as an alpha-masked material) and the camera, for Blender, three.js and the like.
+    ExportScene(ExportSceneArgs),
+}
+
+#[derive(Args)]
+struct ExportSceneArgs {
+    /// Output file (.glb), written atomically.
+    #[arg(long, value_name = "FILE.glb")]
+    out: PathBuf,
+    #[command(flatten)]
+    view: ViewArgs,
 }
 
 #[derive(Args)]
@@ -182,8 +194,9 @@ struct ViewArgs {
     /// Preset: a built-in name (day, sunset, eclipse) or a path to a TOML file.
     #[arg(long, value_name = "NAME|FILE")]
     preset: Option<String>,
-    /// Scene to build; shorthand for --set scene.kind=...
-    #[arg(long, value_enum)]
+    /// Scene to build: avenue, window, open, pinhole (shorthand for --set scene.kind=...),
+    /// or a glTF 2.0 file FILE.gltf|FILE.glb (--set scene.kind=gltf --set scene.path=FILE).
+    #[arg(long, value_name = "NAME|FILE", value_parser = scene_parser)]
     scene: Option<SceneArg>,
     /// Light-shaft technique; shorthand for --set technique=...
     #[arg(long, value_parser = technique_parser())]
@@ -193,12 +206,29 @@ struct ViewArgs {
     set: Vec<String>,
 }
 
-#[derive(clap::ValueEnum, Clone, Copy)]
+#[derive(Clone)]
 enum SceneArg {
     Avenue,
     Window,
     Open,
     Pinhole,
+    File(PathBuf),
+}
+
+/// `--scene`: a built-in scene's name, or a path ending in `.gltf` or `.glb`.
+fn scene_parser(value: &str) -> Result<SceneArg, String> {
+    Ok(match value {
+        "avenue" => SceneArg::Avenue,
+        "window" => SceneArg::Window,
+        "open" => SceneArg::Open,
+        "pinhole" => SceneArg::Pinhole,
+        v if [".gltf", ".glb"].iter().any(|e| v.to_ascii_lowercase().ends_with(e)) => SceneArg::File(v.into()),
+        v => {
+            return Err(format!(
+                "`{v}` is neither a built-in scene (avenue, window, open, pinhole) nor a .gltf or .glb file"
+            ))
+        }
+    })
 }
 
 #[derive(Args)]
@@ -226,12 +256,17 @@ struct RenderArgs {
 impl ViewArgs {
     fn settings(&self) -> anyhow::Result<Settings> {
         let mut overrides = Vec::new();
-        if let Some(scene) = self.scene {
+        if let Some(scene) = &self.scene {
             let kind = match scene {
                 SceneArg::Avenue => SceneKind::Avenue,
                 SceneArg::Window => SceneKind::Window,
                 SceneArg::Open => SceneKind::Open,
                 SceneArg::Pinhole => SceneKind::Pinhole,
+                SceneArg::File(path) => {
+                    let path = path.to_str().ok_or_else(|| anyhow::anyhow!("--scene: the path is not UTF-8"))?;
+                    overrides.push(format!("scene.path=\"{}\"", path.replace('\\', "\\\\").replace('"', "\\\"")));
+                    SceneKind::Gltf
+                }
             };
             overrides.push(format!("scene.kind={}", serde_json::to_value(kind)?.as_str().unwrap()));
         }
@@ -392,6 +427,20 @@ fn reference(args: &ReferenceArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn export_scene(args: &ExportSceneArgs) -> anyhow::Result<()> {
+    if !args.out.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb")) {
+        anyhow::bail!("--out `{}` must end in .glb (export-scene writes binary glTF)", args.out.display());
+    }
+    let settings = args.view.settings()?;
+    let scene = komorebi::scene::Scene::build(&settings.scene)?;
+    let camera = komorebi::scene::Camera::from_settings(&settings.camera, 16, 9);
+    let bytes = komorebi::scene::gltf_export::to_glb(&scene, &camera);
+    komorebi::output::write_atomic(&args.out, |tmp| std::fs::write(tmp, &bytes).map_err(|e| e.to_string()))?;
+    let triangles = (scene.opaque.indices.len() + scene.foliage.indices.len()) / 3;
+    println!("wrote {} ({triangles} triangles, {} bytes)", args.out.display(), bytes.len());
+    Ok(())
+}
+
 fn export_shaders(args: &ExportArgs) -> anyhow::Result<()> {
     let written = komorebi::shaders::export::export(args.lang, &args.out)?;
     println!("wrote {} shaders and index.json into {}", written.len(), args.out.display());
@@ -444,6 +493,7 @@ fn main() -> ExitCode {
         Some(Command::Compare(args)) => compare(args),
         Some(Command::Reference(args)) => reference(args),
         Some(Command::ExportShaders(args)) => export_shaders(args),
+        Some(Command::ExportScene(args)) => export_scene(args),
         None => view_or_fallback(
             &cli.view,
             komorebi::viewer::Script { preset: cli.view.preset.clone(), ..Default::default() },

@@ -55,6 +55,8 @@ pub enum SceneKind {
     /// A thin opaque 30 m × 30 m plate with six square holes over the ground: the
     /// sunfleck (pinhole image) test case.
     Pinhole,
+    /// A glTF 2.0 file: `scene.path`.
+    Gltf,
 }
 
 /// How the sun's shadow-map lookup filters.
@@ -434,7 +436,7 @@ impl Default for RadialSettings {
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct SceneSettings {
-    /// Which scene to build: `avenue`, `window`, `open` or `pinhole`.
+    /// Which scene to build: `avenue`, `window`, `open`, `pinhole`, or `gltf` (the file `path`).
     pub kind: SceneKind,
     /// Seed of the procedural generator; same seed, same trees. Range 0 to 2^31-1.
     pub seed: u32,
@@ -444,6 +446,8 @@ pub struct SceneSettings {
     pub leaves_per_tree: u32,
     /// Height of the `pinhole` scene's plate above the ground, metres. Range 0.5 to 100.
     pub pinhole_height: f32,
+    /// The glTF 2.0 file (`.gltf` or `.glb`) that `kind = gltf` loads; `--scene FILE` sets both.
+    pub path: String,
 }
 
 /// The sun.
@@ -547,7 +551,14 @@ pub struct AtmosphereSettings {
 
 impl Default for SceneSettings {
     fn default() -> Self {
-        Self { kind: SceneKind::Avenue, seed: 7, trees_per_row: 8, leaves_per_tree: 1300, pinhole_height: 10.0 }
+        Self {
+            kind: SceneKind::Avenue,
+            seed: 7,
+            trees_per_row: 8,
+            leaves_per_tree: 1300,
+            pinhole_height: 10.0,
+            path: String::new(),
+        }
     }
 }
 
@@ -687,7 +698,7 @@ pub const RANGES: &[KeyRange] = &[
 /// The keys that hold a name, and the names each accepts: for menus and for the tests
 /// that every name parses. `technique` takes its names from the registry ([`choices`]).
 pub const CHOICES: &[(&str, &[&str])] = &[
-    ("scene.kind", &["avenue", "window", "open", "pinhole"]),
+    ("scene.kind", &["avenue", "window", "open", "pinhole", "gltf"]),
     ("shadow.softness", &["hard", "sun_disk"]),
     ("shading.debug_view", &["none", "shadow", "albedo", "normal"]),
     ("volumetric.jitter", &["none", "white", "blue", "interleaved"]),
@@ -797,6 +808,12 @@ impl Settings {
                     self.technique,
                     names.join(", ")
                 ),
+            });
+        }
+        if self.scene.kind == SceneKind::Gltf && self.scene.path.is_empty() {
+            return Err(SettingsError::Invalid {
+                key: "scene.path".into(),
+                message: "scene.kind = gltf needs a file: set scene.path, or pass --scene FILE.gltf|FILE.glb".into(),
             });
         }
         if !self.epipolar.max_tree_step.is_power_of_two() {
@@ -1094,7 +1111,9 @@ mod tests {
     fn every_choice_parses_and_every_name_key_is_listed() {
         for key in choice_keys() {
             for name in choices(key) {
-                let s = Settings::default().with_override(key, name).unwrap_or_else(|e| panic!("{key}={name}: {e}"));
+                // A glTF scene needs its file.
+                let base = Settings::default().with_override("scene.path", "scene.glb").unwrap();
+                let s = base.with_override(key, name).unwrap_or_else(|e| panic!("{key}={name}: {e}"));
                 assert_eq!(lookup(&s.to_tree(), key).unwrap().as_str(), Some(name));
             }
         }
@@ -1112,7 +1131,8 @@ mod tests {
         }
         let mut keys = Vec::new();
         strings(&Settings::default().to_tree(), "", &mut keys);
-        for k in keys {
+        // `scene.path` is the one free-text key: a file name.
+        for k in keys.into_iter().filter(|k| k != "scene.path") {
             assert!(choice_keys().any(|c| c == k), "{k} has no entry in CHOICES");
         }
     }

@@ -83,7 +83,7 @@ fn trunk_shadow_is_darker(softness: &str) {
     let hdr = h.read_hdr();
     let depth = h.read_linear_depth();
     let cam = h.renderer.frame_info().camera;
-    let scene = Scene::build(&settings(&overrides).scene);
+    let scene = Scene::build(&settings(&overrides).scene).unwrap();
     let to_sun = Sun::from_settings(&settings(&overrides).sun).direction();
     // Classify the ground each pixel shows by casting its own shadow ray against the
     // trunks' and branches' capsules on the CPU.
@@ -165,15 +165,15 @@ fn renders_are_deterministic_and_seed_changes_trees() {
     let mut c = headless(&["shadow.resolution=512", "scene.leaves_per_tree=300", "scene.seed=8"], 160, 90);
     c.render().unwrap();
     assert_ne!(img_a.data, c.read_ldr().data, "another seed must change the trees");
-    let s7 = Scene::build(&settings(&o).scene);
-    let s8 = Scene::build(&settings(&["scene.leaves_per_tree=300", "scene.seed=8"]).scene);
+    let s7 = Scene::build(&settings(&o).scene).unwrap();
+    let s8 = Scene::build(&settings(&["scene.leaves_per_tree=300", "scene.seed=8"]).scene).unwrap();
     assert_ne!(s7.capsules[0].b, s8.capsules[0].b);
 }
 
 #[test]
 fn avenue_meets_the_brief() {
     let s = settings(&[]);
-    let scene = Scene::build(&s.scene);
+    let scene = Scene::build(&s.scene).unwrap();
     let trunks = scene.capsules.iter().filter(|c| c.a.y == 0.0).count();
     assert!(trunks >= 16, "{trunks} trees");
     assert!(scene.leaf_cards() >= 20_000, "{} leaf cards", scene.leaf_cards());
@@ -288,7 +288,7 @@ fn shadow_touches_trunk_bases(softness: &str) {
     let vis = h.read_hdr();
     let depth = h.read_linear_depth();
     let cam = h.renderer.frame_info().camera;
-    let scene = Scene::build(&settings(&o).scene);
+    let scene = Scene::build(&settings(&o).scene).unwrap();
     let to_sun = Sun::from_settings(&settings(&o).sun).direction();
     let away = glam::Vec3::new(-to_sun.x, 0.0, -to_sun.z).normalize();
     let mut checked = 0;

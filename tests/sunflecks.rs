@@ -313,7 +313,7 @@ fn trunk_penumbrae(softness: &str) -> Vec<(f64, f64)> {
         format!("sun.azimuth_deg={az}"),
     ];
     let settings = komorebi::Settings::load(None, &base).unwrap();
-    let scene = komorebi::scene::Scene::build(&settings.scene);
+    let scene = komorebi::scene::Scene::build(&settings.scene).unwrap();
     let trunk = scene.capsules[0];
     let to_sun = komorebi::scene::Sun::from_settings(&settings.sun).direction().as_dvec3();
     let mut h = headless_for(&base);

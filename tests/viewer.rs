@@ -79,6 +79,29 @@ fn scripted_viewer_survives_resizes_and_writes_a_screenshot() {
 }
 
 /// Mean and variance of the summed RGB over a range of columns.
+/// The viewer on a glTF scene: the built-in window room exported as .glb, then opened
+/// with `--scene FILE` (its camera comes from the file).
+#[test]
+fn the_viewer_opens_a_gltf_scene_and_writes_a_screenshot() {
+    let d = display();
+    let dir = std::env::temp_dir().join(format!("komorebi-viewer-gltf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (glb, shot) = (dir.join("room.glb"), dir.join("shot.png"));
+    let export = std::process::Command::new(env!("CARGO_BIN_EXE_komorebi"))
+        .args(["export-scene", "--scene", "window", "--out", glb.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(export.status.success(), "{}", String::from_utf8_lossy(&export.stderr));
+    let args = ["--scene", glb.to_str().unwrap(), "--frames", "6", "--screenshot", shot.to_str().unwrap()];
+    let o = view(&d, &[&args[..], &["--set", "shadow.resolution=512"]].concat());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "viewer failed:\n{err}");
+    assert!(!err.contains("Validation Error") && !err.contains("panicked"), "{err}");
+    let img = image::open(&shot).unwrap().to_rgba8();
+    let (mean, var) = stats(&img, 0..img.width());
+    assert!(mean > 10.0 && var > 20.0, "blank screenshot: mean {mean} var {var}");
+}
+
 fn stats(img: &image::RgbaImage, columns: std::ops::Range<u32>) -> (f32, f32) {
     let lum: Vec<f32> = img
         .enumerate_pixels()

@@ -5,6 +5,9 @@ use std::sync::{Arc, Mutex};
 /// Failures that stop Komorebi before it draws anything; each says what to do.
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
+    /// A scene file that cannot be loaded (see [`crate::scene::gltf_file`]).
+    #[error(transparent)]
+    SceneFile(#[from] crate::scene::gltf_file::SceneFileError),
     #[error(
         "no usable GPU adapter found ({details}).\n\
          Komorebi needs a Vulkan, Metal, DX12 or OpenGL driver. On headless Linux install \

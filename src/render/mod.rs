@@ -101,6 +101,8 @@ pub struct Renderer {
     pub settings: Settings,
     /// The scene's CPU copy.
     pub scene: Scene,
+    /// What was read from a glTF scene file (`scene.kind = gltf`).
+    pub scene_file: Option<crate::scene::gltf_file::FileInfo>,
     scene_gpu: SceneGpu,
     frame: FrameBindings,
     /// The sun's shadow pass and its map.
@@ -155,9 +157,13 @@ impl Renderer {
     ) -> Result<Self, GpuError> {
         check_sizes(ctx, settings, width, height)?;
         let device = &ctx.device;
-        let scene = Scene::build(&settings.scene);
+        let (scene, scene_file) = Scene::build_within(&settings.scene, &file_limits(ctx))?;
+        warn_about(scene_file.as_ref());
+        let mut settings = settings.clone();
+        place_file_camera(&mut settings, &scene, scene_file.as_ref());
+        let settings = &settings;
         let (scene_gpu, frame) = ctx.creating("scene buffers", || {
-            let materials = scene_gpu::upload_materials(device, &ctx.queue);
+            let materials = scene_gpu::upload_materials(device, &ctx.queue, &scene.material_layers);
             (SceneGpu::new(device, &scene, materials), FrameBindings::new(device))
         })?;
         let shadow = ctx.creating("shadow pass", || {
@@ -174,6 +180,7 @@ impl Renderer {
         let mut r = Renderer {
             settings: settings.clone(),
             scene,
+            scene_file,
             scene_gpu,
             frame,
             shadow,
@@ -238,11 +245,22 @@ impl Renderer {
         check_sizes(ctx, settings, w, h)?;
         let device = &ctx.device;
         let scene_changed = settings.scene != self.settings.scene;
+        let mut settings = settings.clone();
         if scene_changed {
-            self.scene = Scene::build(&settings.scene);
-            let materials = std::mem::replace(&mut self.scene_gpu.materials, placeholder_view(device));
-            self.scene_gpu = SceneGpu::new(device, &self.scene, materials);
+            let (scene, file) = Scene::build_within(&settings.scene, &file_limits(ctx))?;
+            let materials = if scene.material_layers.is_empty() && self.scene.material_layers.is_empty() {
+                std::mem::replace(&mut self.scene_gpu.materials, placeholder_view(device))
+            } else {
+                ctx.creating("scene materials", || {
+                    scene_gpu::upload_materials(device, &ctx.queue, &scene.material_layers)
+                })?
+            };
+            warn_about(file.as_ref());
+            (self.scene, self.scene_file) = (scene, file);
+            self.scene_gpu = ctx.creating("scene buffers", || SceneGpu::new(device, &self.scene, materials))?;
         }
+        place_file_camera(&mut settings, &self.scene, self.scene_file.as_ref());
+        let settings = &settings;
         if scene_changed || !self.shadow.matches(settings.shadow.resolution, settings.shadow.slope_bias) {
             let (resolution, slope) = (settings.shadow.resolution, settings.shadow.slope_bias);
             self.shadow = ctx
@@ -454,6 +472,47 @@ fn placeholder_view(device: &wgpu::Device) -> wgpu::TextureView {
             view_formats: &[],
         })
         .create_view(&Default::default())
+}
+
+/// Says once, on loading, what a scene file is read as differently from what it asks.
+fn warn_about(file: Option<&crate::scene::gltf_file::FileInfo>) {
+    for w in file.iter().flat_map(|f| f.warnings.iter().map(move |w| (&f.path, w))) {
+        log::warn!("{}: {}", w.0, w.1);
+    }
+}
+
+/// What an imported scene may use of this device.
+fn file_limits(ctx: &GpuContext) -> crate::scene::gltf_file::FileLimits {
+    let l = ctx.device.limits();
+    crate::scene::gltf_file::FileLimits { max_buffer_bytes: l.max_buffer_size, max_layers: l.max_texture_array_layers }
+}
+
+/// A glTF scene with the built-in default camera gets the file's first camera, or a
+/// framing of its bounds from outside, looking toward the sun (so its shafts face the
+/// viewer).
+fn place_file_camera(settings: &mut Settings, scene: &Scene, file: Option<&crate::scene::gltf_file::FileInfo>) {
+    let Some(file) = file else { return };
+    if settings.camera != crate::settings::CameraSettings::default() || scene.bounds.is_empty() {
+        return;
+    }
+    let clamp = |v: glam::Vec3| v.clamp(glam::Vec3::splat(-1000.0), glam::Vec3::splat(1000.0));
+    let (position, target, fov) = match file.camera {
+        Some(c) => (c.position, c.target, c.fov_deg),
+        None => {
+            let centre = (scene.bounds.min + scene.bounds.max) * 0.5;
+            let radius = ((scene.bounds.max - scene.bounds.min).length() * 0.5).max(0.5);
+            let to_sun = crate::scene::Sun::from_settings(&settings.sun).direction();
+            let away = glam::Vec3::new(-to_sun.x, 0.0, -to_sun.z).normalize_or(glam::Vec3::Z);
+            (centre + away * radius * 1.6 + glam::Vec3::Y * radius * 0.4, centre, settings.camera.fov_deg)
+        }
+    };
+    let (position, target) = (clamp(position), clamp(target));
+    if (target - position).length() > 1e-3 {
+        settings.camera.position = position.to_array();
+        settings.camera.target = target.to_array();
+        settings.camera.fov_deg = fov;
+        settings.camera.far = settings.camera.far.max((target - position).length() * 4.0).min(20000.0);
+    }
 }
 
 fn check_sizes(ctx: &GpuContext, settings: &Settings, width: u32, height: u32) -> Result<(), GpuError> {

@@ -34,7 +34,15 @@ pub fn build(s: &SceneSettings) -> Scene {
             add_tree(&mut rng, base, row, s.leaves_per_tree, &mut opaque, &mut foliage, &mut capsules);
         }
     }
-    Scene { kind: SceneKind::Avenue, opaque, foliage, capsules, bounds: Aabb::EMPTY, casters: Aabb::EMPTY }
+    Scene {
+        kind: SceneKind::Avenue,
+        opaque,
+        foliage,
+        capsules,
+        bounds: Aabb::EMPTY,
+        casters: Aabb::EMPTY,
+        material_layers: Vec::new(),
+    }
 }
 
 /// Grass either side of a gravel path: three strips so the path is its own material.

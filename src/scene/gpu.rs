@@ -113,9 +113,10 @@ fn material_sampler(device: &wgpu::Device) -> wgpu::Sampler {
     })
 }
 
-/// Uploads the generated material layers with their full mip chains.
-pub fn upload_materials(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::TextureView {
-    let set = textures::generate();
+/// Uploads the generated material layers, then a scene's own (`extra`, base levels),
+/// with their full mip chains.
+pub fn upload_materials(device: &wgpu::Device, queue: &wgpu::Queue, extra: &[Vec<[u8; 4]>]) -> wgpu::TextureView {
+    let set = textures::generate_with(extra);
     let layers = set.layers.len() as u32;
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("materials"),

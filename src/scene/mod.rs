@@ -10,6 +10,8 @@ pub mod sunfleck;
 pub mod textures;
 
 mod avenue;
+pub mod gltf_export;
+pub mod gltf_file;
 mod open;
 pub mod pinhole;
 pub mod window_room;
@@ -19,6 +21,37 @@ pub use mesh::{Aabb, Capsule, Mesh, Vertex};
 pub use sun::Sun;
 
 use crate::settings::{SceneKind, SceneSettings};
+
+/// What can cast a shadow in an imported scene: everything but the upward-facing
+/// triangles at the lowest level any upward-facing triangle has (its ground), which can only shade what lies beneath
+/// them. Fitting the sun's map to the casters rather than to a large ground keeps its
+/// texels small, as the built-in scenes' ground layers do.
+fn file_casters(scene: &Scene) -> Aabb {
+    let up = |v: &Vertex| v.normal[1] > 0.9;
+    let lowest = [&scene.opaque, &scene.foliage]
+        .iter()
+        .flat_map(|m| m.vertices.iter())
+        .filter(|v| up(v))
+        .fold(f32::INFINITY, |y, v| y.min(v.position[1]));
+    let floor = lowest + 0.02;
+    let mut b = Aabb::EMPTY;
+    for mesh in [&scene.opaque, &scene.foliage] {
+        for t in mesh.indices.chunks_exact(3) {
+            let v = |i: usize| &mesh.vertices[t[i] as usize];
+            let ground = (0..3).all(|i| v(i).position[1] <= floor && up(v(i)));
+            if !ground {
+                for i in 0..3 {
+                    b = b.grow(glam::Vec3::from(v(i).position));
+                }
+            }
+        }
+    }
+    if b.is_empty() {
+        scene.bounds
+    } else {
+        b
+    }
+}
 
 /// Texture-array layers; the vertex carries its layer so one draw covers all materials.
 pub mod layer {
@@ -51,16 +84,34 @@ pub struct Scene {
     pub bounds: Aabb,
     /// Bounds of what can cast a shadow (everything but the ground); empty on `open`.
     pub casters: Aabb,
+    /// Texture layers after the built-in ones (an imported file's materials), base level,
+    /// [`textures::SIZE`]² sRGB.
+    pub material_layers: Vec<Vec<[u8; 4]>>,
 }
 
 impl Scene {
     /// Builds the scene `settings` asks for, with its bounds and its shadow casters' bounds.
-    pub fn build(settings: &SceneSettings) -> Scene {
+    /// Only a glTF file (`scene.kind = gltf`) can fail; its limits are WebGPU's defaults.
+    pub fn build(settings: &SceneSettings) -> Result<Scene, gltf_file::SceneFileError> {
+        Self::build_within(settings, &gltf_file::FileLimits::default()).map(|(s, _)| s)
+    }
+
+    /// [`Scene::build`] within a device's limits, with what was read from a file.
+    pub fn build_within(
+        settings: &SceneSettings,
+        limits: &gltf_file::FileLimits,
+    ) -> Result<(Scene, Option<gltf_file::FileInfo>), gltf_file::SceneFileError> {
+        let mut info = None;
         let mut scene = match settings.kind {
             SceneKind::Avenue => avenue::build(settings),
             SceneKind::Window => window_room::build(),
             SceneKind::Open => open::build(),
             SceneKind::Pinhole => pinhole::build(settings),
+            SceneKind::Gltf => {
+                let (scene, file) = gltf_file::load(std::path::Path::new(&settings.path), limits)?;
+                info = Some(file);
+                scene
+            }
         };
         scene.bounds = scene.opaque.bounds().union(&scene.foliage.bounds());
         let solid = scene
@@ -70,15 +121,20 @@ impl Scene {
             .filter(|v| v.layer != layer::GRASS && v.layer != layer::PATH)
             .fold(Aabb::EMPTY, |b, v| b.grow(glam::Vec3::from(v.position)));
         scene.casters = solid.union(&scene.foliage.bounds());
-        scene
+        if scene.kind == SceneKind::Gltf {
+            scene.casters = file_casters(&scene);
+        }
+        Ok((scene, info))
     }
 
     /// Foliage indices ordered nearest-to-the-sun first. Drawn in this order, the shadow
     /// pass's depth test rejects hidden leaf fragments before their alpha test runs.
+    /// Triangles, not quads: an imported scene's foliage need not come in pairs.
     pub fn foliage_indices_toward(&self, to_sun: glam::Vec3) -> Vec<u32> {
-        let quads = self.foliage.indices.chunks_exact(6);
-        let mut keyed: Vec<(f32, &[u32])> =
-            quads.map(|q| (glam::Vec3::from(self.foliage.vertices[q[0] as usize].position).dot(to_sun), q)).collect();
+        let triangles = self.foliage.indices.chunks_exact(3);
+        let mut keyed: Vec<(f32, &[u32])> = triangles
+            .map(|q| (glam::Vec3::from(self.foliage.vertices[q[0] as usize].position).dot(to_sun), q))
+            .collect();
         keyed.sort_by(|a, b| b.0.total_cmp(&a.0));
         keyed.into_iter().flat_map(|(_, q)| q.iter().copied()).collect()
     }

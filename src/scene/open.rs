@@ -13,5 +13,6 @@ pub fn build() -> Scene {
         capsules: Vec::new(),
         bounds: Aabb::EMPTY,
         casters: Aabb::EMPTY,
+        material_layers: Vec::new(),
     }
 }

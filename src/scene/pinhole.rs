@@ -47,6 +47,7 @@ pub(super) fn build(settings: &SceneSettings) -> Scene {
         capsules: Vec::new(),
         bounds: Aabb::EMPTY,
         casters: Aabb::EMPTY,
+        material_layers: Vec::new(),
     }
 }
 

@@ -148,27 +148,39 @@ fn rescale_alpha_to_coverage(px: &mut [[u8; 4]], target: f32) {
 
 /// Generates every material layer with its full mip chain; the same every time.
 pub fn generate() -> TextureSet {
-    let layers = (0..layer::COUNT)
-        .map(|id| {
-            let mut level0 = Vec::with_capacity((SIZE * SIZE) as usize);
-            for y in 0..SIZE {
-                for x in 0..SIZE {
-                    let (u, v) = ((x as f32 + 0.5) / SIZE as f32, (y as f32 + 0.5) / SIZE as f32);
-                    level0.push(texel(id, u, v));
-                }
+    generate_with(&[])
+}
+
+/// The generated layers, then `extra` base levels (an imported scene's materials, each
+/// [`SIZE`]²), all with their mip chains; an extra layer with alpha holes keeps its
+/// coverage down the chain as the leaf's does.
+pub fn generate_with(extra: &[Vec<[u8; 4]>]) -> TextureSet {
+    let built_in = (0..layer::COUNT).map(|id| {
+        let mut level0 = Vec::with_capacity((SIZE * SIZE) as usize);
+        for y in 0..SIZE {
+            for x in 0..SIZE {
+                let (u, v) = ((x as f32 + 0.5) / SIZE as f32, (y as f32 + 0.5) / SIZE as f32);
+                level0.push(texel(id, u, v));
             }
-            let target = (id == layer::LEAF).then(|| coverage(&level0));
-            let mut chain = vec![level0];
-            let mut size = SIZE;
-            while size > 1 {
-                let next = downsample(chain.last().unwrap(), size, target);
-                chain.push(next);
-                size /= 2;
-            }
-            chain
-        })
-        .collect();
-    TextureSet { size: SIZE, layers }
+        }
+        let masked = id == layer::LEAF;
+        mip_chain(level0, masked)
+    });
+    let imported = extra.iter().map(|l| mip_chain(l.clone(), l.iter().any(|t| t[3] < 255)));
+    TextureSet { size: SIZE, layers: built_in.chain(imported).collect() }
+}
+
+/// A layer's full mip chain from its base level; `masked` keeps alpha coverage.
+fn mip_chain(level0: Vec<[u8; 4]>, masked: bool) -> Vec<Vec<[u8; 4]>> {
+    let target = masked.then(|| coverage(&level0));
+    let mut chain = vec![level0];
+    let mut size = SIZE;
+    while size > 1 {
+        let next = downsample(chain.last().unwrap(), size, target);
+        chain.push(next);
+        size /= 2;
+    }
+    chain
 }
 
 #[cfg(test)]

@@ -220,7 +220,8 @@ impl State {
             day_slider: None,
         };
         Ok(State {
-            fly: FlyCamera::from_settings(&settings.camera),
+            // The renderer's camera: a glTF scene may bring its own.
+            fly: FlyCamera::from_settings(&renderer.settings.camera),
             window,
             surface,
             config,
