@@ -409,3 +409,37 @@ fn the_cli_refuses_a_hostile_scene_with_exit_1_and_writes_nothing() {
     assert!(stderr.contains("broken.glb") && !stderr.contains("panicked"), "{stderr}");
     assert!(!out.exists(), "an output file was written");
 }
+
+/// The Khronos glTF validator on every built-in scene's export, where it is installed
+/// (`npm install --prefix .ci/node gltf-validator@2.0.0-dev.3.10`; `.ci/run` does, and
+/// sets KOMOREBI_REQUIRE_GLTF_VALIDATOR so that CI fails without it). Elsewhere the test
+/// says loudly that it did not run.
+#[test]
+fn exported_scenes_pass_the_khronos_validator() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(".ci");
+    let installed = root.join("node/node_modules/gltf-validator").exists();
+    let node = std::process::Command::new("node").arg("--version").output().is_ok_and(|o| o.status.success());
+    if !(installed && node) {
+        assert!(
+            std::env::var_os("KOMOREBI_REQUIRE_GLTF_VALIDATOR").is_none(),
+            "the Khronos validator is required here but missing: npm install --prefix .ci/node gltf-validator@2.0.0-dev.3.10"
+        );
+        eprintln!("NOT RUN: the Khronos glTF validator is not installed (npm install --prefix .ci/node gltf-validator@2.0.0-dev.3.10)");
+        return;
+    }
+    let dir = temp_dir("validator");
+    for kind in ["avenue", "window", "open", "pinhole"] {
+        let s = settings(&[&format!("scene.kind={kind}"), "scene.leaves_per_tree=200"]);
+        let scene = komorebi::scene::Scene::build(&s.scene).unwrap();
+        let camera = komorebi::scene::Camera::from_settings(&s.camera, 16, 9);
+        let path = write(&dir, &format!("{kind}.glb"), &komorebi::scene::gltf_export::to_glb(&scene, &camera));
+        let out = std::process::Command::new("node").arg(root.join("gltf-validate.js")).arg(&path).output().unwrap();
+        let report = String::from_utf8_lossy(&out.stdout);
+        println!("{kind}: {report}");
+        assert!(
+            out.status.success(),
+            "{kind}: the validator reports errors: {report} {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}
