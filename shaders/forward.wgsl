@@ -20,6 +20,7 @@ struct SurfaceOut {
     @location(2) uv: vec2<f32>,
     @location(3) @interpolate(flat) layer: u32,
     @location(4) sky_view: f32,
+    @location(5) emissive: vec3<f32>,
 };
 
 @vertex
@@ -32,6 +33,7 @@ fn vs_main(v: VertexIn) -> SurfaceOut {
     out.uv = v.uv;
     out.layer = v.layer;
     out.sky_view = v.sky_view;
+    out.emissive = v.emissive;
     return out;
 }
 
@@ -150,6 +152,12 @@ struct ForwardOut {
     @location(1) linear_depth: u32,
 };
 
+// Emitted light adds to the shaded radiance (not in the diagnostic views).
+fn with_emission(c: vec4<f32>, emissive: vec3<f32>) -> vec4<f32> {
+    let shown = select(vec3<f32>(0.0), emissive, u32(frame.shading.w) == 0u);
+    return vec4<f32>(c.rgb + shown, c.a);
+}
+
 fn forward_out(c: vec4<f32>, world: vec3<f32>) -> ForwardOut {
     let z = dot(world - frame.camera_pos.xyz, frame.camera_fwd.xyz);
     return ForwardOut(vec4<f32>(aerial_perspective(c.rgb, world), c.a), bitcast<u32>(z));
@@ -157,16 +165,18 @@ fn forward_out(c: vec4<f32>, world: vec3<f32>) -> ForwardOut {
 
 @fragment
 fn fs_opaque(in: SurfaceOut) -> ForwardOut {
-    let albedo = textureSample(materials, material_sampler, in.uv, in.layer).rgb;
-    return forward_out(shade(in.world, normalize(in.normal), albedo, 0.0, in.sky_view, in.clip.xy), in.world);
+    let albedo = material_texel(materials, material_sampler, in.uv, in.layer).rgb;
+    let c = shade(in.world, normalize(in.normal), albedo, 0.0, in.sky_view, in.clip.xy);
+    return forward_out(with_emission(c, in.emissive), in.world);
 }
 
 @fragment
 fn fs_foliage(in: SurfaceOut, @builtin(front_facing) front: bool) -> ForwardOut {
-    let texel = textureSample(materials, material_sampler, in.uv, in.layer);
+    let texel = material_texel(materials, material_sampler, in.uv, in.layer);
     if (texel.a < 0.5) {
         discard;
     }
     let n = normalize(in.normal) * select(-1.0, 1.0, front);
-    return forward_out(shade(in.world, n, texel.rgb, 0.6, in.sky_view, in.clip.xy), in.world);
+    let c = shade(in.world, n, texel.rgb, 0.6, in.sky_view, in.clip.xy);
+    return forward_out(with_emission(c, in.emissive), in.world);
 }

@@ -8,7 +8,26 @@ struct VertexIn {
     @location(3) layer: u32,
     @location(4) sway: f32,
     @location(5) sky_view: f32,
+    @location(6) emissive: vec3<f32>,
 };
+
+// A material texel: the layer in the low 24 bits of `layer`, the wrap modes above
+// (src/scene/mesh.rs `wrap`: 0 repeat, which the sampler does; 1 clamp; 2 mirror).
+// Implicit derivatives of the wrapped coordinates (lavapipe takes a third longer over
+// explicit gradients); where they break, at a mirror seam, one pixel picks a finer mip.
+fn material_texel(t: texture_2d_array<f32>, s: sampler, uv: vec2<f32>, layer: u32) -> vec4<f32> {
+    let modes = vec2<u32>((layer >> 24u) & 3u, (layer >> 26u) & 3u);
+    // Half a texel of the mip level the gradients pick: closer to the edge, the repeating
+    // sampler's bilinear footprint would reach around to the far edge.
+    let size = vec2<f32>(textureDimensions(t).xy);
+    let footprint = max(length(dpdx(uv) * size), length(dpdy(uv) * size));
+    let half = 0.5 * max(footprint, 1.0) / size;
+    let clamped = clamp(uv, half, 1.0 - half);
+    let mirrored = clamp(1.0 - abs(fract(uv * 0.5) * 2.0 - 1.0), half, 1.0 - half);
+    var w = select(uv, clamped, modes == vec2<u32>(1u));
+    w = select(w, mirrored, modes == vec2<u32>(2u));
+    return textureSample(t, s, w, layer & 0xffffffu);
+}
 
 fn wind_offset(p: vec3<f32>, sway: f32) -> vec3<f32> {
     let strength = frame.time.y * sway;

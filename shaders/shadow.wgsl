@@ -22,7 +22,7 @@ fn vs_main(v: VertexIn) -> ShadowOut {
 
 @fragment
 fn fs_alpha_test(in: ShadowOut) {
-    let a = textureSample(materials, material_sampler, in.uv, in.layer).a;
+    let a = material_texel(materials, material_sampler, in.uv, in.layer).a;
     if (a < 0.5) {
         discard;
     }

@@ -443,3 +443,84 @@ fn exported_scenes_pass_the_khronos_validator() {
         );
     }
 }
+
+/// A 2×1 PNG: red on the left, blue on the right.
+fn red_blue_png() -> Vec<u8> {
+    let img = image::RgbaImage::from_fn(2, 1, |x, _| {
+        if x == 0 {
+            image::Rgba([255, 0, 0, 255])
+        } else {
+            image::Rgba([0, 0, 255, 255])
+        }
+    });
+    let mut png = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).unwrap();
+    png
+}
+
+/// A quad 2 m × 1 m facing up at the origin, u running 0..2 along x, with a red|blue
+/// texture sampled with `wrap` (10497 repeat, 33071 clamp, 33648 mirror) and an
+/// `emissive` factor; seen from straight above, returns the HDR colour at x = 1.25 and
+/// x = 1.75 m (u = 1.25 and 1.75).
+fn textured_quad(wrap: u32, emissive: [f32; 3], base: [f32; 4], sun: f32) -> ([f32; 3], [f32; 3]) {
+    let mut b = Builder::default();
+    let p: [[f32; 3]; 4] = [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [2.0, 0.0, 1.0], [2.0, 0.0, 0.0]];
+    let uv: [[f32; 2]; 4] = [[0.0, 0.5], [0.0, 0.5], [2.0, 0.5], [2.0, 0.5]];
+    let n = [[0.0f32, 1.0, 0.0]; 4];
+    let idx: [u32; 6] = [0, 1, 2, 0, 2, 3];
+    let pos = b.accessor(bytemuck::cast_slice(&p), 4, "VEC3", 5126);
+    b.accessors[pos]["min"] = json!([0.0, 0.0, 0.0]);
+    b.accessors[pos]["max"] = json!([2.0, 0.0, 1.0]);
+    let normal = b.accessor(bytemuck::cast_slice(&n), 4, "VEC3", 5126);
+    let tex = b.accessor(bytemuck::cast_slice(&uv), 4, "VEC2", 5126);
+    let indices = b.accessor(bytemuck::cast_slice(&idx), 6, "SCALAR", 5125);
+    let image = b.view(&red_blue_png());
+    let doc = json!({
+        "scene": 0,
+        "scenes": [{ "nodes": [0] }],
+        "nodes": [{ "mesh": 0 }],
+        "meshes": [{ "primitives": [{ "attributes": { "POSITION": pos, "NORMAL": normal, "TEXCOORD_0": tex }, "indices": indices, "material": 0 }] }],
+        "materials": [{ "pbrMetallicRoughness": { "baseColorFactor": base, "baseColorTexture": { "index": 0 } }, "emissiveFactor": emissive }],
+        "textures": [{ "source": 0, "sampler": 0 }],
+        "samplers": [{ "wrapS": wrap, "wrapT": wrap, "magFilter": 9729, "minFilter": 9729 }],
+        "images": [{ "bufferView": image, "mimeType": "image/png" }],
+    });
+    let dir = temp_dir(&format!("wrap-{wrap}-{}", emissive[1]));
+    let path = write(&dir, "quad.glb", &b.finish(doc));
+    let el = format!("sun.elevation_deg={sun}");
+    let s = scene_settings(
+        &path,
+        &["technique=none", &el, "camera.position=[1, 1.5, 0.5]", "camera.target=[1, 0, 0.499]", "camera.fov_deg=90"],
+    );
+    let mut h = komorebi::headless::Headless::new(&s, 120, 120).unwrap_or_else(|e| panic!("{e}"));
+    h.render().unwrap();
+    let hdr = h.read_hdr();
+    let cam = h.renderer.frame_info().camera;
+    let at = |x: f32| {
+        let (uv, _) = cam.project(glam::Vec3::new(x, 0.0, 0.5)).unwrap();
+        let t = hdr.at((uv.x * 120.0) as u32, (uv.y * 120.0) as u32);
+        [t[0], t[1], t[2]]
+    };
+    (at(1.25), at(1.75))
+}
+
+#[test]
+fn sampler_wrap_modes_repeat_clamp_and_mirror_the_texture() {
+    let red = |c: [f32; 3]| c[0] > 3.0 * c[2];
+    let blue = |c: [f32; 3]| c[2] > 3.0 * c[0];
+    let (a, b) = textured_quad(10497, [0.0; 3], [1.0; 4], 60.0);
+    assert!(red(a) && blue(b), "repeat: {a:?} {b:?}");
+    let (a, b) = textured_quad(33071, [0.0; 3], [1.0; 4], 60.0);
+    assert!(blue(a) && blue(b), "clamp: {a:?} {b:?}");
+    let (a, b) = textured_quad(33648, [0.0; 3], [1.0; 4], 60.0);
+    assert!(blue(a) && red(b), "mirror: {a:?} {b:?}");
+}
+
+#[test]
+fn emissive_factor_adds_its_radiance() {
+    // At night, on a black surface, only the emission is left: (0.25, 1, 0.5) HDR units.
+    let (a, _) = textured_quad(10497, [0.25, 1.0, 0.5], [0.0, 0.0, 0.0, 1.0], -20.0);
+    for (got, want) in a.iter().zip([0.25, 1.0, 0.5]) {
+        assert!((got - want).abs() < 0.02 * want + 0.01, "emission {a:?}, expected [0.25, 1, 0.5]");
+    }
+}

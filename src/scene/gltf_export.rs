@@ -50,9 +50,14 @@ fn push(array: &mut Value, item: Value) {
     }
 }
 
+/// A vertex's texture layer without its wrap modes (an imported scene's; written as repeat).
+fn layer_of(v: &super::Vertex) -> u32 {
+    v.layer & 0xff_ffff
+}
+
 /// The texture layers a mesh's triangles use, in order.
 fn layers_of(mesh: &Mesh) -> Vec<u32> {
-    let mut layers: Vec<u32> = mesh.indices.chunks_exact(3).map(|t| mesh.vertices[t[0] as usize].layer).collect();
+    let mut layers: Vec<u32> = mesh.indices.chunks_exact(3).map(|t| layer_of(&mesh.vertices[t[0] as usize])).collect();
     layers.sort_unstable();
     layers.dedup();
     layers
@@ -121,7 +126,7 @@ impl Doc {
         let (mut positions, mut normals, mut uvs, mut indices) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let mut remap = std::collections::HashMap::new();
         let (mut lo, mut hi) = (glam::Vec3::splat(f32::INFINITY), glam::Vec3::splat(f32::NEG_INFINITY));
-        for t in mesh.indices.chunks_exact(3).filter(|t| mesh.vertices[t[0] as usize].layer == layer_id) {
+        for t in mesh.indices.chunks_exact(3).filter(|t| layer_of(&mesh.vertices[t[0] as usize]) == layer_id) {
             for &i in t {
                 let next = remap.len() as u32;
                 let k = *remap.entry(i).or_insert_with(|| {

@@ -1,7 +1,8 @@
 //! glTF 2.0 scenes (`--scene FILE.gltf|FILE.glb`, `scene.path`): every triangle primitive
 //! of the default scene, through the node hierarchy, with base colour (factor and
-//! texture), `MASK` alpha (foliage: alpha-tested in the forward and shadow passes),
-//! double-sidedness, and the file's first camera.
+//! texture, with its sampler's wrap modes), `MASK` alpha (foliage: alpha-tested in the
+//! forward and shadow passes), double-sidedness, `emissiveFactor`, and the file's first
+//! camera.
 //!
 //! Files are untrusted. The `gltf` crate parses and checks the document's references;
 //! this module then checks every accessor it reads against its buffer view and buffer,
@@ -9,6 +10,7 @@
 //! before any data is touched, so a hostile file is an error naming it, never a panic.
 //! A texture that cannot be read or decoded is a warning: the material keeps its factor.
 
+use super::mesh::wrap;
 use super::{layer, textures, Aabb, Mesh, Scene, Vertex};
 use crate::settings::SceneKind;
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
@@ -81,9 +83,12 @@ pub struct FileInfo {
 /// One material as Komorebi draws it: a baked texture layer (factor × texture, alpha
 /// thresholded at the cutoff for `MASK`), alpha-tested or not, culled or not.
 struct Material {
+    /// The texture layer with its wrap modes packed above it ([`super::mesh::wrap`]).
     layer: u32,
     masked: bool,
     double_sided: bool,
+    /// `emissiveFactor`, taken as HDR units (1 = 1 kcd/m²).
+    emissive: Vec3,
 }
 
 /// Reads a glTF 2.0 file into a [`Scene`] and its [`FileInfo`].
@@ -362,15 +367,25 @@ impl Reader {
             // file that leaves it out would turn black); every surface gets the frame's
             // `shading.shininess` and a 4% specular, as the built-in scenes do.
             self.layers.push(bake(texture.as_ref(), factor, 1.0, cutoff));
+            let (wrap_u, wrap_v) = pbr.base_color_texture().map_or((wrap::REPEAT, wrap::REPEAT), |t| {
+                let s = t.texture().sampler();
+                (wrap_mode(s.wrap_s()), wrap_mode(s.wrap_t()))
+            });
             out.push(Material {
-                layer: layer::COUNT + out.len() as u32,
+                layer: wrap::pack(layer::COUNT + out.len() as u32, wrap_u, wrap_v),
                 masked: cutoff.is_some(),
                 double_sided: m.double_sided(),
+                emissive: Vec3::from(m.emissive_factor()),
             });
         }
         // glTF's default material, for primitives without one: white, opaque, one-sided.
         self.layers.push(bake(None, Vec4::ONE, 1.0, None));
-        out.push(Material { layer: layer::COUNT + out.len() as u32, masked: false, double_sided: false });
+        out.push(Material {
+            layer: layer::COUNT + out.len() as u32,
+            masked: false,
+            double_sided: false,
+            emissive: Vec3::ZERO,
+        });
         Ok(out)
     }
 
@@ -458,6 +473,7 @@ impl Reader {
             layer: material.layer,
             sway: 0.0,
             sky_view: 1.0,
+            emissive: material.emissive.to_array(),
         };
         let uv = |k: usize| uvs.as_ref().map_or(Vec2::ZERO, |v| v[k]);
         for &side in sides {
@@ -525,6 +541,15 @@ impl Reader {
             }
         }
         Ok(())
+    }
+}
+
+/// A glTF sampler wrap mode as the shaders' ([`wrap`]).
+fn wrap_mode(mode: gltf::texture::WrappingMode) -> u32 {
+    match mode {
+        gltf::texture::WrappingMode::Repeat => wrap::REPEAT,
+        gltf::texture::WrappingMode::ClampToEdge => wrap::CLAMP,
+        gltf::texture::WrappingMode::MirroredRepeat => wrap::MIRROR,
     }
 }
 

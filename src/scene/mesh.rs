@@ -12,18 +12,37 @@ pub struct Vertex {
     pub normal: [f32; 3],
     /// Texture coordinates; the materials repeat, so values beyond 0..1 tile.
     pub uv: [f32; 2],
-    /// Texture-array layer (see [`super::layer`]).
+    /// Texture-array layer (see [`super::layer`]) in the low 24 bits; above them the
+    /// texture's wrap modes ([`wrap`]): bits 24–25 along u, 26–27 along v.
     pub layer: u32,
     /// 0 on rigid geometry, up to 1 on leaf tips: how much wind may move this vertex.
     pub sway: f32,
     /// Fraction of the sky this surface sees, scaling its ambient light: 1 outdoors,
     /// near 0 inside the closed room.
     pub sky_view: f32,
+    /// Emitted radiance, linear RGB, HDR units (kcd/m²): 0 but for an imported file's
+    /// `emissiveFactor`.
+    pub emissive: [f32; 3],
+}
+
+/// Texture wrap modes packed above a vertex's layer (glTF's sampler `wrapS`/`wrapT`).
+pub mod wrap {
+    /// Tile (the built-in materials, glTF's default).
+    pub const REPEAT: u32 = 0;
+    /// Hold the edge texel.
+    pub const CLAMP: u32 = 1;
+    /// Tile, every other copy mirrored.
+    pub const MIRROR: u32 = 2;
+
+    /// `layer` with wrap modes `u` and `v`.
+    pub const fn pack(layer: u32, u: u32, v: u32) -> u32 {
+        layer | (u << 24) | (v << 26)
+    }
 }
 
 impl Vertex {
-    /// Shader locations 0 to 5: position, normal, uv, layer, sway, sky_view.
-    pub const ATTRIBUTES: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Uint32, 4 => Float32, 5 => Float32];
+    /// Shader locations 0 to 6: position, normal, uv, layer, sway, sky_view, emissive.
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 7] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Uint32, 4 => Float32, 5 => Float32, 6 => Float32x3];
 
     /// The vertex buffer layout: [`Vertex::ATTRIBUTES`], one vertex per step.
     pub fn layout() -> wgpu::VertexBufferLayout<'static> {
@@ -144,6 +163,7 @@ impl Mesh {
             layer,
             sway,
             sky_view,
+            emissive: [0.0; 3],
         });
         self.vertices.len() as u32 - 1
     }
