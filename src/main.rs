@@ -280,6 +280,7 @@ impl ViewArgs {
 
 fn render(args: &RenderArgs) -> anyhow::Result<()> {
     komorebi::output::ImageKind::of(&args.out)?;
+    komorebi::output::check_target(&args.out)?;
     let settings = args.view.settings()?;
     let mut h = Headless::new(&settings, args.width, args.height)?;
     h.render_frames(args.frames)?;
@@ -463,7 +464,28 @@ fn view_or_fallback(args: &ViewArgs, script: komorebi::viewer::Script) -> anyhow
     }
 }
 
+/// Mesa prints "XDG_RUNTIME_DIR is invalid or not set" at every device creation without
+/// one, which a newcomer reads as a failure: point it at a private directory first.
+fn ensure_runtime_dir() {
+    let usable = std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir());
+    if usable {
+        return;
+    }
+    let user = std::env::var("USER").unwrap_or_else(|_| "user".into());
+    let dir = std::env::temp_dir().join(format!("komorebi-xdg-{user}"));
+    if std::fs::create_dir_all(&dir).is_ok() {
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+        }
+        // Single-threaded here: nothing else reads the environment yet.
+        std::env::set_var("XDG_RUNTIME_DIR", &dir);
+    }
+}
+
 fn main() -> ExitCode {
+    ensure_runtime_dir();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     // Usage errors exit 1 like every other bad input (clap's default is 2); help and
     // --version print and exit 0.
@@ -523,4 +545,93 @@ fn error_report(e: &anyhow::Error) -> String {
         }
     }
     text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// An argument: a real subcommand or flag, a value for one, or anything.
+    fn arg() -> impl Strategy<Value = String> {
+        let known = [
+            "render",
+            "view",
+            "bench",
+            "compare",
+            "reference",
+            "export-shaders",
+            "export-scene",
+            "--out",
+            "--width",
+            "--height",
+            "--set",
+            "--preset",
+            "--scene",
+            "--technique",
+            "--frames",
+            "--dump-buffers",
+            "--lang",
+            "--single",
+            "--quick",
+            "--json",
+            "--help",
+            "--version",
+            "day",
+            "eclipse",
+            "avenue",
+            "pinhole",
+            "x.glb",
+            "out.png",
+            "out.exr",
+            "out.txt",
+            "volumetric",
+            "glsl",
+            "0",
+            "-1",
+            "65537",
+            "nan",
+            "sun.elevation_deg=5",
+            "camera.fov_deg=500",
+            "=",
+            "",
+        ];
+        prop_oneof![
+            proptest::sample::select(known.map(String::from).to_vec()),
+            "\\PC{0,12}",
+            any::<i64>().prop_map(|i| i.to_string())
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 3000, failure_persistence: None, ..ProptestConfig::default() })]
+
+        /// Clap and then the settings never panic on any argument vector, and an error
+        /// names one of the arguments given (or the one that is missing).
+        #[test]
+        fn argument_vectors_never_panic_and_errors_name_an_argument(args in proptest::collection::vec(arg(), 0..7)) {
+            let argv: Vec<String> = std::iter::once("komorebi".to_string()).chain(args.iter().cloned()).collect();
+            let names = |msg: &str| args.iter().any(|a| !a.is_empty() && msg.contains(a.as_str())) || msg.contains("--") || msg.contains('<');
+            match Cli::try_parse_from(&argv) {
+                Err(e) => {
+                    let msg = e.to_string();
+                    prop_assert!(!e.use_stderr() || names(&msg), "{argv:?}: {msg}");
+                }
+                Ok(cli) => {
+                    let view = match &cli.command {
+                        Some(Command::Render(a)) => Some(&a.view),
+                        Some(Command::Compare(a)) => Some(&a.view),
+                        Some(Command::Reference(a)) => Some(&a.view),
+                        Some(Command::ExportScene(a)) => Some(&a.view),
+                        None => Some(&cli.view),
+                        _ => None,
+                    };
+                    if let Some(Err(e)) = view.map(ViewArgs::settings) {
+                        let msg = format!("{e:#}");
+                        prop_assert!(names(&msg) || msg.contains('`'), "{argv:?}: {msg}");
+                    }
+                }
+            }
+        }
+    }
 }

@@ -76,9 +76,13 @@ impl ImageKind {
     }
 }
 
-/// Writes via a temporary sibling and renames it over `path` once complete.
+/// Writes via a temporary sibling and renames it over `path` once complete. Only a
+/// regular file (or nothing) at `path` is ever replaced: a directory, device node, FIFO,
+/// socket or symbolic link there is refused, since the rename would put a file in its
+/// place (`--out /dev/full` as root once turned the device node into a PNG).
 pub fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> Result<(), String>) -> Result<(), OutputError> {
     let err = |message: String| OutputError::Write { path: path.to_path_buf(), message };
+    check_target(path)?;
     let name = path.file_name().ok_or_else(|| err("not a file name".into()))?;
     let ext = path.extension().map(|e| e.to_string_lossy().to_string()).unwrap_or_default();
     // Keep the extension last: image encoders pick the format from it.
@@ -88,6 +92,26 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> Result<(), String>
         let _ = std::fs::remove_file(&tmp);
     }
     result.map_err(err)
+}
+
+/// Refuses an output path that exists and is not a regular file (see [`write_atomic`]);
+/// front ends call it before rendering, so the refusal costs nothing.
+pub fn check_target(path: &Path) -> Result<(), OutputError> {
+    let err = |message: String| OutputError::Write { path: path.to_path_buf(), message };
+    if let Ok(meta) = std::fs::symlink_metadata(path) {
+        let t = meta.file_type();
+        if !t.is_file() {
+            let what = if t.is_dir() {
+                "a directory"
+            } else if t.is_symlink() {
+                "a symbolic link"
+            } else {
+                "not a regular file (a device node, FIFO or socket)"
+            };
+            return Err(err(format!("it exists and is {what}, which Komorebi never replaces; give a file path")));
+        }
+    }
+    Ok(())
 }
 
 /// An 8-bit sRGB RGBA image (already encoded) as PNG.

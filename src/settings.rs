@@ -992,7 +992,7 @@ fn coerce(key: &str, old: &toml::Value, new: toml::Value) -> Result<toml::Value,
         expected: expected.into(),
         got: got.to_string(),
     };
-    match (old, new) {
+    let value = match (old, new) {
         (V::Float(_), V::Integer(i)) => Ok(V::Float(i as f64)),
         (V::Float(_), v @ V::Float(_)) => Ok(v),
         (V::Integer(_), v @ V::Integer(_)) => Ok(v),
@@ -1014,7 +1014,22 @@ fn coerce(key: &str, old: &toml::Value, new: toml::Value) -> Result<toml::Value,
             Ok(V::Array(items))
         }
         (old, v) => Err(wrong(kind_name(old), &v)),
+    }?;
+    // The range now, before deserialising: a value past the field's type (4294967296 for
+    // a u32) would otherwise fail there, in a message that names no key.
+    if let (Some(range), Some(v)) = (range_of(key), as_f64(&value)) {
+        check_range(range, v)?;
     }
+    // Likewise a name: deserialising an unknown one says which names exist, not where.
+    if let (V::String(name), Some((_, names))) = (&value, CHOICES.iter().find(|(k, _)| *k == key)) {
+        if !names.contains(&name.as_str()) {
+            return Err(SettingsError::Invalid {
+                key: key.into(),
+                message: format!("unknown name `{name}`; valid names are: {}", names.join(", ")),
+            });
+        }
+    }
+    Ok(value)
 }
 
 fn kind_name(v: &toml::Value) -> &'static str {

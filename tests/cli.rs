@@ -218,3 +218,59 @@ fn each_cause_of_an_error_is_printed_once() {
     let os_cause = "No such file or directory";
     assert_eq!(err.matches(os_cause).count(), 1, "the cause is repeated ({cause}):\n{err}");
 }
+
+/// An output path that exists and is not a regular file is refused, never replaced: a
+/// device node the test makes in its own directory (`mknod DIR/full c 1 7`, like
+/// /dev/full; root only, so elsewhere a FIFO stands in), a FIFO and a directory.
+#[test]
+fn an_output_that_is_not_a_regular_file_is_refused_and_left_alone() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = temp_dir("special-outputs");
+    let node = dir.join("full.png");
+    let made_node =
+        std::process::Command::new("mknod").arg(&node).args(["c", "1", "7"]).status().is_ok_and(|s| s.success());
+    let fifo = dir.join("fifo.png");
+    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success(), "mkfifo failed");
+    let folder = dir.join("folder.png");
+    std::fs::create_dir(&folder).unwrap();
+    let mut cases = vec![(fifo.clone(), "not a regular file"), (folder.clone(), "a directory")];
+    if made_node {
+        cases.push((node.clone(), "not a regular file"));
+    } else {
+        eprintln!("mknod needs root: the device-node case ran as a FIFO only");
+    }
+    for (path, says) in cases {
+        let o = komorebi(&["render", "--out", path.to_str().unwrap(), "--width", "32", "--height", "18"], &[]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{}: {err}", path.display());
+        assert!(err.contains(says) && err.contains(path.to_str().unwrap()), "{}: {err}", path.display());
+        let t = std::fs::symlink_metadata(&path).unwrap().file_type();
+        assert!(!t.is_file(), "{} was replaced by a file", path.display());
+    }
+    if made_node {
+        assert!(std::fs::symlink_metadata(&node).unwrap().file_type().is_char_device(), "the device node was replaced");
+    }
+    assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+    // No temporary sibling is left either.
+    let partial = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(Result::ok)
+        .any(|e| e.file_name().to_string_lossy().contains("partial"));
+    assert!(!partial, "a partial file was left behind");
+}
+
+/// Without XDG_RUNTIME_DIR, Mesa's "XDG_RUNTIME_DIR is invalid or not set" is not printed:
+/// the binary points it at a private directory first.
+#[test]
+fn a_run_without_xdg_runtime_dir_prints_no_mesa_complaint() {
+    let dir = temp_dir("no-xdg");
+    let out = dir.join("frame.png");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_komorebi"))
+        .args(["render", "--out", out.to_str().unwrap(), "--width", "32", "--height", "18", "--technique", "none"])
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(!err.contains("XDG_RUNTIME_DIR"), "{err}");
+}
