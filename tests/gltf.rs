@@ -17,32 +17,14 @@ fn temp_dir(name: &str) -> PathBuf {
     d
 }
 
-/// A binary glTF: `doc` (buffers[0] gets the BIN chunk's length) and `bin`.
+/// A binary glTF: `doc` (buffers[0] gets the BIN chunk's length) and `bin`, in the
+/// exporter's container.
 fn glb(mut doc: Value, bin: &[u8]) -> Vec<u8> {
-    let mut bin = bin.to_vec();
-    while bin.len() % 4 != 0 {
-        bin.push(0);
-    }
     doc["asset"] = json!({ "version": "2.0" });
     if doc.get("buffers").is_none() {
-        doc["buffers"] = json!([{ "byteLength": bin.len() }]);
+        doc["buffers"] = json!([{ "byteLength": bin.len().div_ceil(4) * 4 }]);
     }
-    let mut text = serde_json::to_vec(&doc).unwrap();
-    while text.len() % 4 != 0 {
-        text.push(b' ');
-    }
-    let total = 12 + 8 + text.len() + 8 + bin.len();
-    let mut out = Vec::new();
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&text);
-    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&bin);
-    out
+    komorebi::scene::gltf_export::glb(&doc, bin)
 }
 
 /// Geometry and images packed into one binary chunk, with its views and accessors.

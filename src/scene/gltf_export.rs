@@ -156,7 +156,7 @@ impl Doc {
         })
     }
 
-    /// The GLB container: header, JSON chunk (space-padded), BIN chunk (zero-padded).
+    /// The document with its buffer, samplers and asset, as a GLB file.
     fn finish(mut self) -> Vec<u8> {
         while self.bin.len() % 4 != 0 {
             self.bin.push(0);
@@ -167,21 +167,29 @@ impl Doc {
         self.json["accessors"] = Value::Array(std::mem::take(&mut self.accessors));
         // Repeat in both directions, trilinear: the materials tile in metres.
         self.json["samplers"] = json!([{ "magFilter": 9729, "minFilter": 9987, "wrapS": 10497, "wrapT": 10497 }]);
-        let mut text = serde_json::to_vec(&self.json).expect("JSON of plain values");
-        while text.len() % 4 != 0 {
-            text.push(b' ');
-        }
-        let total = 12 + 8 + text.len() + 8 + self.bin.len();
-        let mut out = Vec::with_capacity(total);
-        out.extend_from_slice(b"glTF");
-        out.extend_from_slice(&2u32.to_le_bytes());
-        out.extend_from_slice(&(total as u32).to_le_bytes());
-        out.extend_from_slice(&(text.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"JSON");
-        out.extend_from_slice(&text);
-        out.extend_from_slice(&(self.bin.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"BIN\0");
-        out.extend_from_slice(&self.bin);
-        out
+        glb(&self.json, &self.bin)
     }
+}
+
+/// The GLB container of a glTF document and its binary chunk: header, JSON chunk
+/// (space-padded), BIN chunk (zero-padded). `json`'s buffer 0 should declare `bin`'s length.
+pub fn glb(json: &Value, bin: &[u8]) -> Vec<u8> {
+    let mut text = serde_json::to_vec(json).expect("JSON of plain values");
+    while text.len() % 4 != 0 {
+        text.push(b' ');
+    }
+    let padded = bin.len().div_ceil(4) * 4;
+    let total = 12 + 8 + text.len() + 8 + padded;
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&text);
+    out.extend_from_slice(&(padded as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(bin);
+    out.resize(total, 0);
+    out
 }

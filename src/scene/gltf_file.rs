@@ -281,29 +281,10 @@ fn read_uri(uri: &str, base: &Path, name: &str) -> Result<Vec<u8>, SceneFileErro
             message: format!("a data URI is not valid base64: {e}"),
         });
     }
-    let decoded = urlencoding_decode(uri);
+    // A relative URI is percent-encoded (`%20` and the like).
+    let decoded = urlencoding::decode(uri).map_or_else(|_| uri.into(), |d| d.into_owned());
     let p = base.join(decoded);
     std::fs::read(&p).map_err(|e| SceneFileError::Read { path: p.display().to_string(), source: e })
-}
-
-/// Percent-decoding of a relative URI (`%20` and the like).
-fn urlencoding_decode(uri: &str) -> String {
-    let bytes = uri.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        let hex = |b: u8| (b as char).to_digit(16);
-        if bytes[i] == b'%' && i + 2 < bytes.len() {
-            if let (Some(h), Some(l)) = (hex(bytes[i + 1]), hex(bytes[i + 2])) {
-                out.push((h * 16 + l) as u8);
-                i += 3;
-                continue;
-            }
-        }
-        out.push(bytes[i]);
-        i += 1;
-    }
-    String::from_utf8_lossy(&out).into_owned()
 }
 
 /// The file's camera at its node's transform: glTF cameras look down their local −Z.
