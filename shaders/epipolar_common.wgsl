@@ -37,6 +37,14 @@ struct MarchItems {
 
 // Invocations per workgroup of the march.
 const MARCH_GROUP: u32 = 64u;
+// Workgroups per row of a 1D job dispatched as 2D: WebGPU allows at most 65535 groups
+// along each axis, fewer than slices × samples / MARCH_GROUP at the largest settings.
+const MARCH_ROW: u32 = 65535u;
+
+// The flat index of an invocation of a 1D job laid out in rows of MARCH_ROW groups.
+fn flat_index(id: vec3<u32>) -> u32 {
+    return id.x + id.y * (MARCH_ROW * MARCH_GROUP);
+}
 
 // The sources of a sample that does not exist (outside the screen, or an invalid slice).
 const NO_SAMPLE: u32 = 0xffffu;

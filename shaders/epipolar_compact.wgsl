@@ -13,11 +13,12 @@
 fn cs_compact(@builtin(global_invocation_id) id: vec3<u32>) {
     let m = params.counts.y;
     let n = params.counts.x;
-    if (id.x >= m * n) {
+    let index = flat_index(id);
+    if (index >= m * n) {
         return;
     }
-    let j = id.x % m;
-    let i = id.x / m;
+    let j = index % m;
+    let i = index / m;
     let src = textureLoad(sources, vec2<u32>(j, i), 0).rg;
     let before = textureLoad(previous, vec2<u32>(j, i), 0).rg;
     if (src.x == j && src.y == j && !(before.x == j && before.y == j)) {
@@ -26,10 +27,12 @@ fn cs_compact(@builtin(global_invocation_id) id: vec3<u32>) {
     }
 }
 
-// The march's indirect dispatch size: one invocation per listed sample.
+// The march's indirect dispatch size: one invocation per listed sample, in rows of
+// MARCH_ROW workgroups (as `march_grid` lays them out on the CPU).
 @compute @workgroup_size(1)
 fn cs_args() {
-    dispatch[0] = (atomicLoad(&list.count) + MARCH_GROUP - 1u) / MARCH_GROUP;
-    dispatch[1] = 1u;
+    let groups = (atomicLoad(&list.count) + MARCH_GROUP - 1u) / MARCH_GROUP;
+    dispatch[0] = min(groups, MARCH_ROW);
+    dispatch[1] = max((groups + MARCH_ROW - 1u) / MARCH_ROW, 1u);
     dispatch[2] = 1u;
 }

@@ -293,10 +293,11 @@ fn march(r: vec4<f32>, line: vec4<f32>, row: u32) -> vec3<f32> {
 // One invocation per listed sample (see epipolar_compact.wgsl).
 @compute @workgroup_size(MARCH_GROUP)
 fn cs_march(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (id.x >= list.count) {
+    let index = flat_index(id);
+    if (index >= list.count) {
         return;
     }
-    let item = list.items[id.x];
+    let item = list.items[index];
     let j = item & 0xffffu;
     let i = item >> 16u;
     let c = unpack4(textureLoad(coords, vec2<u32>(j, i), 0));

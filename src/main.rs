@@ -115,6 +115,15 @@ struct ViewerArgs {
     /// line on stderr, for tests that drive the window with real input.
     #[arg(long, hide = true)]
     trace_events: bool,
+    /// Soak test: drive the window with random events from this seed (resizes down to
+    /// 0x0, technique and split switches, settings, teleports, presets, screenshots) and
+    /// print memory and wgpu's live objects every --chaos-report-every frames (needs --frames).
+    #[arg(long, value_name = "SEED", requires = "frames")]
+    chaos: Option<u64>,
+    /// Frames between --chaos reports.
+    #[arg(long, value_name = "N", default_value_t = 1000, requires = "chaos",
+          value_parser = clap::value_parser!(u64).range(10..=1_000_000))]
+    chaos_report_every: u64,
     #[command(flatten)]
     view: ViewArgs,
 }
@@ -242,7 +251,7 @@ struct RenderArgs {
     /// Image height in pixels.
     #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=65536))]
     height: u32,
-    /// Write color.exr, depth.exr, shadow_map.exr, sun_visibility.exr (32-bit float, with PNG previews), the technique's buffers and frame.json here.
+    /// Write color.exr, depth.exr, shadow_map.exr, sun_visibility.exr (32-bit float, with PNG previews), the technique's buffers and frame.json here; the directory is created, with its parents, if missing.
     #[arg(long, value_name = "DIR")]
     dump_buffers: Option<PathBuf>,
     /// Render this many frames of the same view (temporal techniques accumulate; wind and
@@ -509,6 +518,8 @@ fn main() -> ExitCode {
                 preset: a.view.preset.clone(),
                 split: a.split.as_deref().map(registered),
                 trace: a.trace_events,
+                chaos: a.chaos,
+                chaos_report_every: a.chaos_report_every,
             },
         ),
         Some(Command::Bench(args)) => bench(args),

@@ -87,11 +87,41 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> Result<(), String>
     let ext = path.extension().map(|e| e.to_string_lossy().to_string()).unwrap_or_default();
     // Keep the extension last: image encoders pick the format from it.
     let tmp = path.with_file_name(format!(".{}.partial.{}", name.to_string_lossy(), ext));
+    // Creating the temporary file first tells a missing or unwritable directory from a
+    // failed encode, in words that say what to change.
+    std::fs::File::create(&tmp).map_err(|e| err(why_not_writable(path, &e)))?;
     let result = write(&tmp).and_then(|_| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
-    result.map_err(err)
+    // ENOSPC while encoding: the encoders pass the OS's words on.
+    let full = |m: String| {
+        if m.contains("os error 28") {
+            format!("the disk is full ({m}); free some space or choose another path")
+        } else {
+            m
+        }
+    };
+    result.map_err(|m| err(full(m)))
+}
+
+/// Why a file could not be created next to `path`, naming the directory at fault.
+fn why_not_writable(path: &Path, e: &std::io::Error) -> String {
+    use std::io::ErrorKind as K;
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.display().to_string(),
+        _ => ".".into(),
+    };
+    match e.kind() {
+        K::NotFound => format!("its directory `{dir}` does not exist ({e}); create it first or choose another path"),
+        K::NotADirectory => format!("`{dir}` is not a directory ({e}); choose another path"),
+        K::PermissionDenied => format!("the directory `{dir}` is not writable ({e}); choose another path"),
+        K::ReadOnlyFilesystem => {
+            format!("the directory `{dir}` is on a read-only file system ({e}); choose another path")
+        }
+        K::StorageFull => format!("the disk holding `{dir}` is full ({e}); free some space or choose another path"),
+        _ => e.to_string(),
+    }
 }
 
 /// Refuses an output path that exists and is not a regular file (see [`write_atomic`]);
@@ -117,8 +147,18 @@ pub fn check_target(path: &Path) -> Result<(), OutputError> {
 /// An 8-bit sRGB RGBA image (already encoded) as PNG.
 pub fn write_png_rgba8(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<(), OutputError> {
     write_atomic(path, |tmp| {
-        image::save_buffer_with_format(tmp, rgba, width, height, image::ColorType::Rgba8, image::ImageFormat::Png)
-            .map_err(|e| e.to_string())
+        // Encoded in memory, then written with `fs::write`: `image::save_buffer` drops its
+        // BufWriter unflushed and so reports success on a full disk, leaving an empty file.
+        let mut png = Vec::new();
+        image::ImageEncoder::write_image(
+            image::codecs::png::PngEncoder::new(&mut png),
+            rgba,
+            width,
+            height,
+            image::ExtendedColorType::Rgba8,
+        )
+        .map_err(|e| e.to_string())?;
+        std::fs::write(tmp, &png).map_err(|e| e.to_string())
     })
 }
 

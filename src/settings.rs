@@ -30,6 +30,9 @@ pub enum SettingsError {
     /// A `--set` without `=`.
     #[error("override `{0}` must have the form key=value, e.g. sun.elevation_deg=12")]
     BadOverride(String),
+    /// A key in a preset file that is unknown or of the wrong type.
+    #[error("in preset `{path}`: {source}")]
+    InPreset { path: String, source: Box<SettingsError> },
     /// A preset file that cannot be read.
     #[error("cannot read preset `{path}`: {source}")]
     UnreadablePreset { path: String, source: std::io::Error },
@@ -742,14 +745,20 @@ impl Settings {
         let mut tree = toml::Value::try_from(Settings::default()).expect("defaults serialize");
         if let Some(preset) = preset {
             let (name, text) = read_preset(preset)?;
-            let table: toml::Table = toml::from_str(&text)
-                .map_err(|e| SettingsError::BadPresetToml { path: name.clone(), message: e.message().to_string() })?;
-            merge_table(&mut tree, &table, "")?;
+            merge_preset(&mut tree, &name, &text)?;
         }
         for ov in overrides {
             let (key, value) = ov.split_once('=').ok_or_else(|| SettingsError::BadOverride(ov.clone()))?;
             set_dotted(&mut tree, key.trim(), parse_override_value(value.trim()))?;
         }
+        Self::from_tree(tree)
+    }
+
+    /// Defaults, then a preset's TOML `text` (named `name` in messages): the preset
+    /// parser on its own, as the fuzz target drives it.
+    pub fn from_preset_text(name: &str, text: &str) -> Result<Self, SettingsError> {
+        let mut tree = toml::Value::try_from(Settings::default()).expect("defaults serialize");
+        merge_preset(&mut tree, name, text)?;
         Self::from_tree(tree)
     }
 
@@ -875,6 +884,13 @@ impl Settings {
         let text = self.to_toml();
         crate::output::write_atomic(path, |tmp| std::fs::write(tmp, &text).map_err(|e| e.to_string()))
     }
+}
+
+/// Merges a preset's TOML text into the settings tree.
+fn merge_preset(tree: &mut toml::Value, name: &str, text: &str) -> Result<(), SettingsError> {
+    let table: toml::Table = toml::from_str(text)
+        .map_err(|e| SettingsError::BadPresetToml { path: name.into(), message: e.message().to_string() })?;
+    merge_table(tree, &table, "").map_err(|e| SettingsError::InPreset { path: name.into(), source: Box::new(e) })
 }
 
 fn check_range(range: &KeyRange, v: f64) -> Result<(), SettingsError> {

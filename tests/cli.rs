@@ -27,7 +27,8 @@ fn no_files_in(dir: &Path) -> bool {
 fn render_writes_png_buffers_and_frame_json() {
     let dir = temp_dir("render");
     let out = dir.join("frame.png");
-    let dump = dir.join("dump");
+    // A missing directory, two levels deep: `--dump-buffers` creates it with its parents.
+    let dump = dir.join("missing").join("dump");
     let o = komorebi(
         &[
             "render",

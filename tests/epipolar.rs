@@ -313,3 +313,19 @@ fn dumps_hold_the_epipolar_buffers_and_report_the_marched_fraction() {
     assert_eq!(unused as u64, (coords.width * coords.height) as u64 - e["valid_samples"].as_u64().unwrap());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The largest slice and sample counts (4096 × 4096, 16.7 M samples) exceed WebGPU's
+/// 65535 workgroups along one axis for a 1D job: the compaction and the march are laid
+/// out in rows. A defect found by the chaos soak: this was a validation error.
+#[test]
+fn the_largest_slice_and_sample_counts_render_like_the_defaults() {
+    let small = ["technique=epipolar", "shadow.resolution=256", "scene.leaves_per_tree=200"];
+    let mean_hdr = |extra: &[&str]| {
+        let h = render(&[&small[..], extra].concat(), 32, 18);
+        let hdr = h.read_hdr();
+        assert!(all_finite(&hdr), "{extra:?}: NaN or Inf");
+        mean(&hdr.data.chunks_exact(4).map(luminance).collect::<Vec<_>>()) as f64
+    };
+    let (defaults, largest) = (mean_hdr(&[]), mean_hdr(&["epipolar.slices=4096", "epipolar.samples_per_slice=4096"]));
+    assert!((largest / defaults - 1.0).abs() < 0.1, "mean luminance {largest} against {defaults} at the defaults");
+}

@@ -9,7 +9,7 @@ use komorebi::gpu::GpuContext;
 use komorebi::headless::Headless;
 
 fn render_on(backends: wgpu::Backends, technique: &str, soft: bool) -> komorebi::gpu::readback::Image {
-    let ctx = GpuContext::headless_on(backends).unwrap_or_else(|e| panic!("{backends:?}: {e}"));
+    let ctx = common::strict(GpuContext::headless_on(backends).unwrap_or_else(|e| panic!("{backends:?}: {e}")));
     let soft = format!("volumetric.soft_shadows={soft}");
     let settings = common::settings(&[&format!("technique={technique}"), "scene.leaves_per_tree=400", &soft]);
     let mut h = Headless::with_context(ctx, &settings, 64, 36).unwrap_or_else(|e| panic!("{backends:?}: {e}"));
@@ -36,7 +36,7 @@ fn every_technique_renders_on_gl_like_on_vulkan() {
 
 #[test]
 fn a_pipeline_the_backend_cannot_build_is_an_error_naming_it() {
-    let ctx = GpuContext::headless_on(wgpu::Backends::GL).unwrap_or_else(|e| panic!("GL: {e}"));
+    let ctx = common::strict(GpuContext::headless_on(wgpu::Backends::GL).unwrap_or_else(|e| panic!("GL: {e}")));
     // GLSL cannot load from a depth texture: what the occlusion pass once did.
     let src = "@group(0) @binding(0) var d: texture_depth_2d;
         @fragment fn fs() -> @location(0) vec4<f32> { return vec4<f32>(textureLoad(d, vec2<i32>(0), 0)); }
@@ -96,7 +96,7 @@ fn buffers_dump_on_gl_with_the_shadow_map_as_on_vulkan() {
     let _ = std::fs::remove_dir_all(&dir);
     let settings = common::settings(&["technique=epipolar", "scene.leaves_per_tree=200", "shadow.resolution=256"]);
     let shadow = |backends| {
-        let ctx = GpuContext::headless_on(backends).unwrap_or_else(|e| panic!("{backends:?}: {e}"));
+        let ctx = common::strict(GpuContext::headless_on(backends).unwrap_or_else(|e| panic!("{backends:?}: {e}")));
         let mut h = Headless::with_context(ctx, &settings, 64, 36).unwrap();
         h.render().unwrap();
         if backends == wgpu::Backends::GL {

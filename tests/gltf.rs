@@ -143,7 +143,7 @@ fn masked_texels_cast_no_shadow_and_opaque_ones_do() {
             "camera.fov_deg=110",
         ],
     );
-    let mut h = komorebi::headless::Headless::new(&s, 192, 192).unwrap_or_else(|e| panic!("{e}"));
+    let mut h = common::open(&s, 192, 192);
     h.render().unwrap();
     let (vis, depth) = (h.read_sun_visibility(), h.read_linear_depth());
     let cam = h.renderer.frame_info().camera;
@@ -221,7 +221,7 @@ fn node_transforms_place_geometry_where_the_cpu_transform_says() {
         [(-0.5, -0.5), (-0.5, 0.5), (0.5, 0.5), (0.5, -0.5)].map(|(x, z)| world.transform_point3(Vec3::new(x, 0.0, z)));
     let (lo, hi) = corners.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(a, b), &c| (a.min(c), b.max(c)));
     let s = scene_settings(&path, &["technique=none", "camera.position=[4, 3, 6]", "camera.target=[4, 3, -2]"]);
-    let mut h = komorebi::headless::Headless::new(&s, 160, 120).unwrap_or_else(|e| panic!("{e}"));
+    let mut h = common::open(&s, 160, 120);
     h.render().unwrap();
     let bounds = h.renderer.scene.bounds;
     assert!(
@@ -249,13 +249,12 @@ fn the_exported_avenue_imported_renders_like_the_built_in_one() {
     let scene = komorebi::scene::Scene::build(&base.scene).unwrap();
     let camera = komorebi::scene::Camera::from_settings(&base.camera, 320, 180);
     let path = write(&dir, "avenue.glb", &komorebi::scene::gltf_export::to_glb(&scene, &camera));
-    let mut built_in = komorebi::headless::Headless::new(&base, 320, 180).unwrap_or_else(|e| panic!("{e}"));
+    let mut built_in = common::open(&base, 320, 180);
     built_in.render().unwrap();
     let mut imported_settings = base.clone();
     imported_settings.scene.kind = komorebi::settings::SceneKind::Gltf;
     imported_settings.scene.path = path.display().to_string();
-    let mut imported =
-        komorebi::headless::Headless::new(&imported_settings, 320, 180).unwrap_or_else(|e| panic!("{e}"));
+    let mut imported = common::open(&imported_settings, 320, 180);
     imported.render().unwrap();
     let file = imported.renderer.scene_file.as_ref().unwrap();
     assert_eq!(file.triangles as usize, (scene.opaque.indices.len() + scene.foliage.indices.len()) / 3);
@@ -474,7 +473,7 @@ fn textured_quad(wrap: u32, emissive: [f32; 3], base: [f32; 4], sun: f32) -> ([f
         &path,
         &["technique=none", &el, "camera.position=[1, 1.5, 0.5]", "camera.target=[1, 0, 0.499]", "camera.fov_deg=90"],
     );
-    let mut h = komorebi::headless::Headless::new(&s, 120, 120).unwrap_or_else(|e| panic!("{e}"));
+    let mut h = common::open(&s, 120, 120);
     h.render().unwrap();
     let hdr = h.read_hdr();
     let cam = h.renderer.frame_info().camera;

@@ -18,7 +18,10 @@ const BETA_MIE: f32 = 0.04;
 const MAX_DISTANCE: f32 = 30.0;
 
 fn ctx() -> GpuContext {
-    GpuContext::headless().unwrap_or_else(|e| panic!("{e}"))
+    // Strict: a wgpu error no scope catches panics at the call that caused it.
+    let ctx = GpuContext::headless().unwrap_or_else(|e| panic!("{e}"));
+    ctx.panic_on_uncaptured_errors();
+    ctx
 }
 
 /// A march that converges: full resolution, many samples, no jitter or blur, no shadow

@@ -68,7 +68,7 @@ fn no_stale_shadows_after_new_settings_or_a_new_scene() {
         let s = with(&h, key, value);
         h.set_settings(&s).unwrap();
         let (image, cached) = frame(&mut h);
-        let mut fresh = Headless::new(&s, 160, 90).unwrap();
+        let mut fresh = common::open(&s, 160, 90);
         let (expected, _) = frame(&mut fresh);
         assert!(!cached, "{key}: the map must be redrawn");
         assert_eq!(h.read_shadow_map().data, fresh.read_shadow_map().data, "{key}: a stale shadow map");

@@ -48,7 +48,7 @@ fn gpu_sky_matches_the_cpu_preetham_model() {
 /// Mean R/B of sky pixels, and the sun colour, for a preset.
 fn redness(preset: &str) -> (f32, f32) {
     let s = komorebi::Settings::load(Some(preset), &["technique=none".into(), "shadow.resolution=512".into()]).unwrap();
-    let mut h = komorebi::headless::Headless::new(&s, 160, 90).unwrap();
+    let mut h = common::open(&s, 160, 90);
     let info = h.render().unwrap().clone();
     let hdr = h.read_hdr();
     let depth = h.read_linear_depth();

@@ -91,7 +91,7 @@ fn shoot(h: &mut Headless, o: &[String]) -> Vec<Sample> {
 
 fn headless_for(o: &[String]) -> Headless {
     let s = komorebi::Settings::load(None, o).unwrap_or_else(|e| panic!("{e}"));
-    Headless::new(&s, SIZE, SIZE).unwrap_or_else(|e| panic!("{e}"))
+    common::open(&s, SIZE, SIZE)
 }
 
 /// Width of the fully lit core along `u` through the fleck's centre: the run of 12.5 mm
@@ -426,7 +426,7 @@ fn shaft_profiles(soft: bool) -> Vec<(f64, f64, f64)> {
         ]
     };
     let s = komorebi::Settings::load(None, &view(5.0)).unwrap();
-    let mut h = Headless::new(&s, width, height).unwrap_or_else(|e| panic!("{e}"));
+    let mut h = common::open(&s, width, height);
     let mut out = Vec::new();
     for y in [8.0, 6.0, 4.0, 2.0] {
         let s = komorebi::Settings::load(None, &view(y)).unwrap();

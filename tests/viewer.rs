@@ -78,7 +78,41 @@ fn scripted_viewer_survives_resizes_and_writes_a_screenshot() {
     assert!(mean > 30.0 && var > 100.0, "blank screenshot: mean {mean} var {var}");
 }
 
-/// Mean and variance of the summed RGB over a range of columns.
+/// A lost device (the test hook destroys it as the fourth frame begins) ends the viewer
+/// with a clear message and exit 1, not a hang or a panic.
+#[test]
+fn the_viewer_reports_a_lost_device_and_exits_1() {
+    let d = display();
+    let o = Command::new(env!("CARGO_BIN_EXE_komorebi"))
+        .env("DISPLAY", &d.name)
+        .env_remove("WAYLAND_DISPLAY")
+        .env(komorebi::gpu::context::LOSE_DEVICE_AFTER_FRAMES, "3")
+        .args(["view", "--frames", "30", "--set", "scene.leaves_per_tree=100", "--set", "shadow.resolution=256"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "exit status; stderr:\n{err}");
+    assert!(err.contains("was lost") && err.contains("Restart Komorebi") && !err.contains("panicked"), "{err}");
+}
+
+/// The chaos soak (#16 §3) at CI's length: 500 frames of seeded random events under
+/// Xvfb, with no crash, no wgpu error, and wgpu's live objects the same at every report
+/// after the first (the soak itself fails with exit 1 otherwise). The 10,000-frame run
+/// that also judges the resident size is a documented command (README).
+#[test]
+fn a_500_frame_chaos_soak_survives_with_flat_live_objects() {
+    let d = display();
+    let args = ["--size", "320x180", "--frames", "500", "--chaos", "20261215", "--chaos-report-every", "100"];
+    let o = view(&d, &args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "the soak failed:\n{err}");
+    assert!(!err.contains("Validation Error") && !err.contains("panicked"), "{err}");
+    let reports: Vec<&str> = err.lines().filter(|l| l.starts_with("komorebi-chaos: frame ")).collect();
+    assert_eq!(reports.len(), 5, "a report every 100 frames:\n{err}");
+    assert!(reports.iter().all(|r| r.contains(" rss ") && r.contains(" buffers ") && r.contains(" pipelines ")));
+    assert!(err.contains("komorebi-chaos: live objects unchanged from frame 200 on"), "{err}");
+}
+
 /// The viewer on a glTF scene: the built-in window room exported as .glb, then opened
 /// with `--scene FILE` (its camera comes from the file).
 #[test]
@@ -102,6 +136,7 @@ fn the_viewer_opens_a_gltf_scene_and_writes_a_screenshot() {
     assert!(mean > 10.0 && var > 20.0, "blank screenshot: mean {mean} var {var}");
 }
 
+/// Mean and variance of the summed RGB over a range of columns.
 fn stats(img: &image::RgbaImage, columns: std::ops::Range<u32>) -> (f32, f32) {
     let lum: Vec<f32> = img
         .enumerate_pixels()

@@ -61,6 +61,19 @@ pub enum GpuError {
         /// The errors, joined by "; ".
         message: String,
     },
+    #[error(
+        "the GPU device on `{adapter}` was lost ({reason}); nothing more can be drawn on it.\n\
+         Restart Komorebi. If it happens again, update the graphics driver, choose smaller \
+         --width/--height or shadow.resolution, or try another backend (WGPU_BACKEND=vulkan or WGPU_BACKEND=gl)."
+    )]
+    /// The device went away: a driver reset, a removed GPU, or `device.destroy()`
+    /// (see [`GpuContext::lose_device`]). Every later frame fails with this error at once.
+    DeviceLost {
+        /// The adapter's name.
+        adapter: String,
+        /// wgpu's reason and message.
+        reason: String,
+    },
 }
 
 /// What the rest of the code may rely on, decided once at start-up.
@@ -90,7 +103,17 @@ pub struct GpuContext {
     /// them; Komorebi collects them instead and turns them into [`GpuError::Device`]
     /// at the next [`GpuContext::check`].
     uncaptured: Arc<Mutex<Vec<String>>>,
+    /// Why the device was lost, once it has been: set by wgpu's device-lost callback.
+    lost: Arc<Mutex<Option<String>>>,
+    /// The test hook `KOMOREBI_LOSE_DEVICE_AFTER_FRAMES=N`: the device is destroyed as
+    /// frame N+1 begins, so tests can check that every front end reports a lost device.
+    lose_after_frames: Option<u64>,
+    /// Frames begun on this device ([`GpuContext::begin_frame`]).
+    frames_begun: std::sync::atomic::AtomicU64,
 }
+
+/// The environment variable of the device-loss test hook (see [`GpuContext::begin_frame`]).
+pub const LOSE_DEVICE_AFTER_FRAMES: &str = "KOMOREBI_LOSE_DEVICE_AFTER_FRAMES";
 
 impl GpuContext {
     /// A device with no surface, for rendering to files and for tests. `WGPU_BACKEND`
@@ -158,7 +181,57 @@ impl GpuContext {
                 v.push(message);
             }
         }));
-        Ok(GpuContext { instance, adapter, device, queue, caps, uncaptured })
+        let lost = Arc::new(Mutex::new(None));
+        let lost_sink = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            log::error!("wgpu: device lost ({reason:?}): {message}");
+            if let Ok(mut l) = lost_sink.lock() {
+                *l = Some(format!("{reason:?}: {message}"));
+            }
+        });
+        let lose_after_frames = std::env::var(LOSE_DEVICE_AFTER_FRAMES).ok().and_then(|v| v.parse().ok());
+        let frames_begun = Default::default();
+        Ok(GpuContext { instance, adapter, device, queue, caps, uncaptured, lost, lose_after_frames, frames_begun })
+    }
+
+    /// For tests and soaks: any wgpu error no error scope catches panics at the call that
+    /// caused it, as wgpu's own default handler does, so the test that caused it fails
+    /// there rather than at some later frame. Applications keep the collecting handler.
+    pub fn panic_on_uncaptured_errors(&self) {
+        self.device
+            .on_uncaptured_error(Arc::new(|e: wgpu::Error| panic!("wgpu error no scope caught: {}", describe(&e))));
+    }
+
+    /// Called by the renderer as each frame begins: fails at once with
+    /// [`GpuError::DeviceLost`] once the device is gone, so no front end records, waits
+    /// on or reads back from a dead device. Carries the `KOMOREBI_LOSE_DEVICE_AFTER_FRAMES`
+    /// test hook.
+    pub fn begin_frame(&self) -> Result<(), GpuError> {
+        use std::sync::atomic::Ordering;
+        let begun = self.frames_begun.fetch_add(1, Ordering::Relaxed);
+        if self.lose_after_frames == Some(begun) {
+            log::warn!("{LOSE_DEVICE_AFTER_FRAMES}={begun}: destroying the device");
+            self.lose_device();
+        }
+        self.check_lost()
+    }
+
+    /// Destroys the device, as a driver reset would: the test hook behind device-loss
+    /// tests. Everything after it fails with [`GpuError::DeviceLost`].
+    pub fn lose_device(&self) {
+        self.device.destroy();
+        // wgpu calls the lost callback on destroy; say so here too in case a backend defers it.
+        if let Ok(mut l) = self.lost.lock() {
+            l.get_or_insert_with(|| "Destroyed: the device was destroyed".into());
+        }
+    }
+
+    /// [`GpuError::DeviceLost`] if the device has been lost.
+    pub fn check_lost(&self) -> Result<(), GpuError> {
+        match self.lost.lock().ok().and_then(|l| l.clone()) {
+            Some(reason) => Err(GpuError::DeviceLost { adapter: self.caps.adapter.name.clone(), reason }),
+            None => Ok(()),
+        }
     }
 
     /// Runs `create` (pipelines, textures, a whole pass) inside error scopes, so that
@@ -170,7 +243,9 @@ impl GpuContext {
     }
 
     /// Errors the device reported since the last check, as one [`GpuError::Device`].
+    /// A lost device comes first: once it is gone, what else went wrong is noise.
     pub fn check(&self, what: &str) -> Result<(), GpuError> {
+        self.check_lost()?;
         let errors = self.uncaptured.lock().map(|mut v| std::mem::take(&mut *v)).unwrap_or_default();
         if errors.is_empty() {
             return Ok(());

@@ -73,6 +73,17 @@ pub struct EpipolarPasses {
 /// shaders/epipolar_common.wgsl).
 pub const MARCH_GROUP: u32 = 64;
 
+/// Workgroups per row when a 1D job over the samples is dispatched (`MARCH_ROW` in
+/// shaders/epipolar_common.wgsl): WebGPU allows at most 65535 along each axis.
+pub const MARCH_ROW: u32 = 65535;
+
+/// The workgroup grid of a 1D job over `invocations` samples: rows of [`MARCH_ROW`]
+/// groups, as the shaders' `flat_index` reads them.
+pub fn march_grid(invocations: u32) -> (u32, u32) {
+    let groups = invocations.div_ceil(MARCH_GROUP).max(1);
+    (groups.min(MARCH_ROW), groups.div_ceil(MARCH_ROW))
+}
+
 /// Formats of the epipolar buffers.
 pub mod formats {
     /// Precise per-slice and per-sample values, as f32 bits.
@@ -165,6 +176,23 @@ impl EpipolarPasses {
             unwarp: unwarp("fs_main", &[LIGHT]),
             unwarp_capture: unwarp("fs_capture", &[LIGHT, LIGHT]),
             params: Params::new(device, "epipolar params"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_march_grid_covers_every_sample_within_webgpus_limit() {
+        for n in [1, 63, 64, 65, MARCH_GROUP * MARCH_ROW, MARCH_GROUP * MARCH_ROW + 1, 4096 * 4096] {
+            let (x, y) = march_grid(n);
+            assert!(x <= 65535 && y <= 65535, "{n}: {x}×{y}");
+            let covered = x as u64 * y as u64 * MARCH_GROUP as u64;
+            // Every sample has an invocation, and whole rows are full but the last.
+            assert!(covered >= n as u64 && (y == 1 || x == MARCH_ROW), "{n}: {x}×{y}");
+            assert!(covered - (n as u64) < (MARCH_GROUP as u64) * (MARCH_ROW as u64), "{n}: {x}×{y}");
         }
     }
 }

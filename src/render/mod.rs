@@ -332,6 +332,7 @@ impl Renderer {
         output: &wgpu::TextureView,
         split: Option<Split>,
     ) -> Result<FrameInfo, GpuError> {
+        ctx.begin_frame()?;
         let left = self.active_technique();
         let right = match split {
             Some(s) if self.settings.shading.debug_view == DebugView::None => registry::index_of(s.right),

@@ -93,15 +93,25 @@ struct Material {
 
 /// Reads a glTF 2.0 file into a [`Scene`] and its [`FileInfo`].
 pub fn load(path: &Path, limits: &FileLimits) -> Result<(Scene, FileInfo), SceneFileError> {
-    let name = path.display().to_string();
-    let read =
-        |p: &Path| std::fs::read(p).map_err(|e| SceneFileError::Read { path: p.display().to_string(), source: e });
-    let bytes = read(path)?;
+    let bytes =
+        std::fs::read(path).map_err(|e| SceneFileError::Read { path: path.display().to_string(), source: e })?;
+    load_bytes(&bytes, &path.display().to_string(), path.parent().unwrap_or(Path::new(".")), limits)
+}
+
+/// [`load`] on a file's bytes, named `name` in messages, with relative URIs resolved
+/// against `base`: the entry point of the glTF fuzz target.
+pub fn load_bytes(
+    bytes: &[u8],
+    name: &str,
+    base: &Path,
+    limits: &FileLimits,
+) -> Result<(Scene, FileInfo), SceneFileError> {
+    let name = name.to_string();
     let invalid = |message: String| SceneFileError::Invalid { path: name.clone(), message };
     // The `gltf` crate's own validation indexes arrays by the document's references
     // unchecked (a mesh naming accessor 7 of none panics there), so every reference is
     // checked first.
-    let json = document_json(&bytes);
+    let json = document_json(bytes).map_err(&invalid)?;
     if let Some(ext) = json.as_ref().and_then(|d| d.get("extensionsRequired")?.as_array()?.first().cloned()) {
         return Err(SceneFileError::Unsupported {
             path: name,
@@ -111,8 +121,7 @@ pub fn load(path: &Path, limits: &FileLimits) -> Result<(Scene, FileInfo), Scene
     if let Some(doc) = &json {
         check_references(doc).map_err(invalid)?;
     }
-    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| invalid(e.to_string()))?;
-    let base = path.parent().unwrap_or(Path::new("."));
+    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| invalid(e.to_string()))?;
     let buffers = load_buffers(&gltf, base, &name)?;
     let mut info = FileInfo { path: name.clone(), ..Default::default() };
     let mut file =
@@ -192,13 +201,17 @@ const REFERENCES: &[(&str, &str, &str)] = &[
 
 /// The document's JSON (a `.gltf`, or a `.glb`'s JSON chunk); `None` where it is not
 /// JSON, which the parser then reports.
-fn document_json(bytes: &[u8]) -> Option<serde_json::Value> {
+/// A JSON document that does not parse is refused here, before the `gltf` crate sees it:
+/// that crate skips unknown keys without checking their UTF-8, so a mangled key would
+/// hide an array (`"accessor\xb7s"`) from the reference checks and panic its validation
+/// (found by the `gltf` fuzz target). A broken GLB container is left to the crate's error.
+fn document_json(bytes: &[u8]) -> Result<Option<serde_json::Value>, String> {
     let json = match gltf::Glb::from_slice(bytes) {
         Ok(glb) => glb.json.into_owned(),
-        Err(_) if bytes.starts_with(b"glTF") => return None,
+        Err(_) if bytes.starts_with(b"glTF") => return Ok(None),
         Err(_) => bytes.to_vec(),
     };
-    serde_json::from_slice(&json).ok()
+    serde_json::from_slice(&json).map(Some).map_err(|e| e.to_string())
 }
 
 /// Checks every reference in [`REFERENCES`] (and the default scene) against the arrays
@@ -230,6 +243,18 @@ fn check_references(doc: &serde_json::Value) -> Result<(), String> {
                     ));
                 }
             }
+        }
+    }
+    // The `gltf` crate unwraps an image's source: a buffer view needs its MIME type, and
+    // an image needs a buffer view or a URI (found by the `gltf` fuzz target).
+    for (i, image) in doc.get("images").and_then(|a| a.as_array()).into_iter().flatten().enumerate() {
+        let text = |key: &str| image.get(key).is_some_and(|v| v.is_string());
+        match image.get("bufferView") {
+            Some(_) if !text("mimeType") => {
+                return Err(format!("images[{i}] has a bufferView but no mimeType, which glTF requires"));
+            }
+            None if !text("uri") => return Err(format!("images[{i}] has neither a uri nor a bufferView")),
+            _ => {}
         }
     }
     if let Some(s) = doc.get("scene") {

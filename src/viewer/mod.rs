@@ -11,12 +11,13 @@
 //! surface is reconfigured.
 
 mod bookmarks;
+pub mod chaos;
 mod fly;
 mod gui;
 mod overlay;
 mod panel;
 
-use crate::gpu::GpuContext;
+use crate::gpu::{GpuContext, GpuError};
 use crate::render::{Renderer, Split};
 use crate::scene::sun::sun_at_hour;
 use crate::settings::Settings;
@@ -68,6 +69,11 @@ pub struct Script {
     /// time-of-day slider's position) to stderr, one `komorebi-event:` line each: how
     /// the tests that drive the window with real key events see the result.
     pub trace: bool,
+    /// `--chaos SEED`: drive the window with seeded random events, reporting memory and
+    /// wgpu's live objects every `chaos_report_every` frames (see [`chaos`]).
+    pub chaos: Option<u64>,
+    /// Frames between chaos reports (default 1000).
+    pub chaos_report_every: u64,
 }
 
 /// One line of `--trace-events` output.
@@ -88,8 +94,21 @@ pub fn run_script(settings: Settings, script: Script) -> Result<(), ViewerError>
         return Err(ViewerError::NoDisplay("DISPLAY and WAYLAND_DISPLAY are unset".into()));
     }
     let event_loop = EventLoop::new().map_err(|e| ViewerError::NoDisplay(e.to_string()))?;
-    let mut app = App { settings, script, state: None, error: None, ticks: 0 };
+    let chaos = match script.chaos {
+        Some(seed) => Some(
+            chaos::Chaos::new(seed, script.chaos_report_every)
+                .map_err(|e| ViewerError::Other(anyhow::anyhow!("cannot create the chaos soak's directory: {e}")))?,
+        ),
+        None => None,
+    };
+    let mut app = App { settings, script, state: None, error: None, ticks: 0, chaos };
     event_loop.run_app(&mut app).map_err(|e| ViewerError::Other(e.into()))?;
+    if let (None, Some(c)) = (&app.error, &app.chaos) {
+        match c.verdict() {
+            Ok(v) => eprintln!("komorebi-chaos: {v}"),
+            Err(e) => app.error = Some(anyhow::anyhow!("the chaos soak failed: {e}")),
+        }
+    }
     match app.error {
         Some(e) => Err(ViewerError::Other(e)),
         None => Ok(()),
@@ -103,6 +122,8 @@ struct App {
     error: Option<anyhow::Error>,
     /// Redraw requests handled, presented or not: drives the script.
     ticks: u32,
+    /// The chaos soak, when `--chaos` asked for one.
+    chaos: Option<chaos::Chaos>,
 }
 
 /// Frames between scripted resizes.
@@ -157,7 +178,8 @@ struct Actions {
 
 struct State {
     window: Arc<Window>,
-    surface: wgpu::Surface<'static>,
+    /// Dropped by hand (see `Drop for State`): never once the device is lost.
+    surface: std::mem::ManuallyDrop<wgpu::Surface<'static>>,
     config: wgpu::SurfaceConfiguration,
     ctx: GpuContext,
     renderer: Renderer,
@@ -169,6 +191,19 @@ struct State {
     pending: Actions,
     trace: bool,
     frames: u64,
+}
+
+impl Drop for State {
+    /// wgpu-hal 30 panics when a surface is dropped after its device was lost with a
+    /// texture acquired ("SwapchainAcquireSemaphore that is still in use"). A lost device
+    /// ends the viewer, so the surface is left to the process's exit instead: the error
+    /// reaches the user as a message and exit 1.
+    fn drop(&mut self) {
+        if self.ctx.check_lost().is_ok() {
+            // SAFETY: the surface is not used after this; `drop` runs once.
+            unsafe { std::mem::ManuallyDrop::drop(&mut self.surface) };
+        }
+    }
 }
 
 impl State {
@@ -223,7 +258,7 @@ impl State {
             // The renderer's camera: a glTF scene may bring its own.
             fly: FlyCamera::from_settings(&renderer.settings.camera),
             window,
-            surface,
+            surface: std::mem::ManuallyDrop::new(surface),
             config,
             ctx,
             renderer,
@@ -235,6 +270,76 @@ impl State {
             trace: script.trace,
             frames: 0,
         })
+    }
+
+    /// One frame of a chaos soak: an event, the return to the start before a report, or
+    /// the report itself.
+    fn chaos_step(
+        &mut self,
+        c: &mut chaos::Chaos,
+        frame: u64,
+        start: &Settings,
+        size: Option<(u32, u32)>,
+    ) -> anyhow::Result<()> {
+        match c.step(frame, &self.renderer.settings) {
+            chaos::Step::Event(e) => self.chaos_event(e, c)?,
+            chaos::Step::Settle(i) => {
+                if i == 0 {
+                    let (w, h) = size.unwrap_or((1280, 720));
+                    self.set_window_size(w, h)?;
+                    self.ui.split = false;
+                }
+                let mut settings = start.clone();
+                if let Some(e) = REGISTRY.get(i) {
+                    settings.technique = e.name.into();
+                }
+                self.renderer.set_settings(&self.ctx, &settings)?;
+                self.fly = FlyCamera::from_settings(&self.renderer.settings.camera);
+            }
+            chaos::Step::Report => {
+                c.report(frame, &self.ctx.device);
+            }
+            chaos::Step::Idle => {}
+        }
+        Ok(())
+    }
+
+    fn chaos_event(&mut self, e: chaos::Event, c: &chaos::Chaos) -> anyhow::Result<()> {
+        use chaos::Event;
+        trace(self.trace, format_args!("chaos {e:?}"));
+        let edits = &mut self.pending.edits;
+        match e {
+            Event::Resize(w, h) => self.set_window_size(w, h)?,
+            Event::Technique(t) => edits.push(("technique".into(), t.into())),
+            Event::Split { on, right, at } => (self.ui.split, self.ui.split_right, self.ui.split_at) = (on, right, at),
+            Event::Set(key, value) => edits.push((key, value)),
+            Event::Teleport { position: p, target: t } => {
+                edits.push(("camera.position".into(), format!("[{}, {}, {}]", p[0], p[1], p[2])));
+                edits.push(("camera.target".into(), format!("[{}, {}, {}]", t[0], t[1], t[2])));
+            }
+            Event::Preset(name) => {
+                self.ui.preset_path = name.into();
+                self.pending.load = true;
+            }
+            Event::Screenshot if !self.minimized => {
+                let (_, jobs, textures, ppp) = self.run_ui();
+                self.gui.free(textures);
+                self.screenshot(&c.screenshot_path(), &jobs, ppp)?;
+            }
+            Event::Screenshot => {}
+        }
+        Ok(())
+    }
+
+    /// Asks the window system for a size and applies it at once; 0×0 acts as a minimize
+    /// (X servers cannot make a 0×0 window: this is the event a minimized window sends).
+    fn set_window_size(&mut self, w: u32, h: u32) -> anyhow::Result<()> {
+        if w == 0 || h == 0 {
+            return self.resize(0, 0);
+        }
+        self.minimized = false;
+        let _ = self.window.request_inner_size(winit::dpi::PhysicalSize::new(w, h));
+        self.resize(w, h)
     }
 
     fn resize(&mut self, width: u32, height: u32) -> anyhow::Result<()> {
@@ -338,7 +443,16 @@ impl State {
             };
         }
         let cut = actions.bookmark.is_some() || actions.reset || actions.load;
-        self.renderer.set_settings(&self.ctx, &settings)?;
+        if let Err(e) = self.renderer.set_settings(&self.ctx, &settings) {
+            // A size beyond the device or a scene file that does not load is the user's
+            // to fix: the viewer says so and keeps drawing what it drew.
+            if !matches!(e, GpuError::TooLarge { .. } | GpuError::SceneFile(_)) {
+                return Err(e.into());
+            }
+            self.ui.message = e.to_string();
+            trace(self.trace, format_args!("refused {e}"));
+            self.fly = FlyCamera::from_settings(&self.renderer.settings.camera);
+        }
         if cut {
             // A jump to a bookmark or preset is a camera cut: nothing to reproject.
             self.renderer.cut_history();
@@ -593,14 +707,7 @@ fn timestamp() -> String {
 fn step_script(script: &Script, ticks: u32, state: &mut State, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
     if ticks % RESIZE_EVERY == 0 {
         if let Some(&(w, h)) = script.resizes.get((ticks / RESIZE_EVERY - 1) as usize) {
-            if w == 0 || h == 0 {
-                // X servers cannot make a 0×0 window: feed the event a minimized window sends.
-                state.resize(0, 0)?;
-            } else {
-                state.minimized = false;
-                let _ = state.window.request_inner_size(winit::dpi::PhysicalSize::new(w, h));
-                state.resize(w, h)?;
-            }
+            state.set_window_size(w, h)?;
         }
     }
     let resizes_done = ticks >= RESIZE_EVERY * (script.resizes.len() as u32 + 1);
@@ -662,6 +769,9 @@ impl ApplicationHandler for App {
             WindowEvent::Resized(size) => state.resize(size.width, size.height),
             WindowEvent::RedrawRequested => state.redraw().and_then(|_| {
                 self.ticks += 1;
+                if let Some(c) = self.chaos.as_mut() {
+                    state.chaos_step(c, self.ticks as u64, &self.settings, self.script.size)?;
+                }
                 step_script(&self.script, self.ticks, state, event_loop)
             }),
             _ => Ok(()),

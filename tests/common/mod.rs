@@ -2,6 +2,7 @@
 //! Shared helpers for the GPU tests: every test renders on a real (software) device.
 
 use komorebi::gpu::readback::Image;
+use komorebi::gpu::GpuContext;
 use komorebi::headless::Headless;
 use komorebi::Settings;
 
@@ -13,7 +14,22 @@ pub fn settings(overrides: &[&str]) -> Settings {
 
 /// A headless renderer; fails loudly (never skips) when no adapter exists.
 pub fn headless(overrides: &[&str], w: u32, h: u32) -> Headless {
-    Headless::new(&settings(overrides), w, h).unwrap_or_else(|e| panic!("{e}"))
+    open(&settings(overrides), w, h)
+}
+
+/// A headless renderer for `settings` on a strict device ([`strict`]); fails loudly
+/// (never skips) when no adapter exists.
+pub fn open(settings: &Settings, w: u32, h: u32) -> Headless {
+    let ctx = strict(GpuContext::headless().unwrap_or_else(|e| panic!("{e}")));
+    Headless::with_context(ctx, settings, w, h).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Every test device is strict: a wgpu error no error scope catches panics at the call
+/// that caused it, so it fails the test that caused it, wherever it happens (a frame,
+/// a readback, a test's own resource).
+pub fn strict(ctx: GpuContext) -> GpuContext {
+    ctx.panic_on_uncaptured_errors();
+    ctx
 }
 
 pub fn luminance(t: &[f32]) -> f32 {

@@ -23,7 +23,7 @@ use super::{
 use crate::frame::FrameInfo;
 use crate::gpu::readback::{read_texture, Image};
 use crate::gpu::GpuProfiler;
-use crate::passes::epipolar::{formats, EpipolarParams, EpipolarPasses, MARCH_GROUP};
+use crate::passes::epipolar::{formats, march_grid, EpipolarParams, EpipolarPasses};
 use crate::passes::targets::Params;
 use crate::settings::Settings;
 
@@ -226,7 +226,8 @@ impl EpipolarShafts {
             let mut c = enc
                 .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("epi compact"), timestamp_writes: ts });
             p.compact.bind(&mut c, frame, compact);
-            c.dispatch_workgroups(samples.div_ceil(MARCH_GROUP), 1, 1);
+            let (x, y) = march_grid(samples);
+            c.dispatch_workgroups(x, y, 1);
         }
         {
             let mut c = enc
@@ -241,7 +242,8 @@ impl EpipolarShafts {
         if self.indirect {
             c.dispatch_workgroups_indirect(&b.dispatch, 0);
         } else {
-            c.dispatch_workgroups(samples.div_ceil(MARCH_GROUP), 1, 1);
+            let (x, y) = march_grid(samples);
+            c.dispatch_workgroups(x, y, 1);
         }
     }
 

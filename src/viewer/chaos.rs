@@ -1,0 +1,353 @@
+//! `view --frames N --chaos SEED`: the real window driven by seeded random events
+//! (resizes down to 0×0 and 1×1, technique and split switches, settings drawn from
+//! [`RANGES`] and [`CHOICES`](crate::settings::CHOICES), camera teleports, preset
+//! loads, screenshots), with the process's memory and wgpu's live objects reported at
+//! fixed points. The same seed gives the same events.
+//!
+//! Memory is only comparable between like states, so before each report the soak
+//! returns to the settings, size and layout it started with, renders a few frames,
+//! and only then reads the counters: a leak shows as growth from one report to the next.
+
+use crate::gpu::memory::{peak_resident_bytes, resident_bytes, GpuCounts};
+use crate::settings::{choices, range_of, Settings};
+use crate::shafts::registry::REGISTRY;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+use std::path::PathBuf;
+
+/// One random event.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Event {
+    /// A new window size in physical pixels; 0×0 acts as a minimize.
+    Resize(u32, u32),
+    /// Pick a technique (as keys 1–9 do).
+    Technique(&'static str),
+    /// Split screen on or off, with the right side's technique and the divider's place.
+    Split {
+        /// Split screen shown.
+        on: bool,
+        /// The technique right of the divider.
+        right: &'static str,
+        /// The divider's place as a fraction of the width, 0..1.
+        at: f32,
+    },
+    /// A settings edit, in `--set` syntax.
+    Set(String, String),
+    /// Move the camera.
+    Teleport {
+        /// The camera's new position, metres.
+        position: [f32; 3],
+        /// The point it looks at, metres.
+        target: [f32; 3],
+    },
+    /// Load a built-in preset.
+    Preset(&'static str),
+    /// Write a screenshot.
+    Screenshot,
+}
+
+/// The soak's cost cap on keys whose range reaches frames that take seconds or
+/// gigabytes on a software rasterizer: values above these are drawn again below them.
+/// The full ranges are the property tests' and the NaN sweep's.
+const SOAK_CAPS: &[(&str, f64)] = &[
+    ("scene.leaves_per_tree", 2000.0),
+    ("scene.trees_per_row", 12.0),
+    ("shadow.resolution", 2048.0),
+    ("shadow.sun_disk_taps", 64.0),
+    ("shadow.blocker_taps", 48.0),
+    ("volumetric.samples", 256.0),
+    ("volumetric.soft_shadow_taps", 8.0),
+    ("froxel.grid", 96.0),
+    ("froxel.shadow_taps", 16.0),
+    ("epipolar.slices", 1024.0),
+    ("epipolar.samples_per_slice", 512.0),
+    ("epipolar.max_samples_on_ray", 1024.0),
+    ("epipolar.fallback_samples", 128.0),
+    ("radial.samples", 128.0),
+];
+
+/// Largest window side a resize draws, pixels.
+const MAX_SIDE: u32 = 480;
+/// Frames the soak spends back in its starting state before a report: one per
+/// registered technique (so every technique's buffers are sized for that state again),
+/// then two in the starting technique.
+fn settle_frames() -> u64 {
+    REGISTRY.len() as u64 + 2
+}
+
+/// The state of a chaos soak: its random stream and where it reports.
+pub struct Chaos {
+    rng: Pcg64,
+    /// Frames between reports.
+    pub report_every: u64,
+    /// Where screenshots go: a private directory, removed when the soak ends.
+    dir: PathBuf,
+    reports: Vec<Report>,
+}
+
+/// One report: the process's memory and wgpu's live objects at a frame.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Report {
+    /// Frames (redraws) so far.
+    pub frame: u64,
+    /// Resident set size, bytes.
+    pub rss: u64,
+    /// Peak resident set size, bytes.
+    pub peak_rss: u64,
+    /// wgpu's live objects.
+    pub gpu: GpuCounts,
+}
+
+/// What a frame of the soak asks the viewer to do.
+pub enum Step {
+    /// Apply an event.
+    Event(Event),
+    /// Go back to the starting settings, size and layout before a report; frame `i` of
+    /// the settling draws the registry's technique `i`, or the starting one past the end.
+    Settle(usize),
+    /// Read and print the counters.
+    Report,
+    /// Nothing this frame.
+    Idle,
+}
+
+impl Chaos {
+    /// A soak with its own screenshot directory under the system's temporary directory.
+    pub fn new(seed: u64, report_every: u64) -> std::io::Result<Self> {
+        let dir = std::env::temp_dir().join(format!("komorebi-chaos-{}-{seed}", std::process::id()));
+        std::fs::create_dir_all(&dir)?;
+        let report_every = report_every.max(settle_frames() + 10);
+        Ok(Chaos { rng: Pcg64::seed_from_u64(seed), report_every, dir, reports: Vec::new() })
+    }
+
+    /// Where the soak's screenshots go (each replaces the one before).
+    pub fn screenshot_path(&self) -> PathBuf {
+        self.dir.join("chaos.png")
+    }
+
+    /// What frame `frame` (counted from 1) does.
+    pub fn step(&mut self, frame: u64, settings: &Settings) -> Step {
+        let phase = frame % self.report_every;
+        let settle_from = self.report_every - settle_frames();
+        if phase == 0 {
+            Step::Report
+        } else if phase >= settle_from {
+            Step::Settle((phase - settle_from) as usize)
+        } else {
+            self.event(settings).map_or(Step::Idle, Step::Event)
+        }
+    }
+
+    /// A random event, about one frame in three.
+    pub fn event(&mut self, settings: &Settings) -> Option<Event> {
+        let r = &mut self.rng;
+        let roll: f32 = r.random();
+        let pick = |r: &mut Pcg64| REGISTRY[r.random_range(0..REGISTRY.len())].name;
+        Some(match roll {
+            x if x < 0.66 => return None,
+            x if x < 0.70 => Event::Resize(side(r), side(r)),
+            x if x < 0.74 => Event::Technique(pick(r)),
+            x if x < 0.77 => Event::Split { on: r.random_bool(0.6), right: pick(r), at: r.random() },
+            x if x < 0.92 => {
+                let (key, value) = random_setting(r, settings)?;
+                Event::Set(key, value)
+            }
+            x if x < 0.97 => Event::Teleport { position: teleport(r, 0.2), target: teleport(r, -5.0) },
+            x if x < 0.985 => {
+                let names = crate::settings::builtin_preset_names();
+                Event::Preset(names[r.random_range(0..names.len())])
+            }
+            _ => Event::Screenshot,
+        })
+    }
+
+    /// Records and prints a report; returns it. Waits for the device first, so objects
+    /// dropped by frames still in flight are gone and the counts are comparable.
+    pub fn report(&mut self, frame: u64, device: &wgpu::Device) -> &Report {
+        let _ = device.poll(wgpu::PollType::wait_indefinitely());
+        let report = Report {
+            frame,
+            rss: resident_bytes().unwrap_or(0),
+            peak_rss: peak_resident_bytes().unwrap_or(0),
+            gpu: GpuCounts::of(device),
+        };
+        let g = &report.gpu;
+        eprintln!(
+            "komorebi-chaos: frame {frame} rss {:.1} MB peak {:.1} MB buffers {} textures {} views {} bind_groups {} \
+             pipelines {} allocations {} buffer_bytes {} texture_bytes {}",
+            report.rss as f64 / 1048576.0,
+            report.peak_rss as f64 / 1048576.0,
+            g.buffers,
+            g.textures,
+            g.texture_views,
+            g.bind_groups,
+            g.pipelines,
+            g.allocations,
+            g.buffer_bytes,
+            g.texture_bytes
+        );
+        self.reports.push(report);
+        self.reports.last().expect("just pushed")
+    }
+}
+
+impl Chaos {
+    /// The soak's verdict from its reports. Live objects: every report after the first
+    /// must hold the second's exactly. Resident size: from [`RSS_WARM_UP_FRAMES`] on
+    /// (Mesa's shader caches and the allocators fill up before), every report within
+    /// [`RSS_TOLERANCE`] of the first. wgpu-hal's texture count is left out: it counts
+    /// the destruction of swapchain textures but not their creation, so it falls by one
+    /// per presented frame.
+    pub fn verdict(&self) -> Result<String, String> {
+        let [_, base, later @ ..] = self.reports.as_slice() else {
+            return Ok(format!("{} reports: too few to judge (the first is warm-up)", self.reports.len()));
+        };
+        let objects = |r: &Report| GpuCounts { textures: 0, ..r.gpu.clone() };
+        if let Some(r) = later.iter().find(|r| objects(r) != objects(base)) {
+            let (a, b) = (objects(base), objects(r));
+            return Err(format!("live wgpu objects changed from frame {} to {}: {a:?} -> {b:?}", base.frame, r.frame));
+        }
+        let mut said = format!("live objects unchanged from frame {} on", base.frame);
+        let warm: Vec<&Report> = self.reports.iter().filter(|r| r.frame >= RSS_WARM_UP_FRAMES).collect();
+        if let [first, rest @ ..] = warm.as_slice() {
+            let moved = |r: &&Report| (r.rss as f64 / first.rss.max(1) as f64 - 1.0).abs();
+            let worst = rest.iter().map(moved).fold(0.0, f64::max);
+            let mb = first.rss as f64 / 1048576.0;
+            if worst > RSS_TOLERANCE {
+                let limit = RSS_TOLERANCE * 100.0;
+                return Err(format!(
+                    "resident size moved by {:.1}% from {mb:.1} MB at frame {} (limit {limit:.0}%)",
+                    worst * 100.0,
+                    first.frame
+                ));
+            }
+            said +=
+                &format!("; resident size within {:.2}% of {mb:.1} MB from frame {} on", worst * 100.0, first.frame);
+        }
+        Ok(said)
+    }
+}
+
+/// Frames before the resident size is judged.
+pub const RSS_WARM_UP_FRAMES: u64 = 1000;
+
+/// How far the resident size may move after warm-up: 5%.
+pub const RSS_TOLERANCE: f64 = 0.05;
+
+impl Drop for Chaos {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// A window side: 0 and 1 a tenth of the time each, else up to [`MAX_SIDE`].
+fn side(r: &mut Pcg64) -> u32 {
+    match r.random_range(0..10) {
+        0 => 0,
+        1 => 1,
+        _ => r.random_range(2..=MAX_SIDE),
+    }
+}
+
+/// A point in and around the avenue, at least `min_y` metres up.
+fn teleport(r: &mut Pcg64, min_y: f32) -> [f32; 3] {
+    [r.random_range(-40.0..40.0), r.random_range(min_y..30.0), r.random_range(-60.0..60.0)]
+}
+
+/// A random settings leaf and a random value for it: from its range (log-uniform over
+/// wide ones, as the panel's sliders), its names, or true/false.
+fn random_setting(r: &mut Pcg64, settings: &Settings) -> Option<(String, String)> {
+    let tree = settings.to_tree();
+    let mut leaves = Vec::new();
+    for (group, table) in tree.as_table()?.iter().filter_map(|(g, t)| Some((g, t.as_table()?))) {
+        leaves.extend(table.iter().map(|(name, value)| (format!("{group}.{name}"), value.clone())));
+    }
+    let (key, value) = leaves.swap_remove(r.random_range(0..leaves.len()));
+    let value = match value {
+        toml::Value::Boolean(_) => r.random_bool(0.5).to_string(),
+        toml::Value::String(_) => {
+            let names = choices(&key);
+            if names.is_empty() {
+                return None; // a free-form string (a file path): nothing to draw from
+            }
+            names[r.random_range(0..names.len())].to_string()
+        }
+        toml::Value::Integer(_) => format!("{}", number(r, &key)?.round() as i64),
+        toml::Value::Float(_) => format!("{}", number(r, &key)?),
+        toml::Value::Array(items) => {
+            let parts: Option<Vec<String>> = items.iter().map(|_| number(r, &key).map(|v| format!("{v}"))).collect();
+            format!("[{}]", parts?.join(", "))
+        }
+        _ => return None,
+    };
+    Some((key, value))
+}
+
+/// A number in `key`'s range, under the soak's cap.
+fn number(r: &mut Pcg64, key: &str) -> Option<f64> {
+    let range = range_of(key)?;
+    let cap = SOAK_CAPS.iter().find(|(k, _)| *k == key).map_or(range.max, |(_, c)| c.min(range.max));
+    let (lo, hi) = (range.min, cap.max(range.min));
+    let wide = lo > 0.0 && hi > 50.0 * lo;
+    Some(if wide { (lo.ln() + r.random::<f64>() * (hi.ln() - lo.ln())).exp() } else { r.random_range(lo..=hi) })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_same_seed_draws_the_same_events_and_every_kind_appears() {
+        let s = Settings::default();
+        let draw = |seed| {
+            let mut c = Chaos::new(seed, 1000).unwrap();
+            (0..3000).filter_map(|_| c.event(&s)).collect::<Vec<_>>()
+        };
+        let (a, b) = (draw(7), draw(7));
+        assert_eq!(a, b);
+        assert_ne!(a, draw(8));
+        let kinds = |e: &Event| std::mem::discriminant(e);
+        let distinct: std::collections::HashSet<_> = a.iter().map(kinds).collect();
+        assert_eq!(distinct.len(), 7, "every kind of event within 3000 frames");
+        assert!(a.iter().any(|e| *e == Event::Resize(0, 0) || matches!(e, Event::Resize(1, _) | Event::Resize(_, 1))));
+    }
+
+    fn report(frame: u64, rss_mb: u64, buffers: isize) -> Report {
+        let gpu = GpuCounts { buffers, textures: -(frame as isize), ..Default::default() };
+        Report { frame, rss: rss_mb << 20, peak_rss: rss_mb << 20, gpu }
+    }
+
+    #[test]
+    fn the_verdict_fails_on_changed_objects_or_grown_memory_after_warm_up() {
+        let judge = |reports: Vec<Report>| {
+            let mut c = Chaos::new(1, 1000).unwrap();
+            c.reports = reports;
+            c.verdict()
+        };
+        // Growth within the warm-up, texture counts falling: flat.
+        let ok = judge(vec![report(500, 500, 30), report(1000, 800, 40), report(2000, 820, 40), report(3000, 790, 40)]);
+        assert!(ok.as_ref().is_ok_and(|v| v.contains("within 2.50%")), "{ok:?}");
+        let leak = judge(vec![report(1000, 500, 30), report(2000, 800, 40), report(3000, 800, 41)]);
+        assert!(leak.is_err_and(|e| e.contains("live wgpu objects changed")));
+        let grown = judge(vec![report(1000, 800, 40), report(2000, 800, 40), report(3000, 850, 40)]);
+        assert!(grown.is_err_and(|e| e.contains("resident size moved by 6.2%")));
+        assert!(judge(vec![report(100, 800, 40)]).is_ok_and(|v| v.contains("too few")));
+    }
+
+    #[test]
+    fn drawn_settings_are_mostly_valid_and_within_the_soak_caps() {
+        let s = Settings::default();
+        let mut r = Pcg64::seed_from_u64(3);
+        let (mut valid, mut total) = (0, 0);
+        for _ in 0..2000 {
+            let Some((key, value)) = random_setting(&mut r, &s) else { continue };
+            total += 1;
+            if let Ok(edited) = s.with_override(&key, &value) {
+                valid += 1;
+                assert!(edited.shadow.resolution <= 2048 && edited.scene.leaves_per_tree <= 2000, "{key}={value}");
+            }
+        }
+        // Cross-key rules (near < far, fade start < end…) refuse a few; most are accepted.
+        assert!(valid * 10 >= total * 8, "{valid} of {total} drawn settings were valid");
+    }
+}
