@@ -109,7 +109,8 @@ fn shade_lit(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f3
     if (debug == 3u) {
         return n * 0.5 + 0.5;
     }
-    let sun = frame.sun_color.rgb * vis;
+    // Sunlight dimmed by the height fog above the surface (none when the haze is homogeneous).
+    let sun = frame.sun_color.rgb * vis * haze_sun_transmittance(world.y);
     let n_dot_l = max(dot(n, l), 0.0);
     let h = normalize(l + v);
     let spec = pow(max(dot(n, h), 0.0), frame.shading.y) * 0.04 * (frame.shading.y + 8.0) / (8.0 * PI);

@@ -85,6 +85,11 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let dir = normalize(centre - frame.camera_pos.xyz);
     let contrast = params.grid.w;
-    let s = scattering(dot(dir, frame.sun_dir.xyz)) * frame.sun_color.rgb * (v - contrast * (1.0 - v));
+    let cos_theta = dot(dir, frame.sun_dir.xyz);
+    // Height fog: the haze's own scattering at the cell, and the sunlight it leaves there.
+    let density = select(0.0, haze_density(centre.y) * haze_noise_factor(centre), haze_on());
+    let haze = density * hg_phase(cos_theta, params.beta_mie.w);
+    let sun = frame.sun_color.rgb * haze_sun_transmittance(centre.y);
+    let s = (scattering(cos_theta) + haze) * sun * (v - contrast * (1.0 - v));
     textureStore(injected, id.xy, id.z, vec4<f32>(s, v));
 }

@@ -93,8 +93,9 @@ fn resolve(in: FullscreenOut) -> Resolved {
     switch TRANSMITTANCE {
         case 1u: {
             let reach = params.extinction.w;
-            let s = select(min(z * length(view_ray(in.uv)), reach), reach, is_sky(z));
-            t = exp(-params.extinction.rgb * s);
+            let ray = view_ray(in.uv);
+            let s = select(min(z * length(ray), reach), reach, is_sky(z));
+            t = exp(-params.extinction.rgb * s - haze_optical_depth(frame.camera_pos.xyz, normalize(ray), s));
         }
         case 2u: {
             let uv = pixel / vec2<f32>(textureDimensions(linear_depth));

@@ -64,6 +64,40 @@ struct MarchOut {
     @location(0) inscatter: vec4<f32>,
 };
 
+// The sun's visibility at march sample i (shadow-map position l): hard, or the disk.
+fn march_visibility(l: vec3<f32>, i: u32, turn: f32) -> f32 {
+    if (SOFT_SHADOWS) {
+        return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, l, l.z + params.medium.w, (turn + f32(i) * 0.618034) * 6.2831853);
+    }
+    return sun_visible(l);
+}
+
+// The march through the haze as its own term (height fog, noise): each sample's
+// transmittance in closed form (plus the noise's share, summed along the ray), its
+// sunlight dimmed by the haze above it, and the haze's own scattering weighted by its
+// density there. Returns the sums for the constant coefficients and for the haze.
+fn march_haze(dir: vec3<f32>, ext: vec3<f32>, n: u32, j: f32, dt: f32, l0: vec3<f32>, l_step: vec3<f32>, turn: f32) -> array<vec3<f32>, 2> {
+    let origin = frame.camera_pos.xyz;
+    let contrast = params.medium.z;
+    var sum = vec3<f32>(0.0);
+    var sum_haze = vec3<f32>(0.0);
+    var noise_depth = 0.0;
+    for (var i = 0u; i < n; i++) {
+        let v = march_visibility(l0 + l_step * f32(i), i, turn);
+        let w = v - contrast * (1.0 - v);
+        let t = (f32(i) + j) * dt;
+        let p = origin + dir * t;
+        let haze = haze_density(p.y);
+        let noise = haze_noise_factor(p);
+        let depth = haze_optical_depth(origin, dir, t) + noise_depth;
+        let lit = exp(-ext * t - depth) * (w * haze_sun_transmittance(p.y));
+        sum += lit;
+        sum_haze += lit * (haze * noise);
+        noise_depth += haze * (noise - 1.0) * dt;
+    }
+    return array<vec3<f32>, 2>(sum, sum_haze);
+}
+
 @fragment
 fn fs_main(in: FullscreenOut) -> MarchOut {
     let full = vec2<f32>(textureDimensions(linear_depth));
@@ -91,24 +125,26 @@ fn fs_main(in: FullscreenOut) -> MarchOut {
     let l_step = to_shadow_space(frame.camera_pos.xyz + dir * ((j + 1.0) * dt)) - l0;
     var transmittance = exp(-ext * (j * dt));
     let t_step = exp(-ext * dt);
-    var sum = vec3<f32>(0.0);
-    let soft = SOFT_SHADOWS;
     // The disk kernel's turn: per pixel, per step and (through the temporal offset) per frame.
     let turn = pixel_noise(in.clip.xy) + params.temporal.x;
-    for (var i = 0u; i < n; i++) {
-        let l = l0 + l_step * f32(i);
-        var v: f32;
-        if (soft) {
-            v = march_sun_disk(shadow_texels, shadow_map, shadow_sampler, l, l.z + params.medium.w, (turn + f32(i) * 0.618034) * 6.2831853);
-        } else {
-            v = sun_visible(l);
+    var sum = vec3<f32>(0.0);
+    var sum_haze = vec3<f32>(0.0);
+    // A uniform branch around two loops, not one inside the loop: the plain medium's
+    // loop stays as lean as it was (in-loop, lavapipe ran it 3× slower).
+    if (haze_on()) {
+        let sums = march_haze(dir, ext, n, j, dt, l0, l_step, turn);
+        sum = sums[0];
+        sum_haze = sums[1];
+    } else {
+        for (var i = 0u; i < n; i++) {
+            let v = march_visibility(l0 + l_step * f32(i), i, turn);
+            // Shadow emphasis: shadowed samples count against the lit ones.
+            sum += transmittance * (v - contrast * (1.0 - v));
+            transmittance *= t_step;
         }
-        // Shadow emphasis: shadowed samples count against the lit ones.
-        let w = v - contrast * (1.0 - v);
-        sum += transmittance * w;
-        transmittance *= t_step;
     }
-    let l_in = max(beta * frame.sun_color.rgb * sum * dt, vec3<f32>(0.0));
+    let haze_beta = hg_phase(cos_theta, params.medium.x) * sum_haze;
+    let l_in = max((beta * sum + haze_beta) * frame.sun_color.rgb * dt, vec3<f32>(0.0));
     var out: MarchOut;
     out.inscatter = vec4<f32>(l_in, z);
     return out;

@@ -62,6 +62,13 @@ pub struct FrameUniforms {
     /// sun; y: the map depth of the casters' top (where a blocker search can stop
     /// looking); zw: unused.
     pub shadow_depth: [f32; 4],
+    /// The haze as its own term ([`crate::atmosphere::HeightFog`]): x: density at and
+    /// below the base (m⁻¹; 0 when the haze is plain homogeneous and so part of every
+    /// technique's Mie coefficient); y: scale height H (m; 0: no falloff); z: base
+    /// height (m); w: noise amplitude.
+    pub haze: [f32; 4],
+    /// The haze's noise: xyz: its drift so far (m); w: 1 / `atmosphere.noise_scale_m`.
+    pub haze_noise: [f32; 4],
 }
 
 /// The orthographic sun camera covering what the main camera sees.
@@ -257,7 +264,15 @@ impl FrameInfo {
 
     /// `aerial_start`: distance (m) from which the forward pass applies aerial perspective;
     /// 0, or the volumetric march's reach when that technique covers the near part.
-    pub fn uniforms(&self, settings: &Settings, time_s: f32, wind: f32, aerial_start: f32) -> FrameUniforms {
+    /// `haze_drift_m`: how far the haze's noise has drifted along +x so far.
+    pub fn uniforms(
+        &self,
+        settings: &Settings,
+        time_s: f32,
+        wind: f32,
+        aerial_start: f32,
+        haze_drift_m: f32,
+    ) -> FrameUniforms {
         let vp = self.camera.view_proj();
         let sh = &settings.shadow;
         let (zenith, horizon) = self.ambient_sky();
@@ -311,6 +326,14 @@ impl FrameInfo {
                 if settings.volumetric.soft_shadows { settings.volumetric.soft_shadow_taps as f32 } else { 0.0 },
             ],
             shadow_depth: [self.shadow.depth_range * self.shadow.depth_sign, self.shadow.caster_top, 0.0, 0.0],
+            haze: match crate::atmosphere::HeightFog::from_settings(&settings.atmosphere) {
+                Some(fog) => {
+                    let h = if fog.scale_height.is_finite() { f(fog.scale_height) } else { 0.0 };
+                    [f(fog.beta0), h, f(fog.base), settings.atmosphere.noise]
+                }
+                None => [0.0; 4],
+            },
+            haze_noise: [haze_drift_m, 0.0, 0.0, 1.0 / settings.atmosphere.noise_scale_m],
         }
     }
 

@@ -230,6 +230,15 @@ impl Headless {
                 "eclipse_angle_deg": s.sun.eclipse_angle_deg,
                 "visible_fraction": crate::scene::sun::Eclipse::from_settings(&s.sun).visible_fraction(),
             },
+            "medium": {
+                "coefficients_per_m": info.medium,
+                "haze_per_m": s.atmosphere.haze,
+                "haze_height_m": s.atmosphere.haze_height_m,
+                "haze_base_m": s.atmosphere.haze_base_m,
+                "noise": s.atmosphere.noise,
+                "noise_scale_m": s.atmosphere.noise_scale_m,
+                "profile": if s.atmosphere.haze_height_m > 0.0 { "exponential above the base" } else { "homogeneous" },
+            },
             "adapter": {
                 "name": self.ctx.caps.adapter.name,
                 "backend": format!("{:?}", self.ctx.caps.adapter.backend),

@@ -222,7 +222,7 @@ impl LightShafts {
         let backend = "the application's device";
         let (frame, linear_depth_pass, resolve, technique) =
             crate::gpu::context::creating(device, &what, backend, || {
-                let frame = FrameBindings::new(device);
+                let frame = FrameBindings::new(device, queue);
                 let linear_depth_pass = LinearDepthPass::new(device, &frame);
                 let resolve = ResolvePass::new(device, queue, &frame, ResolveTarget::Hdr { format: output_format });
                 let technique = (entry.create)(&TechniqueGpu { device, queue, frame_layout: &frame.layout });
@@ -279,7 +279,7 @@ impl LightShafts {
         info.history = self.history;
         self.history = self.history.next(info.camera);
         self.bind(device, frame, size)?;
-        let uniforms = info.uniforms(&self.settings, 0.0, 0.0, self.settings.volumetric.max_distance);
+        let uniforms = info.uniforms(&self.settings, 0.0, 0.0, self.settings.volumetric.max_distance, 0.0);
         queue.write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
         self.linear_depth_pass.prepare(queue, frame.camera.depth);
         let (_, linear_view) = self.linear_depth.as_ref().expect("bound above");

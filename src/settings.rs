@@ -548,8 +548,21 @@ pub struct AtmosphereSettings {
     pub rayleigh_scale: f32,
     /// Multiplier of the clear-air Mie coefficients (eq (6), scaled to clear air). Range 0 to 10000.
     pub mie_scale: f32,
-    /// Grey Mie scattering of forest haze added on top, m⁻¹; morning mist is 1e-3 to 1e-2. Range 0 to 0.5.
+    /// Grey Mie scattering of forest haze added on top, m⁻¹; morning mist is 1e-3 to 1e-2.
+    /// With `haze_height_m` set, this is the density at and below `haze_base_m`. Range 0 to 0.5.
     pub haze: f32,
+    /// Scale height H of the haze, metres: its density falls as exp(−(h − base)/H) above
+    /// `haze_base_m`, and sunlight reaching the air and the ground is dimmed by the haze
+    /// above it. 0 (the default) keeps it homogeneous, as it always was. Range 0 to 100000.
+    pub haze_height_m: f32,
+    /// Height below which the haze keeps its full density, metres. Range -1000 to 10000.
+    pub haze_base_m: f32,
+    /// Amplitude of the drifting 3D noise on the haze's density: each point's density is
+    /// scaled by 1 + a·(2n − 1), n the noise (0..1). 0 (the default) is off. With wind
+    /// (`animation.wind`) it drifts along +x at the wind's strength in m/s. Range 0 to 1.
+    pub noise: f32,
+    /// Size of the noise's tile, metres (its largest features are a quarter of it). Range 0.5 to 1000.
+    pub noise_scale_m: f32,
 }
 
 impl Default for SceneSettings {
@@ -608,7 +621,18 @@ impl Default for ShadingSettings {
 
 impl Default for AtmosphereSettings {
     fn default() -> Self {
-        Self { sun_intensity: 120.0, turbidity: 2.5, mie_g: 0.76, rayleigh_scale: 1.0, mie_scale: 1.0, haze: 6e-3 }
+        Self {
+            sun_intensity: 120.0,
+            turbidity: 2.5,
+            mie_g: 0.76,
+            rayleigh_scale: 1.0,
+            mie_scale: 1.0,
+            haze: 6e-3,
+            haze_height_m: 0.0,
+            haze_base_m: 0.0,
+            noise: 0.0,
+            noise_scale_m: 24.0,
+        }
     }
 }
 
@@ -661,6 +685,10 @@ pub const RANGES: &[KeyRange] = &[
     r("atmosphere.rayleigh_scale", 0.0, 10000.0, ""),
     r("atmosphere.mie_scale", 0.0, 10000.0, ""),
     r("atmosphere.haze", 0.0, 0.5, "1/m"),
+    r("atmosphere.haze_height_m", 0.0, 100000.0, "metres"),
+    r("atmosphere.haze_base_m", -1000.0, 10000.0, "metres"),
+    r("atmosphere.noise", 0.0, 1.0, ""),
+    r("atmosphere.noise_scale_m", 0.5, 1000.0, "metres"),
     r("volumetric.samples", 1.0, 16384.0, "samples"),
     r("volumetric.max_distance", 1.0, 5000.0, "metres"),
     r("volumetric.resolution_scale", 0.1, 1.0, ""),
@@ -730,6 +758,7 @@ pub fn range_of(key: &str) -> Option<&'static KeyRange> {
 
 const BUILTIN_PRESETS: &[(&str, &str)] = &[
     ("day", include_str!("../presets/day.toml")),
+    ("mist", include_str!("../presets/mist.toml")),
     ("sunset", include_str!("../presets/sunset.toml")),
     ("eclipse", include_str!("../presets/eclipse.toml")),
 ];

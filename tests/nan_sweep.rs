@@ -132,3 +132,26 @@ fn no_technique_shows_nan_or_inf_for_any_sun_or_view() {
     assert!(frames >= techniques().len() * ELEVATIONS_DEG.len() * (YAWS * PITCHES_DEG.len() + 7));
 }
 
+/// Height fog at its extremes (#17): a 0.1 m and a 10 km scale height, the camera inside
+/// the dense layer below its base, and the sun on the horizon, in every technique.
+#[test]
+fn height_fog_at_its_extremes_shows_no_nan_or_inf() {
+    let cases = [
+        ["atmosphere.haze_height_m=0.1", "atmosphere.haze_base_m=0", "sun.elevation_deg=20"],
+        ["atmosphere.haze_height_m=10000", "atmosphere.haze_base_m=0", "sun.elevation_deg=20"],
+        ["atmosphere.haze_height_m=2", "atmosphere.haze_base_m=5", "sun.elevation_deg=0"],
+        ["atmosphere.haze_height_m=0.1", "atmosphere.haze_base_m=-3", "sun.elevation_deg=0.26"],
+    ];
+    for technique in techniques() {
+        for case in cases {
+            let t = format!("technique={technique}");
+            let o = [&case[..], &["atmosphere.haze=0.5", "shadow.resolution=256", "scene.leaves_per_tree=100", &t]]
+                .concat();
+            let mut h = common::open(&settings(&o), 32, 18);
+            h.render().unwrap_or_else(|e| panic!("{o:?}: {e}"));
+            for (name, img) in dumped_buffers(&h) {
+                assert!(all_finite(&img), "{o:?}: `{name}` has NaN or Inf");
+            }
+        }
+    }
+}

@@ -184,3 +184,24 @@ fn temporal_march_flickers_less_under_wind_and_keeps_the_shafts() {
     let rel = (m_on - m_off).abs() / m_off;
     assert!(rel < 0.03, "temporal accumulation changed the mean shaft brightness by {:.1}%", rel * 100.0);
 }
+
+/// #17: the drifting noise does not flicker more than the homogeneous medium under the
+/// temporal techniques (the wind sways the leaves and moves the noise at 1 m/s; flicker
+/// is the mean frame-to-frame change of displayed luminance where the shafts are).
+#[test]
+fn drifting_noise_flickers_no_more_than_the_homogeneous_haze() {
+    use komorebi::bench::stability::{flicker, shaft_mask, wind_animation, StabilityOptions};
+    let o = StabilityOptions { warmup: 8, frames: 12, ..Default::default() };
+    let small = ["shadow.resolution=1024", "scene.leaves_per_tree=400"];
+    for technique in ["volumetric", "froxel"] {
+        let t = format!("technique={technique}");
+        let mut measured = Vec::new();
+        for medium in [&["atmosphere.noise=0"][..], &["atmosphere.noise=0.6", "atmosphere.noise_scale_m=16"]] {
+            let mut h = headless(&[&small[..], &[t.as_str()], medium].concat(), 96, 54);
+            let (ldr, added) = wind_animation(&mut h, &o).unwrap();
+            measured.push(flicker(&ldr, &shaft_mask(&added[0])));
+        }
+        println!("{technique}: flicker {:.5} homogeneous, {:.5} with drifting noise", measured[0], measured[1]);
+        assert!(measured[1] <= measured[0] * 1.1, "{technique}: the noise flickers more: {measured:?}");
+    }
+}

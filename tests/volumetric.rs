@@ -230,6 +230,8 @@ fn no_nan_or_inf_in_any_buffer() {
     }
 }
 
+/// Zero density everywhere, homogeneous or with a height profile (#17), in every
+/// technique that marches: no light added, and exactly the image without a technique.
 #[test]
 fn zero_scattering_adds_nothing_and_changes_nothing() {
     let zero = [
@@ -239,13 +241,17 @@ fn zero_scattering_adds_nothing_and_changes_nothing() {
         "shadow.resolution=512",
         "scene.leaves_per_tree=300",
     ];
-    let mut v = headless(&[&zero[..], &["technique=volumetric"]].concat(), 96, 54);
-    v.render().unwrap();
-    let inscatter = buffer(&v, "inscatter");
-    assert!(inscatter.data.iter().enumerate().all(|(i, x)| i % 4 == 3 || *x == 0.0));
     let mut n = headless(&[&zero[..], &["technique=none"]].concat(), 96, 54);
     n.render().unwrap();
-    assert_eq!(v.read_ldr().data, n.read_ldr().data, "the image must equal the one without a technique");
+    for (technique, profile) in [("volumetric", "0"), ("volumetric", "3"), ("froxel", "3"), ("epipolar", "3")] {
+        let (t, p) = (format!("technique={technique}"), format!("atmosphere.haze_height_m={profile}"));
+        let mut v = headless(&[&zero[..], &[t.as_str(), p.as_str()]].concat(), 96, 54);
+        v.render().unwrap();
+        let inscatter = buffer(&v, "inscatter");
+        let case = format!("{technique}, haze_height_m={profile}");
+        assert!(inscatter.data.iter().enumerate().all(|(i, x)| i % 4 == 3 || *x == 0.0), "{case}: light added");
+        assert_eq!(v.read_ldr().data, n.read_ldr().data, "{case}: the image must equal the one without a technique");
+    }
 }
 
 #[test]
@@ -296,4 +302,159 @@ fn depth_aware_upsampling_keeps_shafts_off_edges_that_bilinear_smears() {
     println!("{n} edge pixels: depth-aware error {:.4}, bilinear {:.4}", err_aware / n as f64, err_bilinear / n as f64);
     assert!(n > 300, "{n} edge pixels");
     assert!(err_aware < 0.6 * err_bilinear, "depth-aware {err_aware} vs bilinear {err_bilinear}");
+}
+
+/// #17: the march through a height fog against the f64 reference of the same integral
+/// (`atmosphere::height_fog::inscatter_march`, 4,096 steps per ray, the sunlight dimmed by
+/// the closed-form optical depth toward the sun), on open ground with nothing shadowing.
+#[test]
+fn height_fog_matches_the_f64_quadrature_with_sun_path_attenuation() {
+    use komorebi::atmosphere::height_fog::{inscatter_march, HeightFog};
+    let o = [
+        "scene.kind=open",
+        "technique=volumetric",
+        "volumetric.jitter=none",
+        "volumetric.blur=none",
+        "volumetric.resolution_scale=1",
+        "volumetric.shadow_contrast=0",
+        "volumetric.samples=512",
+        "shadow.resolution=1024",
+        "sun.elevation_deg=20",
+        "atmosphere.haze=0.02",
+        "atmosphere.haze_height_m=3",
+        "atmosphere.haze_base_m=0.5",
+    ];
+    let (w, h_px) = (96, 54);
+    let mut h = headless(&o, w, h_px);
+    let raw = march(&mut h);
+    let info = h.last.clone().unwrap();
+    let a = &h.renderer.settings.atmosphere;
+    let (clear, fog) = (Coefficients::from_settings(a), HeightFog::from_settings(a).expect("a height profile"));
+    assert_eq!(clear, Coefficients::clear_air(a), "the haze is its own term, not in the Mie coefficient");
+    let (e_sun, to_sun) = (info.sun_color.as_dvec3(), info.sun_direction.as_dvec3());
+    let origin = info.camera.position.as_dvec3();
+    let max_d = h.renderer.settings.volumetric.max_distance as f64;
+    let mut errors = Vec::new();
+    for y in (0..raw.height).step_by(3) {
+        for x in (0..raw.width).step_by(3) {
+            let t = raw.at(x, y);
+            let uv = Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h_px as f32);
+            let ray = info.camera.ray_dir(uv).as_dvec3();
+            let z = t[3] as f64;
+            let s = if z >= info.camera.far as f64 * 0.999 { max_d } else { (z * ray.length()).min(max_d) };
+            let sun = |height: f64| (-fog.optical_depth_to_sun(height, to_sun.y)).exp();
+            let dir = ray.normalize();
+            let expect = inscatter_march(&clear, &fog, origin, dir, to_sun, e_sun, s, 4096, sun, |_| 1.0);
+            let got = DVec3::new(t[0] as f64, t[1] as f64, t[2] as f64);
+            errors.push(((got - expect).abs() / expect).max_element());
+        }
+    }
+    errors.sort_by(f64::total_cmp);
+    let (median, p95) = (errors[errors.len() / 2], errors[errors.len() * 95 / 100]);
+    println!("height fog, 512 samples: median {median:.2e}, 95th percentile {p95:.2e} over {} rays", errors.len());
+    assert!(median < 0.01 && p95 < 0.03, "median {median}, 95th percentile {p95}");
+    // The mist is thick near the ground and the sunlight through it dims: the reference
+    // is not the homogeneous one.
+    let homogeneous =
+        Coefficients::from_settings(&komorebi::settings::AtmosphereSettings { haze_height_m: 0.0, ..a.clone() });
+    assert_ne!(homogeneous, clear);
+}
+
+/// #17: the `mist` preset keeps the sunlit open field beyond the avenue from turning
+/// white, where today's homogeneous haze veils it, and its light gathers under the trees:
+/// the light added over the avenue's sunlit ground, against that over the field, is a
+/// larger share than with today's haze.
+#[test]
+fn the_mist_preset_leaves_the_open_field_clear() {
+    use komorebi::figures::mist::{mist_settings, sunlit_ground};
+    let small = ["shadow.resolution=1024", "scene.leaves_per_tree=600", "technique=volumetric"];
+    let base = settings(&small);
+    let mut h = common::open(&base, 160, 90);
+    h.render().unwrap();
+    let [default, default_avenue] = sunlit_ground(&h);
+    h.set_settings(&mist_settings(&base).unwrap()).unwrap();
+    h.render().unwrap();
+    let [field, avenue] = sunlit_ground(&h);
+    let (share, default_share) = (avenue.added / field.added, default_avenue.added / default.added);
+    println!(
+        "open field, displayed: default {:.3}, mist {:.3}; added over the avenue / over the field: default {default_share:.3}, mist {share:.3}",
+        default.displayed, field.displayed
+    );
+    assert!(default.pixels > 100 && field.pixels > 100 && avenue.pixels > 100, "{default:?} {field:?} {avenue:?}");
+    assert!(
+        field.displayed < default.displayed,
+        "the mist veils the field more than today: {field:?} against {default:?}"
+    );
+    assert!(
+        share > default_share,
+        "the mist's light is no more under the trees than today's: {share} against {default_share}"
+    );
+}
+
+/// #17: the drifting noise moves the haze about (per-pixel in-scatter changes) without
+/// adding or removing much of it (the mean stays within 15%), on open ground.
+#[test]
+fn density_noise_moves_the_haze_about_without_adding_much() {
+    let o = |noise: &str| {
+        let n = format!("atmosphere.noise={noise}");
+        let base = ["scene.kind=open", "technique=volumetric", "volumetric.jitter=none", "volumetric.blur=none"];
+        let fog = [
+            "atmosphere.haze=0.02",
+            "atmosphere.haze_height_m=4",
+            "atmosphere.noise_scale_m=8",
+            "shadow.resolution=512",
+        ];
+        let mut h = headless(&[&base[..], &fog[..], &[n.as_str()]].concat(), 96, 54);
+        march(&mut h)
+    };
+    let (plain, noisy) = (o("0"), o("0.8"));
+    assert!(all_finite(&noisy));
+    let lum = |img: &Image| img.data.chunks_exact(4).map(luminance).collect::<Vec<f32>>();
+    let (a, b) = (lum(&plain), lum(&noisy));
+    let (ma, mb) = (mean(&a), mean(&b));
+    let changed = a.iter().zip(&b).filter(|(x, y)| (*x - *y).abs() > 0.05 * x.abs().max(1e-6)).count();
+    println!("noise: mean in-scatter {mb:.4} against {ma:.4}, {changed} of {} pixels changed by over 5%", a.len());
+    assert!((mb / ma - 1.0).abs() < 0.15, "the noise added or removed haze: {mb} against {ma}");
+    assert!(changed > a.len() / 10, "the noise changed only {changed} pixels");
+}
+
+/// #17: with wind the noise drifts: frames a second apart differ far more than without
+/// wind. Open ground, so no swaying leaves move the shadows.
+#[test]
+fn density_noise_drifts_with_the_wind_and_only_then() {
+    let frames = |wind: &str| {
+        let w = format!("animation.wind={wind}");
+        let o = [
+            "scene.kind=open",
+            "technique=volumetric",
+            "volumetric.jitter=none",
+            "volumetric.blur=none",
+            "atmosphere.haze=0.02",
+            "atmosphere.noise=0.8",
+            "atmosphere.noise_scale_m=8",
+            "animation.frame_rate=2",
+            "shadow.resolution=512",
+            "volumetric.resolution_scale=1",
+            "volumetric.history_weight=0",
+            &w,
+        ];
+        let mut h = headless(&o, 64, 36);
+        h.render_frames(1).unwrap();
+        let first = buffer(&h, "inscatter_raw");
+        h.renderer.settings.animation.time_s = 1.0;
+        h.render_frames(3).unwrap();
+        (first, buffer(&h, "inscatter_raw"))
+    };
+    // Values that moved by more than 2%. Without wind only the march's per-frame start
+    // offset moves the samples through the (still) noise; with wind the noise itself moves.
+    let moved = |(a, b): &(Image, Image)| {
+        a.data.iter().zip(&b.data).filter(|(x, y)| (*x - *y).abs() > 0.02 * x.abs().max(1e-3)).count()
+    };
+    let (still, windy) = (moved(&frames("0")), moved(&frames("2")));
+    let n = 64 * 36 * 4;
+    println!("values moved by over 2%: {still} still, {windy} with wind, of {n}");
+    assert!(
+        windy > n / 10 && windy > 5 * still,
+        "with wind the haze did not drift: {windy} values moved, {still} without"
+    );
 }

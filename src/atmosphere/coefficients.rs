@@ -51,7 +51,7 @@ pub fn mie_beta(channel: usize, turbidity: f64) -> f64 {
 pub struct Coefficients {
     /// Clear-air Rayleigh (molecular) scattering, eq (8), times `rayleigh_scale`.
     pub beta_rayleigh: DVec3,
-    /// Clear-air Mie (eq (6), scaled) plus the grey forest haze.
+    /// Clear-air Mie (eq (6), scaled) plus the grey forest haze when it is homogeneous.
     pub beta_mie: DVec3,
     /// Henyey–Greenstein asymmetry g of the Mie phase function, -0.99 to 0.99.
     pub mie_g: f64,
@@ -59,11 +59,14 @@ pub struct Coefficients {
 
 impl Coefficients {
     /// The coefficients the settings ask for: Rayleigh and Mie scaled by `rayleigh_scale` and
-    /// `mie_scale`, with the forest haze added to Mie.
+    /// `mie_scale`, with the forest haze added to Mie when it is homogeneous
+    /// (`haze_height_m = 0`).
     pub fn from_settings(a: &AtmosphereSettings) -> Self {
         let t = a.turbidity as f64;
         let r = |c| rayleigh_beta(WAVELENGTHS[c]) * a.rayleigh_scale as f64;
-        let m = |c| mie_beta(c, t) * a.mie_scale as f64 + a.haze as f64;
+        // A haze with a height profile or noise is its own term ([`super::HeightFog`]).
+        let haze = if super::HeightFog::from_settings(a).is_some() { 0.0 } else { a.haze as f64 };
+        let m = |c| mie_beta(c, t) * a.mie_scale as f64 + haze;
         Coefficients {
             beta_rayleigh: DVec3::new(r(0), r(1), r(2)),
             beta_mie: DVec3::new(m(0), m(1), m(2)),

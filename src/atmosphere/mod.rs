@@ -3,9 +3,12 @@
 //! their values as uniforms, computed once per frame here.
 
 pub mod coefficients;
+pub mod height_fog;
+pub mod noise;
 pub mod phase;
 pub mod preetham;
 pub mod scattering;
 pub mod sunlight;
 
 pub use coefficients::Coefficients;
+pub use height_fog::HeightFog;

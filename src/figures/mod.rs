@@ -4,6 +4,7 @@
 //! a disk: the avenue's sunflecks, the pinhole row and eclipse crescents.
 
 pub mod grid;
+pub mod mist;
 pub mod plot;
 mod sunflecks;
 pub mod text;
@@ -60,7 +61,8 @@ fn fig5(h: &mut Headless, base: &Settings) -> anyhow::Result<RgbaImage> {
     ))
 }
 
-/// Writes fig5.png, fig8.png, fig9.png and fig10.png into `dir`; returns their paths.
+/// Writes fig5.png, fig8.png, fig9.png, fig10.png and the newer figures (sunflecks,
+/// pinhole, eclipse, mist) into `dir`; returns their paths.
 pub fn compare(base: &Settings, dir: &Path, width: u32, height: u32) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
     let mut h = Headless::new(base, width, height)?;
@@ -117,11 +119,17 @@ pub fn compare(base: &Settings, dir: &Path, width: u32, height: u32) -> anyhow::
     save("sunflecks.png", sunflecks::softness(&mut h, base)?)?;
     save("pinhole.png", sunflecks::pinhole(&mut h, base)?)?;
     save("eclipse.png", sunflecks::eclipse(&mut h, base)?)?;
+    let (figure, [default, mist]) = mist::figure(&mut h, base)?;
+    save("mist.png", figure)?;
+    println!(
+        "open field, mean displayed luminance: default {:.3} ({} px), mist {:.3} ({} px); HDR {:.2} and {:.2}",
+        default.displayed, default.pixels, mist.displayed, mist.pixels, default.hdr, mist.hdr
+    );
     Ok(written)
 }
 
 /// Panel counts and column counts of the figures, for checks: (file, panels, columns).
-pub fn figures() -> [(&'static str, u32, u32); 7] {
+pub fn figures() -> [(&'static str, u32, u32); 8] {
     let techniques = REGISTRY.iter().filter(|e| e.name != "none").count() as u32;
     let holes = crate::scene::pinhole::HOLE_X.len() as u32;
     [
@@ -132,5 +140,6 @@ pub fn figures() -> [(&'static str, u32, u32); 7] {
         ("sunflecks.png", 2, 2),
         ("pinhole.png", 2 * holes, holes),
         ("eclipse.png", 2, 2),
+        ("mist.png", 2, 2),
     ]
 }

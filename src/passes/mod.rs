@@ -19,45 +19,102 @@ pub mod temporal;
 pub mod volumetric;
 
 /// Bind group 0, shared by every pass: the frame uniforms, in a read-only storage buffer
-/// for the reason given on [`targets::Params`].
+/// for the reason given on [`targets::Params`], and the haze's tiling noise volume
+/// ([`crate::atmosphere::noise`]) with its repeating sampler.
 pub struct FrameBindings {
     /// The layout every pipeline's group 0 uses.
     pub layout: wgpu::BindGroupLayout,
-    /// The bind group of `buffer`.
+    /// The bind group of `buffer` and the noise.
     pub group: wgpu::BindGroup,
     /// The frame's uniforms ([`crate::frame::FrameUniforms`]), rewritten each frame.
     pub buffer: wgpu::Buffer,
+    /// The haze's noise volume, made once.
+    pub noise: wgpu::Texture,
 }
 
 impl FrameBindings {
-    /// The buffer, its layout and its bind group.
-    pub fn new(device: &wgpu::Device) -> Self {
+    /// The buffer, the noise volume (uploaded through `queue`), their layout and group.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniforms"),
             size: std::mem::size_of::<crate::frame::FrameUniforms>() as u64,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let all = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("frame"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Storage { read_only: true },
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: all,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
                 },
-                count: None,
-            }],
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: all,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D3,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: all,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
         });
+        let noise = noise_volume(device, queue);
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("haze noise"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            address_mode_w: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        let view = noise.create_view(&Default::default());
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("frame"),
             layout: &layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&view) },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&sampler) },
+            ],
         });
-        FrameBindings { layout, group, buffer }
+        FrameBindings { layout, group, buffer, noise }
     }
+}
+
+/// The haze's noise volume ([`crate::atmosphere::noise::volume`]) as an R8 3D texture.
+fn noise_volume(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::Texture {
+    use crate::atmosphere::noise::{volume, SIZE};
+    let side = SIZE as u32;
+    let size = wgpu::Extent3d { width: side, height: side, depth_or_array_layers: side };
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("haze noise"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format: wgpu::TextureFormat::R8Unorm,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let layout = wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(side), rows_per_image: Some(side) };
+    queue.write_texture(texture.as_image_copy(), &volume(), layout, size);
+    texture
 }
 
 /// Layout entry helpers: the passes only differ in which of these they list.

@@ -125,6 +125,9 @@ pub struct Renderer {
     pub time_s: f32,
     /// Wind strength (0 = still, 1 = the viewer's breeze).
     pub wind: f32,
+    /// The haze noise's drift: the animation time it was last advanced at, and how far
+    /// it has drifted along +x (m), at the wind's strength in m/s.
+    haze_drift: (f32, f32),
     /// Fill the full-resolution copies that only dumps and tests read (costs a little).
     pub capture_buffers: bool,
     /// The techniques the last frame ran, as registry indices (left, then right).
@@ -164,7 +167,7 @@ impl Renderer {
         let settings = &settings;
         let (scene_gpu, frame) = ctx.creating("scene buffers", || {
             let materials = scene_gpu::upload_materials(device, &ctx.queue, &scene.material_layers);
-            (SceneGpu::new(device, &scene, materials), FrameBindings::new(device))
+            (SceneGpu::new(device, &scene, materials), FrameBindings::new(device, &ctx.queue))
         })?;
         let shadow = ctx.creating("shadow pass", || {
             ShadowPass::new(device, &frame, &scene_gpu, settings.shadow.resolution, settings.shadow.slope_bias)
@@ -194,6 +197,7 @@ impl Renderer {
             captured: None,
             profiler: GpuProfiler::new(device, &ctx.queue, ctx.caps.timestamps),
             time_s: settings.animation.time_s,
+            haze_drift: (settings.animation.time_s, 0.0),
             wind: settings.animation.wind,
             capture_buffers: false,
             last_ran: Vec::new(),
@@ -365,7 +369,14 @@ impl Renderer {
         // Forward aerial perspective starts where the volumetric march stops, whichever
         // technique runs, so both halves of a split agree on the shading.
         let aerial_start = self.settings.volumetric.max_distance;
-        let uniforms = info.uniforms(&self.settings, self.time_s, self.wind, aerial_start);
+        // The haze's noise drifts with the wind, integrated so that changing the wind
+        // never makes the mist jump.
+        let dt = self.time_s - self.haze_drift.0;
+        if (0.0..1.0).contains(&dt) {
+            self.haze_drift.1 += self.wind * dt;
+        }
+        self.haze_drift.0 = self.time_s;
+        let uniforms = info.uniforms(&self.settings, self.time_s, self.wind, aerial_start, self.haze_drift.1);
         ctx.queue.write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
         let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         self.scene_gpu.sort_foliage_for_sun(&ctx.queue, &self.scene, info.sun_direction);

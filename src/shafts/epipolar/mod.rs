@@ -169,6 +169,9 @@ pub struct EpipolarShafts {
     /// the pass before, leaving listed samples unmarched from frame to frame; the march
     /// then dispatches the list's capacity, and invocations past its count exit.
     indirect: bool,
+    /// The height fog's density at the eye, added to the march's Mie term (m⁻¹; 0 when
+    /// the haze is homogeneous).
+    eye_haze: f32,
 }
 
 /// log2 of the sections per leaf (`FINE_LEVEL` in shaders/epipolar_common.wgsl).
@@ -207,6 +210,7 @@ impl EpipolarShafts {
             toward_sun: -1.0,
             last: None,
             indirect: device.adapter_info().backend != wgpu::Backend::Gl,
+            eye_haze: 0.0,
         }
     }
 
@@ -434,6 +438,12 @@ impl ShaftTechnique for EpipolarShafts {
         let (epipole, in_front) = geometry::epipole(view_proj, info.sun_direction.as_dvec3());
         let resolution = key.shadow_resolution;
         let most = e.max_samples_on_ray;
+        // Height fog: the min/max tree's sections are integrated in closed form for a
+        // constant extinction, so the march takes the haze at the eye's height as
+        // homogeneous; the surfaces' transmittance (the resolve) stays exact.
+        let eye_haze = crate::atmosphere::HeightFog::from_settings(&settings.atmosphere)
+            .map_or(0.0, |f| f.density(info.camera.position.y as f64) as f32);
+        self.eye_haze = eye_haze;
         let params = EpipolarParams {
             counts: [e.slices, e.samples_per_slice, e.initial_step, e.min_max as u32],
             values: [
@@ -445,7 +455,7 @@ impl ShaftTechnique for EpipolarShafts {
             epipole: [epipole.x as f32, epipole.y as f32, in_front as u32 as f32, 0.0],
             march: [resolution, most, key.levels, e.fallback_samples],
             beta_rayleigh: (c.beta_rayleigh.as_vec3()).extend(c.mie_g as f32).to_array(),
-            beta_mie: c.beta_mie.as_vec3().extend(0.0).to_array(),
+            beta_mie: (c.beta_mie.as_vec3() + glam::Vec3::splat(eye_haze)).extend(0.0).to_array(),
             screen: [key.size.0 as f32, key.size.1 as f32, 0.0, 0.0],
         };
         self.passes.params.write(queue, &params);
@@ -520,7 +530,8 @@ impl ShaftTechnique for EpipolarShafts {
 
     fn output(&self) -> Option<ShaftOutput<'_>> {
         let (b, last) = (self.buffers.as_ref()?, self.last?);
-        let beta = glam::Vec3::from_slice(&last.beta_rayleigh[..3]) + glam::Vec3::from_slice(&last.beta_mie[..3]);
+        let beta = glam::Vec3::from_slice(&last.beta_rayleigh[..3]) + glam::Vec3::from_slice(&last.beta_mie[..3])
+            - glam::Vec3::splat(self.eye_haze);
         Some(ShaftOutput {
             inscatter: &b.unwarped.view,
             upsample: Upsample::Full,
