@@ -1,6 +1,6 @@
 //! `view --frames N --chaos SEED`: the real window driven by seeded random events
 //! (resizes down to 0×0 and 1×1, technique and split switches, settings drawn from
-//! [`RANGES`] and [`CHOICES`](crate::settings::CHOICES), camera teleports, preset
+//! [`RANGES`](crate::settings::RANGES) and [`CHOICES`](crate::settings::CHOICES), camera teleports, preset
 //! loads, screenshots), with the process's memory and wgpu's live objects reported at
 //! fixed points. The same seed gives the same events.
 //!
