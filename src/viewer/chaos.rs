@@ -100,6 +100,11 @@ pub struct Report {
 
 /// What a frame of the soak asks the viewer to do.
 pub enum Step {
+    /// The first frames: draw the registry's technique `i` (and the next one split beside
+    /// it) with every capped key at its cap, in the largest window the soak makes, so
+    /// that every allocator reaches its high-water mark before the first report. Past
+    /// the registry's end: back to the starting settings and size.
+    WarmUp(usize),
     /// Apply an event.
     Event(Event),
     /// Go back to the starting settings, size and layout before a report; frame `i` of
@@ -116,7 +121,7 @@ impl Chaos {
     pub fn new(seed: u64, report_every: u64) -> std::io::Result<Self> {
         let dir = std::env::temp_dir().join(format!("komorebi-chaos-{}-{seed}", std::process::id()));
         std::fs::create_dir_all(&dir)?;
-        let report_every = report_every.max(settle_frames() + 10);
+        let report_every = report_every.max(settle_frames() + REGISTRY.len() as u64 + 10);
         Ok(Chaos { rng: Pcg64::seed_from_u64(seed), report_every, dir, reports: Vec::new() })
     }
 
@@ -127,6 +132,9 @@ impl Chaos {
 
     /// What frame `frame` (counted from 1) does.
     pub fn step(&mut self, frame: u64, settings: &Settings) -> Step {
+        if frame <= REGISTRY.len() as u64 + 1 {
+            return Step::WarmUp(frame as usize - 1);
+        }
         let phase = frame % self.report_every;
         let settle_from = self.report_every - settle_frames();
         if phase == 0 {
@@ -193,9 +201,12 @@ impl Chaos {
 
 impl Chaos {
     /// The soak's verdict from its reports. Live objects: every report after the first
-    /// must hold the second's exactly. Resident size: from [`RSS_WARM_UP_FRAMES`] on
-    /// (Mesa's shader caches and the allocators fill up before), every report within
-    /// [`RSS_TOLERANCE`] of the first. wgpu-hal's texture count is left out: it counts
+    /// must hold the second's exactly. Resident size: over the second half of the run
+    /// and at least [`RSS_WARM_UP_FRAMES`] in, every report within [`RSS_TOLERANCE`] of
+    /// the first. Before that, Mesa's shader caches and the allocators' high-water marks
+    /// still grow, in a step each time the random settings first reach a heavier frame
+    /// (seed 7 steps from 447 to 594 MB between frames 1,000 and 1,500, at a new peak);
+    /// a leak grows on through the second half. wgpu-hal's texture count is left out: it counts
     /// the destruction of swapchain textures but not their creation, so it falls by one
     /// per presented frame.
     pub fn verdict(&self) -> Result<String, String> {
@@ -208,7 +219,9 @@ impl Chaos {
             return Err(format!("live wgpu objects changed from frame {} to {}: {a:?} -> {b:?}", base.frame, r.frame));
         }
         let mut said = format!("live objects unchanged from frame {} on", base.frame);
-        let warm: Vec<&Report> = self.reports.iter().filter(|r| r.frame >= RSS_WARM_UP_FRAMES).collect();
+        let last = self.reports.last().map_or(0, |r| r.frame);
+        let from = RSS_WARM_UP_FRAMES.max(last / 2);
+        let warm: Vec<&Report> = self.reports.iter().filter(|r| r.frame >= from).collect();
         if let [first, rest @ ..] = warm.as_slice() {
             let moved = |r: &&Report| (r.rss as f64 / first.rss.max(1) as f64 - 1.0).abs();
             let worst = rest.iter().map(moved).fold(0.0, f64::max);
@@ -228,7 +241,8 @@ impl Chaos {
     }
 }
 
-/// Frames before the resident size is judged.
+/// The fewest frames before the resident size is judged (the second half of the run
+/// at the most).
 pub const RSS_WARM_UP_FRAMES: u64 = 1000;
 
 /// How far the resident size may move after warm-up: 5%.
@@ -238,6 +252,29 @@ impl Drop for Chaos {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.dir);
     }
+}
+
+/// `start` with every key of [`SOAK_CAPS`] at its cap: the heaviest frame the soak can
+/// draw, for the warm-up.
+pub fn heaviest(start: &Settings) -> Settings {
+    let tree = start.to_tree();
+    let mut s = start.clone();
+    for (key, cap) in SOAK_CAPS {
+        let (group, name) = key.split_once('.').expect("dotted keys");
+        let value = match tree.get(group).and_then(|g| g.get(name)) {
+            Some(toml::Value::Array(items)) => format!("[{}]", vec![cap.to_string(); items.len()].join(", ")),
+            _ => cap.to_string(),
+        };
+        if let Ok(next) = s.with_override(key, &value) {
+            s = next;
+        }
+    }
+    s
+}
+
+/// The largest window side the soak draws, pixels.
+pub fn max_side() -> u32 {
+    MAX_SIDE
 }
 
 /// A window side: 0 and 1 a tenth of the time each, else up to [`MAX_SIDE`].
@@ -324,14 +361,31 @@ mod tests {
             c.reports = reports;
             c.verdict()
         };
-        // Growth within the warm-up, texture counts falling: flat.
-        let ok = judge(vec![report(500, 500, 30), report(1000, 800, 40), report(2000, 820, 40), report(3000, 790, 40)]);
-        assert!(ok.as_ref().is_ok_and(|v| v.contains("within 2.50%")), "{ok:?}");
+        // Growth within the warm-up (the first half, here up to frame 2,000), texture
+        // counts falling: flat.
+        let ok = judge(vec![
+            report(500, 500, 30),
+            report(1000, 800, 40),
+            report(2000, 820, 40),
+            report(3000, 790, 40),
+            report(4000, 800, 40),
+        ]);
+        assert!(ok.as_ref().is_ok_and(|v| v.contains("within 3.66% of 820.0 MB from frame 2000")), "{ok:?}");
         let leak = judge(vec![report(1000, 500, 30), report(2000, 800, 40), report(3000, 800, 41)]);
         assert!(leak.is_err_and(|e| e.contains("live wgpu objects changed")));
-        let grown = judge(vec![report(1000, 800, 40), report(2000, 800, 40), report(3000, 850, 40)]);
-        assert!(grown.is_err_and(|e| e.contains("resident size moved by 6.2%")));
+        // A leak goes on growing through the second half.
+        let grown =
+            judge(vec![report(1000, 800, 40), report(2000, 800, 40), report(3000, 850, 40), report(4000, 900, 40)]);
+        assert!(grown.as_ref().is_err_and(|e| e.contains("resident size moved by 12.5%")), "{grown:?}");
         assert!(judge(vec![report(100, 800, 40)]).is_ok_and(|v| v.contains("too few")));
+    }
+
+    #[test]
+    fn the_warm_up_puts_every_capped_key_at_its_cap() {
+        let h = heaviest(&Settings::default());
+        assert_eq!((h.shadow.resolution, h.scene.leaves_per_tree, h.volumetric.samples), (2048, 2000, 256));
+        assert_eq!(h.froxel.grid, [96, 96, 96], "arrays capped element by element");
+        assert!(h.validate().is_ok());
     }
 
     #[test]

@@ -283,6 +283,26 @@ impl State {
     ) -> anyhow::Result<()> {
         match c.step(frame, &self.renderer.settings) {
             chaos::Step::Event(e) => self.chaos_event(e, c)?,
+            chaos::Step::WarmUp(i) => {
+                let (heaviest, side) = (chaos::heaviest(start), chaos::max_side());
+                let settings = match REGISTRY.get(i) {
+                    Some(e) => {
+                        if i == 0 {
+                            self.set_window_size(side, side)?;
+                        }
+                        (self.ui.split, self.ui.split_right) = (true, REGISTRY[(i + 1) % REGISTRY.len()].name);
+                        Settings { technique: e.name.into(), ..heaviest }
+                    }
+                    None => {
+                        let (w, h) = size.unwrap_or((1280, 720));
+                        self.set_window_size(w, h)?;
+                        self.ui.split = false;
+                        start.clone()
+                    }
+                };
+                self.renderer.set_settings(&self.ctx, &settings)?;
+                self.fly = FlyCamera::from_settings(&self.renderer.settings.camera);
+            }
             chaos::Step::Settle(i) => {
                 if i == 0 {
                     let (w, h) = size.unwrap_or((1280, 720));
