@@ -254,7 +254,7 @@ impl Drop for Chaos {
     }
 }
 
-/// `start` with every key of [`SOAK_CAPS`] at its cap: the heaviest frame the soak can
+/// `start` with every key of the soak's cost caps at its cap: the heaviest frame the soak can
 /// draw, for the warm-up.
 pub fn heaviest(start: &Settings) -> Settings {
     let tree = start.to_tree();
