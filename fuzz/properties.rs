@@ -4,7 +4,6 @@
 
 use komorebi::scene::gltf_file::{load_bytes, FileLimits};
 use komorebi::Settings;
-use std::path::Path;
 
 /// The preset parser on arbitrary bytes: no panic, and settings it accepts save and
 /// load back unchanged.
@@ -19,11 +18,13 @@ pub fn preset(data: &[u8]) {
 }
 
 /// The glTF loader on arbitrary bytes (JSON glTF and GLB): no panic, and a scene it
-/// accepts stays within its limits with finite bounds. A missing base directory keeps
-/// external URIs unreadable.
+/// accepts stays within its limits with finite bounds. A base directory that does not
+/// exist (under the temporary directory) keeps external URIs unreadable.
 pub fn gltf(data: &[u8]) {
     let limits = FileLimits { max_buffer_bytes: 1 << 24, max_layers: 16 };
-    if let Ok((scene, _info)) = load_bytes(data, "fuzz.glb", Path::new("/nonexistent-komorebi-fuzz"), &limits) {
+    if let Ok((scene, _info)) =
+        load_bytes(data, "fuzz.glb", &std::env::temp_dir().join("komorebi-fuzz-no-such-dir"), &limits)
+    {
         let vertex = std::mem::size_of::<komorebi::scene::Vertex>() as u64;
         for mesh in [&scene.opaque, &scene.foliage] {
             let bytes = mesh.vertices.len() as u64 * vertex;

@@ -10,6 +10,17 @@ use komorebi::atmosphere::Coefficients;
 use komorebi::gpu::readback::{read_texture, Image};
 use komorebi::headless::Headless;
 
+/// Open ground and the exact march: no jitter, no blur, full resolution, no shadow emphasis.
+const OPEN_EXACT: [&str; 7] = [
+    "scene.kind=open",
+    "technique=volumetric",
+    "volumetric.jitter=none",
+    "volumetric.blur=none",
+    "volumetric.resolution_scale=1",
+    "volumetric.shadow_contrast=0",
+    "shadow.resolution=1024",
+];
+
 fn march(h: &mut Headless) -> Image {
     h.render().unwrap();
     buffer(h, "inscatter_raw")
@@ -19,17 +30,7 @@ fn march(h: &mut Headless) -> Image {
 /// ray length, on open ground (nothing occludes the sun).
 fn analytic_error(samples: u32) -> (f64, f64) {
     let s = format!("volumetric.samples={samples}");
-    let o = [
-        "scene.kind=open",
-        "technique=volumetric",
-        "volumetric.jitter=none",
-        "volumetric.blur=none",
-        "volumetric.resolution_scale=1",
-        "volumetric.shadow_contrast=0",
-        "shadow.resolution=1024",
-        "atmosphere.haze=0.01",
-        &s,
-    ];
+    let o = [&OPEN_EXACT[..], &["atmosphere.haze=0.01", &s]].concat();
     let mut h = headless(&o, 160, 90);
     let raw = march(&mut h);
     let info = h.last.clone().unwrap();
@@ -310,20 +311,14 @@ fn depth_aware_upsampling_keeps_shafts_off_edges_that_bilinear_smears() {
 #[test]
 fn height_fog_matches_the_f64_quadrature_with_sun_path_attenuation() {
     use komorebi::atmosphere::height_fog::{inscatter_march, HeightFog};
-    let o = [
-        "scene.kind=open",
-        "technique=volumetric",
-        "volumetric.jitter=none",
-        "volumetric.blur=none",
-        "volumetric.resolution_scale=1",
-        "volumetric.shadow_contrast=0",
+    let fog = [
         "volumetric.samples=512",
-        "shadow.resolution=1024",
         "sun.elevation_deg=20",
         "atmosphere.haze=0.02",
         "atmosphere.haze_height_m=3",
         "atmosphere.haze_base_m=0.5",
     ];
+    let o = [&OPEN_EXACT[..], &fog[..]].concat();
     let (w, h_px) = (96, 54);
     let mut h = headless(&o, w, h_px);
     let raw = march(&mut h);

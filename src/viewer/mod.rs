@@ -341,11 +341,7 @@ impl State {
                 self.ui.preset_path = name.into();
                 self.pending.load = true;
             }
-            Event::Screenshot if !self.minimized => {
-                let (_, jobs, textures, ppp) = self.run_ui();
-                self.gui.free(textures);
-                self.screenshot(&c.screenshot_path(), &jobs, ppp)?;
-            }
+            Event::Screenshot if !self.minimized => self.screenshot_now(&c.screenshot_path())?,
             Event::Screenshot => {}
         }
         Ok(())
@@ -580,6 +576,13 @@ impl State {
         Ok(())
     }
 
+    /// A screenshot outside the frame loop: the panel laid out afresh, then drawn.
+    fn screenshot_now(&mut self, path: &Path) -> anyhow::Result<()> {
+        let (_, jobs, textures, ppp) = self.run_ui();
+        self.gui.free(textures);
+        self.screenshot(path, &jobs, ppp)
+    }
+
     /// Renders the current view, panel included, offscreen in the surface's format and
     /// saves it as PNG.
     fn screenshot(&mut self, path: &Path, jobs: &[egui::ClippedPrimitive], ppp: f32) -> anyhow::Result<()> {
@@ -734,9 +737,7 @@ fn step_script(script: &Script, ticks: u32, state: &mut State, event_loop: &Acti
     if let Some(n) = script.frames {
         if ticks >= n && resizes_done {
             if let Some(path) = &script.screenshot {
-                let (_, jobs, textures, ppp) = state.run_ui();
-                state.gui.free(textures);
-                state.screenshot(path, &jobs, ppp)?;
+                state.screenshot_now(path)?;
             }
             event_loop.exit();
         }
