@@ -49,6 +49,42 @@ struct Frame {
     haze: vec4<f32>,
     // xyz: the noise's drift so far (m); w: 1 / its tile size (1/m).
     haze_noise: vec4<f32>,
+    // x: fog volumes in use.
+    volume_count: vec4<u32>,
+    volumes: array<FogVolume, 8>,
+    // x: local lights in use.
+    light_count: vec4<u32>,
+    lights: array<LocalLight, 8>,
+};
+
+// A local light (src/atmosphere/local_light.rs is the reference).
+struct LocalLight {
+    // xyz: position (m); w: range (m).
+    position: vec4<f32>,
+    // xyz: unit axis; w: cos of the outer half-angle, −2 for a point light (no cone).
+    axis: vec4<f32>,
+    // rgb: intensity (kcd per channel); w: cos of the inner half-angle.
+    intensity: vec4<f32>,
+    // x: shadow-map layer, −1 for none.
+    shadow: vec4<f32>,
+};
+
+// A local fog volume (src/atmosphere/volumes.rs is the reference), with the constants
+// its formulas need worked out on the CPU once per frame (no division per sample).
+struct FogVolume {
+    // xyz: centre (m); w: 0 box, 1 ellipsoid.
+    centre: vec4<f32>,
+    // Box: xyz half extents (m). Ellipsoid: xyz 1 / radii (1/m). w: density (1/m).
+    scale: vec4<f32>,
+    // Toward the sun. Box: xyz 1 / the sun direction per axis (finite). Ellipsoid: xyz
+    // the sun direction divided by the radii; w: its squared length.
+    sun: vec4<f32>,
+    // Box: xyz the half-density surface's half extents (m). Ellipsoid: x: k², the
+    // half-density surface being the ellipsoid scaled by k; y: the smallest radius (m).
+    // w: the soft edge's width (m).
+    core: vec4<f32>,
+    // x: the radius of a sphere about the centre holding the volume (m).
+    bound: vec4<f32>,
 };
 
 @group(0) @binding(0) var<storage, read> frame: Frame;
@@ -163,4 +199,194 @@ fn haze_sun_transmittance(h: f32) -> f32 {
     }
     let above = frame.haze.y * exp(-max(h - frame.haze.z, 0.0) / frame.haze.y);
     return exp(-frame.haze.x * (above + max(frame.haze.z - h, 0.0)) / sin_elevation);
+}
+
+// Local fog volumes, the shader side of atmosphere/volumes.rs: density rising along a
+// smoothstep from 0 at the surface to full at the soft edge's width inside; toward the
+// sun, the closed-form chord through the half-density surface.
+fn volumes_on() -> bool {
+    return frame.volume_count.x > 0u;
+}
+
+// Whether the medium varies in space (height fog, noise or volumes): the marches then
+// take their heterogeneous path.
+fn medium_varies() -> bool {
+    return haze_on() || volumes_on();
+}
+
+fn min3(v: vec3<f32>) -> f32 {
+    return min(v.x, min(v.y, v.z));
+}
+
+fn volume_density(v: FogVolume, p: vec3<f32>) -> f32 {
+    let q = p - v.centre.xyz;
+    var depth = min3(v.scale.xyz - abs(q));
+    if (v.centre.w > 0.5) {
+        depth = (1.0 - length(q * v.scale.xyz)) * v.core.y;
+    }
+    let e = v.core.w;
+    let ramp = select(select(0.0, 1.0, depth > 0.0), smoothstep(0.0, max(e, 1e-6), depth), e > 0.0);
+    return v.scale.w * ramp;
+}
+
+// Total density of the volumes at p (1/m).
+fn volumes_density(p: vec3<f32>) -> f32 {
+    var sum = 0.0;
+    for (var i = 0u; i < frame.volume_count.x; i++) {
+        sum += volume_density(frame.volumes[i], p);
+    }
+    return sum;
+}
+
+// Length of q + d·t (q relative to the centre), t in [0, s], inside a volume's
+// half-density surface. `along`: for an ellipsoid d divided by the radii, and `a` its
+// squared length; for a box 1/d per axis (finite), `a` unused.
+fn volume_chord(v: FogVolume, q: vec3<f32>, along: vec3<f32>, a: f32, s: f32) -> f32 {
+    var t0 = 0.0;
+    var t1 = 0.0;
+    if (v.centre.w > 0.5) {
+        // In the space where the ellipsoid is the unit sphere, the half-density surface
+        // is the sphere of radius k.
+        let qs = q * v.scale.xyz;
+        let b = dot(qs, along);
+        let disc = b * b - a * (dot(qs, qs) - v.core.x);
+        if (disc <= 0.0) {
+            return 0.0;
+        }
+        let root = sqrt(disc);
+        t0 = (-b - root) / a;
+        t1 = (-b + root) / a;
+    } else {
+        // Slabs; an axis the ray hardly moves along gives ±huge bounds, never 0/0.
+        let lo = (-v.core.xyz - q) * along;
+        let hi = (v.core.xyz - q) * along;
+        let near = min(lo, hi);
+        let far = max(lo, hi);
+        t0 = max(near.x, max(near.y, near.z));
+        t1 = min(far.x, min(far.y, far.z));
+    }
+    return max(min(t1, s) - max(t0, 0.0), 0.0);
+}
+
+// 1/d per axis, kept finite where d is (nearly) 0.
+fn finite_reciprocal(d: vec3<f32>) -> vec3<f32> {
+    let tiny = abs(d) < vec3<f32>(1e-20);
+    return 1.0 / select(d, vec3<f32>(1e-20), tiny);
+}
+
+// Optical depth of the volumes along p + d·t, t in [0, s] (closed form, half-density chords).
+fn volumes_optical_depth(p: vec3<f32>, d: vec3<f32>, s: f32) -> f32 {
+    var sum = 0.0;
+    let inv = finite_reciprocal(d);
+    for (var i = 0u; i < frame.volume_count.x; i++) {
+        let v = frame.volumes[i];
+        let ds = d * v.scale.xyz;
+        let along = select(inv, ds, v.centre.w > 0.5);
+        sum += v.scale.w * volume_chord(v, p - v.centre.xyz, along, dot(ds, ds), s);
+    }
+    return sum;
+}
+
+// A volume at p: x: its density (1/m); y: its optical depth from p toward the sun.
+fn volume_at(v: FogVolume, p: vec3<f32>) -> vec2<f32> {
+    let to_sun = volume_chord(v, p - v.centre.xyz, v.sun.xyz, v.sun.w, 3e38);
+    return vec2<f32>(volume_density(v, p), v.scale.w * to_sun);
+}
+
+// All volumes at p in one pass over them (as volume_at), skipping each volume whose
+// sun-ward cylinder (see volume_reach) p is outside.
+fn volumes_at(p: vec3<f32>) -> vec2<f32> {
+    var sum = vec2<f32>(0.0);
+    let l = frame.sun_dir.xyz;
+    for (var i = 0u; i < frame.volume_count.x; i++) {
+        let v = frame.volumes[i];
+        let q = p - v.centre.xyz;
+        let off_axis = q - l * dot(q, l);
+        if (dot(off_axis, off_axis) <= v.bound.x * v.bound.x) {
+            sum += volume_at(v, p);
+        }
+    }
+    return sum;
+}
+
+// The stretch of the ray o + d·t (d a unit vector) where a volume can matter: inside
+// the infinite cylinder along the sun direction through its centre, as wide as its
+// bounding sphere. That cylinder holds the volume and every point whose path to the sun
+// crosses it, so outside the stretch volume_at is exactly 0. Empty as (1, 0).
+fn volume_reach(v: FogVolume, o: vec3<f32>, d: vec3<f32>) -> vec2<f32> {
+    let l = frame.sun_dir.xyz;
+    let q = o - v.centre.xyz;
+    let qp = q - l * dot(q, l);
+    let dp = d - l * dot(d, l);
+    let r = v.bound.x;
+    let c = dot(qp, qp) - r * r;
+    let a = dot(dp, dp);
+    if (a < 1e-12) {
+        // Along the sun: inside the cylinder for the whole ray, or never.
+        return select(vec2<f32>(1.0, 0.0), vec2<f32>(-3e38, 3e38), c <= 0.0);
+    }
+    let b = dot(qp, dp);
+    let disc = b * b - a * c;
+    if (disc < 0.0) {
+        return vec2<f32>(1.0, 0.0);
+    }
+    let root = sqrt(disc);
+    return vec2<f32>((-b - root) / a, (-b + root) / a);
+}
+
+// Transmittance of the volumes from p toward the sun.
+fn volumes_sun_transmittance(p: vec3<f32>) -> f32 {
+    if (!volumes_on()) {
+        return 1.0;
+    }
+    return exp(-volumes_at(p).y);
+}
+
+// Local lights, the shader side of atmosphere/local_light.rs: E = I·cone·window/d², the
+// cone smoothstep(cos outer, cos inner, ω·axis) (1 for a point light), the window
+// (1 − (d/range)⁴)².
+fn lights_on() -> bool {
+    return frame.light_count.x > 0u;
+}
+
+// Within this distance (m) the medium sees a light as a small sphere (local_light.rs's
+// MEDIUM_RADIUS_M), so that a ray through it stays finite.
+const LIGHT_MEDIUM_RADIUS: f32 = 0.05;
+
+fn light_cone(l: LocalLight, w: vec3<f32>) -> f32 {
+    if (l.axis.w < -1.5) {
+        return 1.0;
+    }
+    return smoothstep(l.axis.w, l.intensity.w, dot(w, l.axis.xyz));
+}
+
+fn light_window(l: LocalLight, d: f32) -> f32 {
+    let x = d / l.position.w;
+    let x2 = x * x;
+    let f = clamp(1.0 - x2 * x2, 0.0, 1.0);
+    return f * f;
+}
+
+// I·cone·window toward p at distance d from the light, unit direction w from it (no 1/d²).
+fn light_intensity_toward(l: LocalLight, w: vec3<f32>, d: f32) -> vec3<f32> {
+    return l.intensity.rgb * (light_cone(l, w) * light_window(l, d));
+}
+
+// Blinn-Phong light of every local light on a surface at p (normal n, unit direction v
+// toward the eye): the same terms as the sun's, with E = I·cone·window/d².
+fn lights_on_surface(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, albedo: vec3<f32>) -> vec3<f32> {
+    var c = vec3<f32>(0.0);
+    for (var k = 0u; k < frame.light_count.x; k++) {
+        let l = frame.lights[k];
+        let to_light = l.position.xyz - p;
+        let d2 = max(dot(to_light, to_light), 1e-8);
+        let d = sqrt(d2);
+        let dir = to_light / d;
+        let e = light_intensity_toward(l, -dir, d) / d2;
+        let n_dot_l = max(dot(n, dir), 0.0);
+        let h = normalize(dir + v);
+        let spec = pow(max(dot(n, h), 0.0), frame.shading.y) * 0.04 * (frame.shading.y + 8.0) / (8.0 * PI);
+        c += e * (albedo / PI * n_dot_l + spec * step(0.0, dot(n, dir)));
+    }
+    return c;
 }

@@ -109,14 +109,17 @@ fn shade_lit(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f3
     if (debug == 3u) {
         return n * 0.5 + 0.5;
     }
-    // Sunlight dimmed by the height fog above the surface (none when the haze is homogeneous).
-    let sun = frame.sun_color.rgb * vis * haze_sun_transmittance(world.y);
+    // Sunlight dimmed by the height fog above the surface (none when the haze is
+    // homogeneous) and by the fog volumes toward the sun.
+    let sun = frame.sun_color.rgb * vis * (haze_sun_transmittance(world.y) * volumes_sun_transmittance(world));
     let n_dot_l = max(dot(n, l), 0.0);
     let h = normalize(l + v);
     let spec = pow(max(dot(n, h), 0.0), frame.shading.y) * 0.04 * (frame.shading.y + 8.0) / (8.0 * PI);
     var c = sun * (albedo / PI * n_dot_l + spec * step(0.0, dot(n, l)));
     // Light through a thin leaf: the back-lit glow that makes canopies read as foliage.
     c += sun * albedo / PI * translucency * max(dot(-n, l), 0.0);
+    // The local lights (unshadowed).
+    c += lights_on_surface(world, n, v, albedo);
     // Hemisphere ambient from the sky above and the ground below.
     let sky_up = mix(frame.sky_horizon.rgb, frame.sky_zenith.rgb, 0.5);
     let ground = frame.sky_horizon.rgb * 0.25;

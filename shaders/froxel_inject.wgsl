@@ -86,10 +86,13 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     let dir = normalize(centre - frame.camera_pos.xyz);
     let contrast = params.grid.w;
     let cos_theta = dot(dir, frame.sun_dir.xyz);
-    // Height fog: the haze's own scattering at the cell, and the sunlight it leaves there.
-    let density = select(0.0, haze_density(centre.y) * haze_noise_factor(centre), haze_on());
+    // Height fog and fog volumes: the haze's own scattering at the cell, and the sunlight
+    // they leave there.
+    let volumes = volumes_at(centre);
+    let local = haze_density(centre.y) + volumes.x;
+    let density = select(0.0, local * haze_noise_factor(centre), medium_varies());
     let haze = density * hg_phase(cos_theta, params.beta_mie.w);
-    let sun = frame.sun_color.rgb * haze_sun_transmittance(centre.y);
+    let sun = frame.sun_color.rgb * (haze_sun_transmittance(centre.y) * exp(-volumes.y));
     let s = (scattering(cos_theta) + haze) * sun * (v - contrast * (1.0 - v));
     textureStore(injected, id.xy, id.z, vec4<f32>(s, v));
 }

@@ -20,7 +20,7 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     let dir = ray / ray_scale;
     let reach = params.grid.x;
     let clear = extinction();
-    let fog = haze_on();
+    let fog = medium_varies();
     let naive = params.modes.x == 1u;
     var accum = vec3<f32>(0.0);
     var t_acc = vec3<f32>(1.0);
@@ -28,10 +28,13 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     for (var k = 0u; k < params.size.z; k++) {
         let s1 = min(slice_depth(f32(k + 1u)) * ray_scale, reach);
         let d = max(s1 - s0, 0.0);
-        // Height fog: the slice's own haze, from the exact optical depth across it.
+        // Height fog: the slice's own haze, from the exact optical depth across it; fog
+        // volumes: their density at the slice's middle, where the injection took it.
         let start = frame.camera_pos.xyz + dir * s0;
-        let noise = haze_noise_factor(start + dir * (d * 0.5));
-        let haze = select(0.0, haze_optical_depth(start, dir, d) / max(d, 1e-6) * noise, fog);
+        let middle = start + dir * (d * 0.5);
+        let noise = haze_noise_factor(middle);
+        let local = haze_optical_depth(start, dir, d) / max(d, 1e-6) + volumes_density(middle);
+        let haze = select(0.0, local * noise, fog);
         let sigma = clear + vec3<f32>(haze);
         let source = textureLoad(injected, id.xy, k, 0).rgb;
         let t = exp(-sigma * d);

@@ -95,7 +95,9 @@ fn resolve(in: FullscreenOut) -> Resolved {
             let reach = params.extinction.w;
             let ray = view_ray(in.uv);
             let s = select(min(z * length(ray), reach), reach, is_sky(z));
-            t = exp(-params.extinction.rgb * s - haze_optical_depth(frame.camera_pos.xyz, normalize(ray), s));
+            let dir = normalize(ray);
+            let fog = haze_optical_depth(frame.camera_pos.xyz, dir, s) + volumes_optical_depth(frame.camera_pos.xyz, dir, s);
+            t = exp(-params.extinction.rgb * s - fog);
         }
         case 2u: {
             let uv = pixel / vec2<f32>(textureDimensions(linear_depth));

@@ -17,6 +17,8 @@ struct VolumetricParams {
     // x: this frame's jitter offset (mod 1), advancing by the golden ratio per frame when
     // the march accumulates over frames; 0 otherwise.
     temporal: vec4<f32>,
+    // x: equiangular samples per local light.
+    lights: vec4<u32>,
 };
 
 @group(1) @binding(0) var linear_depth: texture_2d<u32>;
@@ -72,28 +74,46 @@ fn march_visibility(l: vec3<f32>, i: u32, turn: f32) -> f32 {
     return sun_visible(l);
 }
 
-// The march through the haze as its own term (height fog, noise): each sample's
-// transmittance in closed form (plus the noise's share, summed along the ray), its
-// sunlight dimmed by the haze above it, and the haze's own scattering weighted by its
-// density there. Returns the sums for the constant coefficients and for the haze.
+// The march through a medium that varies (height fog, noise, fog volumes): each
+// sample's transmittance from the height fog's closed form plus the noise's and the
+// volumes' share summed along the ray, its sunlight dimmed by the haze above it and the
+// volumes toward the sun, and the haze's own scattering weighted by its density there.
+// Returns the sums for the constant coefficients and for the haze.
 fn march_haze(dir: vec3<f32>, ext: vec3<f32>, n: u32, j: f32, dt: f32, l0: vec3<f32>, l_step: vec3<f32>, turn: f32) -> array<vec3<f32>, 2> {
     let origin = frame.camera_pos.xyz;
     let contrast = params.medium.z;
     var sum = vec3<f32>(0.0);
     var sum_haze = vec3<f32>(0.0);
-    var noise_depth = 0.0;
+    var summed_depth = 0.0;
+    // Each volume's stretch of this ray, so that samples outside it skip the volume.
+    let volume_count = frame.volume_count.x;
+    var reach: array<vec2<f32>, 8>;
+    for (var k = 0u; k < volume_count; k++) {
+        reach[k] = volume_reach(frame.volumes[k], origin, dir);
+    }
     for (var i = 0u; i < n; i++) {
         let v = march_visibility(l0 + l_step * f32(i), i, turn);
         let w = v - contrast * (1.0 - v);
         let t = (f32(i) + j) * dt;
         let p = origin + dir * t;
         let haze = haze_density(p.y);
+        var volumes = vec2<f32>(0.0);
+        for (var k = 0u; k < volume_count; k++) {
+            if (t >= reach[k].x && t <= reach[k].y) {
+                volumes += volume_at(frame.volumes[k], p);
+            }
+        }
+        let local = volumes.x;
         let noise = haze_noise_factor(p);
-        let depth = haze_optical_depth(origin, dir, t) + noise_depth;
-        let lit = exp(-ext * t - depth) * (w * haze_sun_transmittance(p.y));
+        // The noise's and the volumes' share up to this sample: the steps before it,
+        // and its own from its step's start (the midpoint rule's half without jitter).
+        let excess = haze * (noise - 1.0) + local * noise;
+        let depth = haze_optical_depth(origin, dir, t) + summed_depth + excess * (j * dt);
+        let sun = haze_sun_transmittance(p.y) * exp(-volumes.y);
+        let lit = exp(-ext * t - depth) * (w * sun);
         sum += lit;
-        sum_haze += lit * (haze * noise);
-        noise_depth += haze * (noise - 1.0) * dt;
+        sum_haze += lit * ((haze + local) * noise);
+        summed_depth += excess * dt;
     }
     return array<vec3<f32>, 2>(sum, sum_haze);
 }
@@ -131,7 +151,7 @@ fn fs_main(in: FullscreenOut) -> MarchOut {
     var sum_haze = vec3<f32>(0.0);
     // A uniform branch around two loops, not one inside the loop: the plain medium's
     // loop stays as lean as it was (in-loop, lavapipe ran it 3× slower).
-    if (haze_on()) {
+    if (medium_varies()) {
         let sums = march_haze(dir, ext, n, j, dt, l0, l_step, turn);
         sum = sums[0];
         sum_haze = sums[1];
@@ -144,8 +164,100 @@ fn fs_main(in: FullscreenOut) -> MarchOut {
         }
     }
     let haze_beta = hg_phase(cos_theta, params.medium.x) * sum_haze;
-    let l_in = max((beta * sum + haze_beta) * frame.sun_color.rgb * dt, vec3<f32>(0.0));
+    var l_in = max((beta * sum + haze_beta) * frame.sun_color.rgb * dt, vec3<f32>(0.0));
+    if (lights_on()) {
+        l_in += lights_inscatter(dir, s, j);
+    }
     var out: MarchOut;
     out.inscatter = vec4<f32>(l_in, z);
     return out;
+}
+
+// Single scattering of the local lights along the ray, each by equiangular sampling
+// (Kulla & Fajardo 2012): t = δ + D·tan θ with θ spread evenly between the ray's ends
+// as seen from the light, so that the pdf is ∝ 1/d² and the 1/d² of the integrand
+// cancels: no spike as the ray passes close to a light. Each sample weighs
+//   σs(θ)·I·cone·window·exp(−σt·(t + d))·(θb − θa)/D.
+// The scattering sees the whole medium at the sample (haze, profile, noise, volumes);
+// the extinction the constant coefficients and the profile's closed form.
+fn lights_inscatter(dir: vec3<f32>, s: f32, j: f32) -> vec3<f32> {
+    let origin = frame.camera_pos.xyz;
+    let ext = params.beta_rayleigh.rgb + params.beta_mie.rgb;
+    let n = max(params.lights.x, 1u);
+    var total = vec3<f32>(0.0);
+    for (var k = 0u; k < frame.light_count.x; k++) {
+        let l = frame.lights[k];
+        let delta = dot(l.position.xyz - origin, dir);
+        let closest = origin + dir * delta;
+        let d_ray = max(length(l.position.xyz - closest), LIGHT_MEDIUM_RADIUS);
+        // Only the stretch of the ray within the light's range can be lit.
+        let r = l.position.w;
+        let half_chord = sqrt(max(r * r - d_ray * d_ray, 0.0));
+        let cone = spot_interval(l, origin, dir);
+        let t_lo = max(max(delta - half_chord, 0.0), cone.x);
+        let t_hi = min(min(delta + half_chord, s), cone.y);
+        if (t_hi <= t_lo) {
+            continue;
+        }
+        let theta_a = atan2(t_lo - delta, d_ray);
+        let theta_b = atan2(t_hi - delta, d_ray);
+        let weight = (theta_b - theta_a) / (d_ray * f32(n));
+        var sum = vec3<f32>(0.0);
+        for (var i = 0u; i < n; i++) {
+            let theta = mix(theta_a, theta_b, (f32(i) + j) / f32(n));
+            let t = clamp(delta + d_ray * tan(theta), t_lo, t_hi);
+            let p = origin + dir * t;
+            let x = t - delta;
+            let d = sqrt(d_ray * d_ray + x * x);
+            let to_light = (l.position.xyz - p) / d;
+            let cos_theta = dot(dir, to_light);
+            let local = (haze_density(p.y) + volumes_density(p)) * haze_noise_factor(p);
+            let sigma = params.beta_rayleigh.rgb * rayleigh_phase(cos_theta) + (params.beta_mie.rgb + vec3<f32>(local)) * hg_phase(cos_theta, params.medium.x);
+            let depth = haze_optical_depth(origin, dir, t) + haze_optical_depth(p, to_light, d);
+            let tr = exp(-ext * (t + d) - vec3<f32>(depth));
+            sum += sigma * light_intensity_toward(l, -to_light, d) * tr;
+        }
+        total += sum * weight;
+    }
+    return total;
+}
+
+// The stretch of the ray o + d·t inside a spot's outer cone (everything for a point
+// light), so that the equiangular samples fall where there is light. The cone is
+// ((x − P)·a)² ≥ cos²·|x − P|² on the nappe (x − P)·a ≥ 0: a quadratic in t.
+fn spot_interval(l: LocalLight, o: vec3<f32>, d: vec3<f32>) -> vec2<f32> {
+    let all = vec2<f32>(-3e38, 3e38);
+    let c = l.axis.w;
+    if (c < -1.5) {
+        return all;
+    }
+    let axis = l.axis.xyz;
+    let v = o - l.position.xyz;
+    let va = dot(v, axis);
+    let da = dot(d, axis);
+    let c2 = c * c;
+    let qa = da * da - c2;
+    let qb = 2.0 * (va * da - c2 * dot(v, d));
+    let qc = va * va - c2 * dot(v, v);
+    if (abs(qa) < 1e-6) {
+        return all;
+    }
+    let disc = qb * qb - 4.0 * qa * qc;
+    // Where the ray crosses the cone's axis plane: the forward nappe is on one side.
+    let cross = -va / select(da, 1.0, abs(da) < 1e-9);
+    let sloped = select(vec2<f32>(-3e38, cross), vec2<f32>(cross, 3e38), da > 0.0);
+    let ahead = select(sloped, select(vec2<f32>(1.0, 0.0), all, va >= 0.0), abs(da) < 1e-9);
+    if (disc < 0.0) {
+        // Never on the cone's surface: wholly inside (qa > 0) or wholly outside.
+        return select(vec2<f32>(1.0, 0.0), ahead, qa > 0.0);
+    }
+    let root = sqrt(disc);
+    let t1 = min((-qb - root) / (2.0 * qa), (-qb + root) / (2.0 * qa));
+    let t2 = max((-qb - root) / (2.0 * qa), (-qb + root) / (2.0 * qa));
+    var inside = vec2<f32>(t1, t2);
+    if (qa > 0.0) {
+        // Outside [t1, t2] the ray is in the double cone; keep the forward nappe's part.
+        inside = select(vec2<f32>(-3e38, t1), vec2<f32>(t2, 3e38), da > 0.0);
+    }
+    return vec2<f32>(max(inside.x, ahead.x), min(inside.y, ahead.y));
 }

@@ -69,6 +69,111 @@ pub struct FrameUniforms {
     pub haze: [f32; 4],
     /// The haze's noise: xyz: its drift so far (m); w: 1 / `atmosphere.noise_scale_m`.
     pub haze_noise: [f32; 4],
+    /// x: how many of `volumes` are in use; yzw: unused.
+    pub volume_count: [u32; 4],
+    /// The local fog volumes (`atmosphere.volumes`), the first `volume_count.x` in use.
+    pub volumes: [FogVolumeUniform; crate::settings::MAX_FOG_VOLUMES],
+    /// x: how many of `lights` are in use; yzw: unused.
+    pub light_count: [u32; 4],
+    /// The local lights (`lights`), the first `light_count.x` in use.
+    pub lights: [LocalLightUniform; crate::settings::MAX_LIGHTS],
+}
+
+/// One local light ([`crate::atmosphere::local_light::LocalLight`]); mirrors `struct
+/// LocalLight` in shaders/common.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct LocalLightUniform {
+    /// xyz: position (m); w: range (m).
+    pub position: [f32; 4],
+    /// xyz: unit axis; w: cos of the outer half-angle, −2 for a point light.
+    pub axis: [f32; 4],
+    /// rgb: intensity (kcd per channel); w: cos of the inner half-angle.
+    pub intensity: [f32; 4],
+    /// x: shadow-map layer, −1 for none.
+    pub shadow: [f32; 4],
+}
+
+impl LocalLightUniform {
+    fn new(l: &crate::atmosphere::local_light::LocalLight) -> Self {
+        let spot = l.kind == crate::settings::LightKind::Spot;
+        let f = |v: f64| v as f32;
+        LocalLightUniform {
+            position: l.position.as_vec3().extend(f(l.range)).to_array(),
+            axis: l.axis.as_vec3().extend(if spot { f(l.cos_outer) } else { -2.0 }).to_array(),
+            intensity: l.intensity.as_vec3().extend(f(l.cos_inner)).to_array(),
+            shadow: [-1.0, 0.0, 0.0, 0.0],
+        }
+    }
+}
+
+/// The lights' uniforms and their count.
+fn light_uniforms(settings: &Settings) -> ([u32; 4], [LocalLightUniform; crate::settings::MAX_LIGHTS]) {
+    let mut out = [LocalLightUniform::default(); crate::settings::MAX_LIGHTS];
+    for (slot, l) in out.iter_mut().zip(&settings.lights) {
+        *slot = LocalLightUniform::new(&crate::atmosphere::local_light::LocalLight::from_settings(l));
+    }
+    ([settings.lights.len().min(out.len()) as u32, 0, 0, 0], out)
+}
+
+/// One fog volume ([`crate::atmosphere::volumes::LocalVolume`]) with the constants its
+/// shader formulas need for this frame's sun; mirrors `struct FogVolume` in
+/// shaders/common.wgsl, which says what each field holds for each shape.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FogVolumeUniform {
+    /// xyz: centre (m); w: 0 for a box, 1 for an ellipsoid.
+    pub centre: [f32; 4],
+    /// Box: half extents (m); ellipsoid: 1 / radii. w: density (m⁻¹).
+    pub scale: [f32; 4],
+    /// Box: 1 / the sun direction per axis; ellipsoid: the sun direction / radii, w: its
+    /// squared length.
+    pub sun: [f32; 4],
+    /// Box: the half-density surface's half extents; ellipsoid: x: k² (that surface is
+    /// the ellipsoid scaled by k), y: the smallest radius. w: the soft edge's width (m).
+    pub core: [f32; 4],
+    /// x: the radius of a sphere about the centre holding the volume (m), for culling.
+    pub bound: [f32; 4],
+}
+
+impl FogVolumeUniform {
+    fn new(v: &crate::atmosphere::volumes::LocalVolume, to_sun: Vec3) -> Self {
+        let (half, core) = (v.half.as_vec3(), v.half_density_extents().as_vec3());
+        let density = v.density as f32;
+        let (scale, sun, core) = match v.shape {
+            crate::settings::VolumeShape::Box => {
+                let tiny = |c: f32| if c.abs() < 1e-20 { 1e-20 } else { c };
+                let inv = Vec3::ONE / Vec3::new(tiny(to_sun.x), tiny(to_sun.y), tiny(to_sun.z));
+                (half, inv.extend(0.0), core)
+            }
+            crate::settings::VolumeShape::Ellipsoid => {
+                let k = core.x / half.x;
+                let along = to_sun / half;
+                (Vec3::ONE / half, along.extend(along.length_squared()), Vec3::new(k * k, half.min_element(), 0.0))
+            }
+        };
+        let shape = (v.shape == crate::settings::VolumeShape::Ellipsoid) as u32 as f32;
+        FogVolumeUniform {
+            centre: v.centre.as_vec3().extend(shape).to_array(),
+            scale: scale.extend(density).to_array(),
+            sun: sun.to_array(),
+            core: core.extend(v.edge as f32).to_array(),
+            bound: [v.bounding_radius() as f32 * 1.001, 0.0, 0.0, 0.0],
+        }
+    }
+}
+
+/// The volumes' uniforms and their count.
+fn volume_uniforms(
+    settings: &Settings,
+    to_sun: Vec3,
+) -> ([u32; 4], [FogVolumeUniform; crate::settings::MAX_FOG_VOLUMES]) {
+    let mut out = [FogVolumeUniform::default(); crate::settings::MAX_FOG_VOLUMES];
+    let volumes = &settings.atmosphere.volumes;
+    for (slot, v) in out.iter_mut().zip(volumes) {
+        *slot = FogVolumeUniform::new(&crate::atmosphere::volumes::LocalVolume::from_settings(v), to_sun);
+    }
+    ([volumes.len().min(out.len()) as u32, 0, 0, 0], out)
 }
 
 /// The orthographic sun camera covering what the main camera sees.
@@ -288,6 +393,8 @@ impl FrameInfo {
             DebugView::Albedo => 2.0,
             DebugView::Normal => 3.0,
         };
+        let (volume_count, volumes) = volume_uniforms(settings, self.sun_direction);
+        let (light_count, lights) = light_uniforms(settings);
         FrameUniforms {
             view_proj: vp.to_cols_array_2d(),
             inv_view_proj: vp.inverse().to_cols_array_2d(),
@@ -334,6 +441,10 @@ impl FrameInfo {
                 None => [0.0; 4],
             },
             haze_noise: [haze_drift_m, 0.0, 0.0, 1.0 / settings.atmosphere.noise_scale_m],
+            volume_count,
+            volumes,
+            light_count,
+            lights,
         }
     }
 

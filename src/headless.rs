@@ -237,8 +237,10 @@ impl Headless {
                 "haze_base_m": s.atmosphere.haze_base_m,
                 "noise": s.atmosphere.noise,
                 "noise_scale_m": s.atmosphere.noise_scale_m,
+                "volumes": s.atmosphere.volumes,
                 "profile": if s.atmosphere.haze_height_m > 0.0 { "exponential above the base" } else { "homogeneous" },
             },
+            "lights": s.lights,
             "adapter": {
                 "name": self.ctx.caps.adapter.name,
                 "backend": format!("{:?}", self.ctx.caps.adapter.backend),

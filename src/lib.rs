@@ -28,7 +28,9 @@ pub mod viewer;
 pub struct ReadmeDoctests;
 
 pub use gpu::{GpuContext, GpuError};
-pub use library::{AppFrame, CameraInput, LibraryError, LightShafts, Medium, ShadowInput, ShaftOptions, SunInput};
+pub use library::{
+    AppFrame, CameraInput, Haze, LibraryError, LightShafts, Medium, ShadowInput, ShaftOptions, SunInput,
+};
 pub use render::Renderer;
 pub use scene::DepthConvention;
 pub use settings::Settings;

@@ -70,7 +70,7 @@ pub enum LibraryError {
 }
 
 /// The medium the shafts are made of, as scattering coefficients (m⁻¹, linear RGB).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Medium {
     /// Rayleigh scattering β_R; Komorebi's clear air is (5.80, 13.56, 33.1)·10⁻⁶.
     pub beta_rayleigh: Vec3,
@@ -78,13 +78,44 @@ pub struct Medium {
     pub beta_mie: Vec3,
     /// Henyey–Greenstein asymmetry of the Mie term, −0.99..0.99.
     pub mie_g: f32,
+    /// Haze that varies in space, on top of `beta_mie`: a height falloff, drifting
+    /// noise and local fog volumes. `None` (the default) keeps the medium homogeneous.
+    pub haze: Option<Haze>,
+}
+
+/// A grey haze with a height profile, noise and fog volumes: the same model and ranges
+/// as the `atmosphere` settings of the same names ([`AtmosphereSettings`]).
+///
+/// [`AtmosphereSettings`]: crate::settings::AtmosphereSettings
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Haze {
+    /// Density at and below `base_m`, m⁻¹ (`atmosphere.haze`), 0 to 0.5.
+    pub density: f32,
+    /// Scale height H, metres (`atmosphere.haze_height_m`); 0: no falloff.
+    pub height_m: f32,
+    /// Base height, metres (`atmosphere.haze_base_m`).
+    pub base_m: f32,
+    /// Noise amplitude 0..1 (`atmosphere.noise`); 0: none.
+    pub noise: f32,
+    /// The noise's tile size, metres (`atmosphere.noise_scale_m`); 0 takes the default 24.
+    pub noise_scale_m: f32,
+    /// How far the noise has drifted along +x, metres: advance it by the wind's speed
+    /// times the frame time to make the mist drift.
+    pub drift_m: f32,
+    /// Local fog volumes (`atmosphere.volumes`), up to [`crate::settings::MAX_FOG_VOLUMES`].
+    pub volumes: Vec<crate::settings::FogVolume>,
 }
 
 impl Default for Medium {
     /// Komorebi's default: clear air and a light morning mist (6·10⁻³ m⁻¹).
     fn default() -> Self {
         let c = Coefficients::from_settings(&Settings::default().atmosphere);
-        Medium { beta_rayleigh: c.beta_rayleigh.as_vec3(), beta_mie: c.beta_mie.as_vec3(), mie_g: c.mie_g as f32 }
+        Medium {
+            beta_rayleigh: c.beta_rayleigh.as_vec3(),
+            beta_mie: c.beta_mie.as_vec3(),
+            mie_g: c.mie_g as f32,
+            haze: None,
+        }
     }
 }
 
@@ -187,6 +218,8 @@ struct Bound {
 pub struct LightShafts {
     settings: Settings,
     medium: Coefficients,
+    /// [`Haze::drift_m`].
+    haze_drift_m: f32,
     frame: FrameBindings,
     linear_depth_pass: LinearDepthPass,
     technique: Box<dyn ShaftTechnique>,
@@ -218,6 +251,7 @@ impl LightShafts {
             return Err(LibraryError::Format { input: "output", format: output_format, expected: "a colour format" });
         }
         let settings = settings_of(options)?;
+        let medium = medium_of(&options.medium, &settings)?;
         let what = format!("{} shafts", entry.name);
         let backend = "the application's device";
         let (frame, linear_depth_pass, resolve, technique) =
@@ -229,7 +263,8 @@ impl LightShafts {
                 (frame, linear_depth_pass, resolve, technique)
             })?;
         Ok(LightShafts {
-            medium: medium_of(&options.medium)?,
+            medium,
+            haze_drift_m: drift_of(&options.medium)?,
             settings,
             frame,
             linear_depth_pass,
@@ -253,8 +288,10 @@ impl LightShafts {
                 offered: format!("{} (make a new LightShafts to change technique)", self.settings.technique),
             });
         }
-        self.medium = medium_of(&options.medium)?;
-        self.settings = settings_of(options)?;
+        let settings = settings_of(options)?;
+        self.medium = medium_of(&options.medium, &settings)?;
+        self.haze_drift_m = drift_of(&options.medium)?;
+        self.settings = settings;
         self.cut_history();
         Ok(())
     }
@@ -279,7 +316,8 @@ impl LightShafts {
         info.history = self.history;
         self.history = self.history.next(info.camera);
         self.bind(device, frame, size)?;
-        let uniforms = info.uniforms(&self.settings, 0.0, 0.0, self.settings.volumetric.max_distance, 0.0);
+        let uniforms =
+            info.uniforms(&self.settings, 0.0, 0.0, self.settings.volumetric.max_distance, self.haze_drift_m);
         queue.write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
         self.linear_depth_pass.prepare(queue, frame.camera.depth);
         let (_, linear_view) = self.linear_depth.as_ref().expect("bound above");
@@ -438,11 +476,34 @@ fn settings_of(o: &ShaftOptions) -> Result<Settings, SettingsError> {
     s.radial = o.radial.clone();
     s.sun.angular_diameter_deg = o.sun_angular_diameter_deg;
     s.atmosphere.mie_g = o.medium.mie_g;
+    let a = &mut s.atmosphere;
+    let haze = o.medium.haze.clone().unwrap_or_default();
+    (a.haze, a.haze_height_m, a.haze_base_m, a.noise) = (haze.density, haze.height_m, haze.base_m, haze.noise);
+    if haze.noise_scale_m != 0.0 {
+        a.noise_scale_m = haze.noise_scale_m;
+    }
+    a.volumes = haze.volumes;
     s.validate()?;
     Ok(s)
 }
 
-fn medium_of(m: &Medium) -> Result<Coefficients, LibraryError> {
+/// The haze's share of the Mie coefficient: all of it when it has neither a height
+/// profile nor noise (then it is homogeneous and the shaders carry it there), else none.
+fn homogeneous_haze(s: &Settings) -> f32 {
+    if crate::atmosphere::HeightFog::from_settings(&s.atmosphere).is_some() {
+        0.0
+    } else {
+        s.atmosphere.haze
+    }
+}
+
+fn drift_of(m: &Medium) -> Result<f32, LibraryError> {
+    let drift = m.haze.as_ref().map_or(0.0, |h| h.drift_m);
+    drift.is_finite().then_some(drift).ok_or(LibraryError::NotFinite { what: "medium.haze.drift_m" })
+}
+
+/// The medium's constant coefficients; `settings` (from [`settings_of`]) holds its haze.
+fn medium_of(m: &Medium, settings: &Settings) -> Result<Coefficients, LibraryError> {
     let valid = |v: Vec3| v.is_finite() && v.min_element() >= 0.0;
     if !(valid(m.beta_rayleigh) && valid(m.beta_mie) && m.mie_g.abs() < 1.0) {
         return Err(LibraryError::Options(SettingsError::Invalid {
@@ -451,5 +512,6 @@ fn medium_of(m: &Medium) -> Result<Coefficients, LibraryError> {
         }));
     }
     let d = |v: Vec3| DVec3::new(v.x as f64, v.y as f64, v.z as f64);
-    Ok(Coefficients { beta_rayleigh: d(m.beta_rayleigh), beta_mie: d(m.beta_mie), mie_g: m.mie_g as f64 })
+    let beta_mie = d(m.beta_mie + Vec3::splat(homogeneous_haze(settings)));
+    Ok(Coefficients { beta_rayleigh: d(m.beta_rayleigh), beta_mie, mie_g: m.mie_g as f64 })
 }

@@ -44,6 +44,22 @@ pub enum SettingsError {
     UnknownPreset(String),
 }
 
+impl SettingsError {
+    /// The same error about `key` (a range checked under a generic key, reported under
+    /// the element's own, such as `atmosphere.volumes[2].density`).
+    fn renamed(self, key: &str) -> Self {
+        match self {
+            SettingsError::OutOfRange { value, min, max, unit, .. } => {
+                SettingsError::OutOfRange { key: key.into(), value, min, max, unit }
+            }
+            SettingsError::NotFinite { value, min, max, unit, .. } => {
+                SettingsError::NotFinite { key: key.into(), value, min, max, unit }
+            }
+            other => other,
+        }
+    }
+}
+
 /// Which procedural scene to build.
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[serde(rename_all = "lowercase")]
@@ -163,6 +179,9 @@ pub struct Settings {
     pub froxel: FroxelSettings,
     /// Animation time and wind, for `render --frames` and `bench`.
     pub animation: AnimationSettings,
+    /// Local spot and point lights, `[[lights]]` in a preset: up to [`MAX_LIGHTS`].
+    /// Empty by default.
+    pub lights: Vec<LightSettings>,
 }
 
 impl Default for Settings {
@@ -180,6 +199,7 @@ impl Default for Settings {
             epipolar: Default::default(),
             froxel: Default::default(),
             animation: Default::default(),
+            lights: Vec::new(),
         }
     }
 }
@@ -223,6 +243,9 @@ pub struct VolumetricSettings {
     /// Shadow-map comparisons per march sample with `soft_shadows` (the blocker search
     /// takes as many reads). Range 1 to 32.
     pub soft_shadow_taps: u32,
+    /// Equiangular samples per ray for each local light's scattering (`[[lights]]`).
+    /// Range 1 to 1024.
+    pub light_samples: u32,
 }
 
 impl Default for VolumetricSettings {
@@ -240,6 +263,7 @@ impl Default for VolumetricSettings {
             history_weight: 0.9,
             soft_shadows: false,
             soft_shadow_taps: 4,
+            light_samples: 16,
         }
     }
 }
@@ -563,6 +587,236 @@ pub struct AtmosphereSettings {
     pub noise: f32,
     /// Size of the noise's tile, metres (its largest features are a quarter of it). Range 0.5 to 1000.
     pub noise_scale_m: f32,
+    /// Local fog volumes, `[[atmosphere.volumes]]` in a preset: up to
+    /// [`MAX_FOG_VOLUMES`] boxes and ellipsoids of mist on top of the haze (the noise
+    /// modulates them too). Empty by default.
+    pub volumes: Vec<FogVolume>,
+}
+
+/// The most fog volumes a scene may hold: the shaders loop over them at every sample.
+pub const MAX_FOG_VOLUMES: usize = 8;
+
+/// The dotted key of the fog-volume list.
+pub const VOLUMES_KEY: &str = "atmosphere.volumes";
+
+/// A local fog volume: an axis-aligned box or ellipsoid of grey Mie mist whose density
+/// rises from 0 at its surface to `density` at `edge_m` inside it
+/// ([`crate::atmosphere::volumes`] has the formulas).
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct FogVolume {
+    /// `box` or `ellipsoid`.
+    pub shape: VolumeShape,
+    /// Centre, metres. Range -1000 to 1000.
+    pub center: [f32; 3],
+    /// Full extent along x, y and z, metres (a box's edges, an ellipsoid's diameters). Range 0.1 to 2000.
+    pub size: [f32; 3],
+    /// Density (scattering = extinction) inside, m⁻¹. Range 0 to 0.5.
+    pub density: f32,
+    /// Width of the soft edge over which the density rises from 0, metres; at most half
+    /// the smallest size. Range 0 to 1000.
+    pub edge_m: f32,
+}
+
+/// The shape of a fog volume.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum VolumeShape {
+    /// An axis-aligned box.
+    Box,
+    /// An axis-aligned ellipsoid.
+    #[default]
+    Ellipsoid,
+}
+
+impl Default for FogVolume {
+    /// A pool of mist 12 m across and 3 m deep, resting on the ground.
+    fn default() -> Self {
+        FogVolume {
+            shape: VolumeShape::Ellipsoid,
+            center: [0.0, 0.0, 0.0],
+            size: [12.0, 3.0, 12.0],
+            density: 0.02,
+            edge_m: 1.0,
+        }
+    }
+}
+
+/// The most local lights a scene may hold.
+pub const MAX_LIGHTS: usize = 8;
+
+/// The dotted key of the light list.
+pub const LIGHTS_KEY: &str = "lights";
+
+/// A local light, `[[lights]]` in a preset ([`crate::atmosphere::local_light`] has the
+/// formulas): it lights the surfaces and, in `volumetric` (and its temporal
+/// accumulation), the medium.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct LightSettings {
+    /// `spot` or `point`.
+    pub kind: LightKind,
+    /// Position, metres. Range -1000 to 1000.
+    pub position: [f32; 3],
+    /// A spot's axis (normalised on use; must not be zero). Range -1 to 1 per component.
+    pub direction: [f32; 3],
+    /// Luminous intensity along the axis, candela (1 HDR unit is 1 kcd/m²). Range 0 to 10000000.
+    pub intensity_cd: f32,
+    /// Linear RGB colour, normalised to unit luminance on use. Range 0 to 1.
+    pub color: [f32; 3],
+    /// A spot's inner half-angle: full intensity inside it, degrees. Range 0 to 89.
+    pub inner_deg: f32,
+    /// A spot's outer half-angle: no light outside it (smoothstep between), degrees. Range 0.1 to 89.9.
+    pub outer_deg: f32,
+    /// Distance where the light's smooth window (1 − (d/range)⁴)² reaches 0, metres. Range 0.1 to 10000.
+    pub range_m: f32,
+    /// A perspective shadow map for a spot. Not built yet: `true` is refused with a
+    /// message saying so, and every light shines unshadowed.
+    pub shadows: bool,
+}
+
+/// The kind of a local light.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum LightKind {
+    /// A cone of light along `direction`.
+    Spot,
+    /// Light in every direction.
+    #[default]
+    Point,
+}
+
+impl Default for LightSettings {
+    /// A warm 800 cd lantern 3 m up.
+    fn default() -> Self {
+        LightSettings {
+            kind: LightKind::Point,
+            position: [0.0, 3.0, 0.0],
+            direction: [0.0, -1.0, 0.0],
+            intensity_cd: 800.0,
+            color: [1.0, 0.8, 0.55],
+            inner_deg: 20.0,
+            outer_deg: 30.0,
+            range_m: 40.0,
+            shadows: false,
+        }
+    }
+}
+
+/// The ranges of a light's numbers, keyed `lights.<field>`.
+pub const LIGHT_RANGES: &[KeyRange] = &[
+    r("lights.position", -1000.0, 1000.0, "metres"),
+    r("lights.direction", -1.0, 1.0, ""),
+    r("lights.intensity_cd", 0.0, 1e7, "cd"),
+    r("lights.color", 0.0, 1.0, ""),
+    r("lights.inner_deg", 0.0, 89.0, "degrees"),
+    r("lights.outer_deg", 0.1, 89.9, "degrees"),
+    r("lights.range_m", 0.1, 10000.0, "metres"),
+];
+
+impl ListItem for LightSettings {
+    const KEY: &'static str = LIGHTS_KEY;
+    const MAX: usize = MAX_LIGHTS;
+    const NOUN: &'static str = "lights";
+    const EXAMPLE: &'static str = "lights=[{kind=\"spot\", position=[0, 2, 10], direction=[0, -0.2, -1]}]";
+
+    /// The ranges, a colour and an axis that are not zero, and inner < outer.
+    fn validate(&self, key: &str) -> Result<(), SettingsError> {
+        let named = |field: &str| format!("{key}.{field}");
+        let values: [(&str, &[f32]); 7] = [
+            ("position", &self.position),
+            ("direction", &self.direction),
+            ("intensity_cd", &[self.intensity_cd]),
+            ("color", &self.color),
+            ("inner_deg", &[self.inner_deg]),
+            ("outer_deg", &[self.outer_deg]),
+            ("range_m", &[self.range_m]),
+        ];
+        for ((field, values), range) in values.iter().zip(LIGHT_RANGES) {
+            for v in values.iter() {
+                check_range(range, *v as f64).map_err(|e| e.renamed(&named(field)))?;
+            }
+        }
+        let invalid = |field: &str, message: String| SettingsError::Invalid { key: named(field), message };
+        if glam::Vec3::from(self.color).max_element() <= 0.0 {
+            return Err(invalid("color", "must not be black: set intensity_cd = 0 to put a light out".into()));
+        }
+        if glam::Vec3::from(self.direction).length() < 1e-3 {
+            return Err(invalid("direction", "must not be zero: give the way the light points".into()));
+        }
+        if self.shadows {
+            return Err(invalid(
+                "shadows",
+                "shadow maps for local lights are not built yet: set shadows = false (the light then reaches through walls)"
+                    .into(),
+            ));
+        }
+        if self.kind == LightKind::Spot && self.inner_deg >= self.outer_deg {
+            return Err(invalid("inner_deg", format!("must be less than outer_deg ({})", self.outer_deg)));
+        }
+        Ok(())
+    }
+}
+
+/// A list of lights as the right-hand side of a `lights=…` override.
+pub fn lights_override(list: &[LightSettings]) -> String {
+    toml::Value::try_from(list).expect("lights serialize").to_string()
+}
+
+/// A fog-volume list as the right-hand side of an `atmosphere.volumes=…` override
+/// (inline TOML), as the viewer's edits carry it.
+pub fn volumes_override(list: &[FogVolume]) -> String {
+    toml::Value::try_from(list).expect("volumes serialize").to_string()
+}
+
+/// The ranges of a fog volume's numbers, keyed `atmosphere.volumes.<field>`.
+pub const VOLUME_RANGES: &[KeyRange] = &[
+    r("atmosphere.volumes.center", -1000.0, 1000.0, "metres"),
+    r("atmosphere.volumes.size", 0.1, 2000.0, "metres"),
+    r("atmosphere.volumes.density", 0.0, 0.5, "1/m"),
+    r("atmosphere.volumes.edge_m", 0.0, 1000.0, "metres"),
+];
+
+/// An element of a settings list of tables (`[[atmosphere.volumes]]`, `[[lights]]`):
+/// the list is replaced whole, checked item by item, each named by its index.
+pub trait ListItem: Serialize + serde::de::DeserializeOwned {
+    /// The list's dotted key.
+    const KEY: &'static str;
+    /// The most items the list may hold.
+    const MAX: usize;
+    /// What the items are called in messages.
+    const NOUN: &'static str;
+    /// An override that sets a one-item list, for messages.
+    const EXAMPLE: &'static str;
+    /// Checks one item; `key` names it (`atmosphere.volumes[2]`) in messages.
+    fn validate(&self, key: &str) -> Result<(), SettingsError>;
+}
+
+impl ListItem for FogVolume {
+    const KEY: &'static str = VOLUMES_KEY;
+    const MAX: usize = MAX_FOG_VOLUMES;
+    const NOUN: &'static str = "volumes";
+    const EXAMPLE: &'static str = "atmosphere.volumes=[{shape=\"box\", center=[0, 1, 0], size=[10, 2, 10]}]";
+
+    /// The ranges, and that the soft edge fits inside.
+    fn validate(&self, key: &str) -> Result<(), SettingsError> {
+        let named = |field: &str| format!("{key}.{field}");
+        let values: [(&str, &[f32]); 4] =
+            [("center", &self.center), ("size", &self.size), ("density", &[self.density]), ("edge_m", &[self.edge_m])];
+        for ((field, values), range) in values.iter().zip(VOLUME_RANGES) {
+            for v in values.iter() {
+                check_range(range, *v as f64).map_err(|e| e.renamed(&named(field)))?;
+            }
+        }
+        let smallest = self.size.iter().copied().fold(f32::INFINITY, f32::min);
+        if self.edge_m > smallest * 0.5 {
+            return Err(SettingsError::Invalid {
+                key: named("edge_m"),
+                message: format!("must be at most half the volume's smallest size ({} m)", smallest * 0.5),
+            });
+        }
+        Ok(())
+    }
 }
 
 impl Default for SceneSettings {
@@ -632,11 +886,13 @@ impl Default for AtmosphereSettings {
             haze_base_m: 0.0,
             noise: 0.0,
             noise_scale_m: 24.0,
+            volumes: Vec::new(),
         }
     }
 }
 
 /// A numeric key's valid closed range and unit. Arrays are checked element-wise.
+#[derive(Clone, Copy, Debug)]
 pub struct KeyRange {
     /// The dotted key.
     pub key: &'static str,
@@ -697,6 +953,7 @@ pub const RANGES: &[KeyRange] = &[
     r("volumetric.shadow_contrast", 0.0, 1.0, ""),
     r("volumetric.history_weight", 0.0, 0.99, ""),
     r("volumetric.soft_shadow_taps", 1.0, 32.0, "taps"),
+    r("volumetric.light_samples", 1.0, 1024.0, "samples"),
     r("froxel.grid", 1.0, 1024.0, "cells"),
     r("froxel.max_distance", 0.0, 5000.0, "metres"),
     r("froxel.depth_distribution", 1.0, 1024.0, ""),
@@ -837,6 +1094,8 @@ impl Settings {
                 check_range(range, v)?;
             }
         }
+        validate_list(&self.atmosphere.volumes)?;
+        validate_list(&self.lights)?;
         if crate::shafts::registry::index_of(&self.technique).is_none() {
             let names: Vec<&str> = crate::shafts::registry::names().collect();
             return Err(SettingsError::Invalid {
@@ -1022,6 +1281,9 @@ fn merge_table(tree: &mut toml::Value, table: &toml::Table, prefix: &str) -> Res
     for (k, v) in table {
         let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
         match v {
+            // A list of tables is replaced whole, so a single `[atmosphere.volumes]`
+            // table reaches its check (and its message) too.
+            _ if is_table_list(&key) => set_dotted(tree, &key, v.clone())?,
             toml::Value::Table(sub) => merge_table(tree, sub, &key)?,
             _ => set_dotted(tree, &key, v.clone())?,
         }
@@ -1029,9 +1291,65 @@ fn merge_table(tree: &mut toml::Value, table: &toml::Table, prefix: &str) -> Res
     Ok(())
 }
 
+fn too_many<T: ListItem>(n: usize) -> SettingsError {
+    SettingsError::Invalid {
+        key: T::KEY.into(),
+        message: format!("{n} {}; at most {} are allowed (merge or remove some)", T::NOUN, T::MAX),
+    }
+}
+
+/// Whether `key` holds a list of tables ([`ListItem`]).
+fn is_table_list(key: &str) -> bool {
+    key == VOLUMES_KEY || key == LIGHTS_KEY
+}
+
+/// A list of tables, replaced whole: an array of tables, each read as a `T` (unknown
+/// keys and wrong types named with the item's index), checked, and written back with
+/// every field filled in.
+fn table_list<T: ListItem>(value: toml::Value) -> Result<toml::Value, SettingsError> {
+    let toml::Value::Array(items) = value else {
+        return Err(SettingsError::WrongType {
+            key: T::KEY.into(),
+            expected: format!("an array of tables: write [[{}]] in a preset, or {}", T::KEY, T::EXAMPLE),
+            got: value.to_string(),
+        });
+    };
+    if items.len() > T::MAX {
+        return Err(too_many::<T>(items.len()));
+    }
+    let mut out = Vec::with_capacity(items.len());
+    for (i, item) in items.into_iter().enumerate() {
+        let key = format!("{}[{i}]", T::KEY);
+        if !item.is_table() {
+            return Err(SettingsError::WrongType { key, expected: "a table".into(), got: item.to_string() });
+        }
+        let value: T = item.try_into().map_err(|e: toml::de::Error| SettingsError::Invalid {
+            key: key.clone(),
+            message: e.message().to_string(),
+        })?;
+        value.validate(&key)?;
+        out.push(toml::Value::try_from(value).expect("a list item serializes"));
+    }
+    Ok(toml::Value::Array(out))
+}
+
+/// Checks a list held in a settings value.
+fn validate_list<T: ListItem>(items: &[T]) -> Result<(), SettingsError> {
+    if items.len() > T::MAX {
+        return Err(too_many::<T>(items.len()));
+    }
+    items.iter().enumerate().try_for_each(|(i, v)| v.validate(&format!("{}[{i}]", T::KEY)))
+}
+
 /// Makes `new` the same TOML kind as `old` where that is lossless, else names the key.
 fn coerce(key: &str, old: &toml::Value, new: toml::Value) -> Result<toml::Value, SettingsError> {
     use toml::Value as V;
+    if key == VOLUMES_KEY {
+        return table_list::<FogVolume>(new);
+    }
+    if key == LIGHTS_KEY {
+        return table_list::<LightSettings>(new);
+    }
     let wrong = |expected: &str, got: &V| SettingsError::WrongType {
         key: key.into(),
         expected: expected.into(),
@@ -1098,7 +1416,7 @@ pub fn numeric_keys() -> Vec<String> {
                     walk(sub, &key, out);
                 }
             }
-            toml::Value::Array(a) if a.iter().all(|x| as_f64(x).is_some()) => out.push(prefix.into()),
+            toml::Value::Array(a) if !a.is_empty() && a.iter().all(|x| as_f64(x).is_some()) => out.push(prefix.into()),
             v if as_f64(v).is_some() => out.push(prefix.into()),
             _ => {}
         }
@@ -1117,6 +1435,12 @@ mod tests {
         for key in numeric_keys() {
             assert!(RANGES.iter().any(|r| r.key == key), "no range for {key}");
         }
+        let volume = toml::Value::try_from(FogVolume::default()).unwrap();
+        for (field, value) in volume.as_table().unwrap() {
+            let key = format!("{VOLUMES_KEY}.{field}");
+            assert_eq!(value.is_str(), VOLUME_RANGES.iter().all(|r| r.key != key), "{key}: a range for each number");
+        }
+        FogVolume::default().validate("default").unwrap();
         Settings::default().validate().unwrap();
     }
 
@@ -1205,6 +1529,10 @@ mod tests {
         let mut s = Settings::load(Some("sunset"), &["volumetric.jitter=interleaved".into()]).unwrap();
         s.camera.position = [1.25, 2.5, -3.125];
         s.atmosphere.haze = 0.0123;
+        s.atmosphere.volumes = vec![
+            FogVolume { shape: VolumeShape::Box, center: [1.0, 0.5, -2.0], ..Default::default() },
+            FogVolume::default(),
+        ];
         s.radial.gauss = false;
         s.save(&path).unwrap();
         let back = Settings::load(Some(path.to_str().unwrap()), &[]).unwrap();
@@ -1219,5 +1547,90 @@ mod tests {
         std::fs::write(&path, "[sun]\nelevation_deg = 10\nbrightness = 3\n").unwrap();
         let err = Settings::load(Some(path.to_str().unwrap()), &[]).unwrap_err().to_string();
         assert!(err.contains("sun.brightness"), "{err}");
+    }
+
+    const TWO_VOLUMES: &str = r#"
+[[atmosphere.volumes]]
+shape = "box"
+center = [0, 1, -10]
+size = [4, 2, 30]
+density = 0.05
+
+[[atmosphere.volumes]]
+center = [5, 0, 0]
+edge_m = 0.5
+"#;
+
+    #[test]
+    fn fog_volumes_parse_from_a_preset_with_defaults_filled_in() {
+        let s = Settings::from_preset_text("volumes", TWO_VOLUMES).unwrap();
+        let v = &s.atmosphere.volumes;
+        assert_eq!(v.len(), 2);
+        assert_eq!((v[0].shape, v[0].size, v[0].density), (VolumeShape::Box, [4.0, 2.0, 30.0], 0.05));
+        assert_eq!(v[0].edge_m, FogVolume::default().edge_m, "an unset field takes its default");
+        assert_eq!((v[1].shape, v[1].center, v[1].edge_m), (VolumeShape::Ellipsoid, [5.0, 0.0, 0.0], 0.5));
+        let back = Settings::from_preset_text("saved", &s.to_toml()).unwrap();
+        assert_eq!(back, s, "written as [[atmosphere.volumes]] and read back");
+        let edited = Settings::default().with_override(VOLUMES_KEY, &volumes_override(v)).unwrap();
+        assert_eq!(&edited.atmosphere.volumes, v, "the viewer's edit carries the list whole");
+        let set = s.with_override(VOLUMES_KEY, "[]").unwrap();
+        assert!(set.atmosphere.volumes.is_empty(), "an override replaces the list whole");
+    }
+
+    #[test]
+    fn bad_fog_volumes_are_refused_naming_the_volume_and_the_fix() {
+        let bad = |text: &str| Settings::from_preset_text("p", text).unwrap_err().to_string();
+        let unknown = bad("[[atmosphere.volumes]]\nradius = 3\n");
+        assert!(unknown.contains("atmosphere.volumes[0]") && unknown.contains("radius"), "{unknown}");
+        let shape = bad("[[atmosphere.volumes]]\n[[atmosphere.volumes]]\nshape = \"sphere\"\n");
+        assert!(shape.contains("atmosphere.volumes[1]") && shape.contains("sphere"), "{shape}");
+        let range = bad("[[atmosphere.volumes]]\ndensity = 2.0\n");
+        assert!(range.contains("atmosphere.volumes[0].density") && range.contains("0 to 0.5"), "{range}");
+        let nan = bad("[[atmosphere.volumes]]\ncenter = [0, nan, 0]\n");
+        assert!(nan.contains("atmosphere.volumes[0].center") && nan.contains("finite"), "{nan}");
+        let edge = bad("[[atmosphere.volumes]]\nsize = [4, 1, 4]\nedge_m = 0.6\n");
+        assert!(edge.contains("atmosphere.volumes[0].edge_m") && edge.contains("half"), "{edge}");
+        let single = bad("[atmosphere.volumes]\ndensity = 0.1\n");
+        assert!(single.contains("[[atmosphere.volumes]]"), "{single}");
+        let many = bad(&"[[atmosphere.volumes]]\n".repeat(MAX_FOG_VOLUMES + 1));
+        assert!(many.contains("at most 8"), "{many}");
+        let not_table = Settings::default().with_override(VOLUMES_KEY, "[1, 2]").unwrap_err().to_string();
+        assert!(not_table.contains("atmosphere.volumes[0]") && not_table.contains("a table"), "{not_table}");
+        let mut direct = Settings::default();
+        direct.atmosphere.volumes = vec![FogVolume { density: f32::NAN, ..Default::default() }];
+        assert!(direct.validate().unwrap_err().to_string().contains("atmosphere.volumes[0].density"));
+    }
+
+    #[test]
+    fn lights_parse_and_bad_ones_are_refused_naming_the_light() {
+        let text = "[[lights]]\nkind = \"spot\"\nposition = [0, 2, 10]\ndirection = [0, -0.2, -1]\n\n[[lights]]\n";
+        let s = Settings::from_preset_text("lights", text).unwrap();
+        assert_eq!(s.lights.len(), 2);
+        assert_eq!((s.lights[0].kind, s.lights[1].kind), (LightKind::Spot, LightKind::Point));
+        assert_eq!(Settings::from_preset_text("saved", &s.to_toml()).unwrap(), s, "round trip");
+        let edited = Settings::default().with_override(LIGHTS_KEY, &lights_override(&s.lights)).unwrap();
+        assert_eq!(edited.lights, s.lights, "the viewer's edit carries the list whole");
+        let bad = |text: &str| Settings::from_preset_text("p", text).unwrap_err().to_string();
+        let cone = bad("[[lights]]\nkind = \"spot\"\ninner_deg = 40\nouter_deg = 30\n");
+        assert!(cone.contains("lights[0].inner_deg") && cone.contains("less than outer_deg"), "{cone}");
+        let black = bad("[[lights]]\ncolor = [0, 0, 0]\n");
+        assert!(black.contains("lights[0].color") && black.contains("black"), "{black}");
+        let axis = bad("[[lights]]\n[[lights]]\ndirection = [0, 0, 0]\n");
+        assert!(axis.contains("lights[1].direction"), "{axis}");
+        let kind = bad("[[lights]]\nkind = \"area\"\n");
+        assert!(kind.contains("lights[0]") && kind.contains("area"), "{kind}");
+        let nan = bad("[[lights]]\nintensity_cd = nan\n");
+        assert!(nan.contains("lights[0].intensity_cd") && nan.contains("finite"), "{nan}");
+        let shadows = bad("[[lights]]\nshadows = true\n");
+        assert!(shadows.contains("lights[0].shadows") && shadows.contains("not built yet"), "{shadows}");
+        let many = bad(&"[[lights]]\n".repeat(MAX_LIGHTS + 1));
+        assert!(many.contains("9 lights; at most 8"), "{many}");
+        let light = toml::Value::try_from(LightSettings::default()).unwrap();
+        for (field, value) in light.as_table().unwrap() {
+            let key = format!("{LIGHTS_KEY}.{field}");
+            let numeric = !(value.is_str() || value.is_bool());
+            assert_eq!(numeric, LIGHT_RANGES.iter().any(|r| r.key == key), "{key}: a range for each number");
+        }
+        LightSettings::default().validate("default").unwrap();
     }
 }

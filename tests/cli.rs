@@ -44,6 +44,10 @@ fn render_writes_png_buffers_and_frame_json() {
             dump.to_str().unwrap(),
             "--set",
             "shadow.resolution=512",
+            "--set",
+            "atmosphere.haze_height_m=3",
+            "--set",
+            r#"atmosphere.volumes=[{shape="box", center=[0, 1, 0], size=[8, 2, 20], density=0.04}]"#,
         ],
         &[],
     );
@@ -77,6 +81,18 @@ fn render_writes_png_buffers_and_frame_json() {
         assert_eq!(json["volumetric"][key].as_array().unwrap().len(), 3, "{key}");
     }
     assert_eq!(json["volumetric"]["mie_g"], 0.7599999904632568);
+    // #17: the medium, with its height profile and its volumes.
+    let medium = &json["medium"];
+    assert_eq!(
+        (medium["haze_height_m"].as_f64(), medium["profile"].as_str()),
+        (Some(3.0), Some("exponential above the base"))
+    );
+    assert_eq!(medium["volumes"][0]["shape"], "box");
+    assert_eq!(medium["volumes"][0]["size"], serde_json::json!([8.0, 2.0, 20.0]));
+    assert_eq!(medium["volumes"][0]["edge_m"], 1.0, "the default edge, filled in");
+    for key in ["haze_per_m", "haze_base_m", "noise", "noise_scale_m"] {
+        assert!(medium[key].is_number(), "medium.{key}");
+    }
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name())

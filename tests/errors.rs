@@ -44,7 +44,9 @@ fn entries(doc: &str) -> Vec<Entry> {
             .find_map(|l| l.strip_prefix("Exit status: "))
             .and_then(|s| s.trim().parse().ok())
             .unwrap_or_else(|| panic!("`{title}` has no `Exit status: N` line"));
-        let (args, message) = (words.map(str::to_string).collect(), block("text"));
+        // A word in single quotes (no spaces inside) loses them, as a shell would.
+        let unquote = |w: &str| w.strip_prefix('\'').and_then(|w| w.strip_suffix('\'')).unwrap_or(w).to_string();
+        let (args, message) = (words.map(unquote).collect(), block("text"));
         out.push(Entry { title, env, args, status, message });
     }
     out
@@ -107,6 +109,8 @@ fn fixtures(dir: &Path) -> Vec<Mount> {
     let write = |name: &str, bytes: &[u8]| std::fs::write(dir.join(name), bytes).unwrap();
     write("not-toml.toml", b"sun = [1,\n");
     write("unknown-key.toml", b"[sun]\nelevation = 12\n");
+    write("wide-edge.toml", b"[[atmosphere.volumes]]\nsize = [4, 1, 4]\nedge_m = 0.6\n");
+    write("nine-volumes.toml", "[[atmosphere.volumes]]\n".repeat(9).as_bytes());
     write("not-gltf.glb", b"hello, not a glTF file");
     // A GLB header that promises 4096 bytes and delivers 12.
     write("truncated.glb", &[b"glTF".as_slice(), &2u32.to_le_bytes(), &4096u32.to_le_bytes()].concat());

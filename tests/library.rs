@@ -251,3 +251,69 @@ fn wrong_inputs_are_errors_that_say_what_to_change_never_panics() {
     assert!(e.contains("volumetric.samples"), "{e}");
     ctx.check("the refused frames").expect("no wgpu validation error reached the device");
 }
+
+/// #17 in the library: a haze given as its own term, with neither a height profile nor
+/// noise, is the same homogeneous medium as that density in `beta_mie`.
+#[test]
+fn a_homogeneous_haze_term_gives_the_shafts_of_the_same_mie_coefficient() {
+    let ctx = ctx();
+    let (plain, _, _) = shafts(&ctx, false, &options(BETA_MIE), true);
+    let mut o = options(0.0);
+    o.medium.haze = Some(komorebi::Haze { density: BETA_MIE, ..Default::default() });
+    let (haze, _, _) = shafts(&ctx, false, &o, true);
+    assert!(plain.data.iter().any(|v| *v > 0.0), "the shafts are there");
+    assert_eq!(plain.data, haze.data, "the same medium, the same shafts");
+}
+
+/// #17 in the library: a height profile and a fog volume around the camera reach the
+/// application's frame: the volume (five times the haze's density, so that it adds light
+/// even as it dims the sun through its 20 m) adds in-scatter, and the
+/// profile (thinner above its base) takes most of it away.
+#[test]
+fn height_fog_and_fog_volumes_reach_the_applications_frame() {
+    let ctx = ctx();
+    let scene = app::OwnScene::new(&ctx.device, W, H, false, app::LDR);
+    let eye = scene.camera.view.inverse().w_axis.truncate();
+    let total = |haze: komorebi::Haze| {
+        let mut o = options(0.0);
+        o.medium.haze = Some(haze);
+        let img = shafts(&ctx, false, &o, true).0;
+        assert!(img.data.iter().all(|v| v.is_finite()), "NaN or Inf with {o:?}");
+        img.texels().map(luminance).sum::<f64>()
+    };
+    let base = komorebi::Haze { density: BETA_MIE * 0.25, ..Default::default() };
+    let volume = komorebi::settings::FogVolume {
+        shape: komorebi::settings::VolumeShape::Box,
+        center: eye.to_array(),
+        size: [40.0, 40.0, 40.0],
+        density: BETA_MIE,
+        edge_m: 0.5,
+    };
+    let plain = total(base.clone());
+    let pooled = total(komorebi::Haze { volumes: vec![volume], ..base.clone() });
+    let falling = total(komorebi::Haze { height_m: 1.0, base_m: eye.y - 3.0, ..base });
+    println!(
+        "library: a volume around the camera scales the in-scatter by {:.2}, a height profile by {:.3}",
+        pooled / plain,
+        falling / plain
+    );
+    assert!(pooled > 1.2 * plain, "the volume added too little: {pooled} against {plain}");
+    assert!(falling < 0.5 * plain, "the profile thinned too little: {falling} against {plain}");
+}
+
+/// Bad haze options are errors naming the setting, as in a preset.
+#[test]
+fn bad_haze_options_are_errors_naming_the_setting() {
+    let ctx = ctx();
+    let with = |haze: komorebi::Haze| {
+        let mut o = ShaftOptions::default();
+        o.medium.haze = Some(haze);
+        LightShafts::new(&ctx.device, &ctx.queue, &o, app::HDR).err().map(|e| e.to_string()).unwrap_or_default()
+    };
+    let e = with(komorebi::Haze { density: f32::NAN, ..Default::default() });
+    assert!(e.contains("atmosphere.haze"), "{e}");
+    let e = with(komorebi::Haze { volumes: vec![Default::default(); 9], ..Default::default() });
+    assert!(e.contains("at most 8"), "{e}");
+    let e = with(komorebi::Haze { drift_m: f32::INFINITY, ..Default::default() });
+    assert!(e.contains("drift_m"), "{e}");
+}

@@ -339,7 +339,7 @@ fn height_fog_matches_the_f64_quadrature_with_sun_path_attenuation() {
             let s = if z >= info.camera.far as f64 * 0.999 { max_d } else { (z * ray.length()).min(max_d) };
             let sun = |height: f64| (-fog.optical_depth_to_sun(height, to_sun.y)).exp();
             let dir = ray.normalize();
-            let expect = inscatter_march(&clear, &fog, origin, dir, to_sun, e_sun, s, 4096, sun, |_| 1.0);
+            let expect = inscatter_march(&clear, &fog, &[], origin, dir, to_sun, e_sun, s, 4096, sun, |_| 1.0);
             let got = DVec3::new(t[0] as f64, t[1] as f64, t[2] as f64);
             errors.push(((got - expect).abs() / expect).max_element());
         }
@@ -452,4 +452,161 @@ fn density_noise_drifts_with_the_wind_and_only_then() {
         windy > n / 10 && windy > 5 * still,
         "with wind the haze did not drift: {windy} values moved, {still} without"
     );
+}
+
+/// `atmosphere.volumes=[…]` for one volume.
+fn volume(shape: &str, center: [f32; 3], size: [f32; 3], density: f32, edge: f32) -> String {
+    format!("{{shape=\"{shape}\", center={center:?}, size={size:?}, density={density}, edge_m={edge}}}")
+}
+
+fn volumes(list: &[String]) -> String {
+    format!("atmosphere.volumes=[{}]", list.join(", "))
+}
+
+/// #17: the march through two fog volumes (an ellipsoid on the ground across the view
+/// and a box nearer the camera, both with soft edges, the sunlight dimmed through them
+/// in closed form) against the f64 reference of the same integral
+/// (`atmosphere::height_fog::inscatter_march` with the volumes, 4,096 steps per ray).
+#[test]
+fn fog_volumes_match_the_f64_quadrature_with_sun_path_attenuation() {
+    use komorebi::atmosphere::height_fog::{inscatter_march, HeightFog};
+    use komorebi::atmosphere::volumes::LocalVolume;
+    let list = volumes(&[
+        volume("ellipsoid", [0.0, 1.0, -5.0], [30.0, 5.0, 40.0], 0.03, 2.0),
+        volume("box", [2.0, 1.5, 10.0], [6.0, 4.0, 5.0], 0.05, 0.8),
+    ]);
+    let o =
+        [&OPEN_EXACT[..], &["volumetric.samples=512", "sun.elevation_deg=25", "atmosphere.haze=0.004", &list]].concat();
+    let (w, h_px) = (96, 54);
+    let mut h = headless(&o, w, h_px);
+    let raw = march(&mut h);
+    let info = h.last.clone().unwrap();
+    let a = &h.renderer.settings.atmosphere;
+    assert_eq!(a.volumes.len(), 2);
+    let local: Vec<LocalVolume> = a.volumes.iter().map(LocalVolume::from_settings).collect();
+    // No height profile: the plain haze stays in the Mie coefficient, the fog term is empty.
+    let (clear, fog) =
+        (Coefficients::from_settings(a), HeightFog { beta0: 0.0, scale_height: f64::INFINITY, base: 0.0 });
+    let (e_sun, to_sun) = (info.sun_color.as_dvec3(), info.sun_direction.as_dvec3());
+    let origin = info.camera.position.as_dvec3();
+    let max_d = h.renderer.settings.volumetric.max_distance as f64;
+    let (mut errors, mut gain) = (Vec::new(), Vec::new());
+    for y in (0..raw.height).step_by(3) {
+        for x in (0..raw.width).step_by(3) {
+            let t = raw.at(x, y);
+            let uv = Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h_px as f32);
+            let ray = info.camera.ray_dir(uv).as_dvec3();
+            let z = t[3] as f64;
+            let s = if z >= info.camera.far as f64 * 0.999 { max_d } else { (z * ray.length()).min(max_d) };
+            let dir = ray.normalize();
+            let expect = inscatter_march(&clear, &fog, &local, origin, dir, to_sun, e_sun, s, 4096, |_| 1.0, |_| 1.0);
+            let without = inscatter_march(&clear, &fog, &[], origin, dir, to_sun, e_sun, s, 4096, |_| 1.0, |_| 1.0);
+            let got = DVec3::new(t[0] as f64, t[1] as f64, t[2] as f64);
+            errors.push(((got - expect).abs() / expect).max_element());
+            gain.push(expect.y / without.y);
+        }
+    }
+    errors.sort_by(f64::total_cmp);
+    gain.sort_by(f64::total_cmp);
+    let (median, p95) = (errors[errors.len() / 2], errors[errors.len() * 95 / 100]);
+    println!(
+        "fog volumes, 512 samples: median {median:.2e}, 95th percentile {p95:.2e} over {} rays; the volumes scale the in-scatter by {:.2} to {:.2}",
+        errors.len(),
+        gain[0],
+        gain[gain.len() - 1]
+    );
+    assert!(median < 0.01 && p95 < 0.03, "median {median}, 95th percentile {p95}");
+    assert!(gain[gain.len() - 1] > 2.0, "the volumes must matter to the reference: gain {gain:?}");
+}
+
+/// The in-scatter of `technique` at 96×54 with `extra` settings.
+fn inscatter_with(technique: &str, extra: &[&str]) -> (Image, Vec<f32>) {
+    let t = format!("technique={technique}");
+    let base = ["scene.kind=open", "volumetric.jitter=none", "shadow.resolution=512", t.as_str()];
+    let mut h = headless(&[&base[..], extra].concat(), 96, 54);
+    h.render().unwrap();
+    (buffer(&h, "inscatter"), h.read_ldr().data)
+}
+
+/// #17, no energy from nowhere: a volume behind the camera, on the side away from the
+/// sun (so no ray toward the sun from anything in view crosses it), changes neither the
+/// in-scatter (up to rounding: the marches take their heterogeneous path) nor the image.
+#[test]
+fn a_fog_volume_outside_the_view_changes_nothing() {
+    let h = headless(&["scene.kind=open"], 16, 9);
+    let info = h.renderer.frame_info();
+    let (eye, forward, to_sun) = (info.camera.position, info.camera.forward(), info.sun_direction);
+    assert!(forward.dot(to_sun) > 0.2, "the premise: the sun is ahead of the camera");
+    let c = eye - forward * 30.0 - to_sun * 10.0;
+    let behind = volumes(&[volume("ellipsoid", c.to_array(), [10.0, 10.0, 10.0], 0.2, 1.0)]);
+    for technique in ["volumetric", "froxel", "epipolar"] {
+        let (plain, plain_ldr) = inscatter_with(technique, &[]);
+        let (with, with_ldr) = inscatter_with(technique, &[&behind]);
+        let worst = plain
+            .data
+            .iter()
+            .zip(&with.data)
+            .enumerate()
+            .filter(|(i, _)| i % 4 != 3)
+            .map(|(_, (a, b))| (a - b).abs() / a.abs().max(1e-6))
+            .fold(0.0f32, f32::max);
+        let image = plain_ldr.iter().zip(&with_ldr).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max) * 255.0;
+        println!("{technique}: a volume out of view changes the in-scatter by at most {worst:.1e}, the image by {image:.2} levels of 255");
+        // The in-scatter target is f16: one step of its 10-bit mantissa is up to 2⁻¹⁰.
+        assert!(worst <= 2.0 / 1024.0, "{technique}: the in-scatter changed by {worst}, over two f16 steps");
+        assert!(image <= 1.0, "{technique}: the image changed by {image} levels of 255");
+    }
+}
+
+/// #17, no energy from nowhere: a volume around the camera adds in-scatter in front of
+/// every pixel, in every technique that marches (epipolar takes the medium at the eye).
+#[test]
+fn a_fog_volume_around_the_camera_adds_in_scatter_in_front_of_every_pixel() {
+    let h = headless(&["scene.kind=open"], 16, 9);
+    let eye = h.renderer.frame_info().camera.position;
+    let around = volumes(&[volume("box", eye.to_array(), [12.0, 8.0, 12.0], 0.03, 1.0)]);
+    for technique in ["volumetric", "froxel", "epipolar"] {
+        let (plain, _) = inscatter_with(technique, &["atmosphere.haze=0"]);
+        let (with, _) = inscatter_with(technique, &["atmosphere.haze=0", &around]);
+        let ratios: Vec<f32> = plain
+            .data
+            .chunks_exact(4)
+            .zip(with.data.chunks_exact(4))
+            .map(|(a, b)| luminance(b) / luminance(a).max(1e-9))
+            .collect();
+        let least = ratios.iter().copied().fold(f32::INFINITY, f32::min);
+        println!("{technique}: a volume around the camera multiplies every pixel's in-scatter by at least {least:.2}");
+        assert!(least > 2.0, "{technique}: some pixel gained only ×{least}");
+        assert!(all_finite(&with), "{technique}: NaN or Inf inside the volume");
+    }
+}
+
+/// #17: no NaN or Inf with the thinnest and the tallest height profile, with the camera
+/// inside a volume (and on its surface), and with the sun on the horizon, in every
+/// buffer of every technique.
+#[test]
+fn no_nan_or_inf_in_extreme_media() {
+    let inside = volumes(&[
+        volume("ellipsoid", [0.4, 1.7, 18.0], [4.0, 4.0, 4.0], 0.5, 2.0),
+        volume("box", [0.4, 2.7, 18.0], [2.0, 2.0, 2.0], 0.5, 0.0),
+    ]);
+    let cases: [&[&str]; 4] = [
+        &["atmosphere.haze=0.5", "atmosphere.haze_height_m=0.1", "atmosphere.noise=1"],
+        &["atmosphere.haze=0.5", "atmosphere.haze_height_m=10000"],
+        &["atmosphere.haze_height_m=3", &inside],
+        &["sun.elevation_deg=0", "atmosphere.haze_height_m=3", "atmosphere.noise=0.5", &inside],
+    ];
+    for technique in techniques() {
+        for extra in cases {
+            let t = format!("technique={technique}");
+            let base = ["shadow.resolution=512", "scene.leaves_per_tree=200", "scene.trees_per_row=4", t.as_str()];
+            let mut h = headless(&[&base[..], extra].concat(), 48, 27);
+            h.render().unwrap();
+            for (name, texture) in h.renderer.buffers() {
+                let img = read_texture(&h.ctx.device, &h.ctx.queue, texture);
+                assert!(all_finite(&img), "{technique} {extra:?}: {name} has NaN or Inf");
+            }
+            assert!(all_finite(&h.read_hdr()), "{technique} {extra:?}: the composited frame");
+        }
+    }
 }

@@ -13,6 +13,7 @@
 
 use super::coefficients::Coefficients;
 use super::phase;
+use super::volumes::{self, LocalVolume};
 use crate::settings::AtmosphereSettings;
 use glam::DVec3;
 
@@ -89,18 +90,21 @@ impl HeightFog {
     }
 }
 
-/// Single scattering along a view ray through clear air (`clear`, without the haze)
-/// and the height fog: the midpoint rule with `steps` points,
+/// Single scattering along a view ray through clear air (`clear`, without the haze),
+/// the height fog and the fog volumes: the midpoint rule with `steps` points,
 ///
-///   L = Σ (β_clear(θ) + β(h)·P_HG(θ)) · E_sun · T_view(t) · T_sun(h) · V(t) · Δt,
+///   L = Σ (β_clear(θ) + (β(h) + β_v(p))·P_HG(θ)) · E_sun · T_view(t) · T_sun(p) · V(t) · Δt,
 ///
-/// with T_view the transmittance back to the eye (clear air and haze, closed form),
-/// T_sun = `sun_transmittance(h)` and V = `visibility(t)`. Pass
-/// `|h| (-fog.optical_depth_to_sun(h, sin ε)).exp()` for the full model.
+/// with T_view the transmittance back to the eye (clear air and haze in closed form, the
+/// volumes' density summed by the same rule), T_sun = `sun_transmittance(h)` times the
+/// volumes' closed form toward the sun ([`LocalVolume::optical_depth_toward`]) and
+/// V = `visibility(t)`. Pass `|h| (-fog.optical_depth_to_sun(h, sin ε)).exp()` for the
+/// full model.
 #[allow(clippy::too_many_arguments)]
 pub fn inscatter_march(
     clear: &Coefficients,
     fog: &HeightFog,
+    volumes: &[LocalVolume],
     origin: DVec3,
     dir: DVec3,
     to_sun: DVec3,
@@ -115,13 +119,18 @@ pub fn inscatter_march(
     let hg = phase::henyey_greenstein(cos_theta, clear.mie_g);
     let ext = clear.extinction();
     let dt = s / steps as f64;
+    let mut local_depth = 0.0;
     (0..steps)
         .map(|i| {
             let t = (i as f64 + 0.5) * dt;
-            let h = origin.y + dir.y * t;
-            let view = (-ext * t - DVec3::splat(fog.optical_depth_along(origin, dir, t))).exp();
-            let beta = beta_clear + DVec3::splat(fog.density(h) * hg);
-            beta * e_sun * view * sun_transmittance(h) * visibility(t) * dt
+            let p = origin + dir * t;
+            let local = volumes::density_at(volumes, p);
+            let depth = fog.optical_depth_along(origin, dir, t) + local_depth + local * dt * 0.5;
+            local_depth += local * dt;
+            let view = (-ext * t - DVec3::splat(depth)).exp();
+            let sun = sun_transmittance(p.y) * (-volumes::optical_depth_toward(volumes, p, to_sun)).exp();
+            let beta = beta_clear + DVec3::splat((fog.density(p.y) + local) * hg);
+            beta * e_sun * view * sun * visibility(t) * dt
         })
         .sum()
 }
@@ -179,7 +188,7 @@ mod tests {
         let tall = HeightFog { beta0: 0.02, scale_height: 1e9, base: 0.0 };
         let (origin, dir, to_sun) = (DVec3::new(0.0, 1.6, 0.0), DVec3::new(0.8, 0.1, -0.6).normalize(), DVec3::Y);
         let e = DVec3::new(3.0, 2.5, 2.0);
-        let marched = inscatter_march(&clear, &tall, origin, dir, to_sun, e, 120.0, 4096, |_| 1.0, |_| 1.0);
+        let marched = inscatter_march(&clear, &tall, &[], origin, dir, to_sun, e, 120.0, 4096, |_| 1.0, |_| 1.0);
         let exact = inscatter_closed_form(&homogeneous, dir.dot(to_sun), e, 120.0);
         let rel = ((marched - exact).abs() / exact).max_element();
         assert!(rel < 1e-5, "{marched} against {exact} ({rel:.1e})");

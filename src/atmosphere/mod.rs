@@ -4,11 +4,13 @@
 
 pub mod coefficients;
 pub mod height_fog;
+pub mod local_light;
 pub mod noise;
 pub mod phase;
 pub mod preetham;
 pub mod scattering;
 pub mod sunlight;
+pub mod volumes;
 
 pub use coefficients::Coefficients;
 pub use height_fog::HeightFog;

@@ -88,7 +88,12 @@ pub fn figure(h: &mut Headless, base: &Settings) -> anyhow::Result<(RgbaImage, [
     let mut default = base.clone();
     default.technique = "volumetric".into();
     let mist = mist_settings(&default)?;
-    let mist_name = format!("mist: H = {} m, noise {}", mist.atmosphere.haze_height_m, mist.atmosphere.noise);
+    let pools = match mist.atmosphere.volumes.len() {
+        0 => String::new(),
+        1 => ", a pool on the path".to_string(),
+        n => format!(", {n} pools"),
+    };
+    let mist_name = format!("mist: H = {} m, noise {}{pools}", mist.atmosphere.haze_height_m, mist.atmosphere.noise);
     let panels_settings = [("default: homogeneous haze".to_string(), default), (mist_name, mist)];
     for (i, (name, s)) in panels_settings.into_iter().enumerate() {
         h.set_settings(&s)?;

@@ -21,6 +21,8 @@ pub struct VolumetricParams {
     /// x: this frame's jitter offset, added (mod 1) to every pixel's start offset; 0
     /// when not accumulating over frames.
     pub temporal: [f32; 4],
+    /// x: equiangular samples per local light.
+    pub lights: [u32; 4],
 }
 
 /// The ray march.

@@ -222,6 +222,7 @@ impl ShaftTechnique for VolumetricShafts {
                 medium: [c.mie_g as f32, v.max_distance, v.shadow_contrast, bias],
                 march: [v.samples, jitter, low_w, low_h],
                 temporal: [offset, 0.0, 0.0, 0.0],
+                lights: [v.light_samples, 0, 0, 0],
             },
         );
         write_blur_params(queue, &self.blur_h, &self.blur_v, v);

@@ -299,7 +299,15 @@ fn random_setting(r: &mut Pcg64, settings: &Settings) -> Option<(String, String)
     for (group, table) in tree.as_table()?.iter().filter_map(|(g, t)| Some((g, t.as_table()?))) {
         leaves.extend(table.iter().map(|(name, value)| (format!("{group}.{name}"), value.clone())));
     }
+    // The one top-level list.
+    leaves.push((crate::settings::LIGHTS_KEY.to_string(), toml::Value::Array(Vec::new())));
     let (key, value) = leaves.swap_remove(r.random_range(0..leaves.len()));
+    if key == crate::settings::VOLUMES_KEY {
+        return Some((key, random_volumes(r)));
+    }
+    if key == crate::settings::LIGHTS_KEY {
+        return Some((key, random_lights(r)));
+    }
     let value = match value {
         toml::Value::Boolean(_) => r.random_bool(0.5).to_string(),
         toml::Value::String(_) => {
@@ -318,6 +326,49 @@ fn random_setting(r: &mut Pcg64, settings: &Settings) -> Option<(String, String)
         _ => return None,
     };
     Some((key, value))
+}
+
+/// Up to the most fog volumes allowed, anywhere in the scene, camera included, as the
+/// viewer's edit writes them.
+fn random_volumes(r: &mut Pcg64) -> String {
+    let n = r.random_range(0..=crate::settings::MAX_FOG_VOLUMES);
+    let list: Vec<crate::settings::FogVolume> = (0..n)
+        .map(|_| {
+            let size = [0; 3].map(|_| r.random_range(0.5f32.ln()..60f32.ln()).exp());
+            let smallest = size.iter().copied().fold(f32::INFINITY, f32::min);
+            crate::settings::FogVolume {
+                shape: if r.random_bool(0.5) { crate::settings::VolumeShape::Box } else { Default::default() },
+                center: teleport(r, -2.0),
+                size,
+                density: r.random_range(0.0..0.1),
+                edge_m: r.random_range(0.0..=1.0) * smallest * 0.5,
+            }
+        })
+        .collect();
+    crate::settings::volumes_override(&list)
+}
+
+/// Up to the most lights allowed, anywhere, the camera's place included.
+fn random_lights(r: &mut Pcg64) -> String {
+    use crate::settings::{LightKind, LightSettings};
+    let n = r.random_range(0..=crate::settings::MAX_LIGHTS);
+    let list: Vec<LightSettings> = (0..n)
+        .map(|_| {
+            let outer = r.random_range(1.0..89.9f32);
+            LightSettings {
+                kind: if r.random_bool(0.5) { LightKind::Spot } else { LightKind::Point },
+                position: teleport(r, -2.0),
+                direction: [r.random_range(-1.0..1.0), r.random_range(-1.0..-0.1), r.random_range(-1.0..1.0)],
+                intensity_cd: r.random_range(0.0..1e5),
+                color: [r.random_range(0.1..1.0), r.random_range(0.1..1.0), r.random_range(0.1..1.0)],
+                inner_deg: r.random_range(0.0..outer * 0.99),
+                outer_deg: outer,
+                range_m: r.random_range(0.5..200.0),
+                shadows: false,
+            }
+        })
+        .collect();
+    crate::settings::lights_override(&list)
 }
 
 /// A number in `key`'s range, under the soak's cap.

@@ -2,7 +2,10 @@
 //! with the widget its type calls for and the unit and range from the range table, so
 //! the panel can never fall out of step with [`Settings`].
 
-use crate::settings::{choices, range_of, Settings};
+use crate::settings::{
+    choices, range_of, FogVolume, KeyRange, LightKind, LightSettings, Settings, VolumeShape, LIGHTS_KEY, LIGHT_RANGES,
+    MAX_FOG_VOLUMES, MAX_LIGHTS, VOLUMES_KEY, VOLUME_RANGES,
+};
 use egui::Ui;
 
 /// One edit made in the panel: a dotted key and its new value, in `--set` syntax.
@@ -34,12 +37,18 @@ pub fn settings_ui(ui: &mut Ui, settings: &Settings) -> Vec<Edit> {
         egui::CollapsingHeader::new(title).default_open(matches!(group, "sun" | "volumetric")).show(ui, |ui| {
             for (name, value) in table {
                 let key = format!("{group}.{name}");
-                if let Some(v) = leaf_ui(ui, &key, name, value) {
+                let edit = if key == VOLUMES_KEY { volumes_ui(ui, settings) } else { leaf_ui(ui, &key, name, value) };
+                if let Some(v) = edit {
                     edits.push((key, v));
                 }
             }
         });
     }
+    egui::CollapsingHeader::new("Lights").default_open(!settings.lights.is_empty()).show(ui, |ui| {
+        if let Some(v) = lights_ui(ui, settings) {
+            edits.push((LIGHTS_KEY.to_string(), v));
+        }
+    });
     edits
 }
 
@@ -72,7 +81,11 @@ fn leaf_ui(ui: &mut Ui, key: &str, name: &str, value: &toml::Value) -> Option<St
 }
 
 fn number_ui(ui: &mut Ui, key: &str, name: &str, value: f64, integer: bool) -> Option<String> {
-    let range = range_of(key)?;
+    slider_ui(ui, range_of(key)?, name, value, integer)
+}
+
+fn slider_ui(ui: &mut Ui, range: &KeyRange, name: &str, value: f64, integer: bool) -> Option<String> {
+    let key = range.key;
     let mut v = value;
     let wide = range.min >= 0.0 && range.max > 50.0 * range.min.max(1e-9);
     let slider = egui::Slider::new(&mut v, range.min..=range.max)
@@ -98,4 +111,122 @@ fn vector_ui(ui: &mut Ui, key: &str, name: &str, items: &[toml::Value]) -> Optio
     });
     let list: Vec<String> = v.iter().map(|c| format!("{c}")).collect();
     changed.then(|| format!("[{}]", list.join(", ")))
+}
+
+/// The fog volumes (`atmosphere.volumes`): each one's shape, centre, size, density and
+/// soft edge, a button that removes it, and one that adds a volume on the ground where
+/// the camera looks. Any change is one edit of the whole list.
+fn volumes_ui(ui: &mut Ui, settings: &Settings) -> Option<String> {
+    let mut list = settings.atmosphere.volumes.clone();
+    let (mut changed, mut remove) = (false, None);
+    ui.label("Fog volumes");
+    for (i, v) in list.iter_mut().enumerate() {
+        ui.push_id(i, |ui| {
+            changed |= volume_ui(ui, i, v, &mut remove);
+        });
+    }
+    if let Some(i) = remove {
+        list.remove(i);
+        changed = true;
+    }
+    if list.len() < MAX_FOG_VOLUMES && ui.button("Add fog volume").clicked() {
+        let [x, _, z] = settings.camera.target;
+        list.push(FogVolume { center: [x, 0.0, z], ..Default::default() });
+        changed = true;
+    }
+    changed.then(|| crate::settings::volumes_override(&list))
+}
+
+fn volume_ui(ui: &mut Ui, i: usize, v: &mut FogVolume, remove: &mut Option<usize>) -> bool {
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        ui.label(format!("{i}:"));
+        for (shape, name) in [(VolumeShape::Ellipsoid, "ellipsoid"), (VolumeShape::Box, "box")] {
+            changed |= ui.selectable_value(&mut v.shape, shape, name).changed();
+        }
+        if ui.button("Remove").clicked() {
+            *remove = Some(i);
+        }
+    });
+    let [centre, size, density, edge] = [0, 1, 2, 3].map(|k| &VOLUME_RANGES[k]);
+    changed |= drag3_ui(ui, centre, "centre", &mut v.center);
+    changed |= drag3_ui(ui, size, "size", &mut v.size);
+    if let Some(d) = slider_ui(ui, density, "density", v.density as f64, false) {
+        v.density = d.parse().unwrap_or(v.density);
+        changed = true;
+    }
+    // The edge's slider stops at half the smallest size, where the rule is.
+    let most = v.size.iter().copied().fold(f32::INFINITY, f32::min) as f64 * 0.5;
+    let edge = KeyRange { max: most.min(edge.max), ..*edge };
+    if let Some(e) = slider_ui(ui, &edge, "soft edge", v.edge_m.min(most as f32) as f64, false) {
+        v.edge_m = e.parse().unwrap_or(v.edge_m);
+        changed = true;
+    }
+    changed
+}
+
+fn drag3_ui(ui: &mut Ui, range: &KeyRange, name: &str, v: &mut [f32; 3]) -> bool {
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        for c in v.iter_mut() {
+            changed |= ui.add(egui::DragValue::new(c).speed(0.05).range(range.min..=range.max)).changed();
+        }
+        ui.label(format!("{name} ({})", range.unit));
+    });
+    changed
+}
+
+/// The local lights (`lights`): each one's kind, position, direction, intensity, colour,
+/// cone and range, a button that removes it, and one that adds a lantern where the
+/// camera looks. Any change is one edit of the whole list.
+fn lights_ui(ui: &mut Ui, settings: &Settings) -> Option<String> {
+    let mut list = settings.lights.clone();
+    let (mut changed, mut remove) = (false, None);
+    for (i, l) in list.iter_mut().enumerate() {
+        ui.push_id(("light", i), |ui| {
+            changed |= light_ui(ui, i, l, &mut remove);
+        });
+    }
+    if let Some(i) = remove {
+        list.remove(i);
+        changed = true;
+    }
+    if list.len() < MAX_LIGHTS && ui.button("Add light").clicked() {
+        let [x, _, z] = settings.camera.target;
+        list.push(LightSettings { position: [x, 3.0, z], ..Default::default() });
+        changed = true;
+    }
+    changed.then(|| crate::settings::lights_override(&list))
+}
+
+fn light_ui(ui: &mut Ui, i: usize, l: &mut LightSettings, remove: &mut Option<usize>) -> bool {
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        ui.label(format!("{i}:"));
+        for (kind, name) in [(LightKind::Point, "point"), (LightKind::Spot, "spot")] {
+            changed |= ui.selectable_value(&mut l.kind, kind, name).changed();
+        }
+        if ui.button("Remove").clicked() {
+            *remove = Some(i);
+        }
+    });
+    let [position, direction, intensity, color, inner, outer, range] = [0, 1, 2, 3, 4, 5, 6].map(|k| &LIGHT_RANGES[k]);
+    changed |= drag3_ui(ui, position, "position", &mut l.position);
+    let mut slider = |range: &KeyRange, name: &str, v: &mut f32| {
+        if let Some(x) = slider_ui(ui, range, name, *v as f64, false) {
+            *v = x.parse().unwrap_or(*v);
+            changed = true;
+        }
+    };
+    slider(intensity, "intensity", &mut l.intensity_cd);
+    slider(range, "range", &mut l.range_m);
+    if l.kind == LightKind::Spot {
+        // The inner cone's slider stops short of the outer one, where the rule is.
+        let inner_range = KeyRange { max: (l.outer_deg - 0.1).max(0.0) as f64, ..*inner };
+        slider(&inner_range, "inner", &mut l.inner_deg);
+        slider(outer, "outer", &mut l.outer_deg);
+    }
+    changed |= drag3_ui(ui, direction, "direction", &mut l.direction);
+    changed |= drag3_ui(ui, color, "colour", &mut l.color);
+    changed
 }

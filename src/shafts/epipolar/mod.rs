@@ -438,11 +438,19 @@ impl ShaftTechnique for EpipolarShafts {
         let (epipole, in_front) = geometry::epipole(view_proj, info.sun_direction.as_dvec3());
         let resolution = key.shadow_resolution;
         let most = e.max_samples_on_ray;
-        // Height fog: the min/max tree's sections are integrated in closed form for a
-        // constant extinction, so the march takes the haze at the eye's height as
-        // homogeneous; the surfaces' transmittance (the resolve) stays exact.
-        let eye_haze = crate::atmosphere::HeightFog::from_settings(&settings.atmosphere)
-            .map_or(0.0, |f| f.density(info.camera.position.y as f64) as f32);
+        // Height fog and fog volumes: the min/max tree's sections are integrated in
+        // closed form for a constant extinction, so the march takes the medium at the
+        // eye as homogeneous (a volume the eye is not in adds no light here); the
+        // surfaces' transmittance (the resolve) stays exact.
+        let eye = info.camera.position.as_dvec3();
+        let fog = crate::atmosphere::HeightFog::from_settings(&settings.atmosphere).map_or(0.0, |f| f.density(eye.y));
+        let local: f64 = settings
+            .atmosphere
+            .volumes
+            .iter()
+            .map(|v| crate::atmosphere::volumes::LocalVolume::from_settings(v).density_at(eye))
+            .sum();
+        let eye_haze = (fog + local) as f32;
         self.eye_haze = eye_haze;
         let params = EpipolarParams {
             counts: [e.slices, e.samples_per_slice, e.initial_step, e.min_max as u32],
