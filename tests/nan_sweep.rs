@@ -107,10 +107,13 @@ fn views(h: &Headless, base: &Settings, elevation_deg: f32) -> Vec<View> {
 
 #[test]
 fn no_technique_shows_nan_or_inf_for_any_sun_or_view() {
-    // Small shadow maps and canopies keep ~2,000 frames within a few minutes on lavapipe;
-    // the sun's disk is on in the shadows and the march, the costliest and most divided path.
+    // Small shadow maps, canopies and froxel grids keep ~2,000 frames within a few minutes
+    // on lavapipe (the default 160×90×64 grid takes 1.6 s a frame there, at any image
+    // size); the sun's disk is on in the shadows and the march, the costliest and most
+    // divided path.
     let overrides = [
         "shadow.resolution=256",
+        "froxel.grid=[32, 18, 32]",
         "scene.leaves_per_tree=120",
         "volumetric.soft_shadows=true",
         "epipolar.slices=64",
@@ -145,8 +148,13 @@ fn height_fog_at_its_extremes_shows_no_nan_or_inf() {
     for technique in techniques() {
         for case in cases {
             let t = format!("technique={technique}");
-            let o = [&case[..], &["atmosphere.haze=0.5", "shadow.resolution=256", "scene.leaves_per_tree=100", &t]]
-                .concat();
+            let small = [
+                "atmosphere.haze=0.5",
+                "shadow.resolution=256",
+                "scene.leaves_per_tree=100",
+                "froxel.grid=[32, 18, 32]",
+            ];
+            let o = [&case[..], &small[..], &[t.as_str()]].concat();
             let mut h = common::open(&settings(&o), 32, 18);
             h.render().unwrap_or_else(|e| panic!("{o:?}: {e}"));
             for (name, img) in dumped_buffers(&h) {
