@@ -59,13 +59,16 @@ struct Frame {
 
 // A local light (src/atmosphere/local_light.rs is the reference).
 struct LocalLight {
+    // A shadowed spot's perspective map (reversed Z, infinite far plane).
+    view_proj: mat4x4<f32>,
     // xyz: position (m); w: range (m).
     position: vec4<f32>,
     // xyz: unit axis; w: cos of the outer half-angle, −2 for a point light (no cone).
     axis: vec4<f32>,
     // rgb: intensity (kcd per channel); w: cos of the inner half-angle.
     intensity: vec4<f32>,
-    // x: shadow-map layer, −1 for none.
+    // x: shadow-map layer, −1 for none; y: a texel's width per metre of distance from
+    // the light; z: normal offset, w: constant bias toward the light, both in texels.
     shadow: vec4<f32>,
 };
 
@@ -367,6 +370,47 @@ fn light_window(l: LocalLight, d: f32) -> f32 {
     return f * f;
 }
 
+// The shadowed spots' maps (src/passes/light_shadow.rs), one layer per light, and their
+// comparison sampler (GreaterEqual: reversed Z, lit where the receiver is nearest).
+@group(0) @binding(3) var light_shadow_maps: texture_depth_2d_array;
+@group(0) @binding(4) var light_shadow_sampler: sampler_comparison;
+
+// How much of light l reaches p (1 for an unshadowed light): a bilinear comparison in
+// its map, or four of them half a texel apart (a 3×3 tent) when `filtered`. The receiver
+// moves toward the light by the constant bias and along n (zero in the medium) by the
+// normal offset, both in texels of the map at p's distance, so that the bias is the same
+// fraction of a texel near the light and far from it. Outside the map's square (beyond
+// the outer cone, where no light goes) nothing is shadowed.
+fn light_visibility(l: LocalLight, p: vec3<f32>, n: vec3<f32>, filtered: bool) -> f32 {
+    if (l.shadow.x < 0.0) {
+        return 1.0;
+    }
+    let to_light = l.position.xyz - p;
+    let d = length(to_light);
+    let texel = l.shadow.y * max(dot(-to_light, l.axis.xyz), 0.0);
+    let q = p + n * (l.shadow.z * texel) + to_light * (l.shadow.w * texel / max(d, 1e-6));
+    let c = l.view_proj * vec4<f32>(q, 1.0);
+    if (c.w <= 1e-6) {
+        return 1.0;
+    }
+    let ndc = c.xyz / c.w;
+    let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
+    if (any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0))) {
+        return 1.0;
+    }
+    let layer = i32(l.shadow.x);
+    if (!filtered) {
+        return textureSampleCompareLevel(light_shadow_maps, light_shadow_sampler, uv, layer, ndc.z);
+    }
+    let h = 0.5 / vec2<f32>(textureDimensions(light_shadow_maps).xy);
+    var v = 0.0;
+    for (var k = 0u; k < 4u; k++) {
+        let o = vec2<f32>(select(-h.x, h.x, (k & 1u) == 1u), select(-h.y, h.y, k >= 2u));
+        v += textureSampleCompareLevel(light_shadow_maps, light_shadow_sampler, uv + o, layer, ndc.z);
+    }
+    return v * 0.25;
+}
+
 // I·cone·window toward p at distance d from the light, unit direction w from it (no 1/d²).
 fn light_intensity_toward(l: LocalLight, w: vec3<f32>, d: f32) -> vec3<f32> {
     return l.intensity.rgb * (light_cone(l, w) * light_window(l, d));
@@ -382,7 +426,7 @@ fn lights_on_surface(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, albedo: vec3<f32>
         let d2 = max(dot(to_light, to_light), 1e-8);
         let d = sqrt(d2);
         let dir = to_light / d;
-        let e = light_intensity_toward(l, -dir, d) / d2;
+        let e = light_intensity_toward(l, -dir, d) / d2 * light_visibility(l, p, n, true);
         let n_dot_l = max(dot(n, dir), 0.0);
         let h = normalize(dir + v);
         let spec = pow(max(dot(n, h), 0.0), frame.shading.y) * 0.04 * (frame.shading.y + 8.0) / (8.0 * PI);

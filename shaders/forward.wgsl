@@ -118,7 +118,7 @@ fn shade_lit(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f3
     var c = sun * (albedo / PI * n_dot_l + spec * step(0.0, dot(n, l)));
     // Light through a thin leaf: the back-lit glow that makes canopies read as foliage.
     c += sun * albedo / PI * translucency * max(dot(-n, l), 0.0);
-    // The local lights (unshadowed).
+    // The local lights, each through its shadow map if it has one.
     c += lights_on_surface(world, n, v, albedo);
     // Hemisphere ambient from the sky above and the ground below.
     let sky_up = mix(frame.sky_horizon.rgb, frame.sky_zenith.rgb, 0.5);

@@ -94,5 +94,41 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     let haze = density * hg_phase(cos_theta, params.beta_mie.w);
     let sun = frame.sun_color.rgb * (haze_sun_transmittance(centre.y) * exp(-volumes.y));
     let s = (scattering(cos_theta) + haze) * sun * (v - contrast * (1.0 - v));
-    textureStore(injected, id.xy, id.z, vec4<f32>(s, v));
+    let lights = lights_source(centre, dir, density, cell_radius2(cell));
+    textureStore(injected, id.xy, id.z, vec4<f32>(s + lights, v));
+}
+
+// Half the largest extent of a cell, squared (m²): across it at its centre's depth, or
+// along its slice.
+fn cell_radius2(cell: vec3<f32>) -> f32 {
+    let across = length(cell_point(cell, vec3<f32>(1.0, 0.5, 0.5)) - cell_point(cell, vec3<f32>(0.0, 0.5, 0.5)));
+    let along = slice_depth(cell.z + 1.0) - slice_depth(cell.z);
+    let r = 0.5 * max(across, along);
+    return max(r * r, LIGHT_MEDIUM_RADIUS * LIGHT_MEDIUM_RADIUS);
+}
+
+// The local lights' in-scattering source at a cell's centre p, per metre, for the view
+// direction dir: σs(θ)·I·cone·window·V·exp(−σt·d)/d² with the same phase functions as
+// the sun (`local` is the haze's and volumes' own density there). d² is kept at least
+// the cell's half-size squared, so that a light inside a cell lights it as a sphere of
+// that size would instead of spiking as it moves through the grid.
+fn lights_source(p: vec3<f32>, dir: vec3<f32>, local: f32, radius2: f32) -> vec3<f32> {
+    var total = vec3<f32>(0.0);
+    let ext = extinction();
+    for (var k = 0u; k < frame.light_count.x; k++) {
+        let l = frame.lights[k];
+        let to_light = l.position.xyz - p;
+        let d2 = dot(to_light, to_light);
+        let d = sqrt(d2);
+        if (d >= l.position.w) {
+            continue;
+        }
+        let w = to_light / max(d, 1e-6);
+        let cos_theta = dot(dir, w);
+        let sigma = scattering(cos_theta) + vec3<f32>(local * hg_phase(cos_theta, params.beta_mie.w));
+        let tr = exp(-ext * d - vec3<f32>(haze_optical_depth(p, w, d)));
+        let v = light_visibility(l, p, vec3<f32>(0.0), false);
+        total += sigma * light_intensity_toward(l, -w, d) * tr * (v / max(d2, radius2));
+    }
+    return total;
 }

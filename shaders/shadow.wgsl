@@ -27,3 +27,20 @@ fn fs_alpha_test(in: ShadowOut) {
         discard;
     }
 }
+
+// The spot lights' shadow maps (src/passes/light_shadow.rs): the same casters, from a
+// light, into one layer of the lights' map array. Reversed Z: nearer is larger.
+struct LightView {
+    view_proj: mat4x4<f32>,
+};
+
+@group(2) @binding(0) var<storage, read> light_view: LightView;
+
+@vertex
+fn vs_light(v: VertexIn) -> ShadowOut {
+    var out: ShadowOut;
+    out.clip = light_view.view_proj * vec4<f32>(wind_offset(v.position, v.sway), 1.0);
+    out.uv = v.uv;
+    out.layer = v.layer;
+    return out;
+}

@@ -215,7 +215,8 @@ fn lights_inscatter(dir: vec3<f32>, s: f32, j: f32) -> vec3<f32> {
             let sigma = params.beta_rayleigh.rgb * rayleigh_phase(cos_theta) + (params.beta_mie.rgb + vec3<f32>(local)) * hg_phase(cos_theta, params.medium.x);
             let depth = haze_optical_depth(origin, dir, t) + haze_optical_depth(p, to_light, d);
             let tr = exp(-ext * (t + d) - vec3<f32>(depth));
-            sum += sigma * light_intensity_toward(l, -to_light, d) * tr;
+            let v = light_visibility(l, p, vec3<f32>(0.0), false);
+            sum += sigma * light_intensity_toward(l, -to_light, d) * (tr * v);
         }
         total += sum * weight;
     }

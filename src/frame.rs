@@ -84,14 +84,54 @@ pub struct FrameUniforms {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct LocalLightUniform {
+    /// A shadowed spot's perspective shadow map's view-projection ([`spot_shadow_view_proj`]).
+    pub view_proj: [[f32; 4]; 4],
     /// xyz: position (m); w: range (m).
     pub position: [f32; 4],
     /// xyz: unit axis; w: cos of the outer half-angle, −2 for a point light.
     pub axis: [f32; 4],
     /// rgb: intensity (kcd per channel); w: cos of the inner half-angle.
     pub intensity: [f32; 4],
-    /// x: shadow-map layer, −1 for none.
+    /// x: shadow-map layer, −1 for none; y: a texel's width per metre of distance from
+    /// the light; z: the normal offset and w: the constant bias toward the light, both
+    /// in texels.
     pub shadow: [f32; 4],
+}
+
+/// The near plane of a spot's shadow map, metres: casters nearer the light than this
+/// cast nothing (a light inside a wall then shines from the wall's inside).
+pub const SPOT_SHADOW_NEAR_M: f32 = 0.05;
+
+/// A shadowed spot's perspective shadow map: from the light along its axis, a square
+/// field of view of twice `outer_deg` (plus a texel's margin so the filter's taps stay
+/// inside), reversed Z with an infinite far plane (depth = near / distance along the
+/// axis), so that f32 depth keeps its precision far from the light.
+pub fn spot_shadow_view_proj(light: &crate::settings::LightSettings, resolution: u32) -> Mat4 {
+    let position = Vec3::from(light.position);
+    let axis = Vec3::from(light.direction).normalize_or(Vec3::NEG_Y);
+    let up = if axis.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
+    let view = glam::camera::rh::view::look_to_mat4(position, axis, up);
+    let margin = 1.0 + 4.0 / resolution.max(1) as f32;
+    let half = (light.outer_deg.to_radians().tan() * margin).atan();
+    glam::camera::rh::proj::directx::perspective_infinite_reverse(2.0 * half, 1.0, SPOT_SHADOW_NEAR_M) * view
+}
+
+/// A texel's width per metre of distance along a spot's axis in its shadow map.
+pub fn spot_shadow_texel_per_m(light: &crate::settings::LightSettings, resolution: u32) -> f32 {
+    let margin = 1.0 + 4.0 / resolution.max(1) as f32;
+    2.0 * light.outer_deg.to_radians().tan() * margin / resolution.max(1) as f32
+}
+
+/// The view-projections of the shadowed lights, in layer order (the order of
+/// `settings.lights`), as the light shadow pass draws them.
+pub fn spot_shadow_layers(settings: &Settings) -> impl Iterator<Item = Mat4> + '_ {
+    let res = settings.shadow.light_resolution;
+    settings.lights.iter().filter(|l| casts_shadow(l)).map(move |l| spot_shadow_view_proj(l, res))
+}
+
+/// Whether a light has a shadow map: a spot with `shadows = true` (settings refuse it on points).
+pub fn casts_shadow(light: &crate::settings::LightSettings) -> bool {
+    light.shadows && light.kind == crate::settings::LightKind::Spot
 }
 
 impl LocalLightUniform {
@@ -99,6 +139,7 @@ impl LocalLightUniform {
         let spot = l.kind == crate::settings::LightKind::Spot;
         let f = |v: f64| v as f32;
         LocalLightUniform {
+            view_proj: Mat4::IDENTITY.to_cols_array_2d(),
             position: l.position.as_vec3().extend(f(l.range)).to_array(),
             axis: l.axis.as_vec3().extend(if spot { f(l.cos_outer) } else { -2.0 }).to_array(),
             intensity: l.intensity.as_vec3().extend(f(l.cos_inner)).to_array(),
@@ -107,11 +148,19 @@ impl LocalLightUniform {
     }
 }
 
-/// The lights' uniforms and their count.
+/// The lights' uniforms and their count; shadowed spots take map layers 0, 1, … in order.
 fn light_uniforms(settings: &Settings) -> ([u32; 4], [LocalLightUniform; crate::settings::MAX_LIGHTS]) {
     let mut out = [LocalLightUniform::default(); crate::settings::MAX_LIGHTS];
+    let sh = &settings.shadow;
+    let mut layer = 0.0;
     for (slot, l) in out.iter_mut().zip(&settings.lights) {
         *slot = LocalLightUniform::new(&crate::atmosphere::local_light::LocalLight::from_settings(l));
+        if casts_shadow(l) {
+            slot.view_proj = spot_shadow_view_proj(l, sh.light_resolution).to_cols_array_2d();
+            let texel = spot_shadow_texel_per_m(l, sh.light_resolution);
+            slot.shadow = [layer, texel, sh.normal_offset, sh.constant_bias];
+            layer += 1.0;
+        }
     }
     ([settings.lights.len().min(out.len()) as u32, 0, 0, 0], out)
 }

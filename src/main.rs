@@ -200,7 +200,7 @@ struct BenchArgs {
 
 #[derive(Args, Clone, Default)]
 struct ViewArgs {
-    /// Preset: a built-in name (day, mist, sunset, eclipse) or a path to a TOML file.
+    /// Preset: a built-in name (day, mist, sunset, eclipse, night) or a path to a TOML file.
     #[arg(long, value_name = "NAME|FILE")]
     preset: Option<String>,
     /// Scene to build: avenue, window, open, pinhole (shorthand for --set scene.kind=...),

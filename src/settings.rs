@@ -540,6 +540,10 @@ pub struct ShadowSettings {
     /// scene, these settings, swaying leaves, a fit that moved by a texel); false redraws
     /// it every frame.
     pub cache: bool,
+    /// Width and height in texels of each shadowed spot light's perspective map (one
+    /// layer of an array per light with `shadows = true`). Range 128 to 8192 (and the
+    /// device limit).
+    pub light_resolution: u32,
 }
 
 /// Surface shading.
@@ -670,8 +674,10 @@ pub struct LightSettings {
     pub outer_deg: f32,
     /// Distance where the light's smooth window (1 − (d/range)⁴)² reaches 0, metres. Range 0.1 to 10000.
     pub range_m: f32,
-    /// A perspective shadow map for a spot. Not built yet: `true` is refused with a
-    /// message saying so, and every light shines unshadowed.
+    /// A perspective shadow map of `shadow.light_resolution`² for a spot, with the sun's
+    /// biases (`shadow.slope_bias`, `constant_bias`, `normal_offset`). Spots only, with
+    /// `outer_deg` at most 80 (the map's field of view is twice it); a point light's
+    /// cube map is not built, and `true` on one is refused.
     pub shadows: bool,
 }
 
@@ -702,6 +708,10 @@ impl Default for LightSettings {
         }
     }
 }
+
+/// The widest outer half-angle of a shadowed spot, degrees: its perspective shadow map's
+/// field of view is twice it, and nearer 180° a perspective map spends its texels badly.
+pub const MAX_SHADOWED_OUTER_DEG: f32 = 80.0;
 
 /// The ranges of a light's numbers, keyed `lights.<field>`.
 pub const LIGHT_RANGES: &[KeyRange] = &[
@@ -744,11 +754,19 @@ impl ListItem for LightSettings {
         if glam::Vec3::from(self.direction).length() < 1e-3 {
             return Err(invalid("direction", "must not be zero: give the way the light points".into()));
         }
-        if self.shadows {
+        if self.shadows && self.kind == LightKind::Point {
             return Err(invalid(
                 "shadows",
-                "shadow maps for local lights are not built yet: set shadows = false (the light then reaches through walls)"
+                "point lights have no shadow maps (cube maps are not built): set shadows = false, or make it a spot"
                     .into(),
+            ));
+        }
+        if self.shadows && self.outer_deg > MAX_SHADOWED_OUTER_DEG {
+            return Err(invalid(
+                "outer_deg",
+                format!(
+                    "a shadowed spot's cone must be at most {MAX_SHADOWED_OUTER_DEG} degrees (its perspective map sees twice it): narrow it, or set shadows = false"
+                ),
             ));
         }
         if self.kind == LightKind::Spot && self.inner_deg >= self.outer_deg {
@@ -863,6 +881,7 @@ impl Default for ShadowSettings {
             sun_disk_taps: 32,
             blocker_taps: 24,
             cache: true,
+            light_resolution: 1024,
         }
     }
 }
@@ -932,6 +951,7 @@ pub const RANGES: &[KeyRange] = &[
     r("shadow.pcf_radius", 0.0, 3.0, "texels"),
     r("shadow.sun_disk_taps", 4.0, 256.0, "taps"),
     r("shadow.blocker_taps", 4.0, 128.0, "taps"),
+    r("shadow.light_resolution", 128.0, 8192.0, "texels"),
     r("shading.exposure_ev", -16.0, 16.0, "stops"),
     r("shading.ambient", 0.0, 10.0, ""),
     r("shading.shininess", 1.0, 1024.0, ""),
@@ -1018,6 +1038,7 @@ const BUILTIN_PRESETS: &[(&str, &str)] = &[
     ("mist", include_str!("../presets/mist.toml")),
     ("sunset", include_str!("../presets/sunset.toml")),
     ("eclipse", include_str!("../presets/eclipse.toml")),
+    ("night", include_str!("../presets/night.toml")),
 ];
 
 /// The names of the presets built into the binary.
@@ -1622,7 +1643,11 @@ edge_m = 0.5
         let nan = bad("[[lights]]\nintensity_cd = nan\n");
         assert!(nan.contains("lights[0].intensity_cd") && nan.contains("finite"), "{nan}");
         let shadows = bad("[[lights]]\nshadows = true\n");
-        assert!(shadows.contains("lights[0].shadows") && shadows.contains("not built yet"), "{shadows}");
+        assert!(shadows.contains("lights[0].shadows") && shadows.contains("cube maps"), "{shadows}");
+        let wide = bad("[[lights]]\nkind = \"spot\"\nshadows = true\nouter_deg = 85\n");
+        assert!(wide.contains("lights[0].outer_deg") && wide.contains("at most 80"), "{wide}");
+        let spot = "[[lights]]\nkind = \"spot\"\nshadows = true\nouter_deg = 80\n";
+        assert!(Settings::from_preset_text("p", spot).unwrap().lights[0].shadows, "a shadowed spot is accepted");
         let many = bad(&"[[lights]]\n".repeat(MAX_LIGHTS + 1));
         assert!(many.contains("9 lights; at most 8"), "{many}");
         let light = toml::Value::try_from(LightSettings::default()).unwrap();

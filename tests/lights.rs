@@ -6,10 +6,11 @@ mod common;
 
 use common::*;
 use glam::{DVec3, Vec2, Vec3};
-use komorebi::atmosphere::local_light::{inscatter_quadrature, LocalLight};
+use komorebi::atmosphere::local_light::{inscatter_quadrature, inscatter_quadrature_visible, LocalLight};
 use komorebi::atmosphere::Coefficients;
 use komorebi::gpu::readback::{read_texture, Image};
 use komorebi::headless::Headless;
+use komorebi::scene::window_room::{ROOM_MIN, WALL, WINDOW_X, WINDOW_Y};
 
 /// Open ground at night (the sun 10° below the horizon, so only the lights scatter),
 /// the exact march: no jitter, no blur, full resolution, 512 samples for every light.
@@ -45,6 +46,11 @@ fn spot(position: Vec3, direction: Vec3, inner: f32, outer: f32) -> String {
         position.to_array(),
         direction.to_array()
     )
+}
+
+/// The same light table with a shadow map.
+fn shadowed(light: &str) -> String {
+    format!("{}, shadows=true}}", light.trim_end_matches('}'))
 }
 
 /// Per-ray relative errors of the march's in-scatter against the quadrature, every
@@ -253,14 +259,16 @@ fn no_nan_or_inf_with_lights_in_odd_places() {
             if i % 2 == 0 {
                 point(Vec3::new(i as f32 - 4.0, 2.0, 0.0), 500.0)
             } else {
-                spot(Vec3::new(0.0, 2.5, i as f32), Vec3::NEG_Y, 10.0, 30.0)
+                shadowed(&spot(Vec3::new(0.0, 2.5, i as f32), Vec3::NEG_Y, 10.0, 30.0))
             }
         })
         .collect();
     let cases = [
         // Inside the north wall (its inner face at z = 4, 0.3 m thick), beside the window.
         lights(&[point(Vec3::new(3.0, 1.0, 3.85), 1e5)]),
-        lights(&[point(eye, 1e5), spot(eye, Vec3::Z, 5.0, 10.0)]),
+        lights(&[point(eye, 1e5), shadowed(&spot(eye, Vec3::Z, 5.0, 10.0))]),
+        // A shadowed spot inside the wall, looking into the room through the wall's inside.
+        lights(&[shadowed(&spot(Vec3::new(3.0, 1.0, 3.85), Vec3::Z, 20.0, 40.0))]),
         lights(&[point(Vec3::new(0.0, 2.0, 0.0), 0.0)]),
         lights(&eight),
     ];
@@ -277,4 +285,268 @@ fn no_nan_or_inf_with_lights_in_odd_places() {
             assert!(all_finite(&h.read_hdr()), "{technique} {case}: the composited frame");
         }
     }
+}
+
+/// Whether the segment from `p` to `light` gets through a wall slab (`axis` 0 for x, 2
+/// for z, between `slab.0` and `slab.1`) by its rectangular opening, `u` and `v` the
+/// opening's ranges in the other two axes (x or z, then y), shrunk by `margin` metres (a
+/// negative margin grows it). A segment that does not cross the slab gets through.
+fn through_opening(
+    p: Vec3,
+    light: Vec3,
+    axis: usize,
+    slab: (f32, f32),
+    u: (f32, f32),
+    v: (f32, f32),
+    margin: f32,
+) -> bool {
+    let other = 2 - axis;
+    [slab.0, slab.1].iter().all(|&c| {
+        let (a, b) = (p[axis] - c, light[axis] - c);
+        if a * b > 0.0 {
+            return true;
+        }
+        let x = p + (light - p) * (a / (a - b));
+        let inside = |w: f32, r: (f32, f32)| w > r.0 + margin && w < r.1 - margin;
+        inside(x[other], u) && inside(x.y, v)
+    })
+}
+
+/// Whether a point inside the window room sees a light outside it through the window.
+fn through_window(p: Vec3, light: Vec3, margin: f32) -> bool {
+    let slab = (ROOM_MIN.z - WALL, ROOM_MIN.z);
+    through_opening(p, light, 2, slab, WINDOW_X, WINDOW_Y, margin)
+}
+
+/// The share of a light that reaches each pixel's surface, from three forward-shaded
+/// frames (`technique=none`, no ambient): without the light, with it unshadowed, with it
+/// shadowed. Pixels the unshadowed light adds under 1% to are left out (`None`). Returns
+/// the shares, the world position per pixel, and the size.
+fn light_share(base: &[&str], light: &str, w: u32, h: u32) -> (Vec<Option<f32>>, Vec<Vec3>) {
+    let frame = |extra: Option<String>| {
+        let l = extra.map(|l| lights(&[l]));
+        let o: Vec<&str> = base.iter().copied().chain(l.as_deref()).collect();
+        let mut hl = headless(&o, w, h);
+        hl.render().unwrap();
+        (hl.read_hdr(), hl.read_linear_depth(), hl.last.clone().unwrap())
+    };
+    let (dark, depth, info) = frame(None);
+    let (open, _, _) = frame(Some(light.to_string()));
+    let (shut, _, _) = frame(Some(shadowed(light)));
+    let mut shares = Vec::new();
+    let mut points = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let uv = Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32);
+            points.push(info.camera.position + info.camera.ray_dir(uv) * depth.at(x, y)[0]);
+            let (d, o, s) = (luminance(dark.at(x, y)), luminance(open.at(x, y)), luminance(shut.at(x, y)));
+            shares.push((o - d > 0.01 * o.max(1e-6) && o > 1e-4).then(|| (s - d) / (o - d)));
+        }
+    }
+    (shares, points)
+}
+
+const NIGHT_SURFACES: [&str; 4] =
+    ["technique=none", "sun.elevation_deg=-10", "shading.ambient=0", "shadow.light_resolution=1024"];
+
+/// #18, shadow acne: a shadowed spot grazing open ground (nothing to cast a shadow) at
+/// 8° must light it exactly as the unshadowed spot does, near it and 30 m away, where
+/// a perspective map's texels are widest and a bias too small shows as acne.
+#[test]
+fn a_shadowed_spot_grazing_open_ground_shows_no_acne() {
+    let light = spot(Vec3::new(0.0, 1.5, 12.0), Vec3::new(0.0, -0.14, -1.0).normalize(), 20.0, 30.0);
+    let camera = ["camera.position=[2, 2.5, 16]", "camera.target=[0, 0, -6]"];
+    let base: Vec<&str> = ["scene.kind=open"].iter().chain(&NIGHT_SURFACES).chain(&camera).copied().collect();
+    let (shares, _) = light_share(&base, &light, 160, 90);
+    let lit: Vec<f32> = shares.iter().flatten().copied().collect();
+    let worst = lit.iter().copied().fold(1.0f32, f32::min);
+    let dimmed = lit.iter().filter(|&&v| v < 0.98).count();
+    println!("grazing spot on open ground: {} lit pixels, least share {worst:.4}, {dimmed} below 0.98", lit.len());
+    assert!(lit.len() > 1000, "{} lit pixels", lit.len());
+    assert_eq!(dimmed, 0, "acne: {dimmed} pixels of open ground dimmed by the light's own map (least share {worst})");
+}
+
+/// A glTF scene in its own temporary directory: open ground with a board 2 cm thick,
+/// 2 m wide and 1.5 m tall standing on it across z = 0: a thin caster touching its
+/// receiver, where a receiver bias as large as the board is thick lets light through.
+fn board_scene() -> std::path::PathBuf {
+    use komorebi::scene::{layer, Mesh, Scene};
+    let mut m = Mesh::default();
+    m.add_box(Vec3::new(-30.0, -0.1, -30.0), Vec3::new(30.0, 0.0, 30.0), 1.0, layer::GRASS);
+    m.add_box(Vec3::new(-1.0, 0.0, -BOARD_M / 2.0), Vec3::new(1.0, 1.5, BOARD_M / 2.0), 1.0, layer::WALL);
+    let scene = Scene {
+        kind: komorebi::settings::SceneKind::Open,
+        bounds: m.bounds(),
+        casters: m.bounds(),
+        opaque: m,
+        foliage: Mesh::default(),
+        capsules: Vec::new(),
+        material_layers: Vec::new(),
+    };
+    let camera = komorebi::scene::Camera::from_settings(&settings(&[]).camera, 160, 90);
+    let dir = std::env::temp_dir().join(format!("komorebi-lights-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("board.glb");
+    std::fs::write(&path, komorebi::scene::gltf_export::to_glb(&scene, &camera)).unwrap();
+    path
+}
+
+/// The board's thickness, metres.
+const BOARD_M: f32 = 0.02;
+
+/// #18, peter-panning: a shadowed spot 8 m in front of a thin board standing on open
+/// ground, 1 m up, throws the board's shadow on the ground behind it. The shadow must
+/// start right at the board: ground points a CPU ray test puts in shadow by 4 cm or more
+/// (4 texels of the map there) get none of the light, within 25 cm of the board as
+/// everywhere, and points it puts in the light by as much get all of it (no acne).
+/// Biases of 16 texels fail it.
+#[test]
+fn a_shadowed_spots_shadow_of_a_thin_board_starts_at_the_board() {
+    let path = board_scene();
+    let scene = format!("scene.path={}", path.display());
+    let position = Vec3::new(0.3, 1.0, 8.0);
+    let light = spot(position, Vec3::new(0.0, -0.12, -1.0).normalize(), 25.0, 35.0);
+    let view = ["scene.kind=gltf", scene.as_str(), "camera.position=[1.8, 1.6, -3]", "camera.target=[0, 0, -0.5]"];
+    let base: Vec<&str> = view.iter().chain(&NIGHT_SURFACES).copied().collect();
+    let (shares, points) = light_share(&base, &light, 160, 90);
+    std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
+    let behind = |p: Vec3, margin: f32| {
+        // Where the segment to the light crosses the board's front face, z = +BOARD_M/2.
+        let a = (BOARD_M / 2.0 - p.z) / (position.z - p.z);
+        let x = p + (position - p) * a;
+        p.z < -BOARD_M / 2.0 && x.x > -1.0 + margin && x.x < 1.0 - margin && x.y < 1.5 - margin
+    };
+    let (mut lit, mut dark, mut at_board) = (Vec::new(), Vec::new(), Vec::new());
+    for (share, p) in shares.iter().zip(&points) {
+        let Some(share) = share.filter(|_| p.y.abs() < 0.005) else { continue };
+        if behind(*p, 0.04) {
+            dark.push(share);
+            if p.z > -0.25 {
+                at_board.push(share);
+            }
+        } else if !behind(*p, -0.04) {
+            lit.push(share);
+        }
+    }
+    let least_lit = lit.iter().copied().fold(1.0f32, f32::min);
+    let most_dark = dark.iter().copied().fold(0.0f32, f32::max);
+    let most_at_board = at_board.iter().copied().fold(0.0f32, f32::max);
+    println!(
+        "board: {} lit ground pixels (least share {least_lit:.3}), {} shadowed (most {most_dark:.3}), {} of them within 25 cm of the board (most {most_at_board:.3})",
+        lit.len(),
+        dark.len(),
+        at_board.len()
+    );
+    assert!(
+        lit.len() > 200 && dark.len() > 200 && at_board.len() > 20,
+        "{} {} {}",
+        lit.len(),
+        dark.len(),
+        at_board.len()
+    );
+    assert!(most_at_board < 0.02, "peter-panning: light under the board's shadow by the board ({most_at_board})");
+    assert!(most_dark < 0.02, "light in the board's shadow ({most_dark})");
+    assert!(least_lit > 0.98, "acne: the lit ground dimmed to {least_lit}");
+}
+
+/// #18: a shadowed spot outside the window room shines in through its window. Per pixel,
+/// the march's in-scatter against the f64 quadrature with a CPU shadow ray test (the
+/// segment to the light through the window's opening): it matches where the air is lit,
+/// and rays a grown opening still leaves wholly in shadow get no light at all.
+#[test]
+fn a_shadowed_spot_through_the_window_lights_the_air_the_cpu_ray_test_lights() {
+    let position = Vec3::new(0.5, 4.0, -4.0);
+    let light_table = shadowed(&spot(position, Vec3::new(0.0, -0.3, 1.0).normalize(), 15.0, 25.0));
+    let l = lights(&[light_table]);
+    // From under the ceiling, above the beam, looking down into it and up out of it.
+    let view = ["scene.kind=window", "camera.position=[-1, 4.2, 20]", "camera.target=[0.5, 2.4, 4]", l.as_str()];
+    let o: Vec<&str> = NIGHT_EXACT.iter().copied().filter(|o| !o.starts_with("scene.")).chain(view).collect();
+    let mut h = headless(&o, 96, 54);
+    h.render().unwrap();
+    let raw = buffer(&h, "inscatter_raw");
+    let info = h.last.clone().unwrap();
+    let c = Coefficients::from_settings(&h.renderer.settings.atmosphere);
+    let light = LocalLight::from_settings(&h.renderer.settings.lights[0]);
+    let origin = info.camera.position.as_dvec3();
+    let (mut errors, mut lit_sum, mut dark_rays, mut dark_light) = (Vec::new(), 0.0, 0, 0.0f64);
+    for y in 0..raw.height {
+        for x in 0..raw.width {
+            let t = raw.at(x, y);
+            let uv = Vec2::new((x as f32 + 0.5) / raw.width as f32, (y as f32 + 0.5) / raw.height as f32);
+            let ray = info.camera.ray_dir(uv).as_dvec3();
+            let s = t[3] as f64 * ray.length();
+            let (dir, got) = (ray.normalize(), DVec3::new(t[0] as f64, t[1] as f64, t[2] as f64));
+            let quadrature = |margin: f32| {
+                let seen = |p: DVec3| through_window(p.as_vec3(), position, margin) as u8 as f64;
+                inscatter_quadrature_visible(&c, &light, origin, dir, s, 8000, seen)
+            };
+            let expect = quadrature(0.0);
+            if quadrature(-0.05) == DVec3::ZERO {
+                dark_rays += 1;
+                dark_light = dark_light.max(got.max_element());
+            } else if expect.min_element() > 1e-3 {
+                errors.push(((got - expect).abs() / expect).max_element());
+                lit_sum += expect.y;
+            }
+        }
+    }
+    errors.sort_by(f64::total_cmp);
+    let (median, p95) = median_p95(&errors);
+    let mean_lit = lit_sum / errors.len().max(1) as f64;
+    println!(
+        "window: {} lit rays, median {median:.2e}, 95th percentile {p95:.2e} (mean in-scatter {mean_lit:.3});          {dark_rays} rays in shadow, most light on one {dark_light:.2e}",
+        errors.len()
+    );
+    assert!(errors.len() > 300 && dark_rays > 300, "{} lit and {dark_rays} shadowed rays", errors.len());
+    assert!(median < 0.02 && p95 < 0.1, "median {median}, 95th percentile {p95}");
+    assert!(dark_light < 1e-4 * mean_lit, "light leaks into shadowed air: {dark_light} against {mean_lit}");
+}
+
+/// #18: the froxel grid adds a point light's single scattering too: per pixel, its
+/// in-scatter against the same f64 quadrature, on a grid as fine as the frame (each cell
+/// is evaluated at its centre, so a coarse grid blurs the light's 1/d² peak), to the
+/// march's tolerance.
+#[test]
+fn the_froxel_grid_scatters_a_point_light_like_the_quadrature() {
+    let l = lights(&[point(Vec3::new(1.5, 3.0, 6.0), 50_000.0)]);
+    let o = [
+        "scene.kind=open",
+        "technique=froxel",
+        "sun.elevation_deg=-10",
+        "atmosphere.haze=0.01",
+        "froxel.grid=[96, 54, 128]",
+        "froxel.temporal=false",
+        "volumetric.shadow_contrast=0",
+        l.as_str(),
+    ];
+    let mut h = headless(&o, 96, 54);
+    h.renderer.capture_buffers = true;
+    h.render().unwrap();
+    let added = buffer(&h, "inscatter");
+    let depth = h.read_linear_depth();
+    let info = h.last.clone().unwrap();
+    let c = Coefficients::from_settings(&h.renderer.settings.atmosphere);
+    let light = LocalLight::from_settings(&h.renderer.settings.lights[0]);
+    let st = &h.renderer.settings;
+    let reach = if st.froxel.max_distance > 0.0 { st.froxel.max_distance } else { st.volumetric.max_distance } as f64;
+    let mut errors = Vec::new();
+    for y in (0..54).step_by(2) {
+        for x in (0..96).step_by(2) {
+            let uv = Vec2::new((x as f32 + 0.5) / 96.0, (y as f32 + 0.5) / 54.0);
+            let ray = info.camera.ray_dir(uv).as_dvec3();
+            let z = depth.at(x, y)[0] as f64;
+            let s = (z * ray.length()).min(reach);
+            let expect = inscatter_quadrature(&c, &light, info.camera.position.as_dvec3(), ray.normalize(), s, 20_000);
+            let t = added.at(x, y);
+            let got = DVec3::new(t[0] as f64, t[1] as f64, t[2] as f64);
+            if expect.min_element() > 1e-4 {
+                errors.push(((got - expect).abs() / expect).max_element());
+            }
+        }
+    }
+    errors.sort_by(f64::total_cmp);
+    let (median, p95) = median_p95(&errors);
+    println!("froxel point light: median {median:.2e}, 95th percentile {p95:.2e} over {} rays", errors.len());
+    assert!(errors.len() > 300, "{} rays", errors.len());
+    assert!(median < 0.01 && p95 < 0.03, "median {median}, 95th percentile {p95}");
 }

@@ -111,17 +111,34 @@ pub fn inscatter_quadrature(
     s: f64,
     steps: u32,
 ) -> DVec3 {
+    inscatter_quadrature_visible(c, light, origin, dir, s, steps, |_| 1.0)
+}
+
+/// [`inscatter_quadrature`] with the light's visibility V(p) (0 to 1) at each point,
+/// as a shadow ray test says: ∫ σs·p·I/d²·V·exp(−σt·(t + d)) dt.
+pub fn inscatter_quadrature_visible(
+    c: &Coefficients,
+    light: &LocalLight,
+    origin: DVec3,
+    dir: DVec3,
+    s: f64,
+    steps: u32,
+    visible: impl Fn(DVec3) -> f64,
+) -> DVec3 {
     let ext = c.extinction();
     let dt = s / steps as f64;
     (0..steps)
         .map(|i| {
             let t = (i as f64 + 0.5) * dt;
             let p = origin + dir * t;
+            let e = light.illuminance_at(p);
+            if e == DVec3::ZERO {
+                return DVec3::ZERO;
+            }
             let to_light = light.position - p;
             let d = to_light.length();
             let cos_theta = if d > 0.0 { dir.dot(to_light / d) } else { 1.0 };
-            let e = light.illuminance_at(p);
-            c.angular_scattering(cos_theta) * e * (-ext * (t + d)).exp() * dt
+            c.angular_scattering(cos_theta) * e * (-ext * (t + d)).exp() * visible(p) * dt
         })
         .sum()
 }

@@ -5,6 +5,7 @@
 
 pub mod grid;
 pub mod mist;
+pub mod night;
 pub mod plot;
 mod sunflecks;
 pub mod text;
@@ -62,7 +63,7 @@ fn fig5(h: &mut Headless, base: &Settings) -> anyhow::Result<RgbaImage> {
 }
 
 /// Writes fig5.png, fig8.png, fig9.png, fig10.png and the newer figures (sunflecks,
-/// pinhole, eclipse, mist) into `dir`; returns their paths.
+/// pinhole, eclipse, mist, night) into `dir`; returns their paths.
 pub fn compare(base: &Settings, dir: &Path, width: u32, height: u32) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
     let mut h = Headless::new(base, width, height)?;
@@ -125,11 +126,14 @@ pub fn compare(base: &Settings, dir: &Path, width: u32, height: u32) -> anyhow::
         "open field, mean displayed luminance: default {:.3} ({} px), mist {:.3} ({} px); HDR {:.2} and {:.2}",
         default.displayed, default.pixels, mist.displayed, mist.pixels, default.hdr, mist.hdr
     );
+    let (figure, [shadowed, open]) = night::figure(&mut h, base)?;
+    save("night.png", figure)?;
+    println!("night, mean light the medium adds: headlights shadowed {shadowed:.4}, unshadowed {open:.4}");
     Ok(written)
 }
 
 /// Panel counts and column counts of the figures, for checks: (file, panels, columns).
-pub fn figures() -> [(&'static str, u32, u32); 8] {
+pub fn figures() -> [(&'static str, u32, u32); 9] {
     let techniques = REGISTRY.iter().filter(|e| e.name != "none").count() as u32;
     let holes = crate::scene::pinhole::HOLE_X.len() as u32;
     [
@@ -141,5 +145,6 @@ pub fn figures() -> [(&'static str, u32, u32); 8] {
         ("pinhole.png", 2 * holes, holes),
         ("eclipse.png", 2, 2),
         ("mist.png", 2, 2),
+        ("night.png", 2, 2),
     ]
 }

@@ -9,6 +9,7 @@ pub mod epipolar;
 pub mod forward;
 pub mod fullscreen;
 pub mod gauss5;
+pub mod light_shadow;
 pub mod linear_depth;
 pub mod occlusion;
 pub mod radial_blur;
@@ -19,17 +20,22 @@ pub mod temporal;
 pub mod volumetric;
 
 /// Bind group 0, shared by every pass: the frame uniforms, in a read-only storage buffer
-/// for the reason given on [`targets::Params`], and the haze's tiling noise volume
-/// ([`crate::atmosphere::noise`]) with its repeating sampler.
+/// for the reason given on [`targets::Params`], the haze's tiling noise volume
+/// ([`crate::atmosphere::noise`]) with its repeating sampler, and the spot lights' shadow
+/// maps ([`light_shadow`]) with their comparison sampler. The maps live here, not in each
+/// pass's group, because the forward pass and every medium read them alike.
 pub struct FrameBindings {
     /// The layout every pipeline's group 0 uses.
     pub layout: wgpu::BindGroupLayout,
-    /// The bind group of `buffer` and the noise.
+    /// The bind group of `buffer`, the noise and the light maps.
     pub group: wgpu::BindGroup,
     /// The frame's uniforms ([`crate::frame::FrameUniforms`]), rewritten each frame.
     pub buffer: wgpu::Buffer,
     /// The haze's noise volume, made once.
     pub noise: wgpu::Texture,
+    noise_view: wgpu::TextureView,
+    noise_sampler: wgpu::Sampler,
+    light_sampler: wgpu::Sampler,
 }
 
 impl FrameBindings {
@@ -71,6 +77,22 @@ impl FrameBindings {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: all,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2Array,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 4,
+                    visibility: all,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
             ],
         });
         let noise = noise_volume(device, queue);
@@ -83,18 +105,48 @@ impl FrameBindings {
             min_filter: wgpu::FilterMode::Linear,
             ..Default::default()
         });
-        let view = noise.create_view(&Default::default());
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("frame"),
-            layout: &layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&view) },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&sampler) },
-            ],
+        // Reversed Z: a receiver is lit where its depth is at least the nearest caster's.
+        let light_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("light shadows"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::GreaterEqual),
+            ..Default::default()
         });
-        FrameBindings { layout, group, buffer, noise }
+        let noise_view = noise.create_view(&Default::default());
+        let placeholder = light_shadow::placeholder_maps(device);
+        let group = frame_group(device, &layout, &buffer, &noise_view, &sampler, &placeholder, &light_sampler);
+        FrameBindings { layout, group, buffer, noise, noise_view, noise_sampler: sampler, light_sampler }
     }
+
+    /// Rebinds group 0 with a new array of light shadow maps (all layers, D2Array).
+    pub fn bind_light_maps(&mut self, device: &wgpu::Device, maps: &wgpu::TextureView) {
+        let (n, s) = (&self.noise_view, &self.noise_sampler);
+        self.group = frame_group(device, &self.layout, &self.buffer, n, s, maps, &self.light_sampler);
+    }
+}
+
+fn frame_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    buffer: &wgpu::Buffer,
+    noise: &wgpu::TextureView,
+    noise_sampler: &wgpu::Sampler,
+    light_maps: &wgpu::TextureView,
+    light_sampler: &wgpu::Sampler,
+) -> wgpu::BindGroup {
+    use wgpu::BindingResource as R;
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("frame"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: R::TextureView(noise) },
+            wgpu::BindGroupEntry { binding: 2, resource: R::Sampler(noise_sampler) },
+            wgpu::BindGroupEntry { binding: 3, resource: R::TextureView(light_maps) },
+            wgpu::BindGroupEntry { binding: 4, resource: R::Sampler(light_sampler) },
+        ],
+    })
 }
 
 /// The haze's noise volume ([`crate::atmosphere::noise::volume`]) as an R8 3D texture.

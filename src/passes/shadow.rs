@@ -33,59 +33,15 @@ impl ShadowPass {
         resolution: u32,
         slope_bias: f32,
     ) -> Self {
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("shadow materials"),
-            entries: &[
-                entry::texture(
-                    0,
-                    wgpu::TextureSampleType::Float { filterable: true },
-                    wgpu::TextureViewDimension::D2Array,
-                ),
-                entry::sampler(1, wgpu::SamplerBindingType::Filtering),
-            ],
-        });
-        let materials = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shadow materials"),
-            layout: &layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&scene.materials) },
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&scene.material_sampler) },
-            ],
-        });
+        let (layout, materials) = materials_group(device, scene);
         let pl = pipeline_layout(device, "shadow", &[&frame.layout, &layout]);
         let module = crate::shaders::create(device, "shadow");
-        let make = |label, fragment: Option<&str>, cull| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(&pl),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_main"),
-                    buffers: &[Some(Vertex::layout())],
-                    compilation_options: Default::default(),
-                },
-                primitive: wgpu::PrimitiveState { cull_mode: cull, ..Default::default() },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: Default::default(),
-                    bias: wgpu::DepthBiasState { constant: 0, slope_scale: slope_bias, clamp: 0.0 },
-                }),
-                multisample: Default::default(),
-                fragment: fragment.map(|f| wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(f),
-                    targets: &[],
-                    compilation_options: Default::default(),
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+        let bias = wgpu::DepthBiasState { constant: 0, slope_scale: slope_bias, clamp: 0.0 };
+        let make = |label, fragment| {
+            caster_pipeline(device, &pl, &module, label, "vs_main", fragment, wgpu::CompareFunction::Less, bias)
         };
-        // Both faces cast: thin walls and leaf cards must block light whichever side faces the sun.
-        let opaque = make("shadow opaque", None, None);
-        let foliage = make("shadow foliage", Some("fs_alpha_test"), None);
+        let opaque = make("shadow opaque", None);
+        let foliage = make("shadow foliage", Some("fs_alpha_test"));
         let map = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("shadow map"),
             size: wgpu::Extent3d { width: resolution, height: resolution, depth_or_array_layers: 1 },
@@ -138,4 +94,67 @@ impl ShadowPass {
             m.draw_with(&mut pass, order);
         }
     }
+}
+
+/// The leaves' material textures as the casters' group 1: their alpha test.
+pub fn materials_group(device: &wgpu::Device, scene: &SceneGpu) -> (wgpu::BindGroupLayout, wgpu::BindGroup) {
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("shadow materials"),
+        entries: &[
+            entry::texture(0, wgpu::TextureSampleType::Float { filterable: true }, wgpu::TextureViewDimension::D2Array),
+            entry::sampler(1, wgpu::SamplerBindingType::Filtering),
+        ],
+    });
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("shadow materials"),
+        layout: &layout,
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&scene.materials) },
+            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&scene.material_sampler) },
+        ],
+    });
+    (layout, group)
+}
+
+/// A depth-only caster pipeline: the vertex entry point `vs`, an optional alpha-test
+/// fragment stage, both faces drawn (thin walls and leaf cards must block light whichever
+/// side faces it), and the depth test and bias of the map's convention.
+#[allow(clippy::too_many_arguments)]
+pub fn caster_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    label: &str,
+    vs: &str,
+    fragment: Option<&str>,
+    compare: wgpu::CompareFunction,
+    bias: wgpu::DepthBiasState,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some(vs),
+            buffers: &[Some(Vertex::layout())],
+            compilation_options: Default::default(),
+        },
+        primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(compare),
+            stencil: Default::default(),
+            bias,
+        }),
+        multisample: Default::default(),
+        fragment: fragment.map(|f| wgpu::FragmentState {
+            module,
+            entry_point: Some(f),
+            targets: &[],
+            compilation_options: Default::default(),
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
 }

@@ -12,7 +12,7 @@ use crate::frame::{FrameHistory, FrameInfo};
 use crate::gpu::{GpuContext, GpuError, GpuProfiler};
 use crate::passes::resolve::{CaptureTargets, ResolveBinding, ResolvePass, ResolveTarget, CAPTURE_FORMAT};
 use crate::passes::targets::ColorTarget;
-use crate::passes::{forward, shadow::ShadowPass, FrameBindings};
+use crate::passes::{forward, light_shadow::LightShadowPass, shadow::ShadowPass, FrameBindings};
 use crate::scene::gpu::{self as scene_gpu, SceneGpu};
 use crate::scene::Scene;
 use crate::settings::{DebugView, Settings};
@@ -107,6 +107,8 @@ pub struct Renderer {
     frame: FrameBindings,
     /// The sun's shadow pass and its map.
     pub shadow: ShadowPass,
+    /// The shadowed spot lights' pass and their maps.
+    light_shadow: LightShadowPass,
     forward: forward::ForwardPass,
     resolve: ResolvePass,
     /// One slot per registered technique, filled on first use.
@@ -165,13 +167,16 @@ impl Renderer {
         let mut settings = settings.clone();
         place_file_camera(&mut settings, &scene, scene_file.as_ref());
         let settings = &settings;
-        let (scene_gpu, frame) = ctx.creating("scene buffers", || {
+        let (scene_gpu, mut frame) = ctx.creating("scene buffers", || {
             let materials = scene_gpu::upload_materials(device, &ctx.queue, &scene.material_layers);
             (SceneGpu::new(device, &scene, materials), FrameBindings::new(device, &ctx.queue))
         })?;
         let shadow = ctx.creating("shadow pass", || {
             ShadowPass::new(device, &frame, &scene_gpu, settings.shadow.resolution, settings.shadow.slope_bias)
         })?;
+        let light_shadow =
+            ctx.creating("light shadow maps", || light_shadow_pass(device, &frame, &scene_gpu, settings))?;
+        frame.bind_light_maps(device, &light_shadow.array_view);
         let forward = ctx.creating("forward pass", || {
             let mut forward = forward::ForwardPass::new(device, &frame);
             forward.bind(device, &scene_gpu, &shadow.view);
@@ -187,6 +192,7 @@ impl Renderer {
             scene_gpu,
             frame,
             shadow,
+            light_shadow,
             forward,
             resolve,
             techniques: REGISTRY.iter().map(|_| None).collect(),
@@ -271,6 +277,12 @@ impl Renderer {
                 .creating("shadow map", || ShadowPass::new(device, &self.frame, &self.scene_gpu, resolution, slope))?;
             self.forward.bind(device, &self.scene_gpu, &self.shadow.view);
             self.shadow_generation += 1;
+        }
+        let sh = &settings.shadow;
+        if scene_changed || !self.light_shadow.matches(sh.light_resolution, shadowed_lights(settings), sh.slope_bias) {
+            self.light_shadow = ctx
+                .creating("light shadow maps", || light_shadow_pass(device, &self.frame, &self.scene_gpu, settings))?;
+            self.frame.bind_light_maps(device, &self.light_shadow.array_view);
         }
         let mut without_camera = settings.clone();
         without_camera.camera = self.settings.camera.clone();
@@ -384,6 +396,12 @@ impl Renderer {
         if !self.shadow_cached {
             self.shadow.record(&mut enc, &self.frame, &self.scene_gpu, self.profiler.render_pass("shadow"));
             self.shadow_cache = Some(ShadowCache::new(info.shadow, self.shadow_generation, self.time_s, self.wind));
+        }
+        let spots = shadowed_lights(&self.settings);
+        if spots > 0 {
+            self.light_shadow.prepare(&ctx.queue, crate::frame::spot_shadow_layers(&self.settings));
+            let ts = self.profiler.render_pass("light shadows");
+            self.light_shadow.record(&mut enc, &self.scene_gpu, spots, ts);
         }
         let ts = self.profiler.render_pass("forward");
         let t = &self.targets;
@@ -530,5 +548,21 @@ fn place_file_camera(settings: &mut Settings, scene: &Scene, file: Option<&crate
 fn check_sizes(ctx: &GpuContext, settings: &Settings, width: u32, height: u32) -> Result<(), GpuError> {
     ctx.check_texture_size("--width", width)?;
     ctx.check_texture_size("--height", height)?;
-    ctx.check_texture_size("shadow.resolution", settings.shadow.resolution)
+    ctx.check_texture_size("shadow.resolution", settings.shadow.resolution)?;
+    ctx.check_texture_size("shadow.light_resolution", settings.shadow.light_resolution)
+}
+
+/// How many lights have a shadow map (layers of the light shadow pass's array).
+fn shadowed_lights(settings: &Settings) -> u32 {
+    settings.lights.iter().filter(|l| crate::frame::casts_shadow(l)).count() as u32
+}
+
+fn light_shadow_pass(
+    device: &wgpu::Device,
+    frame: &FrameBindings,
+    scene: &SceneGpu,
+    settings: &Settings,
+) -> LightShadowPass {
+    let sh = &settings.shadow;
+    LightShadowPass::new(device, &frame.buffer, scene, sh.light_resolution, shadowed_lights(settings), sh.slope_bias)
 }

@@ -12,7 +12,8 @@ pub const ROOM_MIN: Vec3 = Vec3::new(-5.0, 0.0, 4.0);
 /// The room's inside, largest corner, metres: the ceiling at y = 4.5, the south wall's
 /// inner face at z = 22.
 pub const ROOM_MAX: Vec3 = Vec3::new(5.0, 4.5, 22.0);
-const WALL: f32 = 0.3;
+/// The walls' thickness, metres (outward from the inside faces).
+pub const WALL: f32 = 0.3;
 /// The window's opening in the north wall: its x range, metres.
 pub const WINDOW_X: (f32, f32) = (-1.25, 1.25);
 /// The window's opening: its y range, sill to lintel, metres.

@@ -55,6 +55,7 @@ const SOAK_CAPS: &[(&str, f64)] = &[
     ("shadow.resolution", 2048.0),
     ("shadow.sun_disk_taps", 64.0),
     ("shadow.blocker_taps", 48.0),
+    ("shadow.light_resolution", 1024.0),
     ("volumetric.samples", 256.0),
     ("volumetric.soft_shadow_taps", 8.0),
     ("froxel.grid", 96.0),
@@ -355,8 +356,9 @@ fn random_lights(r: &mut Pcg64) -> String {
     let list: Vec<LightSettings> = (0..n)
         .map(|_| {
             let outer = r.random_range(1.0..89.9f32);
+            let kind = if r.random_bool(0.5) { LightKind::Spot } else { LightKind::Point };
             LightSettings {
-                kind: if r.random_bool(0.5) { LightKind::Spot } else { LightKind::Point },
+                kind,
                 position: teleport(r, -2.0),
                 direction: [r.random_range(-1.0..1.0), r.random_range(-1.0..-0.1), r.random_range(-1.0..1.0)],
                 intensity_cd: r.random_range(0.0..1e5),
@@ -364,7 +366,9 @@ fn random_lights(r: &mut Pcg64) -> String {
                 inner_deg: r.random_range(0.0..outer * 0.99),
                 outer_deg: outer,
                 range_m: r.random_range(0.5..200.0),
-                shadows: false,
+                shadows: kind == LightKind::Spot
+                    && outer <= crate::settings::MAX_SHADOWED_OUTER_DEG
+                    && r.random_bool(0.5),
             }
         })
         .collect();

@@ -224,7 +224,21 @@ fn light_ui(ui: &mut Ui, i: usize, l: &mut LightSettings, remove: &mut Option<us
         // The inner cone's slider stops short of the outer one, where the rule is.
         let inner_range = KeyRange { max: (l.outer_deg - 0.1).max(0.0) as f64, ..*inner };
         slider(&inner_range, "inner", &mut l.inner_deg);
-        slider(outer, "outer", &mut l.outer_deg);
+        // A shadowed spot's cone stops where its perspective map would, as the rule says.
+        let widest = if l.shadows { crate::settings::MAX_SHADOWED_OUTER_DEG as f64 } else { outer.max };
+        slider(&KeyRange { max: widest, ..*outer }, "outer", &mut l.outer_deg);
+        let shadows = ui
+            .checkbox(&mut l.shadows, "shadows")
+            .on_hover_text("a perspective shadow map for this spot (cone at most 80°); point lights have none");
+        if shadows.changed() {
+            l.outer_deg = l.outer_deg.min(crate::settings::MAX_SHADOWED_OUTER_DEG);
+            l.inner_deg = l.inner_deg.min(l.outer_deg - 0.1);
+            changed = true;
+        }
+    } else if l.shadows {
+        // Point lights have no shadow map: turning a shadowed spot into one drops it.
+        l.shadows = false;
+        changed = true;
     }
     changed |= drag3_ui(ui, direction, "direction", &mut l.direction);
     changed |= drag3_ui(ui, color, "colour", &mut l.color);

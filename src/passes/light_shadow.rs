@@ -1,0 +1,222 @@
+//! Spot-light shadow pass. In: scene meshes, the frame uniforms (for the leaves' sway),
+//! and one view-projection per shadowed spot ([`crate::frame::spot_shadow_view_proj`]).
+//! Out: `maps`, a Depth32Float array of `shadow.light_resolution`², one layer per
+//! shadowed spot, which group 0 binds for the forward pass and the media.
+//!
+//! Perspective maps with reversed Z (nearer is larger, an infinite far plane), so f32
+//! depth keeps its precision tens of metres from a headlight. Casters get the sun's
+//! slope-scaled bias, negated for reversed Z; receivers add the normal offset and the
+//! constant bias in world space, scaled by a texel's width at their distance (common.wgsl
+//! `light_visibility`).
+
+use super::{entry, pipeline_layout, shadow::FORMAT};
+use crate::scene::gpu::SceneGpu;
+
+/// Bytes between two lights' view-projections in their buffer: the dynamic-offset
+/// alignment every device supports (WebGPU's largest `min_storage_buffer_offset_alignment`).
+const VIEW_STRIDE: u64 = 256;
+
+/// The pipelines and the map array of the spot lights' shadows.
+pub struct LightShadowPass {
+    opaque: wgpu::RenderPipeline,
+    foliage: wgpu::RenderPipeline,
+    frame_group: wgpu::BindGroup,
+    materials: wgpu::BindGroup,
+    views_group: wgpu::BindGroup,
+    views: wgpu::Buffer,
+    /// The maps, one layer per shadowed spot (at least one, unused while none is).
+    pub maps: wgpu::Texture,
+    /// All layers, as group 0 binds them.
+    pub array_view: wgpu::TextureView,
+    layer_views: Vec<wgpu::TextureView>,
+    slope_bias: f32,
+}
+
+impl LightShadowPass {
+    /// Maps of `resolution`² for `layers` shadowed spots (at least one layer is made).
+    pub fn new(
+        device: &wgpu::Device,
+        frame_buffer: &wgpu::Buffer,
+        scene: &SceneGpu,
+        resolution: u32,
+        layers: u32,
+        slope_bias: f32,
+    ) -> Self {
+        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("light shadow frame"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
+                ..entry::storage(0, true)
+            }],
+        });
+        let frame_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("light shadow frame"),
+            layout: &frame_layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() }],
+        });
+        let (materials_layout, materials) = super::shadow::materials_group(device, scene);
+        let views_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("light views"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    // Storage, not uniform: see `targets::Params`.
+                    ty: wgpu::BufferBindingType::Storage { read_only: true },
+                    has_dynamic_offset: true,
+                    min_binding_size: wgpu::BufferSize::new(64),
+                },
+                count: None,
+            }],
+        });
+        let layers = layers.max(1);
+        let views = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("light views"),
+            size: VIEW_STRIDE * layers as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let views_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("light views"),
+            layout: &views_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &views,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(64),
+                }),
+            }],
+        });
+        let pl = pipeline_layout(device, "light shadow", &[&frame_layout, &materials_layout, &views_layout]);
+        let module = crate::shaders::create(device, "shadow");
+        let bias = wgpu::DepthBiasState { constant: 0, slope_scale: -slope_bias, clamp: 0.0 };
+        let make = |label, fragment| {
+            super::shadow::caster_pipeline(
+                device,
+                &pl,
+                &module,
+                label,
+                "vs_light",
+                fragment,
+                wgpu::CompareFunction::Greater,
+                bias,
+            )
+        };
+        let opaque = make("light shadow opaque", None);
+        let foliage = make("light shadow foliage", Some("fs_alpha_test"));
+        let maps = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("light shadow maps"),
+            size: wgpu::Extent3d { width: resolution, height: resolution, depth_or_array_layers: layers },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let array_view = maps.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        });
+        let layer_views = (0..layers)
+            .map(|layer| {
+                maps.create_view(&wgpu::TextureViewDescriptor {
+                    dimension: Some(wgpu::TextureViewDimension::D2),
+                    base_array_layer: layer,
+                    array_layer_count: Some(1),
+                    ..Default::default()
+                })
+            })
+            .collect();
+        LightShadowPass {
+            opaque,
+            foliage,
+            frame_group,
+            materials,
+            views_group,
+            views,
+            maps,
+            array_view,
+            layer_views,
+            slope_bias,
+        }
+    }
+
+    /// Whether this pass was built for these settings (else rebuild it, and rebind group 0).
+    pub fn matches(&self, resolution: u32, layers: u32, slope_bias: f32) -> bool {
+        self.maps.width() == resolution
+            && self.maps.depth_or_array_layers() == layers.max(1)
+            && self.slope_bias == slope_bias
+    }
+
+    /// Writes the shadowed spots' view-projections, in layer order.
+    pub fn prepare(&self, queue: &wgpu::Queue, view_projs: impl Iterator<Item = glam::Mat4>) {
+        for (layer, m) in view_projs.take(self.layer_views.len()).enumerate() {
+            queue.write_buffer(&self.views, layer as u64 * VIEW_STRIDE, bytemuck::cast_slice(&m.to_cols_array()));
+        }
+    }
+
+    /// Records one depth pass per shadowed spot (`layers` of them): opaque casters, then
+    /// alpha-tested leaves. The timestamps, if any, span them all: the first pass's
+    /// beginning to the last pass's end.
+    pub fn record(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        scene: &SceneGpu,
+        layers: u32,
+        ts: Option<wgpu::RenderPassTimestampWrites>,
+    ) {
+        let count = (layers as usize).min(self.layer_views.len());
+        for (layer, view) in self.layer_views.iter().enumerate().take(count) {
+            let (first, last) = (layer == 0, layer + 1 == count);
+            let timestamps = ts.as_ref().filter(|_| first || last).map(|t| wgpu::RenderPassTimestampWrites {
+                query_set: t.query_set,
+                beginning_of_pass_write_index: t.beginning_of_pass_write_index.filter(|_| first),
+                end_of_pass_write_index: t.end_of_pass_write_index.filter(|_| last),
+            });
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("light shadow"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: timestamps,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &self.frame_group, &[]);
+            pass.set_bind_group(1, &self.materials, &[]);
+            pass.set_bind_group(2, &self.views_group, &[(layer as u64 * VIEW_STRIDE) as u32]);
+            if let Some(m) = &scene.opaque {
+                pass.set_pipeline(&self.opaque);
+                m.draw(&mut pass);
+            }
+            if let Some(m) = &scene.foliage {
+                pass.set_pipeline(&self.foliage);
+                m.draw(&mut pass);
+            }
+        }
+    }
+}
+
+/// A 1×1 single-layer map, bound while no light is shadowed (or before the pass exists).
+pub fn placeholder_maps(device: &wgpu::Device) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some("no light shadow maps"),
+            size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: FORMAT,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        })
+        .create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        })
+}
