@@ -417,20 +417,29 @@ fn light_intensity_toward(l: LocalLight, w: vec3<f32>, d: f32) -> vec3<f32> {
 }
 
 // Blinn-Phong light of every local light on a surface at p (normal n, unit direction v
-// toward the eye): the same terms as the sun's, with E = I·cone·window/d².
+// toward the eye): the same terms as the sun's, with E = I·cone·window/d², through the
+// light's shadow map if it has one. A light out of range, behind the surface or outside
+// its cone adds exactly nothing, so it is skipped before its shadow map is read.
 fn lights_on_surface(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, albedo: vec3<f32>) -> vec3<f32> {
     var c = vec3<f32>(0.0);
     for (var k = 0u; k < frame.light_count.x; k++) {
         let l = frame.lights[k];
         let to_light = l.position.xyz - p;
         let d2 = max(dot(to_light, to_light), 1e-8);
+        if (d2 >= l.position.w * l.position.w) {
+            continue;
+        }
         let d = sqrt(d2);
         let dir = to_light / d;
-        let e = light_intensity_toward(l, -dir, d) / d2 * light_visibility(l, p, n, true);
-        let n_dot_l = max(dot(n, dir), 0.0);
+        let n_dot_l = dot(n, dir);
+        let cone = light_cone(l, -dir);
+        if (n_dot_l <= 0.0 || cone <= 0.0) {
+            continue;
+        }
+        let e = l.intensity.rgb * (cone * light_window(l, d) / d2) * light_visibility(l, p, n, true);
         let h = normalize(dir + v);
         let spec = pow(max(dot(n, h), 0.0), frame.shading.y) * 0.04 * (frame.shading.y + 8.0) / (8.0 * PI);
-        c += e * (albedo / PI * n_dot_l + spec * step(0.0, dot(n, dir)));
+        c += e * (albedo / PI * n_dot_l + spec);
     }
     return c;
 }

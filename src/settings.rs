@@ -436,6 +436,13 @@ pub struct RadialSettings {
     /// Distance from the screen border, as a fraction of the screen, over which the sun
     /// disk fades out as it approaches the border, so the shafts it feeds never pop. Range 0 to 0.5.
     pub disk_fade: f32,
+    /// Angular radius of a local light's glow in its occlusion image, degrees: the light
+    /// streaks with the radiance of its illuminance at the eye spread over this disk.
+    /// Range 0.05 to 10.
+    pub light_radius_deg: f32,
+    /// Scale on that radiance, as `sun_brightness` is the sun disk's own: radial blur is
+    /// a look, and a lamp at its physical radiance floods the blur. Range 0 to 100.
+    pub light_gain: f32,
 }
 
 impl Default for RadialSettings {
@@ -455,6 +462,8 @@ impl Default for RadialSettings {
             fade_end_deg: 75.0,
             edge_fade: 0.06,
             disk_fade: 0.2,
+            light_radius_deg: 1.0,
+            light_gain: 0.1,
         }
     }
 }
@@ -742,11 +751,7 @@ impl ListItem for LightSettings {
             ("outer_deg", &[self.outer_deg]),
             ("range_m", &[self.range_m]),
         ];
-        for ((field, values), range) in values.iter().zip(LIGHT_RANGES) {
-            for v in values.iter() {
-                check_range(range, *v as f64).map_err(|e| e.renamed(&named(field)))?;
-            }
-        }
+        check_item_ranges(key, &values, LIGHT_RANGES)?;
         let invalid = |field: &str, message: String| SettingsError::Invalid { key: named(field), message };
         if glam::Vec3::from(self.color).max_element() <= 0.0 {
             return Err(invalid("color", "must not be black: set intensity_cd = 0 to put a light out".into()));
@@ -810,6 +815,17 @@ pub trait ListItem: Serialize + serde::de::DeserializeOwned {
     fn validate(&self, key: &str) -> Result<(), SettingsError>;
 }
 
+/// Checks a list item's numbers, `(field, values)` in the order of its range table
+/// (keyed `<list>.<field>`), naming the item's field on error, e.g. `lights[2].position`.
+fn check_item_ranges(key: &str, values: &[(&str, &[f32])], ranges: &[KeyRange]) -> Result<(), SettingsError> {
+    for ((field, values), range) in values.iter().zip(ranges) {
+        for v in values.iter() {
+            check_range(range, *v as f64).map_err(|e| e.renamed(&format!("{key}.{field}")))?;
+        }
+    }
+    Ok(())
+}
+
 impl ListItem for FogVolume {
     const KEY: &'static str = VOLUMES_KEY;
     const MAX: usize = MAX_FOG_VOLUMES;
@@ -821,11 +837,7 @@ impl ListItem for FogVolume {
         let named = |field: &str| format!("{key}.{field}");
         let values: [(&str, &[f32]); 4] =
             [("center", &self.center), ("size", &self.size), ("density", &[self.density]), ("edge_m", &[self.edge_m])];
-        for ((field, values), range) in values.iter().zip(VOLUME_RANGES) {
-            for v in values.iter() {
-                check_range(range, *v as f64).map_err(|e| e.renamed(&named(field)))?;
-            }
-        }
+        check_item_ranges(key, &values, VOLUME_RANGES)?;
         let smallest = self.size.iter().copied().fold(f32::INFINITY, f32::min);
         if self.edge_m > smallest * 0.5 {
             return Err(SettingsError::Invalid {
@@ -1001,6 +1013,8 @@ pub const RANGES: &[KeyRange] = &[
     r("radial.fade_end_deg", 0.0, 90.0, "degrees"),
     r("radial.edge_fade", 0.0, 0.5, ""),
     r("radial.disk_fade", 0.0, 0.5, ""),
+    r("radial.light_radius_deg", 0.05, 10.0, "degrees"),
+    r("radial.light_gain", 0.0, 100.0, ""),
 ];
 
 /// The keys that hold a name, and the names each accepts: for menus and for the tests

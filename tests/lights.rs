@@ -550,3 +550,125 @@ fn the_froxel_grid_scatters_a_point_light_like_the_quadrature() {
     assert!(errors.len() > 300, "{} rays", errors.len());
     assert!(median < 0.01 && p95 < 0.03, "median {median}, 95th percentile {p95}");
 }
+
+/// The light a radial-blur frame's local lights added to its loop (`radial_blur`, before
+/// the Gaussian): the frame with them less the frame without, which holds the night
+/// sky's own streaks.
+fn radial_lights_added(base: &[&str], light_list: &str, w: u32, h: u32) -> (Image, Headless) {
+    let render = |extra: &[&str]| {
+        let o: Vec<&str> = base.iter().chain(extra).copied().collect();
+        let mut hl = headless(&o, w, h);
+        hl.render().unwrap();
+        (buffer(&hl, "radial_blur"), hl)
+    };
+    let (without, _) = render(&[]);
+    let (mut with, hl) = render(&[light_list]);
+    for (a, b) in with.data.iter_mut().zip(&without.data) {
+        *a -= b;
+    }
+    (with, hl)
+}
+
+const NIGHT_RADIAL: [&str; 4] =
+    ["technique=radial-blur", "sun.elevation_deg=-10", "radial.gauss=false", "atmosphere.haze=0.01"];
+
+/// #18: radial blur streaks a local light on screen toward its screen position, over
+/// its own glow: the GPU's loop against the f64 reference of the same algorithm
+/// (`shafts::reference::light_streaks`), from the same glow and the frame's depth.
+#[test]
+fn radial_blur_streaks_a_light_on_screen_like_its_cpu_reference() {
+    use komorebi::shafts::reference::{light_streaks, ImageF64, RadialBlurParams};
+    // A wide view, and a second light near its corner, where the projection stretches
+    // the glow most: the loop's bound on the glow must hold there too.
+    let base: Vec<&str> = ["scene.kind=open", "camera.fov_deg=100"].iter().chain(&NIGHT_RADIAL).copied().collect();
+    let camera = headless(&base, 160, 90).renderer.frame_info().camera;
+    let corner = camera.position + camera.ray_dir(Vec2::new(0.9, 0.12)).normalize() * 8.0;
+    let l = lights(&[point(Vec3::new(1.5, 3.0, 6.0), 50_000.0), point(corner, 20_000.0)]);
+    let (added, h) = radial_lights_added(&base, &l, 160, 90);
+    let info = h.last.clone().unwrap();
+    let s = &h.renderer.settings;
+    let (glows, count) = komorebi::shafts::radial::light_glows(s, &info, (added.width, added.height));
+    assert_eq!(count, 2, "both lights are on screen");
+    let depth = h.read_linear_depth();
+    let depth64 = ImageF64 {
+        width: depth.width as usize,
+        height: depth.height as usize,
+        channels: 1,
+        data: (0..depth.height)
+            .flat_map(|y| (0..depth.width).map(move |x| (x, y)))
+            .map(|(x, y)| depth.at(x, y)[0] as f64)
+            .collect(),
+    };
+    let r = &s.radial;
+    let p = RadialBlurParams {
+        sun_uv: [0.0; 2],
+        samples: r.samples,
+        density: r.density as f64,
+        weight: r.weight as f64,
+        decay: r.decay as f64,
+        exposure: r.exposure as f64,
+    };
+    let cpu = light_streaks(added.width as usize, added.height as usize, &depth64, &info.camera, &glows[..2], &p);
+    let peak = cpu.data.iter().copied().fold(0.0, f64::max);
+    let mut errors = Vec::new();
+    let (mut centroid, mut weight) = (Vec2::ZERO, 0.0f32);
+    for y in 0..added.height {
+        for x in 0..added.width {
+            let (g, c) = (added.at(x, y), cpu.at(x as usize, y as usize));
+            let (gl, cl) = (luminance(g) as f64, 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]);
+            if cl > 1e-3 * peak {
+                errors.push((gl - cl).abs() / cl);
+            }
+            let at = Vec2::new((x as f32 + 0.5) / added.width as f32, (y as f32 + 0.5) / added.height as f32);
+            let first = Vec2::new(glows[0].place[0], glows[0].place[1]);
+            if (at - first).length() < 0.2 {
+                centroid += at * luminance(g);
+                weight += luminance(g);
+            }
+        }
+    }
+    errors.sort_by(f64::total_cmp);
+    let (median, p95) = median_p95(&errors);
+    let centroid = centroid / weight;
+    let light_uv = Vec2::new(glows[0].place[0], glows[0].place[1]);
+    println!(
+        "radial lights: median {median:.2e}, 95th percentile {p95:.2e} over {} texels; centroid {centroid:?}, light at {light_uv:?}",
+        errors.len()
+    );
+    assert!(peak > 0.01 && errors.len() > 200, "peak {peak}, {} texels", errors.len());
+    assert!(median < 0.01 && p95 < 0.05, "median {median}, 95th percentile {p95}");
+    assert!((centroid - light_uv).length() < 0.05, "the streaks centre on {centroid}, the light is at {light_uv}");
+}
+
+/// #18: only a light the eye sees streaks: nothing from a lantern behind the window room's
+/// solid north wall, nor from a spot shining away from the eye, while the same lantern
+/// seen through the window and a spot shining at the eye do streak.
+#[test]
+fn radial_blur_streaks_only_lights_the_eye_sees() {
+    let base: Vec<&str> = ["scene.kind=window"].iter().chain(&NIGHT_RADIAL).copied().collect();
+    let most = |list: String| {
+        let (added, _) = radial_lights_added(&base, &list, 96, 54);
+        added.data.chunks_exact(4).map(luminance).fold(0.0f32, f32::max)
+    };
+    let eye = headless(&["scene.kind=window"], 16, 9).renderer.frame_info().camera.position;
+    let (behind_wall, through_window) = (Vec3::new(3.5, 2.5, 1.0), Vec3::new(0.0, 2.5, 1.0));
+    let cases = [
+        ("lantern behind the wall", point(behind_wall, 5e4), false),
+        ("lantern through the window", point(through_window, 5e4), true),
+        ("spot through the window, away from the eye", spot(through_window, Vec3::NEG_Z, 20.0, 30.0), false),
+        (
+            "spot through the window, at the eye",
+            spot(through_window, (eye - through_window).normalize(), 20.0, 30.0),
+            true,
+        ),
+    ];
+    for (what, light, streaks) in cases {
+        let m = most(lights(&[light]));
+        println!("{what}: brightest added texel {m:.3e}");
+        if streaks {
+            assert!(m > 1e-2, "{what}: no streaks ({m})");
+        } else {
+            assert_eq!(m, 0.0, "{what}: streaks where the eye cannot see the light");
+        }
+    }
+}

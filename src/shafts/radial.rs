@@ -2,7 +2,9 @@
 //! occlusion → radial blur → 5×5 Gaussian, added to the frame by the resolve pass.
 //!
 //! The effect fades with the angle between the view direction and the sun and is
-//! exactly zero once the sun is behind the camera. The occlusion image fades to black
+//! exactly zero once the sun is behind the camera. Local lights on screen (#18) streak
+//! too, each toward its own screen position over its own glow
+//! ([`crate::passes::radial_lights`]), added onto the sun's blur before the Gaussian. The occlusion image fades to black
 //! over a thin border, so the loop's clamp-to-edge samples past the screen edge read
 //! zero: a sun just off screen leaves no streaks along the border.
 
@@ -13,6 +15,7 @@ use crate::gpu::GpuProfiler;
 use crate::passes::gauss5::Gauss5Pass;
 use crate::passes::occlusion::{OcclusionParams, OcclusionPass};
 use crate::passes::radial_blur::{HierarchicalPass, RadialBlurPass, RadialParams, HIERARCHICAL_PASSES};
+use crate::passes::radial_lights::{LightGlow, RadialLightsParams, RadialLightsPass};
 use crate::passes::targets::{color_pass, linear_clamp_sampler, ColorTarget};
 use crate::settings::{RadialMode, Settings};
 use glam::Vec2;
@@ -48,6 +51,7 @@ pub struct RadialShafts {
     occlusion_pass: OcclusionPass,
     blur_pass: RadialBlurPass,
     hierarchical: HierarchicalPass,
+    lights_pass: RadialLightsPass,
     gauss_pass: Gauss5Pass,
     sampler: wgpu::Sampler,
     /// The occlusion image (scene black, sky in its colour, the sun a disk).
@@ -63,6 +67,8 @@ pub struct RadialShafts {
     generation: u64,
     gauss: bool,
     last: Option<RadialFrame>,
+    /// Local lights streaking this frame.
+    light_count: u32,
 }
 
 /// Parameters derived for one frame, reported in `frame.json`.
@@ -74,6 +80,8 @@ pub struct RadialFrame {
     pub fade: f32,
     /// The occlusion image's size in texels.
     pub occlusion_size: [u32; 2],
+    /// Local lights on screen that streak.
+    pub lights: u32,
 }
 
 /// 1 while the sun is near the view direction, easing to 0 at `fade_end_deg`, and 0
@@ -109,6 +117,66 @@ pub fn loop_sun_uv(info: &FrameInfo) -> Vec2 {
     Vec2::splat(0.5) + if m > limit { v * (limit / m) } else { v }
 }
 
+/// The glows of the local lights the radial blur streaks, and how many: each light in
+/// front of the eye whose screen position is on screen, faded near the border as the
+/// sun's disk is (`radial.disk_fade`). A glow is a disk of `radial.light_radius_deg` with
+/// the radiance of the light's illuminance at the eye spread over it, E/Ω, E being
+/// I·cone·window/d² through the medium's extinction, times `radial.light_gain`. So a spot streaks only while the eye
+/// is inside its cone, where its source is seen: a beam seen from the side has no source
+/// on screen to streak from, and streaks from its lamp would point the wrong way.
+///
+/// Each glow also carries a bound on its radius in texels of the `target` (w, h): the
+/// disk's rim, with its one-texel ramp, projected where the projection stretches it most
+/// (radially, f·(tan(θ + r) − tan θ) at θ from the view axis), so that the loop skips the
+/// samples that cannot reach it.
+pub fn light_glows(
+    settings: &Settings,
+    info: &FrameInfo,
+    target: (u32, u32),
+) -> ([LightGlow; crate::settings::MAX_LIGHTS], u32) {
+    use crate::atmosphere::local_light::LocalLight;
+    let mut out = [LightGlow::default(); crate::settings::MAX_LIGHTS];
+    let eye = info.camera.position;
+    let radius = settings.radial.light_radius_deg.to_radians();
+    let texel_angle = info.camera.fov_y_rad / target.1.max(1) as f32;
+    let focal = 0.5 * target.1.max(1) as f32 / (0.5 * info.camera.fov_y_rad).tan();
+    let diagonal = Vec2::new(target.0 as f32, target.1 as f32).length();
+    let solid_angle = std::f32::consts::TAU * (1.0 - radius.cos());
+    let extinction = crate::atmosphere::Coefficients::from_settings(&settings.atmosphere).extinction();
+    let mut n = 0;
+    for l in &settings.lights {
+        let position = glam::Vec3::from(l.position);
+        let depth = (position - eye).dot(info.camera.forward());
+        if depth <= info.camera.near {
+            continue;
+        }
+        let clip = info.camera.view_proj() * position.extend(1.0);
+        let uv = Vec2::new(clip.x / clip.w * 0.5 + 0.5, 0.5 - clip.y / clip.w * 0.5);
+        let fade = if uv.cmpge(Vec2::ZERO).all() && uv.cmple(Vec2::ONE).all() {
+            disk_screen_fade(uv, settings.radial.disk_fade)
+        } else {
+            0.0
+        };
+        let d = (position - eye).length() as f64;
+        let e = LocalLight::from_settings(l).illuminance_at(eye.as_dvec3()) * (-extinction * d).exp();
+        let radiance = (e * (fade * settings.radial.light_gain / solid_angle) as f64).as_vec3();
+        if !radiance.is_finite() || radiance.max_element() <= 0.0 {
+            continue;
+        }
+        let dir = (position - eye).normalize();
+        let off_axis = dir.dot(info.camera.forward()).clamp(-1.0, 1.0).acos();
+        let rim = (off_axis + radius + texel_angle).min(89.9f32.to_radians());
+        let bound = (focal * (rim.tan() - off_axis.tan()) + 2.0).min(diagonal);
+        out[n] = LightGlow {
+            place: [uv.x, uv.y, depth, radius],
+            dir: dir.extend(bound).to_array(),
+            radiance: radiance.extend(texel_angle.max(1e-6)).to_array(),
+        };
+        n += 1;
+    }
+    (out, n as u32)
+}
+
 impl RadialShafts {
     /// The passes; buffers are allocated at the first configure.
     pub fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout) -> Self {
@@ -117,6 +185,7 @@ impl RadialShafts {
             occlusion_pass: OcclusionPass::new(device, frame_layout, FORMAT),
             blur_pass: RadialBlurPass::new(device, FORMAT),
             hierarchical: HierarchicalPass::new(device, FORMAT),
+            lights_pass: RadialLightsPass::new(device, frame_layout, FORMAT),
             gauss_pass: Gauss5Pass::new(device, FORMAT),
             sampler: linear_clamp_sampler(device),
             occlusion: tiny("occlusion"),
@@ -127,6 +196,7 @@ impl RadialShafts {
             generation: 0,
             gauss: true,
             last: None,
+            light_count: 0,
         }
     }
 }
@@ -144,6 +214,7 @@ impl ShaftTechnique for RadialShafts {
         self.radial = ColorTarget::new(device, "radial blur", low.0, low.1, FORMAT);
         self.blurred = ColorTarget::new(device, "radial gauss", low.0, low.1, FORMAT);
         self.occlusion_pass.bind(device, inputs.linear_depth);
+        self.lights_pass.bind(device, inputs.linear_depth);
         self.passes = ["radial pass 1", "radial pass 2"].map(|l| ColorTarget::new(device, l, low.0, low.1, FORMAT));
         self.blur_pass.bind(device, &self.occlusion.view, &self.sampler);
         let sources = [&self.occlusion.view, &self.passes[0].view, &self.passes[1].view];
@@ -172,12 +243,14 @@ impl ShaftTechnique for RadialShafts {
                 target: [low_w, low_h],
             },
         );
+        // The view fade scales the sun's loop alone, so that lights still streak with the
+        // sun behind the camera.
         let params = RadialParams {
             sun_uv: sun_uv.to_array(),
             density: s.density,
             weight: s.weight,
             decay: s.decay,
-            exposure: s.exposure,
+            exposure: s.exposure * fade,
             samples: s.samples,
             enabled: if fade > 0.0 { 1.0 } else { 0.0 },
         };
@@ -185,7 +258,23 @@ impl ShaftTechnique for RadialShafts {
             RadialMode::Mitchell => self.blur_pass.params.write(queue, &params),
             RadialMode::Hierarchical => self.hierarchical.write(queue, &params),
         }
-        self.last = Some(RadialFrame { sun_uv: sun_uv.to_array(), fade, occlusion_size: [low_w, low_h] });
+        let (lights, count) = light_glows(settings, info, (low_w, low_h));
+        self.light_count = count;
+        if count > 0 {
+            let p = RadialLightsParams {
+                density: s.density,
+                weight: s.weight,
+                decay: s.decay,
+                exposure: s.exposure,
+                samples: s.samples,
+                count,
+                size: [low_w as f32, low_h as f32],
+                lights,
+            };
+            self.lights_pass.params.write(queue, &p);
+        }
+        let occlusion_size = [low_w, low_h];
+        self.last = Some(RadialFrame { sun_uv: sun_uv.to_array(), fade, occlusion_size, lights: count });
     }
 
     fn record(
@@ -215,6 +304,12 @@ impl ShaftTechnique for RadialShafts {
                 }
             }
         }
+        if self.light_count > 0 {
+            let load = wgpu::LoadOp::Load;
+            let mut p =
+                color_pass(enc, "radial lights", &self.radial.view, load, profiler.render_pass("radial lights"));
+            self.lights_pass.draw(&mut p, frame);
+        }
         if settings.radial.gauss {
             let mut p = color_pass(enc, "gauss 5x5", &self.blurred.view, clear, profiler.render_pass("gauss 5x5"));
             self.gauss_pass.draw(&mut p);
@@ -226,7 +321,7 @@ impl ShaftTechnique for RadialShafts {
         Some(ShaftOutput {
             inscatter: &image.view,
             upsample: Upsample::Bilinear,
-            scale: self.last.map_or(0.0, |l| l.fade),
+            scale: 1.0,
             transmittance: Transmittance::None,
             added_name: "shafts",
             generation: self.generation * 2 + self.gauss as u64,
@@ -263,6 +358,9 @@ impl ShaftTechnique for RadialShafts {
             "occlusion_size": r.occlusion_size,
             "loop_sun_uv": r.sun_uv,
             "fade": r.fade,
+            "lights": r.lights,
+            "light_radius_deg": s.light_radius_deg,
+            "light_gain": s.light_gain,
         });
         serde_json::Map::from_iter([("radial".to_string(), entry)])
     }

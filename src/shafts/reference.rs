@@ -100,6 +100,64 @@ pub fn radial_blur(occlusion: &ImageF64, p: &RadialBlurParams) -> ImageF64 {
     out
 }
 
+/// The local lights' radial blur exactly as shaders/radial_lights.wgsl, on an output of
+/// `width`×`height`: per texel and glow, Mitchell's loop over that glow's own occlusion
+/// image, read analytically at each sample: the glow's disk (a one-texel ramp at its
+/// rim) where `depth` (linear view depth, any resolution, nearest texel) lies beyond the
+/// light and the sample is on screen; `camera` gives the view ray through each sample.
+pub fn light_streaks(
+    width: usize,
+    height: usize,
+    depth: &ImageF64,
+    camera: &crate::scene::Camera,
+    glows: &[crate::passes::radial_lights::LightGlow],
+    p: &RadialBlurParams,
+) -> ImageF64 {
+    let glow = |g: &crate::passes::radial_lights::LightGlow, uv: [f64; 2]| -> [f64; 3] {
+        if uv.iter().any(|&c| !(0.0..1.0).contains(&c)) {
+            return [0.0; 3];
+        }
+        let x = ((uv[0] * depth.width as f64) as usize).min(depth.width - 1);
+        let y = ((uv[1] * depth.height as f64) as usize).min(depth.height - 1);
+        if depth.at(x, y)[0] <= g.place[2] as f64 {
+            return [0.0; 3];
+        }
+        let ray = camera.ray_dir(glam::Vec2::new(uv[0] as f32, uv[1] as f32)).as_dvec3().normalize();
+        let axis = glam::DVec3::new(g.dir[0] as f64, g.dir[1] as f64, g.dir[2] as f64);
+        let angle = ray.dot(axis).clamp(-1.0, 1.0).acos();
+        let cover = ((g.place[3] as f64 - angle) / g.radiance[3] as f64 + 0.5).clamp(0.0, 1.0);
+        [0, 1, 2].map(|c| g.radiance[c] as f64 * cover)
+    };
+    let mut out = ImageF64::new(width, height, 3);
+    for y in 0..height {
+        for x in 0..width {
+            let mut total = [0.0; 3];
+            for g in glows {
+                let mut uv = [(x as f64 + 0.5) / width as f64, (y as f64 + 0.5) / height as f64];
+                let n = p.samples.max(1) as f64;
+                let delta = [(uv[0] - g.place[0] as f64) * p.density / n, (uv[1] - g.place[1] as f64) * p.density / n];
+                let mut color = glow(g, uv);
+                let mut decay_acc = 1.0;
+                for _ in 0..p.samples.max(1) {
+                    uv = [uv[0] - delta[0], uv[1] - delta[1]];
+                    let s = glow(g, uv);
+                    for c in 0..3 {
+                        color[c] += s[c] * decay_acc * p.weight;
+                    }
+                    decay_acc *= p.decay;
+                }
+                for c in 0..3 {
+                    total[c] += color[c];
+                }
+            }
+            for (o, t) in out.at_mut(x, y).iter_mut().zip(total) {
+                *o = t * p.exposure;
+            }
+        }
+    }
+    out
+}
+
 /// The hierarchical radial blur, pass by pass exactly as in
 /// shaders/radial_hierarchical.wgsl: three passes of m = ⌈∛samples⌉ taps, tap k of pass
 /// p at sun + (uv − sun)·exp(−k·m^(p−1)·s) (s from [`crate::passes::radial_blur::geometric_step`]),

@@ -4,7 +4,7 @@
 
 use crate::settings::{
     choices, range_of, FogVolume, KeyRange, LightKind, LightSettings, Settings, VolumeShape, LIGHTS_KEY, LIGHT_RANGES,
-    MAX_FOG_VOLUMES, MAX_LIGHTS, VOLUMES_KEY, VOLUME_RANGES,
+    VOLUMES_KEY, VOLUME_RANGES,
 };
 use egui::Ui;
 
@@ -117,24 +117,38 @@ fn vector_ui(ui: &mut Ui, key: &str, name: &str, items: &[toml::Value]) -> Optio
 /// soft edge, a button that removes it, and one that adds a volume on the ground where
 /// the camera looks. Any change is one edit of the whole list.
 fn volumes_ui(ui: &mut Ui, settings: &Settings) -> Option<String> {
-    let mut list = settings.atmosphere.volumes.clone();
-    let (mut changed, mut remove) = (false, None);
     ui.label("Fog volumes");
-    for (i, v) in list.iter_mut().enumerate() {
-        ui.push_id(i, |ui| {
-            changed |= volume_ui(ui, i, v, &mut remove);
-        });
+    let [x, _, z] = settings.camera.target;
+    let added = FogVolume { center: [x, 0.0, z], ..Default::default() };
+    let list = list_ui(ui, &settings.atmosphere.volumes, "volume", "Add fog volume", added, volume_ui)?;
+    Some(crate::settings::volumes_override(&list))
+}
+
+/// A list editor: one row per item (`row` draws it and says whether it changed, and may
+/// ask for its removal), then an Add button while the list is under its cap. Returns
+/// the edited list when anything changed, to be applied whole.
+fn list_ui<T: crate::settings::ListItem + Clone>(
+    ui: &mut Ui,
+    items: &[T],
+    id: &str,
+    add_label: &str,
+    added: T,
+    mut row: impl FnMut(&mut Ui, usize, &mut T, &mut Option<usize>) -> bool,
+) -> Option<Vec<T>> {
+    let mut list = items.to_vec();
+    let (mut changed, mut remove) = (false, None);
+    for (i, item) in list.iter_mut().enumerate() {
+        ui.push_id((id, i), |ui| changed |= row(ui, i, item, &mut remove));
     }
     if let Some(i) = remove {
         list.remove(i);
         changed = true;
     }
-    if list.len() < MAX_FOG_VOLUMES && ui.button("Add fog volume").clicked() {
-        let [x, _, z] = settings.camera.target;
-        list.push(FogVolume { center: [x, 0.0, z], ..Default::default() });
+    if list.len() < T::MAX && ui.button(add_label).clicked() {
+        list.push(added);
         changed = true;
     }
-    changed.then(|| crate::settings::volumes_override(&list))
+    changed.then_some(list)
 }
 
 fn volume_ui(ui: &mut Ui, i: usize, v: &mut FogVolume, remove: &mut Option<usize>) -> bool {
@@ -180,23 +194,10 @@ fn drag3_ui(ui: &mut Ui, range: &KeyRange, name: &str, v: &mut [f32; 3]) -> bool
 /// cone and range, a button that removes it, and one that adds a lantern where the
 /// camera looks. Any change is one edit of the whole list.
 fn lights_ui(ui: &mut Ui, settings: &Settings) -> Option<String> {
-    let mut list = settings.lights.clone();
-    let (mut changed, mut remove) = (false, None);
-    for (i, l) in list.iter_mut().enumerate() {
-        ui.push_id(("light", i), |ui| {
-            changed |= light_ui(ui, i, l, &mut remove);
-        });
-    }
-    if let Some(i) = remove {
-        list.remove(i);
-        changed = true;
-    }
-    if list.len() < MAX_LIGHTS && ui.button("Add light").clicked() {
-        let [x, _, z] = settings.camera.target;
-        list.push(LightSettings { position: [x, 3.0, z], ..Default::default() });
-        changed = true;
-    }
-    changed.then(|| crate::settings::lights_override(&list))
+    let [x, _, z] = settings.camera.target;
+    let added = LightSettings { position: [x, 3.0, z], ..Default::default() };
+    let list = list_ui(ui, &settings.lights, "light", "Add light", added, light_ui)?;
+    Some(crate::settings::lights_override(&list))
 }
 
 fn light_ui(ui: &mut Ui, i: usize, l: &mut LightSettings, remove: &mut Option<usize>) -> bool {
