@@ -24,7 +24,7 @@ pub struct LightShadowPass {
     materials: wgpu::BindGroup,
     views_group: wgpu::BindGroup,
     views: wgpu::Buffer,
-    /// The maps, one layer per shadowed spot (at least one, unused while none is).
+    /// The maps, one layer per shadowed spot (one 1×1 layer, unused, while none is).
     pub maps: wgpu::Texture,
     /// All layers, as group 0 binds them.
     pub array_view: wgpu::TextureView,
@@ -69,7 +69,7 @@ impl LightShadowPass {
                 count: None,
             }],
         });
-        let layers = layers.max(1);
+        let (resolution, layers) = map_size(resolution, layers);
         let views = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("light views"),
             size: VIEW_STRIDE * layers as u64,
@@ -145,9 +145,8 @@ impl LightShadowPass {
 
     /// Whether this pass was built for these settings (else rebuild it, and rebind group 0).
     pub fn matches(&self, resolution: u32, layers: u32, slope_bias: f32) -> bool {
-        self.maps.width() == resolution
-            && self.maps.depth_or_array_layers() == layers.max(1)
-            && self.slope_bias == slope_bias
+        let (resolution, layers) = map_size(resolution, layers);
+        self.maps.width() == resolution && self.maps.depth_or_array_layers() == layers && self.slope_bias == slope_bias
     }
 
     /// Writes the shadowed spots' view-projections, in layer order.
@@ -199,6 +198,16 @@ impl LightShadowPass {
                 m.draw(&mut pass);
             }
         }
+    }
+}
+
+/// The maps' side and layer count for `layers` shadowed spots: a single 1×1 layer while
+/// there are none, so that a large `shadow.light_resolution` costs nothing unused.
+fn map_size(resolution: u32, layers: u32) -> (u32, u32) {
+    if layers == 0 {
+        (1, 1)
+    } else {
+        (resolution, layers)
     }
 }
 
