@@ -11,7 +11,10 @@ struct BlurParams {
 };
 
 @group(0) @binding(0) var source: texture_2d<f32>;
-@group(0) @binding(1) var<storage, read> params: BlurParams;
+// Values from the uniform view, the radius and the mode from the storage view of the
+// same buffer (see common.wgsl's `frame_branch`).
+@group(0) @binding(1) var<uniform> params: BlurParams;
+@group(0) @binding(2) var<storage, read> params_branch: BlurParams;
 
 @fragment
 fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
@@ -21,8 +24,8 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     let step = vec2<i32>(params.axis_sigma.xy);
     let sigma = params.axis_sigma.z;
     let depth_sigma = max(params.axis_sigma.w * c.a, 1e-4);
-    let r = i32(params.mode.x);
-    let bilateral = params.mode.y == 1u;
+    let r = i32(params_branch.mode.x);
+    let bilateral = params_branch.mode.y == 1u;
     var sum = vec3<f32>(0.0);
     var weight = 0.0;
     for (var i = -r; i <= r; i++) {

@@ -90,7 +90,13 @@ struct FogVolume {
     bound: vec4<f32>,
 };
 
-@group(0) @binding(0) var<storage, read> frame: Frame;
+// The frame block, twice over one buffer (src/passes/mod.rs `FrameBindings`). Reads come
+// from the uniform view: lavapipe loads uniforms once per draw, but storage buffers once
+// per pixel and lane. Every branch and loop bound that would depend on frame values alone
+// reads the storage view `frame_branch` instead, because lavapipe recompiles (and leaks)
+// a shader at every draw whose conditions depend only on uniforms (tests/shaders.rs).
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(5) var<storage, read> frame_branch: Frame;
 
 const PI: f32 = 3.14159265358979;
 
@@ -135,11 +141,11 @@ fn hg_phase(c: f32, g: f32) -> f32 {
 @group(0) @binding(2) var haze_noise_sampler: sampler;
 
 fn haze_on() -> bool {
-    return frame.haze.x > 0.0;
+    return frame_branch.haze.x > 0.0;
 }
 
 fn haze_falls_off() -> bool {
-    return frame.haze.y > 0.0;
+    return frame_branch.haze.y > 0.0;
 }
 
 fn haze_density(h: f32) -> f32 {
@@ -151,7 +157,7 @@ fn haze_density(h: f32) -> f32 {
 
 // The noise's factor on the density at p: 1 + a·(2n − 1), never below 0; 1 without noise.
 fn haze_noise_factor(p: vec3<f32>) -> f32 {
-    let a = frame.haze.w;
+    let a = frame_branch.haze.w;
     if (a <= 0.0) {
         return 1.0;
     }
@@ -196,7 +202,7 @@ fn haze_sun_transmittance(h: f32) -> f32 {
     if (!haze_on() || !haze_falls_off()) {
         return 1.0;
     }
-    let sin_elevation = frame.sun_dir.y;
+    let sin_elevation = frame_branch.sun_dir.y;
     if (sin_elevation <= 0.0) {
         return 0.0;
     }
@@ -208,7 +214,7 @@ fn haze_sun_transmittance(h: f32) -> f32 {
 // smoothstep from 0 at the surface to full at the soft edge's width inside; toward the
 // sun, the closed-form chord through the half-density surface.
 fn volumes_on() -> bool {
-    return frame.volume_count.x > 0u;
+    return frame_branch.volume_count.x > 0u;
 }
 
 // Whether the medium varies in space (height fog, noise or volumes): the marches then
@@ -235,7 +241,7 @@ fn volume_density(v: FogVolume, p: vec3<f32>) -> f32 {
 // Total density of the volumes at p (1/m).
 fn volumes_density(p: vec3<f32>) -> f32 {
     var sum = 0.0;
-    for (var i = 0u; i < frame.volume_count.x; i++) {
+    for (var i = 0u; i < frame_branch.volume_count.x; i++) {
         sum += volume_density(frame.volumes[i], p);
     }
     return sum;
@@ -281,7 +287,7 @@ fn finite_reciprocal(d: vec3<f32>) -> vec3<f32> {
 fn volumes_optical_depth(p: vec3<f32>, d: vec3<f32>, s: f32) -> f32 {
     var sum = 0.0;
     let inv = finite_reciprocal(d);
-    for (var i = 0u; i < frame.volume_count.x; i++) {
+    for (var i = 0u; i < frame_branch.volume_count.x; i++) {
         let v = frame.volumes[i];
         let ds = d * v.scale.xyz;
         let along = select(inv, ds, v.centre.w > 0.5);
@@ -301,7 +307,7 @@ fn volume_at(v: FogVolume, p: vec3<f32>) -> vec2<f32> {
 fn volumes_at(p: vec3<f32>) -> vec2<f32> {
     var sum = vec2<f32>(0.0);
     let l = frame.sun_dir.xyz;
-    for (var i = 0u; i < frame.volume_count.x; i++) {
+    for (var i = 0u; i < frame_branch.volume_count.x; i++) {
         let v = frame.volumes[i];
         let q = p - v.centre.xyz;
         let off_axis = q - l * dot(q, l);
@@ -349,7 +355,7 @@ fn volumes_sun_transmittance(p: vec3<f32>) -> f32 {
 // cone smoothstep(cos outer, cos inner, ω·axis) (1 for a point light), the window
 // (1 − (d/range)⁴)².
 fn lights_on() -> bool {
-    return frame.light_count.x > 0u;
+    return frame_branch.light_count.x > 0u;
 }
 
 // Within this distance (m) the medium sees a light as a small sphere (local_light.rs's
@@ -422,7 +428,7 @@ fn light_intensity_toward(l: LocalLight, w: vec3<f32>, d: f32) -> vec3<f32> {
 // its cone adds exactly nothing, so it is skipped before its shadow map is read.
 fn lights_on_surface(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, albedo: vec3<f32>) -> vec3<f32> {
     var c = vec3<f32>(0.0);
-    for (var k = 0u; k < frame.light_count.x; k++) {
+    for (var k = 0u; k < frame_branch.light_count.x; k++) {
         let l = frame.lights[k];
         let to_light = l.position.xyz - p;
         let d2 = max(dot(to_light, to_light), 1e-8);

@@ -50,7 +50,7 @@ fn shadow_position(world: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
 // `hard`: a tent PCF. Bilinear compares at half-texel offsets: (2r)² taps give a
 // (2r+1)² texel tent, so r = 1 filters like 3×3 PCF at the cost of 4 taps.
 fn hard_visibility(uv: vec2<f32>, depth: f32) -> f32 {
-    let r = i32(frame.shadow.w);
+    let r = i32(frame_branch.shadow.w);
     if (r == 0) {
         return textureSampleCompareLevel(shadow_map, shadow_sampler, uv, depth);
     }
@@ -81,8 +81,8 @@ fn sun_visibility(world: vec3<f32>, n: vec3<f32>, pixel: vec2<f32>) -> f32 {
     let r = Receiver(p.xy, p.z, receiver_slope(n));
     let phi = pixel_noise(pixel) * 6.2831853;
     let texel = max(frame.shadow_x.w, frame.shadow_y.w) / f32(textureDimensions(shadow_map).x);
-    let taps = u32(frame.shadow_soft.y);
-    return sun_disk_lit(shadow_texels, shadow_map, shadow_sampler, r, u32(frame.shadow_soft.z), taps, phi, (frame.shadow.w + 0.5) * texel);
+    let taps = u32(frame_branch.shadow_soft.y);
+    return sun_disk_lit(shadow_texels, shadow_map, shadow_sampler, r, u32(frame_branch.shadow_soft.z), taps, phi, (frame.shadow.w + 0.5) * texel);
 }
 
 // The shaded radiance (rgb) and the fraction of the whole sun disk visible (a).
@@ -99,7 +99,7 @@ fn shade(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f32, s
 fn shade_lit(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f32, sky_view: f32, vis: f32) -> vec3<f32> {
     let l = frame.sun_dir.xyz;
     let v = normalize(frame.camera_pos.xyz - world);
-    let debug = u32(frame.shading.w);
+    let debug = u32(frame_branch.shading.w);
     if (debug == 1u) {
         return vec3<f32>(vis * frame.sun_disk.y);
     }
@@ -135,7 +135,7 @@ fn aerial_perspective(color: vec3<f32>, world: vec3<f32>) -> vec3<f32> {
     let to_surface = world - frame.camera_pos.xyz;
     let s = length(to_surface);
     let a = frame.aerial_rayleigh.w;
-    if (s <= a || u32(frame.shading.w) != 0u) {
+    if (s <= a || u32(frame_branch.shading.w) != 0u) {
         return color; // near the camera, or a diagnostic view
     }
     let br = frame.aerial_rayleigh.rgb;

@@ -115,7 +115,7 @@ fn cell_radius2(cell: vec3<f32>) -> f32 {
 fn lights_source(p: vec3<f32>, dir: vec3<f32>, local: f32, radius2: f32) -> vec3<f32> {
     var total = vec3<f32>(0.0);
     let ext = extinction();
-    for (var k = 0u; k < frame.light_count.x; k++) {
+    for (var k = 0u; k < frame_branch.light_count.x; k++) {
         let l = frame.lights[k];
         let to_light = l.position.xyz - p;
         let d2 = dot(to_light, to_light);

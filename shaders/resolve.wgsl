@@ -11,7 +11,9 @@
 // with no run-time branch: 0 no in-scatter, 1 bilinear, 2 depth-aware upsampling,
 // 3 an image at full resolution (one load).
 override UPSAMPLE: u32 = 0u;
-// 0 no transmittance (T = 1), 1 homogeneous medium, 2 an image.
+// 0 no transmittance (T = 1), 1 homogeneous medium, 2 an image, 3 homogeneous with the
+// height fog's and fog volumes' optical depth added (only when they exist: checking for
+// them per pixel costs lavapipe a storage load).
 override TRANSMITTANCE: u32 = 0u;
 
 struct ResolveParams {
@@ -28,7 +30,7 @@ struct ResolveParams {
 @group(1) @binding(2) var inscatter: texture_2d<f32>;
 @group(1) @binding(3) var linear_clamp: sampler;
 @group(1) @binding(4) var transmittance_image: texture_2d<f32>;
-@group(1) @binding(5) var<storage, read> params: ResolveParams;
+@group(1) @binding(5) var<uniform> params: ResolveParams;
 
 // The four nearest low-resolution texels, weighted by bilinear weight times depth
 // similarity, so shafts neither halo around leaf edges nor leak onto solid objects in
@@ -91,12 +93,15 @@ fn resolve(in: FullscreenOut) -> Resolved {
     l_in *= params.values.x;
     var t = vec3<f32>(1.0);
     switch TRANSMITTANCE {
-        case 1u: {
+        case 1u, 3u: {
             let reach = params.extinction.w;
             let ray = view_ray(in.uv);
             let s = select(min(z * length(ray), reach), reach, is_sky(z));
-            let dir = normalize(ray);
-            let fog = haze_optical_depth(frame.camera_pos.xyz, dir, s) + volumes_optical_depth(frame.camera_pos.xyz, dir, s);
+            var fog = 0.0;
+            if (TRANSMITTANCE == 3u) {
+                let dir = normalize(ray);
+                fog = haze_optical_depth(frame.camera_pos.xyz, dir, s) + volumes_optical_depth(frame.camera_pos.xyz, dir, s);
+            }
             t = exp(-params.extinction.rgb * s - fog);
         }
         case 2u: {

@@ -25,7 +25,7 @@ struct SkyOut {
 @fragment
 fn fs_main(in: FullscreenOut) -> SkyOut {
     let far = frame.camera_fwd.w;
-    if (u32(frame.shading.w) != 0u) {
+    if (u32(frame_branch.shading.w) != 0u) {
         return SkyOut(vec4<f32>(1.0), bitcast<u32>(far));
     }
     let dir = normalize(view_ray(in.uv));

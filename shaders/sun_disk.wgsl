@@ -121,7 +121,7 @@ fn blocker_height(texels: texture_2d<f32>, r: Receiver, o: vec2<f32>) -> f32 {
 fn disk_filter(map: texture_depth_2d, cmp: sampler_comparison, r: Receiver, gap: f32, taps: u32, phi: f32, min_radius: f32) -> f32 {
     let radius = max(gap * frame.sun_disk.x, min_radius);
     // Enough candidates that about `taps` of them fall outside the moon.
-    let candidates = min(u32(ceil(f32(taps) / max(frame.sun_disk.y, 0.25))), 4u * taps);
+    let candidates = min(u32(ceil(f32(taps) / max(frame_branch.sun_disk.y, 0.25))), 4u * taps);
     var lit = 0.0;
     var seen = 0.0;
     for (var i = 0u; i < candidates; i++) {
@@ -155,7 +155,7 @@ fn march_sun_disk(texels: texture_2d<f32>, map: texture_depth_2d, cmp: sampler_c
     if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
         return 1.0;
     }
-    let taps = u32(frame.shadow_soft.w);
+    let taps = u32(frame_branch.shadow_soft.w);
     let texel = max(frame.shadow_x.w, frame.shadow_y.w) / f32(textureDimensions(map).x);
     return sun_disk_lit(texels, map, cmp, Receiver(l.xy, depth, vec2<f32>(0.0)), taps, taps, phi, texel);
 }

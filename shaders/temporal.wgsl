@@ -21,7 +21,10 @@ struct TemporalParams {
 @group(1) @binding(0) var current: texture_2d<f32>;
 @group(1) @binding(1) var history: texture_2d<f32>;
 @group(1) @binding(2) var linear_depth: texture_2d<u32>;
-@group(1) @binding(3) var<storage, read> params: TemporalParams;
+// Values from the uniform view, the two switches from the storage view of the same
+// buffer (see common.wgsl's `frame_branch`).
+@group(1) @binding(3) var<uniform> params: TemporalParams;
+@group(1) @binding(6) var<storage, read> params_branch: TemporalParams;
 // The accumulation at f32 (the next frame's history) and as the image passes read on.
 @group(1) @binding(4) var accumulated: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(5) var image: texture_storage_2d<rgba16float, write>;
@@ -74,7 +77,7 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
 
 fn accumulate(p: vec2<i32>, size: vec2<i32>) -> vec4<f32> {
     let cur = textureLoad(current, p, 0);
-    if (params.previous_pos.w < 0.5) {
+    if (params_branch.previous_pos.w < 0.5) {
         return cur;
     }
     // The full-resolution texel this march texel stands for, as the march chose it.
@@ -99,7 +102,7 @@ fn accumulate(p: vec2<i32>, size: vec2<i32>) -> vec4<f32> {
         return cur;
     }
     var clamped = h.rgb;
-    if (params.values.y > 0.5) {
+    if (params_branch.values.y > 0.5) {
         let range = neighbourhood(p, size);
         clamped = clamp(h.rgb, range[0], range[1]);
     }

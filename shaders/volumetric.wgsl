@@ -25,7 +25,10 @@ struct VolumetricParams {
 @group(1) @binding(1) var shadow_map: texture_depth_2d;
 @group(1) @binding(2) var shadow_sampler: sampler_comparison;
 @group(1) @binding(3) var noise: texture_2d_array<f32>;
-@group(1) @binding(4) var<storage, read> params: VolumetricParams;
+// Two views of one buffer, as the frame's (common.wgsl): values from the uniform, the
+// loop bounds and the jitter mode from the storage view.
+@group(1) @binding(4) var<uniform> params: VolumetricParams;
+@group(1) @binding(6) var<storage, read> params_branch: VolumetricParams;
 // The shadow map read as depths, for the sun disk's blocker search.
 @group(1) @binding(5) var shadow_texels: texture_2d<f32>;
 
@@ -49,7 +52,7 @@ fn to_shadow_space(p: vec3<f32>) -> vec3<f32> {
 }
 
 fn start_offset(pixel: vec2<u32>) -> f32 {
-    let mode = params.march.y;
+    let mode = params_branch.march.y;
     var j = 0.5;
     if (mode != 0u) {
         let size = textureDimensions(noise).xy;
@@ -86,7 +89,7 @@ fn march_haze(dir: vec3<f32>, ext: vec3<f32>, n: u32, j: f32, dt: f32, l0: vec3<
     var sum_haze = vec3<f32>(0.0);
     var summed_depth = 0.0;
     // Each volume's stretch of this ray, so that samples outside it skip the volume.
-    let volume_count = frame.volume_count.x;
+    let volume_count = frame_branch.volume_count.x;
     var reach: array<vec2<f32>, 8>;
     for (var k = 0u; k < volume_count; k++) {
         reach[k] = volume_reach(frame.volumes[k], origin, dir);
@@ -135,7 +138,7 @@ fn fs_main(in: FullscreenOut) -> MarchOut {
     let cos_theta = dot(dir, frame.sun_dir.xyz);
     let beta = params.beta_rayleigh.rgb * rayleigh_phase(cos_theta) + params.beta_mie.rgb * hg_phase(cos_theta, params.medium.x);
     let ext = params.beta_rayleigh.rgb + params.beta_mie.rgb;
-    let n = max(params.march.x, 1u);
+    let n = max(params_branch.march.x, 1u);
     let dt = s / f32(n);
     let j = start_offset(vec2<u32>(in.clip.xy));
     let contrast = params.medium.z;
@@ -183,9 +186,9 @@ fn fs_main(in: FullscreenOut) -> MarchOut {
 fn lights_inscatter(dir: vec3<f32>, s: f32, j: f32) -> vec3<f32> {
     let origin = frame.camera_pos.xyz;
     let ext = params.beta_rayleigh.rgb + params.beta_mie.rgb;
-    let n = max(params.lights.x, 1u);
+    let n = max(params_branch.lights.x, 1u);
     var total = vec3<f32>(0.0);
-    for (var k = 0u; k < frame.light_count.x; k++) {
+    for (var k = 0u; k < frame_branch.light_count.x; k++) {
         let l = frame.lights[k];
         let delta = dot(l.position.xyz - origin, dir);
         let closest = origin + dir * delta;

@@ -326,7 +326,8 @@ impl LightShafts {
         self.technique.record(encoder, &self.frame.group, &self.settings, &mut self.profiler);
         let out = self.technique.output();
         let previous = self.binding.take();
-        let binding = self.resolve.bind(device, frame.color, linear_view, out.as_ref(), self.generation, previous);
+        let fog = crate::atmosphere::medium_varies(&self.settings.atmosphere);
+        let binding = self.resolve.bind(device, frame.color, linear_view, out.as_ref(), fog, self.generation, previous);
         self.resolve.prepare(queue, &binding, out.as_ref());
         self.resolve.record(encoder, &self.frame, &binding, frame.output, None, 0..size.0, None);
         self.binding = Some(binding);

@@ -3,7 +3,7 @@
 
 use super::entry;
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
-use super::targets::{params_entry, Params};
+use super::targets::{params_entry, uniform_params_entry, Params};
 
 /// Mirrors `BlurParams` in shaders/bilateral.wgsl.
 #[repr(C)]
@@ -36,7 +36,9 @@ impl BlurAxisPass {
                         wgpu::TextureSampleType::Float { filterable: false },
                         wgpu::TextureViewDimension::D2,
                     ),
-                    params_entry(1),
+                    // Values as a uniform, the loop bound as storage: `targets::Params`.
+                    uniform_params_entry(1),
+                    params_entry(2),
                 ],
                 targets: &[Some(format.into())],
                 frame: None,
@@ -48,7 +50,8 @@ impl BlurAxisPass {
 
     /// Binds the image to blur.
     pub fn bind(&mut self, device: &wgpu::Device, source: &wgpu::TextureView) {
-        let resources = [wgpu::BindingResource::TextureView(source), self.params.buffer.as_entire_binding()];
+        let params = self.params.buffer.as_entire_binding();
+        let resources = [wgpu::BindingResource::TextureView(source), params.clone(), params];
         self.pass.bind(device, &resources);
     }
 

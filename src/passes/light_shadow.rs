@@ -9,7 +9,7 @@
 //! constant bias in world space, scaled by a texel's width at their distance (common.wgsl
 //! `light_visibility`).
 
-use super::{entry, pipeline_layout, shadow::FORMAT};
+use super::{pipeline_layout, shadow::FORMAT};
 use crate::scene::gpu::SceneGpu;
 
 /// Bytes between two lights' view-projections in their buffer: the dynamic-offset
@@ -44,9 +44,16 @@ impl LightShadowPass {
     ) -> Self {
         let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("light shadow frame"),
+            // The frame's uniform view only (`FrameBindings`): the casters branch on none of it.
             entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
                 visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
-                ..entry::storage(0, true)
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
             }],
         });
         let frame_group = device.create_bind_group(&wgpu::BindGroupDescriptor {

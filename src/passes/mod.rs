@@ -20,11 +20,19 @@ pub mod targets;
 pub mod temporal;
 pub mod volumetric;
 
-/// Bind group 0, shared by every pass: the frame uniforms, in a read-only storage buffer
-/// for the reason given on [`targets::Params`], the haze's tiling noise volume
+/// Bind group 0, shared by every pass: the frame uniforms, bound twice (below), the
+/// haze's tiling noise volume
 /// ([`crate::atmosphere::noise`]) with its repeating sampler, and the spot lights' shadow
 /// maps ([`light_shadow`]) with their comparison sampler. The maps live here, not in each
 /// pass's group, because the forward pass and every medium read them alike.
+///
+/// The frame buffer is bound as a uniform buffer (binding 0, `frame` in the shaders) and
+/// as a read-only storage buffer (binding 5, `frame_branch`). lavapipe loads a uniform
+/// once per draw but a storage value once per pixel and lane, which made every
+/// full-screen pass several times slower; yet it recompiles, and leaks, any shader with a
+/// branch or loop bound that depends on uniforms alone (see [`targets::Params`]). So the
+/// shaders read their values from `frame` and their conditions from `frame_branch`, and
+/// `tests/shaders.rs` finds any condition that would be inlined.
 pub struct FrameBindings {
     /// The layout every pipeline's group 0 uses.
     pub layout: wgpu::BindGroupLayout,
@@ -45,23 +53,21 @@ impl FrameBindings {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniforms"),
             size: std::mem::size_of::<crate::frame::FrameUniforms>() as u64,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         let all = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
+        let frame_entry = |binding, ty| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: all,
+            ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
+            count: None,
+        };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("frame"),
             entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: all,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Storage { read_only: true },
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
+                frame_entry(0, wgpu::BufferBindingType::Uniform),
+                frame_entry(5, wgpu::BufferBindingType::Storage { read_only: true }),
                 wgpu::BindGroupLayoutEntry {
                     binding: 1,
                     visibility: all,
@@ -146,6 +152,7 @@ fn frame_group(
             wgpu::BindGroupEntry { binding: 2, resource: R::Sampler(noise_sampler) },
             wgpu::BindGroupEntry { binding: 3, resource: R::TextureView(light_maps) },
             wgpu::BindGroupEntry { binding: 4, resource: R::Sampler(light_sampler) },
+            wgpu::BindGroupEntry { binding: 5, resource: buffer.as_entire_binding() },
         ],
     })
 }

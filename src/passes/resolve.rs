@@ -8,7 +8,7 @@
 //! upsampling of a low-resolution in-scatter image happens here too.
 
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
-use super::targets::{params_entry, Params};
+use super::targets::{uniform_params_entry, Params};
 use super::{entry, FrameBindings};
 use crate::shafts::{ShaftOutput, Transmittance, Upsample};
 
@@ -25,7 +25,8 @@ pub struct ResolveParams {
 }
 
 impl ResolveParams {
-    fn of(output: Option<&ShaftOutput>) -> Self {
+    /// `fog`: [`crate::atmosphere::medium_varies`].
+    fn of(output: Option<&ShaftOutput>, fog: bool) -> Self {
         let Some(o) = output else { return ResolveParams::default() };
         let (upsample, tolerance) = match o.upsample {
             Upsample::Bilinear => (1, 0.0),
@@ -34,7 +35,9 @@ impl ResolveParams {
         };
         let (transmittance, extinction) = match o.transmittance {
             Transmittance::None => (0, [0.0; 4]),
-            Transmittance::Homogeneous { beta_ext, max_distance } => (1, beta_ext.extend(max_distance).to_array()),
+            Transmittance::Homogeneous { beta_ext, max_distance } => {
+                (if fog { 3 } else { 1 }, beta_ext.extend(max_distance).to_array())
+            }
             Transmittance::Image(_) => (2, [0.0; 4]),
         };
         ResolveParams { extinction, values: [o.scale, tolerance, 0.0, 0.0], modes: [upsample, transmittance, 0, 0] }
@@ -61,7 +64,7 @@ pub struct ResolveBinding {
     /// Which specialised pipelines draw it.
     variant: usize,
     /// The output generation and frame-target generation this was bound for.
-    key: (u64, u64),
+    key: (u64, u64, bool),
 }
 
 /// The pipelines for one combination of upsampling and transmittance modes.
@@ -111,7 +114,7 @@ impl ResolvePass {
             entry::float_texture(2),
             entry::sampler(3, wgpu::SamplerBindingType::Filtering),
             entry::float_texture(4),
-            params_entry(5),
+            uniform_params_entry(5),
         ];
         let layout = device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("resolve"), entries: &entries });
@@ -161,21 +164,25 @@ impl ResolvePass {
     }
 
     /// Binds the shaded frame and a technique's output (or none); reuses `previous`
-    /// when neither changed.
+    /// when neither changed. `fog`: whether the medium varies in space
+    /// ([`crate::atmosphere::medium_varies`]), which a homogeneous transmittance then
+    /// adds per pixel.
+    #[allow(clippy::too_many_arguments)]
     pub fn bind(
         &mut self,
         device: &wgpu::Device,
         hdr: &wgpu::TextureView,
         linear_depth: &wgpu::TextureView,
         output: Option<&ShaftOutput>,
+        fog: bool,
         target_generation: u64,
         previous: Option<ResolveBinding>,
     ) -> ResolveBinding {
-        let key = (output.map_or(u64::MAX, |o| o.generation), target_generation);
+        let key = (output.map_or(u64::MAX, |o| o.generation), target_generation, fog);
         if let Some(p) = previous.filter(|p| p.key == key) {
             return p;
         }
-        let p = ResolveParams::of(output);
+        let p = ResolveParams::of(output, fog);
         let variant = self.variant(device, [p.modes[0], p.modes[1]]);
         let params = Params::new(device, "resolve params");
         let inscatter = output.map_or(&self.black, |o| o.inscatter);
@@ -196,7 +203,7 @@ impl ResolvePass {
 
     /// Writes this frame's parameters for a bound technique.
     pub fn prepare(&self, queue: &wgpu::Queue, binding: &ResolveBinding, output: Option<&ShaftOutput>) {
-        binding.params.write(queue, &ResolveParams::of(output));
+        binding.params.write(queue, &ResolveParams::of(output, binding.key.2));
     }
 
     /// Draws the columns `columns` of `target` (and of the capture targets, if given).

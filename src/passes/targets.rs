@@ -88,16 +88,19 @@ pub fn linear_clamp_sampler(device: &wgpu::Device) -> wgpu::Sampler {
     })
 }
 
-/// One `T` of per-pass parameters, rewritten each frame, in a small read-only storage
-/// buffer rather than a uniform buffer.
+/// One `T` of per-pass parameters, rewritten each frame, in a small buffer that can be
+/// bound as a read-only storage buffer ([`params_entry`]) or a uniform buffer
+/// ([`uniform_params_entry`]).
 ///
-/// Why not a uniform buffer: lavapipe (Mesa 22.3, the CI's and many headless users'
+/// Why storage by default: lavapipe (Mesa 22.3, the CI's and many headless users'
 /// driver) "inlines" uniform-buffer values that reach a loop bound or a branch: at every
 /// draw it recompiles the fragment shader with the current values as constants and never
 /// frees the old one. The volumetric march (its sample count is a loop bound) leaked a
 /// new JIT-compiled shader, about 1.3 MB, per frame. Storage-buffer loads are never
-/// inlined; on GPUs they read through the same caches. `tests/shaders.rs` checks that
-/// no module declares a `var<uniform>`.
+/// inlined, but lavapipe loads them per pixel and lane in fragment shaders, where a
+/// uniform is loaded once. So a pass whose shader branches on none of its parameters
+/// binds them as a uniform; `tests/shaders.rs` finds any condition that depends on
+/// uniforms alone.
 pub struct Params<T> {
     /// The storage buffer.
     pub buffer: wgpu::Buffer,
@@ -111,7 +114,7 @@ impl<T: bytemuck::Pod> Params<T> {
             buffer: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size: std::mem::size_of::<T>() as u64,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
             _marker: std::marker::PhantomData,
@@ -147,16 +150,22 @@ pub fn color_pass<'a>(
     })
 }
 
-/// The layout entry of a [`Params`] buffer.
+/// The layout entry of a [`Params`] buffer read as a read-only storage buffer.
 pub fn params_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    params_entry_of(binding, wgpu::BufferBindingType::Storage { read_only: true })
+}
+
+/// The layout entry of a [`Params`] buffer read as a uniform buffer, for a shader with
+/// no condition on the parameters alone.
+pub fn uniform_params_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    params_entry_of(binding, wgpu::BufferBindingType::Uniform)
+}
+
+fn params_entry_of(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only: true },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
+        ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
         count: None,
     }
 }

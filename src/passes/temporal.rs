@@ -5,7 +5,7 @@
 
 use super::compute::ComputePass;
 use super::entry;
-use super::targets::{params_entry, Params};
+use super::targets::{params_entry, uniform_params_entry, Params};
 use crate::frame::FrameInfo;
 
 /// Mirrors `TemporalParams` in shaders/temporal.wgsl.
@@ -77,9 +77,11 @@ impl TemporalPass {
             entry::texture(0, float, d2),
             entry::texture(1, float, d2),
             entry::linear_depth(2),
-            params_entry(3),
+            // Values as a uniform, the switches as storage: `targets::Params`.
+            uniform_params_entry(3),
             entry::storage_texture(4, wgpu::TextureFormat::Rgba32Float),
             entry::storage_texture(5, wgpu::TextureFormat::Rgba16Float),
+            params_entry(6),
         ];
         let pass = ComputePass::new(device, "temporal accumulation", "temporal", "cs_main", frame, &entries);
         TemporalPass { pass, group: None, size: (1, 1), params: Params::new(device, "temporal params") }
@@ -94,6 +96,7 @@ impl TemporalPass {
             self.params.buffer.as_entire_binding(),
             wgpu::BindingResource::TextureView(b.accumulated),
             wgpu::BindingResource::TextureView(b.image),
+            self.params.buffer.as_entire_binding(),
         ];
         self.group = Some(self.pass.make_group(device, &resources));
         self.size = size;

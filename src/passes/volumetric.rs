@@ -4,7 +4,7 @@
 
 use super::entry;
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
-use super::targets::{params_entry, Params};
+use super::targets::{params_entry, uniform_params_entry, Params};
 
 /// Mirrors `VolumetricParams` in shaders/volumetric.wgsl.
 #[repr(C)]
@@ -48,9 +48,12 @@ impl MarchPass {
                     wgpu::TextureSampleType::Float { filterable: false },
                     wgpu::TextureViewDimension::D2Array,
                 ),
-                params_entry(4),
+                // The parameters as a uniform (4) and, for the loop bounds, as storage
+                // (6): see `targets::Params`.
+                uniform_params_entry(4),
                 // The shadow map read as depths, for `volumetric.soft_shadows`.
                 entry::texture(5, wgpu::TextureSampleType::Float { filterable: false }, wgpu::TextureViewDimension::D2),
+                params_entry(6),
             ],
             targets: &[Some(format.into())],
             frame: Some(frame),
@@ -78,6 +81,7 @@ impl MarchPass {
             wgpu::BindingResource::TextureView(noise),
             self.params.buffer.as_entire_binding(),
             wgpu::BindingResource::TextureView(shadow_map),
+            self.params.buffer.as_entire_binding(),
         ];
         self.pass.bind(device, &resources);
     }

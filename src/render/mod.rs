@@ -441,7 +441,9 @@ impl Renderer {
         let out = self.techniques[t].as_ref().and_then(|x| x.output());
         let previous = self.resolve_bindings[t].take();
         let (hdr, depth) = (&self.targets.hdr_view, &self.targets.linear_depth_view);
-        let binding = self.resolve.bind(&ctx.device, hdr, depth, out.as_ref(), self.target_generation, previous);
+        let fog = crate::atmosphere::medium_varies(&self.settings.atmosphere);
+        let gen = self.target_generation;
+        let binding = self.resolve.bind(&ctx.device, hdr, depth, out.as_ref(), fog, gen, previous);
         self.resolve.prepare(&ctx.queue, &binding, out.as_ref());
         let capture = self.captured.as_ref().filter(|_| self.capture_buffers).map(|c| CaptureTargets {
             color: &c.color.view,

@@ -99,6 +99,8 @@ pub const SPECIALIZATIONS: &[(&str, &[Specialization])] = &[
             Specialization { name: "depth_aware", constants: &[("UPSAMPLE", 2.0), ("TRANSMITTANCE", 1.0)] },
             Specialization { name: "image", constants: &[("UPSAMPLE", 1.0), ("TRANSMITTANCE", 2.0)] },
             Specialization { name: "full", constants: &[("UPSAMPLE", 3.0), ("TRANSMITTANCE", 1.0)] },
+            Specialization { name: "depth_aware_fog", constants: &[("UPSAMPLE", 2.0), ("TRANSMITTANCE", 3.0)] },
+            Specialization { name: "full_fog", constants: &[("UPSAMPLE", 3.0), ("TRANSMITTANCE", 3.0)] },
         ],
     ),
     ("forward", SHADOW_FILTERS),
