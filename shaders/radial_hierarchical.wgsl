@@ -34,7 +34,10 @@ struct HierarchicalParams {
 @group(0) @binding(0) var source: texture_2d<f32>;
 @group(0) @binding(1) var occlusion: texture_2d<f32>;
 @group(0) @binding(2) var linear_clamp: sampler;
-@group(0) @binding(3) var<storage, read> params: HierarchicalParams;
+// Values from the uniform view, the switches and the loop bound from the storage view of
+// the same buffer (see common.wgsl's `frame_branch`).
+@group(0) @binding(3) var<uniform> params: HierarchicalParams;
+@group(0) @binding(4) var<storage, read> params_branch: HierarchicalParams;
 
 fn tap(uv: vec2<f32>) -> vec3<f32> {
     let outside = any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0));
@@ -44,18 +47,19 @@ fn tap(uv: vec2<f32>) -> vec3<f32> {
 
 @fragment
 fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
-    if (params.enabled == 0u) {
+    if (params_branch.enabled == 0u) {
         return vec4<f32>(0.0, 0.0, 0.0, 1.0);
     }
     let uv = in.uv;
     let ray = uv - params.sun_uv;
     var sum = vec3<f32>(0.0);
     var w = 1.0;
-    for (var q = 0u; q < params.taps; q++) {
+    let taps = params_branch.taps;
+    for (var q = 0u; q < taps; q++) {
         sum += tap(params.sun_uv + ray * exp(-(params.first + f32(q)) * params.step)) * w;
         w *= params.decay;
     }
-    if (params.last.x > 0.5) {
+    if (params_branch.last.x > 0.5) {
         let centre = textureSampleLevel(occlusion, linear_clamp, uv, 0.0).rgb;
         sum = (centre + params.last.y * sum) * params.last.z;
     }

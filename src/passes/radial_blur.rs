@@ -4,7 +4,7 @@
 
 use super::entry;
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
-use super::targets::{params_entry, Params};
+use super::targets::{params_entry, uniform_params_entry, Params};
 
 /// Mirrors `RadialParams` in shaders/radial_blur.wgsl.
 #[repr(C)]
@@ -44,7 +44,9 @@ impl RadialBlurPass {
                 entries: &[
                     entry::float_texture(0),
                     entry::sampler(1, wgpu::SamplerBindingType::Filtering),
-                    params_entry(2),
+                    // Values as a uniform, the loop bound as storage: `targets::Params`.
+                    uniform_params_entry(2),
+                    params_entry(3),
                 ],
                 targets: &[Some(format.into())],
                 frame: None,
@@ -59,6 +61,7 @@ impl RadialBlurPass {
         let resources = [
             wgpu::BindingResource::TextureView(occlusion),
             wgpu::BindingResource::Sampler(linear_clamp),
+            self.params.buffer.as_entire_binding(),
             self.params.buffer.as_entire_binding(),
         ];
         self.pass.bind(device, &resources);
@@ -161,7 +164,8 @@ impl HierarchicalPass {
                     entry::float_texture(0),
                     entry::float_texture(1),
                     entry::sampler(2, wgpu::SamplerBindingType::Filtering),
-                    params_entry(3),
+                    uniform_params_entry(3),
+                    params_entry(4),
                 ],
                 targets: &[Some(format.into())],
                 frame: None,
@@ -188,6 +192,7 @@ impl HierarchicalPass {
                         wgpu::BindingResource::TextureView(sources[i]),
                         wgpu::BindingResource::TextureView(occlusion),
                         wgpu::BindingResource::Sampler(linear_clamp),
+                        self.params[i].buffer.as_entire_binding(),
                         self.params[i].buffer.as_entire_binding(),
                     ],
                 )
