@@ -51,20 +51,26 @@ fn no_condition_depends_only_on_a_uniform_buffer() {
 fn uniform_only_condition_analysis_finds_the_inlinable_cases() {
     let header = "struct U { n: u32, x: f32 };\n@group(0) @binding(0) var<uniform> u: U;\n\
                   @group(0) @binding(1) var<storage, read> s: U;\n";
+    // Each case defines `f`, called by the entry point with its position where the
+    // case takes one (`fn f(p: vec4<f32>)`), and the number of conditions to find.
     let cases = [
         // A loop bound on a uniform: the march's leak.
         ("fn f() -> f32 { var a = 0.0; for (var i = 0u; i < u.n; i++) { a += 1.0; } return a; }", 1),
         // Through a helper's argument, a local and a function result.
         ("fn g(k: u32) -> bool { return k > 2u; }\nfn f() -> f32 { var m = u.n; if (g(m)) { return 1.0; } return 0.0; }", 1),
         ("fn on() -> bool { return u.x > 0.0; }\nfn f() -> f32 { if (on()) { return 1.0; } return 0.0; }", 1),
-        // The storage view, a per-invocation value, a dynamic index and constants pass.
+        // The storage view, a per-invocation value and constants pass.
         ("fn f() -> f32 { var a = 0.0; for (var i = 0u; i < s.n; i++) { a += u.x; } return a; }", 0),
-        ("fn f(@builtin(position) p: vec4<f32>) -> f32 { if (p.x > u.x) { return 1.0; } return 0.0; }", 0),
+        ("fn f(p: vec4<f32>) -> f32 { if (p.x > u.x) { return 1.0; } return 0.0; }", 0),
         ("fn f() -> f32 { var a = 0.0; for (var i = 0; i < 4; i++) { a += u.x; } return a; }", 0),
-        ("struct L { m: mat4x4<f32>, s: vec4<f32> };\nstruct U2 { n: u32, ls: array<L, 8> };\n@group(0) @binding(2) var<uniform> u2: U2;\nfn vis(l: L, p: vec3<f32>) -> f32 { let c = l.m * vec4<f32>(p, 1.0); if (c.w <= 1e-6) { return 1.0; } let uv = c.xy / c.w; if (any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0))) { return 1.0; } return 0.0; }\nfn f(p: vec4<f32>) -> f32 { var a = 0.0; for (var k = 0u; k < s.n; k++) { let l = u2.ls[k]; a += vis(l, p.xyz); } return a; }\n//@builtin", 0),
+        // Returns chosen by a per-invocation branch meet in a phi, which lavapipe does not follow.
+        ("fn pick(k: f32) -> f32 { if (k > 0.5) { return 1.0; } return u.x; }\nfn f(p: vec4<f32>) -> f32 { if (pick(p.x) > 0.0) { return 1.0; } return 0.0; }", 0),
+        // A uniform array indexed by a loop counter (the lights' loop) has no constant offset.
+        ("struct L { m: mat4x4<f32>, s: vec4<f32> };\nstruct U2 { ls: array<L, 8> };\n@group(0) @binding(2) var<uniform> u2: U2;\nfn f() -> f32 { var a = 0.0; for (var k = 0u; k < s.n; k++) { if (u2.ls[k].s.x > 0.0) { a += 1.0; } } return a; }", 0),
     ];
     for (body, expected) in cases {
-        let src = format!("{header}{body}\n@fragment fn main(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {{ return vec4<f32>(f{}); }}", if body.contains("@builtin") { "(p)" } else { "()" });
+        let call = if body.contains("fn f(p") { "f(p)" } else { "f()" };
+        let src = format!("{header}{body}\n@fragment fn main(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {{ return vec4<f32>({call}); }}");
         let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
         let found = uniform_only_conditions(&module, &src);
         assert_eq!(found.len(), expected, "{body}: {found:?}");
@@ -176,6 +182,7 @@ fn evaluate(
     assert!(settled, "{}: the locals' sources did not settle", f.name.as_deref().unwrap_or("?"));
     let sources = expression_sources(module, src, f, args, &written, &calls, found);
     let mut result = Source::CONSTANT;
+    let mut returns = 0;
     walk(&f.body, &mut |st| {
         let condition = match st {
             naga::Statement::If { condition, .. } => Some(*condition),
@@ -183,6 +190,7 @@ fn evaluate(
             naga::Statement::Loop { break_if, .. } => *break_if,
             naga::Statement::Return { value: Some(v) } => {
                 result = result.or(sources[v.index()]);
+                returns += 1;
                 None
             }
             naga::Statement::Call { function, arguments, result: None } => {
@@ -198,6 +206,11 @@ fn evaluate(
             found.insert(format!("{}: `{text}`", f.name.as_deref().unwrap_or("?")));
         }
     });
+    // Several returns meet in a phi, which lavapipe does not follow; a condition that
+    // chose between them is checked where it stands.
+    if returns > 1 {
+        return Source { uniform: false, dynamic: true, ..result };
+    }
     result
 }
 
