@@ -8,7 +8,11 @@
 // so there are no holes. Out: rgb = L_in, a = linear depth; `fs_capture` also writes
 // (total weight, 1 where the pixel fell back, slice position) for dumps and tests.
 
-@group(1) @binding(0) var<storage, read> params: EpipolarParams;
+// Values from the uniform view (the helpers take the block by value, which from storage
+// lavapipe loads whole per pixel and lane), the fallback's loop bound from the storage
+// view of the same buffer (see common.wgsl's `frame_branch`).
+@group(1) @binding(0) var<uniform> params: EpipolarParams;
+@group(1) @binding(8) var<storage, read> params_branch: EpipolarParams;
 @group(1) @binding(1) var ends_tex: texture_2d<u32>;
 // rgb: each sample's lit fraction; a: its depth.
 @group(1) @binding(2) var lit: texture_2d<f32>;
@@ -73,7 +77,7 @@ fn visible(l: vec3<f32>) -> f32 {
 // The per-pixel fallback: the volumetric integrand in even steps, no jitter.
 fn march_pixel(q: vec2<f32>, z: f32) -> vec3<f32> {
     let r = camera_ray(params, q, z);
-    let n = max(params.march.w, 1u);
+    let n = max(params_branch.march.w, 1u);
     let dt = r.w / f32(n);
     let beta = extinction(params);
     var sum = vec3<f32>(0.0);

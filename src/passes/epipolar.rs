@@ -15,7 +15,7 @@
 use super::compute::ComputePass;
 use super::entry;
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
-use super::targets::{params_entry, Params};
+use super::targets::{params_entry, uniform_params_entry, Params};
 
 /// Mirrors `EpipolarParams` in shaders/epipolar_common.wgsl.
 #[repr(C)]
@@ -120,8 +120,19 @@ impl EpipolarPasses {
         // The unwarp's fallback march, hard and with `volumetric.soft_shadows`.
         let unwarp = |fragment, targets: &[wgpu::TextureFormat]| {
             let targets: Vec<Option<wgpu::ColorTargetState>> = targets.iter().map(|f| Some((*f).into())).collect();
-            let entries =
-                [params_entry(0), uint(1), float(2), uint(3), depth(4), compare(5), params_entry(6), float(7)];
+            // The parameters as a uniform (0) and, for the fallback's loop bound, as
+            // storage (8): see `targets::Params`.
+            let entries = [
+                uniform_params_entry(0),
+                uint(1),
+                float(2),
+                uint(3),
+                depth(4),
+                compare(5),
+                params_entry(6),
+                float(7),
+                params_entry(8),
+            ];
             let desc = FullscreenDesc {
                 label: "epi unwarp",
                 module: "epipolar_unwarp",

@@ -337,7 +337,7 @@ impl EpipolarShafts {
             unwarp: p.unwarp.make_group(
                 device,
                 &[
-                    params,
+                    params.clone(),
                     V(&ends.view),
                     V(&interpolated.view),
                     V(inputs.linear_depth),
@@ -345,6 +345,7 @@ impl EpipolarShafts {
                     Sampler(sampler),
                     self.unwarp_params.buffer.as_entire_binding(),
                     V(inputs.shadow_map),
+                    params,
                 ],
             ),
         };
