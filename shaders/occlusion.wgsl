@@ -19,14 +19,14 @@ struct OcclusionParams {
 };
 
 @group(1) @binding(0) var linear_depth: texture_2d<u32>;
-@group(1) @binding(1) var<storage, read> params: OcclusionParams;
+// Values from the uniform view, the loop bound and the switch from the storage view of
+// the same buffer (see common.wgsl's `frame_branch`).
+@group(1) @binding(1) var<uniform> params: OcclusionParams;
+@group(1) @binding(2) var<storage, read> params_branch: OcclusionParams;
 
 
-// 1 inside, falling smoothly to 0 at the image border.
+// 1 inside, falling smoothly to 0 at the image border (`width` > 0).
 fn edge_window(uv: vec2<f32>, width: f32) -> f32 {
-    if (width <= 0.0) {
-        return 1.0;
-    }
     let d = min(uv, 1.0 - uv);
     let w = smoothstep(vec2<f32>(0.0), vec2<f32>(width), d);
     return w.x * w.y;
@@ -35,7 +35,7 @@ fn edge_window(uv: vec2<f32>, width: f32) -> f32 {
 @fragment
 fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     let full = vec2<f32>(textureDimensions(linear_depth));
-    let n = max(params.taps, 1u);
+    let n = max(params_branch.taps, 1u);
     // From the exact pixel position, not the interpolated uv: the same taps on every backend.
     let centre = (floor(in.clip.xy) + 0.5) * full / vec2<f32>(params.target_size);
     let origin = centre - 0.5 * f32(n);
@@ -47,6 +47,11 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
         }
     }
     let coverage = sky / f32(n * n);
+    // Geometry covers the whole footprint (most texels under the canopy): black, without
+    // the sky's and the disk's cost.
+    if (coverage == 0.0) {
+        return vec4<f32>(0.0, 0.0, 0.0, 1.0);
+    }
     let dir = normalize(view_ray(in.uv));
     // Analytic coverage of the disk over this texel: a one-texel ramp at its rim keeps
     // the disk's total energy constant as it moves by fractions of a texel.
@@ -56,6 +61,7 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     // The disk takes the sunlight's colour: white at noon, orange-red at sunset.
     let tint = frame.sun_color.rgb / max(max(frame.sun_color.r, max(frame.sun_color.g, frame.sun_color.b)), 1e-6);
     let disk = tint * cover * params.disk_brightness * frame.sun_color.w;
-    let color = (sky_base(dir) + disk) * coverage * edge_window(in.uv, params.edge_fade);
+    let window = select(1.0, edge_window(in.uv, params.edge_fade), params.edge_fade > 0.0);
+    let color = (sky_base(dir) + disk) * coverage * window;
     return vec4<f32>(color, 1.0);
 }

@@ -1,34 +1,30 @@
 // One pass of the hierarchical radial blur (Sousa, "Crysis Next-Gen Effects", GDC 2008):
-// each pass sums `taps` samples of the previous pass's output along the ray toward the
-// sun, so three passes of m taps reach m³ samples. Mitchell's loop spaces its samples
-// evenly, sun + (uv − sun)·(1 − t·s) with s = density/samples; passes compose only if
-// the spacing is geometric, so here sample t sits at
-//   sun + (uv − sun)·exp(−t·s),
-// which matches Mitchell's spacing near the pixel, where the decaying weights put most
-// of the sum, and never crosses the sun. Pass p's taps step m^(p−1) samples apart with
-// weight ratio decay^(m^(p−1)), pass 1's from t = 1, so the passes sum exactly
-//   Σ_{t=1..m³} decay^(t−1)·O(sample t),
-// Mitchell's sum with that spacing. The last pass adds the centre and scales:
-// L = exposure·(O(uv) + weight·Σ). Pass 1 samples the occlusion clamp-to-edge (its
-// border fades to 0); later passes read 0 outside the image, which is exact: beyond the
-// border a point's ray toward the sun stays beyond it.
+// each pass sums a few taps of the previous pass's output along the ray toward the sun,
+// so three passes of m taps reach m³ samples. Tap q of a pass reads the source at
+//   sun + (uv − sun)·tap[q].x
+// with weight tap[q].y. Positions compose by multiplication, so the three passes sum
+// the source at every product of one scale from each pass, weighted by the product of
+// their weights; src/passes/radial_kernel.rs fits those tables to Mitchell's loop. The
+// last pass adds the centre: L = centre·O(uv) + Σ. Pass 1 samples the occlusion
+// clamp-to-edge (its border fades to 0); later passes read 0 outside the image, which is
+// exact: beyond the border a point's ray toward the sun stays beyond it.
 // CPU reference: src/shafts/reference.rs (radial_hierarchical).
+
+const MAX_TAPS: u32 = 8u;
 
 struct HierarchicalParams {
     sun_uv: vec2<f32>,
-    // Exponent step between taps: tap k sits at sun + (uv − sun)·exp(−k·step).
-    step: f32,
-    // Weight ratio between consecutive taps.
-    decay: f32,
-    // Index of the first tap: 1 in the first pass (the centre is added at the end), 0 after.
-    first: f32,
     taps: u32,
     // 1: samples outside the image read 0 (passes after the first).
     outside_zero: u32,
     // 0 when the fade has removed the effect: the output is 0.
     enabled: u32,
-    // x: 1 in the last pass; y: Mitchell's weight; z: exposure.
-    last: vec4<f32>,
+    // 1 in the last pass, which adds centre·O(uv).
+    last: u32,
+    centre: f32,
+    _pad: f32,
+    // x: scale of (uv − sun); y: weight. Only the first `taps` are used.
+    tap: array<vec4<f32>, MAX_TAPS>,
 };
 
 @group(0) @binding(0) var source: texture_2d<f32>;
@@ -53,15 +49,13 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     let uv = in.uv;
     let ray = uv - params.sun_uv;
     var sum = vec3<f32>(0.0);
-    var w = 1.0;
-    let taps = params_branch.taps;
+    let taps = min(params_branch.taps, MAX_TAPS);
     for (var q = 0u; q < taps; q++) {
-        sum += tap(params.sun_uv + ray * exp(-(params.first + f32(q)) * params.step)) * w;
-        w *= params.decay;
+        let t = params.tap[q];
+        sum += tap(params.sun_uv + ray * t.x) * t.y;
     }
-    if (params_branch.last.x > 0.5) {
-        let centre = textureSampleLevel(occlusion, linear_clamp, uv, 0.0).rgb;
-        sum = (centre + params.last.y * sum) * params.last.z;
+    if (params_branch.last == 1u) {
+        sum += textureSampleLevel(occlusion, linear_clamp, uv, 0.0).rgb * params.centre;
     }
     return vec4<f32>(sum, 1.0);
 }

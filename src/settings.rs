@@ -123,13 +123,14 @@ pub enum Blur {
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum RadialMode {
-    /// Mitchell's loop (GPU Gems 3, ch. 13), `samples` taps per pixel, as the paper built
-    /// it: the default, because the fast mode's image differs from it by FLIP 0.04–0.21.
-    #[default]
+    /// Mitchell's loop (GPU Gems 3, ch. 13), `samples` taps per pixel, exactly as the
+    /// paper built it.
     Mitchell,
     /// Three passes of ⌈∛samples⌉ taps, each blurring the previous pass along the same
-    /// rays (Sousa 2008): Mitchell's sum with geometric sample spacing, at a fraction of
-    /// the taps.
+    /// rays (Sousa 2008), with tap tables fitted to Mitchell's kernel for the same five
+    /// parameters ([`crate::passes::radial_kernel`]): the default, because its image is
+    /// within FLIP 0.05 of Mitchell's (`tests/radial.rs`) at a fraction of the taps.
+    #[default]
     Hierarchical,
 }
 
@@ -448,7 +449,7 @@ pub struct RadialSettings {
 impl Default for RadialSettings {
     fn default() -> Self {
         Self {
-            mode: RadialMode::Mitchell,
+            mode: RadialMode::Hierarchical,
             resolution_scale: 0.5,
             sun_scale: 6.0,
             sun_brightness: 40.0,

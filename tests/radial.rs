@@ -116,23 +116,25 @@ fn gpu_hierarchical_blur_matches_the_cpu_reference() {
         println!("hierarchical, sun at {sun_uv:?}: mean {mean_e:.2e} max {max_e:.2e}");
         // Three passes of f16 storage and bilinear taps compound: 3e-3 mean, 3e-2 max.
         assert!(mean_e < 3e-3 && max_e < 3e-2, "hierarchical: mean {mean_e} max {max_e}");
-        // The same sum as Mitchell's loop with geometric spacing: the same light in total.
+        // A kernel fitted to Mitchell's loop: about the same light in total.
         let mitchell = radial_blur(&occ, &p);
         let total = |d: &[f64]| d.iter().enumerate().filter(|(i, _)| i % 4 != 3).map(|(_, v)| v).sum::<f64>();
         let gpu_f64: Vec<f64> = gpu.data.iter().map(|v| *v as f64).collect();
         let ratio = total(&gpu_f64) / total(&mitchell.data);
         println!("  total light against Mitchell's loop: {ratio:.3}");
-        // Measured 0.79 on this comb (the geometric taps sit nearer the pixel, before the
-        // bright disk); a broken pass (missing, doubled) lands far outside.
+        // Measured 0.975 and 0.82 on this comb (with the sun off screen the fitted kernel
+        // reaches the bright disk a little less); a broken pass (missing, doubled) lands
+        // far outside.
         assert!((0.7..1.3).contains(&ratio), "hierarchical adds {ratio:.3}× Mitchell's light");
     }
 }
 
-/// The hierarchical blur against Mitchell's loop with the same five parameters, at
-/// the default view and three other suns: the same light (mean brightness within 2%)
-/// and a similar image. Measured FLIP 0.04 to 0.21 (the most with the sun off screen,
-/// where the geometric taps reach it more slowly), light within 10%: above the 0.05
-/// that would make it the default (see `RadialMode`). The bounds catch a broken pass.
+/// #13's criterion for the fast mode as the default: against Mitchell's loop with the
+/// same five parameters, on `avenue` at the default view and three other suns (one
+/// behind the canopy near the screen's edge), FLIP ≤ 0.05 at 128 samples, and at the
+/// preset's 64; the same light within 2%. Measured FLIP 0.016–0.021 at 128 and
+/// 0.027–0.042 at 64, light within 1.4% (the geometric taps with Mitchell's decay, before
+/// the fitted kernel, gave 0.04–0.21). 600 leaves per tree keep it quick.
 #[test]
 fn hierarchical_blur_matches_mitchell_with_the_same_parameters() {
     let suns = [(20.0, 0.0), (12.0, 15.0), (30.0, -20.0), (8.0, 35.0)];
@@ -153,8 +155,8 @@ fn hierarchical_blur_matches_mitchell_with_the_same_parameters() {
             let flip = komorebi::bench::metrics::flip_mean(&reference, &image);
             let light = (light_h - light_m).abs() / light_m;
             println!("sun {elevation}°/{azimuth}°, {samples} samples: FLIP {flip:.4}, light {:+.2}%", light * 100.0);
-            assert!(flip <= 0.25, "sun {elevation}°/{azimuth}°, {samples} samples: FLIP {flip:.4}");
-            assert!(light < 0.15, "sun {elevation}°/{azimuth}°: the shafts' mean differs by {:.1}%", light * 100.0);
+            assert!(flip <= 0.05, "sun {elevation}°/{azimuth}°, {samples} samples: FLIP {flip:.4}");
+            assert!(light < 0.02, "sun {elevation}°/{azimuth}°: the shafts' mean differs by {:.1}%", light * 100.0);
         }
     }
 }

@@ -13,6 +13,7 @@ pub mod light_shadow;
 pub mod linear_depth;
 pub mod occlusion;
 pub mod radial_blur;
+pub mod radial_kernel;
 pub mod radial_lights;
 pub mod resolve;
 pub mod shadow;

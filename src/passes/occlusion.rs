@@ -4,7 +4,7 @@
 
 use super::entry;
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
-use super::targets::{params_entry, Params};
+use super::targets::{params_entry, uniform_params_entry, Params};
 
 /// Mirrors `OcclusionParams` in shaders/occlusion.wgsl.
 #[repr(C)]
@@ -41,7 +41,8 @@ impl OcclusionPass {
             &FullscreenDesc {
                 label: "occlusion",
                 module: "occlusion",
-                entries: &[entry::linear_depth(0), params_entry(1)],
+                // Values as a uniform, the loop bound as storage: `targets::Params`.
+                entries: &[entry::linear_depth(0), uniform_params_entry(1), params_entry(2)],
                 targets: &[Some(format.into())],
                 frame: Some(frame),
                 fragment: "fs_main",
@@ -52,7 +53,11 @@ impl OcclusionPass {
 
     /// Binds the frame's linear depth.
     pub fn bind(&mut self, device: &wgpu::Device, linear_depth: &wgpu::TextureView) {
-        let resources = [wgpu::BindingResource::TextureView(linear_depth), self.params.buffer.as_entire_binding()];
+        let resources = [
+            wgpu::BindingResource::TextureView(linear_depth),
+            self.params.buffer.as_entire_binding(),
+            self.params.buffer.as_entire_binding(),
+        ];
         self.pass.bind(device, &resources);
     }
 

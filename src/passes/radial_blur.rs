@@ -4,6 +4,9 @@
 
 use super::entry;
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
+pub use super::radial_kernel::{
+    hierarchical_kernel, hierarchical_taps, HierarchicalKernel, HIERARCHICAL_PASSES, MAX_TAPS,
+};
 use super::targets::{params_entry, uniform_params_entry, Params};
 
 /// Mirrors `RadialParams` in shaders/radial_blur.wgsl.
@@ -79,67 +82,41 @@ impl RadialBlurPass {
 pub struct HierarchicalParams {
     /// The sun's screen position, 0..1, y down.
     pub sun_uv: [f32; 2],
-    /// Exponent step between taps: tap k sits at sun + (uv − sun)·exp(−k·step).
-    pub step: f32,
-    /// Weight ratio between consecutive taps.
-    pub decay: f32,
-    /// Index of the first tap.
-    pub first: f32,
-    /// Taps of this pass.
+    /// Taps of this pass, at most [`MAX_TAPS`].
     pub taps: u32,
     /// 1: samples outside the image read 0.
     pub outside_zero: u32,
     /// 0 gives 0 (the fade removed the effect).
     pub enabled: u32,
-    /// x: 1 in the last pass; y: weight; z: exposure.
-    pub last: [f32; 4],
+    /// 1 in the last pass, which adds `centre`·O(uv).
+    pub last: u32,
+    /// The centre's weight in the last pass: Mitchell's exposure.
+    pub centre: f32,
+    /// Padding.
+    pub _pad: f32,
+    /// Per tap: x the scale of (uv − sun) it reads at, y its weight; z, w unused.
+    pub tap: [[f32; 4]; MAX_TAPS],
 }
 
-/// Passes of the hierarchical blur (Sousa 2008 uses 3 of 8 taps).
-pub const HIERARCHICAL_PASSES: usize = 3;
-
-/// Taps per pass for `samples` of Mitchell's loop: the cube root, rounded up, at least
-/// 2, so that the passes reach at least as many samples (taps³).
-pub fn hierarchical_taps(samples: u32) -> u32 {
-    let mut m = (samples as f64).cbrt().round().max(2.0) as u32;
-    while m * m * m < samples {
-        m += 1;
-    }
-    m
-}
-
-/// The exponent step of the hierarchical blur's geometric spacing for Mitchell's
-/// `density`, `samples` and `decay`: the one that puts the weighted mean sample, index
-/// t̄ = decay/(1 − decay), at Mitchell's position for it, 1 − t̄·density/samples (so
-/// both sums weight the same stretch of the ray); Mitchell's own step density/samples
-/// when t̄ is small. Capped where Mitchell's ray would reach past 95% of the way.
-pub fn geometric_step(density: f32, samples: u32, decay: f32) -> f32 {
-    let s = density / samples.max(1) as f32;
-    let mean = (decay / (1.0 - decay).max(1e-6)).min(samples as f32);
-    let reach = (mean * s).min(0.95);
-    if mean < 1.0 || reach <= 0.0 {
-        return s;
-    }
-    -(1.0 - reach).ln() / mean
-}
-
-/// The three passes' parameters for Mitchell's five: the same spacing near the pixel
-/// (`density`/samples of the way to the sun), weight, per-sample decay and exposure,
-/// over taps³ samples spaced geometrically (see shaders/radial_hierarchical.wgsl).
-pub fn hierarchical_params(p: &RadialParams) -> [HierarchicalParams; HIERARCHICAL_PASSES] {
-    let m = hierarchical_taps(p.samples);
-    let fine = geometric_step(p.density, p.samples, p.decay);
+/// The three passes' parameters: `kernel`'s tables, Mitchell's weight and exposure
+/// folded into the last pass's weights, its exposure on the centre.
+pub fn hierarchical_params(p: &RadialParams, kernel: &HierarchicalKernel) -> [HierarchicalParams; HIERARCHICAL_PASSES] {
     std::array::from_fn(|pass| {
-        let span = m.pow(pass as u32);
+        let last = pass == HIERARCHICAL_PASSES - 1;
+        let gain = if last { (p.weight * p.exposure) as f64 } else { 1.0 };
+        let mut tap = [[0.0; 4]; MAX_TAPS];
+        for (out, t) in tap.iter_mut().zip(&kernel.passes[pass][..kernel.taps]) {
+            *out = [t[0] as f32, (t[1] * gain) as f32, 0.0, 0.0];
+        }
         HierarchicalParams {
             sun_uv: p.sun_uv,
-            step: fine * span as f32,
-            decay: p.decay.powi(span as i32),
-            first: if pass == 0 { 1.0 } else { 0.0 },
-            taps: m,
+            taps: kernel.taps as u32,
             outside_zero: (pass > 0) as u32,
             enabled: (p.enabled != 0.0) as u32,
-            last: [(pass == HIERARCHICAL_PASSES - 1) as u32 as f32, p.weight, p.exposure, 0.0],
+            last: last as u32,
+            centre: if last { p.exposure } else { 0.0 },
+            _pad: 0.0,
+            tap,
         }
     })
 }
@@ -150,6 +127,8 @@ pub struct HierarchicalPass {
     groups: Vec<wgpu::BindGroup>,
     /// Each pass's parameters.
     pub params: [Params<HierarchicalParams>; HIERARCHICAL_PASSES],
+    /// The kernel and the (density, samples, decay) bits it was built for.
+    kernel: Option<((u32, u32, u32), HierarchicalKernel)>,
 }
 
 impl HierarchicalPass {
@@ -173,7 +152,7 @@ impl HierarchicalPass {
             },
         );
         let params = std::array::from_fn(|_| Params::new(device, "radial hierarchical params"));
-        HierarchicalPass { pass, groups: Vec::new(), params }
+        HierarchicalPass { pass, groups: Vec::new(), params, kernel: None }
     }
 
     /// Binds pass i's source (`sources[i]`: the occlusion, then each pass's output).
@@ -200,9 +179,15 @@ impl HierarchicalPass {
             .collect();
     }
 
-    /// Writes the passes' parameters for Mitchell's.
-    pub fn write(&self, queue: &wgpu::Queue, p: &RadialParams) {
-        for (buffer, value) in self.params.iter().zip(hierarchical_params(p)) {
+    /// Writes the passes' parameters for Mitchell's; the kernel is rebuilt only when
+    /// `density`, `samples` or `decay` change.
+    pub fn write(&mut self, queue: &wgpu::Queue, p: &RadialParams) {
+        let key = (p.density.to_bits(), p.samples, p.decay.to_bits());
+        if self.kernel.as_ref().is_none_or(|(k, _)| *k != key) {
+            self.kernel = Some((key, hierarchical_kernel(p.density, p.samples, p.decay)));
+        }
+        let kernel = &self.kernel.as_ref().expect("set above").1;
+        for (buffer, value) in self.params.iter().zip(hierarchical_params(p, kernel)) {
             buffer.write(queue, &value);
         }
     }

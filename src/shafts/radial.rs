@@ -219,7 +219,7 @@ impl ShaftTechnique for RadialShafts {
         self.blur_pass.bind(device, &self.occlusion.view, &self.sampler);
         let sources = [&self.occlusion.view, &self.passes[0].view, &self.passes[1].view];
         self.hierarchical.bind(device, sources, &self.occlusion.view, &self.sampler);
-        self.gauss_pass.bind(device, &self.radial.view);
+        self.gauss_pass.bind(device, &self.radial.view, &self.sampler);
         self.key = Some(key);
         self.generation += 1;
     }
@@ -381,7 +381,7 @@ pub fn blur_image(
     let radial = ColorTarget::new(device, "radial blur", w, h, FORMAT);
     let blurred = ColorTarget::new(device, "radial gauss", w, h, FORMAT);
     blur.bind(device, &occlusion.view, &sampler);
-    gauss.bind(device, &radial.view);
+    gauss.bind(device, &radial.view, &sampler);
     blur.params.write(queue, params);
     let mut enc = device.create_command_encoder(&Default::default());
     let clear = wgpu::LoadOp::Clear(wgpu::Color::BLACK);
