@@ -70,9 +70,11 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (any(p >= size)) {
         return;
     }
+    // The march writes the sun's in-scatter with its sign (shadow contrast can make it
+    // negative): the history accumulates it so, the image is its clamped mean.
     let out = accumulate(p, size);
     textureStore(accumulated, p, out);
-    textureStore(image, p, out);
+    textureStore(image, p, vec4<f32>(max(out.rgb, vec3<f32>(0.0)), out.a));
 }
 
 fn accumulate(p: vec2<i32>, size: vec2<i32>) -> vec4<f32> {

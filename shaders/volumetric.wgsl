@@ -15,7 +15,8 @@ struct VolumetricParams {
     // x: samples; y: jitter mode (0 none, 1 white, 2 blue, 3 interleaved); zw: march target size.
     march: vec4<u32>,
     // x: this frame's jitter offset (mod 1), advancing by the golden ratio per frame when
-    // the march accumulates over frames; 0 otherwise.
+    // the march accumulates over frames; 0 otherwise. y: 1 when it accumulates, so the
+    // sun's in-scatter is written with its sign and clamped after accumulation.
     temporal: vec4<f32>,
     // x: equiangular samples per local light.
     lights: vec4<u32>,
@@ -167,7 +168,11 @@ fn fs_main(in: FullscreenOut) -> MarchOut {
         }
     }
     let haze_beta = hg_phase(cos_theta, params.medium.x) * sum_haze;
-    var l_in = max((beta * sum + haze_beta) * frame.sun_color.rgb * dt, vec3<f32>(0.0));
+    // `shadow_contrast` can make a shadowed ray's sum negative. A single frame clamps it
+    // to 0; an accumulation keeps the sign and clamps the mean (temporal.wgsl): the mean
+    // of clamped noisy frames is biased bright, most where the steps are few.
+    let signed = (beta * sum + haze_beta) * frame.sun_color.rgb * dt;
+    var l_in = select(max(signed, vec3<f32>(0.0)), signed, params.temporal.y > 0.5);
     if (lights_on()) {
         l_in += lights_inscatter(dir, s, j);
     }

@@ -24,6 +24,12 @@ fn relative_difference(a: &Image, b: &Image) -> f64 {
     num / den.max(1e-30)
 }
 
+/// The image with negative values set to 0, as a single frame clamps its march.
+fn clamped(mut image: Image) -> Image {
+    image.data.iter_mut().for_each(|v| *v = v.max(0.0));
+    image
+}
+
 /// The converged march: 1024 samples, no jitter, no blur, full resolution, no history.
 fn converged(overrides: &[&str]) -> Image {
     let mut o = overrides.to_vec();
@@ -71,8 +77,9 @@ fn accumulated_error_at_frame_32_is_below_every_single_frame() {
     let (mut singles, mut accumulated) = (Vec::new(), 0.0);
     for i in 0..33 {
         h.render().unwrap();
-        // This frame's own march (full resolution: one texel per pixel) and the result.
-        singles.push(relative_difference(&buffer(&h, "inscatter_raw"), &reference));
+        // This frame's own march (full resolution: one texel per pixel) as a single frame
+        // shows it (the raw march keeps the sign for the accumulation), and the result.
+        singles.push(relative_difference(&clamped(buffer(&h, "inscatter_raw")), &reference));
         accumulated = relative_difference(&buffer(&h, "inscatter"), &reference);
         if i == 0 {
             let d = (accumulated - singles[0]).abs();
@@ -88,6 +95,27 @@ fn accumulated_error_at_frame_32_is_below_every_single_frame() {
         accumulated < 0.5 * best,
         "frame 32's error {accumulated:.5} is not well below the best single frame's {best:.5}"
     );
+}
+
+/// `shadow_contrast` makes a shadowed ray's sum negative; a frame clamps it to 0. With
+/// four steps a ray's sum is noisy, so clamping each frame and then averaging brightens
+/// every shadowed shaft: the accumulation must average the signed sums and clamp their
+/// mean. Measured at 32 frames: the mean in-scatter −0.05% from the converged march's and
+/// relative error 0.016, where clamping each frame gave +2.0% and 0.034 (and, in the
+/// bench's FLIP against the brute force at 320×180 and 8 steps, 0.048 against 0.008).
+#[test]
+fn few_steps_accumulate_to_the_converged_march_without_bias() {
+    let mut o = SHARP.to_vec();
+    o.push("volumetric.samples=4");
+    let reference = converged(&o);
+    let mut h = headless(&o, W, H);
+    let last = frames(&mut h, 33, "inscatter").pop().unwrap();
+    let total = |i: &Image| i.data.iter().enumerate().filter(|(k, _)| k % 4 != 3).map(|(_, v)| *v as f64).sum::<f64>();
+    let bias = total(&last) / total(&reference) - 1.0;
+    let error = relative_difference(&last, &reference);
+    eprintln!("4 steps, 32 frames: mean {:+.2}% from the converged march, relative error {error:.4}", bias * 100.0);
+    assert!(bias.abs() < 0.005, "the accumulated mean is {:+.2}% off", bias * 100.0);
+    assert!(error < 0.025, "relative error {error:.4}");
 }
 
 #[test]

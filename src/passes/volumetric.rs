@@ -19,7 +19,9 @@ pub struct VolumetricParams {
     /// samples, jitter mode, march target width and height.
     pub march: [u32; 4],
     /// x: this frame's jitter offset, added (mod 1) to every pixel's start offset; 0
-    /// when not accumulating over frames.
+    /// when not accumulating over frames. y: 1 when accumulating: the sun's in-scatter is
+    /// then written with its sign (`shadow_contrast` can make it negative) and clamped
+    /// after the accumulation, since the mean of clamped noisy frames is biased.
     pub temporal: [f32; 4],
     /// x: equiangular samples per local light.
     pub lights: [u32; 4],

@@ -27,7 +27,7 @@ pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 pub const ENTRY: TechniqueEntry = TechniqueEntry {
     name: "radial-blur",
     summary:
-        "Mitchell's screen-space radial blur of an occlusion image (GPU Gems 3 ch. 13) and the paper's 5x5 Gaussian",
+        "screen-space radial blur of an occlusion image toward the sun (Mitchell, GPU Gems 3 ch. 13; by default in three hierarchical passes fitted to his loop, Sousa 2008) and the paper's 5x5 Gaussian",
     create: |gpu| Box::new(RadialShafts::new(gpu.device, gpu.frame_layout)),
     ladder: |quick| {
         let samples: &[u32] = if quick { &[32] } else { &[32, 64, 128] };

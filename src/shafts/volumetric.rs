@@ -221,7 +221,7 @@ impl ShaftTechnique for VolumetricShafts {
                 beta_mie: rgb(c.beta_mie),
                 medium: [c.mie_g as f32, v.max_distance, v.shadow_contrast, bias],
                 march: [v.samples, jitter, low_w, low_h],
-                temporal: [offset, 0.0, 0.0, 0.0],
+                temporal: [offset, v.temporal as u32 as f32, 0.0, 0.0],
                 lights: [v.light_samples, 0, 0, 0],
             },
         );
