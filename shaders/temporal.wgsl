@@ -7,6 +7,10 @@
 // cannot leave a trail, and blended as mix(current, history, weight). With no history
 // the current texel passes through unchanged, bit for bit.
 
+// The pipeline with the neighbourhood clamp (values.y asks for it): without it the
+// clamp's code is left out, which lavapipe would pay for even untaken.
+override CLAMP: bool = false;
+
 struct TemporalParams {
     previous_view_proj: mat4x4<f32>,
     // xyz: the previous eye position (m); w: 1 when the history may be used, else 0.
@@ -104,7 +108,7 @@ fn accumulate(p: vec2<i32>, size: vec2<i32>) -> vec4<f32> {
         return cur;
     }
     var clamped = h.rgb;
-    if (params_branch.values.y > 0.5) {
+    if (CLAMP && params_branch.values.y > 0.5) {
         let range = neighbourhood(p, size);
         clamped = clamp(h.rgb, range[0], range[1]);
     }

@@ -36,6 +36,10 @@ struct VolumetricParams {
 // `volumetric.soft_shadows`: a pipeline constant, so the hard march carries none of the
 // disk's loops.
 override SOFT_SHADOWS: bool = false;
+// Pipeline constants for the varying medium's path and the local lights' scattering:
+// off, their code is left out (lavapipe pays for code a branch skips).
+override MEDIUM_VARIES: bool = false;
+override LIGHTS: bool = false;
 
 // Sun visibility at a point given in shadow-map space (uv, depth).
 fn sun_visible(l: vec3<f32>) -> f32 {
@@ -155,7 +159,7 @@ fn fs_main(in: FullscreenOut) -> MarchOut {
     var sum_haze = vec3<f32>(0.0);
     // A uniform branch around two loops, not one inside the loop: the plain medium's
     // loop stays as lean as it was (in-loop, lavapipe ran it 3× slower).
-    if (medium_varies()) {
+    if (MEDIUM_VARIES && medium_varies()) {
         let sums = march_haze(dir, ext, n, j, dt, l0, l_step, turn);
         sum = sums[0];
         sum_haze = sums[1];
@@ -173,7 +177,7 @@ fn fs_main(in: FullscreenOut) -> MarchOut {
     // of clamped noisy frames is biased bright, most where the steps are few.
     let signed = (beta * sum + haze_beta) * frame.sun_color.rgb * dt;
     var l_in = select(max(signed, vec3<f32>(0.0)), signed, params.temporal.y > 0.5);
-    if (lights_on()) {
+    if (LIGHTS && lights_on()) {
         l_in += lights_inscatter(dir, s, j);
     }
     var out: MarchOut;

@@ -9,10 +9,11 @@ pub struct ComputePass {
     pub pipeline: wgpu::ComputePipeline,
     /// The inputs' layout (group 1).
     pub layout: wgpu::BindGroupLayout,
-    /// A second specialisation of the same shader and layout ([`ComputePass::with_variant`]).
-    variant: Option<wgpu::ComputePipeline>,
-    /// Dispatch with `variant` instead of `pipeline`.
-    pub variant_on: bool,
+    /// Further specialisations of the same shader and layout, in the order
+    /// [`ComputePass::with_variant`] added them.
+    variants: Vec<wgpu::ComputePipeline>,
+    /// Which pipeline dispatches: 0 `pipeline`, i the i-th variant (out of range: `pipeline`).
+    pub variant: usize,
     pipeline_layout: wgpu::PipelineLayout,
     module: wgpu::ShaderModule,
     entry_point: String,
@@ -35,18 +36,19 @@ impl ComputePass {
         ComputePass {
             pipeline,
             layout,
-            variant: None,
-            variant_on: false,
+            variants: Vec::new(),
+            variant: 0,
             pipeline_layout: pl,
             module,
             entry_point: entry_point.to_string(),
         }
     }
 
-    /// Adds a second pipeline of the same shader and layout with other `override`
-    /// constants (`variant_on` picks it); the bind groups serve both.
+    /// Adds a pipeline of the same shader and layout with other `override` constants,
+    /// variant 1, 2, … in the order added (`variant` picks one); the bind groups serve all.
     pub fn with_variant(mut self, device: &wgpu::Device, constants: &[(&str, f64)]) -> Self {
-        self.variant = Some(Self::pipeline(device, &self.pipeline_layout, &self.module, &self.entry_point, constants));
+        let pipeline = Self::pipeline(device, &self.pipeline_layout, &self.module, &self.entry_point, constants);
+        self.variants.push(pipeline);
         self
     }
 
@@ -84,7 +86,8 @@ impl ComputePass {
         frame: &'a wgpu::BindGroup,
         inputs: &'a wgpu::BindGroup,
     ) {
-        pass.set_pipeline(self.variant.as_ref().filter(|_| self.variant_on).unwrap_or(&self.pipeline));
+        let variant = self.variant.checked_sub(1).and_then(|i| self.variants.get(i));
+        pass.set_pipeline(variant.unwrap_or(&self.pipeline));
         pass.set_bind_group(0, frame, &[]);
         pass.set_bind_group(1, inputs, &[]);
     }

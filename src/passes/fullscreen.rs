@@ -13,10 +13,11 @@ pub struct FullscreenPass {
     pub group: Option<wgpu::BindGroup>,
     /// Whether the frame uniforms are bound at group 0 (inputs then at group 1).
     uses_frame: bool,
-    /// A second specialisation of the same shader and layout ([`FullscreenPass::with_variant`]).
-    variant: Option<wgpu::RenderPipeline>,
-    /// Draw with `variant` instead of `pipeline`.
-    pub variant_on: bool,
+    /// Further specialisations of the same shader and layout, in the order
+    /// [`FullscreenPass::with_variant`] added them.
+    variants: Vec<wgpu::RenderPipeline>,
+    /// Which pipeline draws: 0 `pipeline`, i the i-th variant (out of range: `pipeline`).
+    pub variant: usize,
 }
 
 /// What a full-screen pass is made of.
@@ -59,21 +60,21 @@ impl FullscreenPass {
             layout,
             group: None,
             uses_frame: d.frame.is_some(),
-            variant: None,
-            variant_on: false,
+            variants: Vec::new(),
+            variant: 0,
         }
     }
 
-    /// Adds a second pipeline of the same shader and layout with other `override`
-    /// constants (`variant_on` picks it); the bind groups serve both.
+    /// Adds a pipeline of the same shader and layout with other `override` constants,
+    /// variant 1, 2, … in the order added (`variant` picks one); the bind groups serve all.
     pub fn with_variant(mut self, device: &wgpu::Device, d: &FullscreenDesc, constants: &[(&str, f64)]) -> Self {
-        self.variant = Some(Self::pipeline(device, d, &self.layout, constants));
+        self.variants.push(Self::pipeline(device, d, &self.layout, constants));
         self
     }
 
-    /// The pipeline `variant_on` selects.
+    /// The pipeline `variant` selects.
     fn active(&self) -> &wgpu::RenderPipeline {
-        self.variant.as_ref().filter(|_| self.variant_on).unwrap_or(&self.pipeline)
+        self.variant.checked_sub(1).and_then(|i| self.variants.get(i)).unwrap_or(&self.pipeline)
     }
 
     fn pipeline(

@@ -50,8 +50,8 @@ pub struct TemporalPass {
     pass: ComputePass,
     group: Option<wgpu::BindGroup>,
     size: (u32, u32),
-    /// This frame's parameters.
-    pub params: Params<TemporalParams>,
+    /// This frame's parameters ([`TemporalPass::write`]).
+    params: Params<TemporalParams>,
 }
 
 /// What the pass reads and writes.
@@ -83,8 +83,18 @@ impl TemporalPass {
             entry::storage_texture(5, wgpu::TextureFormat::Rgba16Float),
             params_entry(6),
         ];
-        let pass = ComputePass::new(device, "temporal accumulation", "temporal", "cs_main", frame, &entries);
+        // With and without the neighbourhood clamp: lavapipe pays for the clamp's nine
+        // loads even where a still view's branch skips them (12.5 → 8.4 ms at 640×360).
+        let pass = ComputePass::new(device, "temporal accumulation", "temporal", "cs_main", frame, &entries)
+            .with_variant(device, &[("CLAMP", 1.0)]);
         TemporalPass { pass, group: None, size: (1, 1), params: Params::new(device, "temporal params") }
+    }
+
+    /// Writes this frame's parameters and picks the pipeline with the neighbourhood
+    /// clamp where they ask for it.
+    pub fn write(&mut self, queue: &wgpu::Queue, params: &TemporalParams) {
+        self.params.write(queue, params);
+        self.pass.variant = (params.values[1] > 0.5) as usize;
     }
 
     /// Binds the pass's inputs and outputs, `size` texels of march resolution.

@@ -61,9 +61,16 @@ impl MarchPass {
             frame: Some(frame),
             fragment: "fs_main",
         };
-        // Hard and soft (`volumetric.soft_shadows`) marches: specialised, because the
-        // disk's loops inside the hard loop's code slow it 3.5× on lavapipe untaken.
-        let pass = FullscreenPass::new(device, &desc).with_variant(device, &desc, &[("SOFT_SHADOWS", 1.0)]);
+        // Specialised by hard or soft (`volumetric.soft_shadows`) visibility, a
+        // homogeneous or varying medium, and local lights or none: lavapipe pays for
+        // code a branch skips (the disk's loops slowed the hard march 3.5×; the varying
+        // medium's and the lights' code, untaken, 1.5× at full resolution).
+        let mut pass = FullscreenPass::new(device, &desc);
+        for variant in 1..8 {
+            let on = |bit: usize| if variant & bit != 0 { 1.0 } else { 0.0 };
+            let constants = [("SOFT_SHADOWS", on(1)), ("MEDIUM_VARIES", on(2)), ("LIGHTS", on(4))];
+            pass = pass.with_variant(device, &desc, &constants);
+        }
         MarchPass { pass, params: Params::new(device, "volumetric params") }
     }
 
@@ -93,8 +100,10 @@ impl MarchPass {
         self.pass.draw(pass, Some(frame));
     }
 
-    /// March with the sun's disk (`volumetric.soft_shadows`) or hard comparisons.
-    pub fn set_soft_shadows(&mut self, soft: bool) {
-        self.pass.variant_on = soft;
+    /// Picks the specialisation: the sun's disk (`volumetric.soft_shadows`) or hard
+    /// comparisons; a medium that varies in space ([`crate::atmosphere::medium_varies`])
+    /// or not; local lights in the medium or none.
+    pub fn specialise(&mut self, soft_shadows: bool, medium_varies: bool, lights: bool) {
+        self.pass.variant = soft_shadows as usize | (medium_varies as usize) << 1 | (lights as usize) << 2;
     }
 }

@@ -30,34 +30,37 @@ pub const ENTRY: TechniqueEntry = TechniqueEntry {
     summary: "per-pixel ray march through the shadow map with Rayleigh + Mie in-scattering (Tóth & Umenhoffer 2009)",
     create: |gpu| Box::new(VolumetricShafts::new(gpu.device, gpu.queue, gpu.frame_layout)),
     ladder: |quick| {
-        // (samples, resolution scale, temporal)
-        let rungs: &[(u32, f32, bool)] = if quick {
-            &[(8, 0.5, false), (32, 0.5, false), (8, 0.5, true)]
+        // (samples, resolution scale, temporal, blur). At full resolution an accumulation
+        // needs no blur (it would only smear the leaves' shadows): #12's cheapest setting
+        // within FLIP 0.02 of the brute force is (4, 1, temporal, none).
+        let rungs: &[(u32, f32, bool, &str)] = if quick {
+            &[(8, 0.5, false, "bilateral"), (32, 0.5, false, "bilateral"), (8, 0.5, true, "bilateral")]
         } else {
             &[
-                (8, 0.5, false),
-                (16, 0.5, false),
-                (32, 0.5, false),
-                (64, 0.5, false),
-                (8, 1.0, false),
-                (16, 1.0, false),
-                (32, 1.0, false),
-                (64, 1.0, false),
-                (4, 0.5, true),
-                (8, 0.5, true),
-                (32, 0.5, true),
-                (4, 1.0, true),
-                (8, 1.0, true),
-                (16, 1.0, true),
+                (8, 0.5, false, "bilateral"),
+                (16, 0.5, false, "bilateral"),
+                (32, 0.5, false, "bilateral"),
+                (64, 0.5, false, "bilateral"),
+                (8, 1.0, false, "bilateral"),
+                (16, 1.0, false, "bilateral"),
+                (32, 1.0, false, "bilateral"),
+                (64, 1.0, false, "bilateral"),
+                (4, 0.5, true, "bilateral"),
+                (8, 0.5, true, "bilateral"),
+                (32, 0.5, true, "bilateral"),
+                (4, 1.0, true, "none"),
+                (8, 1.0, true, "none"),
+                (16, 1.0, true, "none"),
             ]
         };
         rungs
             .iter()
-            .map(|&(n, s, temporal)| {
+            .map(|&(n, s, temporal, blur)| {
                 vec![
                     ("volumetric.samples", n.to_string()),
                     ("volumetric.resolution_scale", s.to_string()),
                     ("volumetric.temporal", temporal.to_string()),
+                    ("volumetric.blur", blur.to_string()),
                 ]
             })
             .collect()
@@ -209,10 +212,10 @@ impl ShaftTechnique for VolumetricShafts {
         let index = info.history.index;
         let use_history = v.temporal && index > 0 && self.history_index == Some(index - 1);
         self.temporal
-            .params
             .write(queue, &TemporalParams::for_frame(info, use_history, info.history.blend_weight(v.history_weight)));
         self.accumulate = v.temporal.then_some((use_history, index));
-        self.march.set_soft_shadows(v.soft_shadows);
+        let varies = crate::atmosphere::medium_varies(&settings.atmosphere);
+        self.march.specialise(v.soft_shadows, varies, !settings.lights.is_empty());
         let offset = if v.temporal { (index as f64 * GOLDEN_RATIO_FRACTION).fract() as f32 } else { 0.0 };
         self.march.params.write(
             queue,

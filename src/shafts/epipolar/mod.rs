@@ -469,8 +469,14 @@ impl ShaftTechnique for EpipolarShafts {
         };
         self.passes.params.write(queue, &params);
         let soft = v.soft_shadows;
-        (self.passes.march.variant_on, self.passes.unwarp.variant_on, self.passes.unwarp_capture.variant_on) =
-            (soft, soft, soft);
+        self.passes.march.variant = if soft {
+            1
+        } else if !e.min_max {
+            2
+        } else {
+            0
+        };
+        (self.passes.unwarp.variant, self.passes.unwarp_capture.variant) = (soft as usize, soft as usize);
         self.unwarp_params.write(queue, &[v.depth_sigma.max(0.02) * 2.0, 0.0, 0.0, 0.0]);
         self.last = Some(params);
     }
