@@ -27,8 +27,6 @@
 // `volumetric.soft_shadows`: a pipeline constant, so the hard march carries none of the
 // disk's loops.
 override SOFT_SHADOWS: bool = false;
-// The min/max trees' march (`epipolar.min_max`), else every section in turn.
-override MIN_MAX: bool = true;
 
 // The kernel's rotation for this invocation's sample, advanced by the golden angle at
 // every soft lookup (`volumetric.soft_shadows`), so successive samples differ.
@@ -286,9 +284,7 @@ fn march(r: vec4<f32>, line: vec4<f32>, row: u32) -> vec3<f32> {
     q.z_step = q.l_step.z;
     q.row = row;
     // The tree knows only the texels on the slice's line; the disk reaches beside it.
-    // `epipolar.min_max` picks the pipeline (MIN_MAX): lavapipe pays for the path a
-    // branch would skip, so each pipeline holds one.
-    if (SOFT_SHADOWS || !MIN_MAX) {
+    if (params.counts.w == 0u || SOFT_SHADOWS) {
         return outside + march_sections(q, beta);
     }
     return outside + march_tree(q, beta);

@@ -176,9 +176,7 @@ impl EpipolarPasses {
                     float(9),
                 ],
             )
-            // 1: the sun's disk (sections only); 2: hard, without the trees.
-            .with_variant(device, &[("SOFT_SHADOWS", 1.0), ("MIN_MAX", 0.0)])
-            .with_variant(device, &[("MIN_MAX", 0.0)]),
+            .with_variant(device, &[("SOFT_SHADOWS", 1.0)]),
             interpolate: pass(
                 "epi interpolate",
                 "epipolar_interpolate",

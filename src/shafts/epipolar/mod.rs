@@ -468,15 +468,9 @@ impl ShaftTechnique for EpipolarShafts {
             screen: [key.size.0 as f32, key.size.1 as f32, 0.0, 0.0],
         };
         self.passes.params.write(queue, &params);
-        let soft = v.soft_shadows;
-        self.passes.march.variant = if soft {
-            1
-        } else if !e.min_max {
-            2
-        } else {
-            0
-        };
-        (self.passes.unwarp.variant, self.passes.unwarp_capture.variant) = (soft as usize, soft as usize);
+        let soft = v.soft_shadows as usize;
+        (self.passes.march.variant, self.passes.unwarp.variant, self.passes.unwarp_capture.variant) =
+            (soft, soft, soft);
         self.unwarp_params.write(queue, &[v.depth_sigma.max(0.02) * 2.0, 0.0, 0.0, 0.0]);
         self.last = Some(params);
     }
