@@ -61,9 +61,11 @@ fn mitchell_taps(density: f64, samples: u32, decay: f64) -> impl Iterator<Item =
 }
 
 /// The kernel for Mitchell's `density`, `samples` and `decay` (see the module doc).
-/// Deterministic; about 10 ms at 64 samples, so the pass caches it.
+/// Deterministic; 50–150 ms on this 2-core machine, so the pass caches it and refits
+/// only when `density`, `samples` or `decay` change.
 pub fn hierarchical_kernel(density: f32, samples: u32, decay: f32) -> HierarchicalKernel {
-    let (density, decay) = ((density as f64).clamp(0.0, 2.0), (decay as f64).clamp(0.0, 1.0));
+    let finite_or_zero = |v: f32| if v.is_finite() { v as f64 } else { 0.0 };
+    let (density, decay) = (finite_or_zero(density).clamp(0.0, 2.0), finite_or_zero(decay).clamp(0.0, 1.0));
     let m = hierarchical_taps(samples) as usize;
     let target = KernelFit::new(density, samples, decay);
     // Start: Mitchell's step near the pixel, his decay between taps.
@@ -264,7 +266,7 @@ mod tests {
     #[test]
     fn degenerate_parameters_give_finite_tables() {
         for (density, samples, decay) in
-            [(0.0, 64, 0.96), (0.9, 1, 0.96), (0.9, 64, 0.0), (0.9, 64, 1.0), (2.0, 512, 1.0)]
+            [(0.0, 64, 0.96), (0.9, 1, 0.96), (0.9, 64, 0.0), (0.9, 64, 1.0), (2.0, 512, 1.0), (f32::NAN, 64, f32::NAN)]
         {
             let kernel = hierarchical_kernel(density, samples, decay);
             assert!(kernel.passes.iter().flatten().flatten().all(|v| v.is_finite() && *v >= 0.0), "{kernel:?}");
