@@ -11,6 +11,9 @@
 // CPU reference: src/shafts/reference.rs (radial_hierarchical).
 
 const MAX_TAPS: u32 = 8u;
+// The tap count as a pipeline constant (a constant loop bound runs 20% faster on
+// lavapipe); 0: the general pipeline, which reads it from the storage view.
+override TAPS: u32 = 0u;
 
 struct HierarchicalParams {
     sun_uv: vec2<f32>,
@@ -49,7 +52,7 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     let uv = in.uv;
     let ray = uv - params.sun_uv;
     var sum = vec3<f32>(0.0);
-    let taps = min(params_branch.taps, MAX_TAPS);
+    let taps = select(min(params_branch.taps, MAX_TAPS), TAPS, TAPS > 0u);
     for (var q = 0u; q < taps; q++) {
         let t = params.tap[q];
         sum += tap(params.sun_uv + ray * t.x) * t.y;

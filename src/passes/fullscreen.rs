@@ -68,12 +68,18 @@ impl FullscreenPass {
     /// Adds a pipeline of the same shader and layout with other `override` constants,
     /// variant 1, 2, … in the order added (`variant` picks one); the bind groups serve all.
     pub fn with_variant(mut self, device: &wgpu::Device, d: &FullscreenDesc, constants: &[(&str, f64)]) -> Self {
-        self.variants.push(Self::pipeline(device, d, &self.layout, constants));
+        self.add_variant(device, d, constants);
         self
     }
 
+    /// [`FullscreenPass::with_variant`] on an existing pass; returns the variant's index.
+    pub fn add_variant(&mut self, device: &wgpu::Device, d: &FullscreenDesc, constants: &[(&str, f64)]) -> usize {
+        self.variants.push(Self::pipeline(device, d, &self.layout, constants));
+        self.variants.len()
+    }
+
     /// The pipeline `variant` selects.
-    fn active(&self) -> &wgpu::RenderPipeline {
+    pub fn active(&self) -> &wgpu::RenderPipeline {
         self.variant.checked_sub(1).and_then(|i| self.variants.get(i)).unwrap_or(&self.pipeline)
     }
 

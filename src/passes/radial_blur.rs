@@ -124,6 +124,10 @@ pub fn hierarchical_params(p: &RadialParams, kernel: &HierarchicalKernel) -> [Hi
 /// The hierarchical blur's passes: one pipeline, one bind group and parameter buffer per pass.
 pub struct HierarchicalPass {
     pass: FullscreenPass,
+    /// The target format, for the pipelines built later.
+    format: wgpu::TextureFormat,
+    /// Per tap count, its pipeline's variant ([`HierarchicalPass::ensure_pipeline`]).
+    taps_variant: [Option<usize>; MAX_TAPS + 1],
     groups: Vec<wgpu::BindGroup>,
     /// Each pass's parameters.
     pub params: [Params<HierarchicalParams>; HIERARCHICAL_PASSES],
@@ -134,25 +138,45 @@ pub struct HierarchicalPass {
 impl HierarchicalPass {
     /// The pipeline, writing `format`.
     pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
-        let pass = FullscreenPass::new(
-            device,
-            &FullscreenDesc {
-                label: "radial hierarchical",
-                module: "radial_hierarchical",
-                entries: &[
-                    entry::float_texture(0),
-                    entry::float_texture(1),
-                    entry::sampler(2, wgpu::SamplerBindingType::Filtering),
-                    uniform_params_entry(3),
-                    params_entry(4),
-                ],
-                targets: &[Some(format.into())],
-                frame: None,
-                fragment: "fs_main",
-            },
-        );
+        let pass = FullscreenPass::new(device, &Self::desc(&Self::entries(), &[Some(format.into())]));
         let params = std::array::from_fn(|_| Params::new(device, "radial hierarchical params"));
-        HierarchicalPass { pass, groups: Vec::new(), params, kernel: None }
+        HierarchicalPass { pass, format, taps_variant: [None; MAX_TAPS + 1], groups: Vec::new(), params, kernel: None }
+    }
+
+    fn entries() -> [wgpu::BindGroupLayoutEntry; 5] {
+        [
+            entry::float_texture(0),
+            entry::float_texture(1),
+            entry::sampler(2, wgpu::SamplerBindingType::Filtering),
+            uniform_params_entry(3),
+            params_entry(4),
+        ]
+    }
+
+    fn desc<'a>(
+        entries: &'a [wgpu::BindGroupLayoutEntry],
+        targets: &'a [Option<wgpu::ColorTargetState>],
+    ) -> FullscreenDesc<'a> {
+        FullscreenDesc {
+            label: "radial hierarchical",
+            module: "radial_hierarchical",
+            entries,
+            targets,
+            frame: None,
+            fragment: "fs_main",
+        }
+    }
+
+    /// Builds, once, the pipeline whose tap count for `samples` is a constant (`TAPS`):
+    /// lavapipe runs a pass 20% faster with a constant loop bound than with one from
+    /// the storage view. Until it exists the general pipeline draws, with the same result.
+    pub fn ensure_pipeline(&mut self, device: &wgpu::Device, samples: u32) {
+        let m = hierarchical_taps(samples) as usize;
+        if self.taps_variant[m].is_none() {
+            let (entries, targets) = (Self::entries(), [Some(self.format.into())]);
+            let index = self.pass.add_variant(device, &Self::desc(&entries, &targets), &[("TAPS", m as f64)]);
+            self.taps_variant[m] = Some(index);
+        }
     }
 
     /// Binds pass i's source (`sources[i]`: the occlusion, then each pass's output).
@@ -187,6 +211,7 @@ impl HierarchicalPass {
             self.kernel = Some((key, hierarchical_kernel(p.density, p.samples, p.decay)));
         }
         let kernel = &self.kernel.as_ref().expect("set above").1;
+        self.pass.variant = self.taps_variant[kernel.taps].unwrap_or(0);
         for (buffer, value) in self.params.iter().zip(hierarchical_params(p, kernel)) {
             buffer.write(queue, &value);
         }
@@ -194,7 +219,7 @@ impl HierarchicalPass {
 
     /// Draws pass `i` into an already begun pass.
     pub fn draw(&self, pass: &mut wgpu::RenderPass, i: usize) {
-        pass.set_pipeline(&self.pass.pipeline);
+        pass.set_pipeline(self.pass.active());
         pass.set_bind_group(0, &self.groups[i], &[]);
         pass.draw(0..3, 0..1);
     }

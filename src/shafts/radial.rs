@@ -205,6 +205,9 @@ impl ShaftTechnique for RadialShafts {
     fn configure(&mut self, device: &wgpu::Device, settings: &Settings, inputs: &FrameInputs) {
         let s = &settings.radial;
         self.gauss = s.gauss;
+        if s.mode == RadialMode::Hierarchical {
+            self.hierarchical.ensure_pipeline(device, s.samples);
+        }
         let key = (inputs.size, s.resolution_scale, inputs.target_generation);
         if self.key == Some(key) {
             return;
@@ -408,6 +411,7 @@ pub fn hierarchical_image(
     let (w, h) = occlusion.size();
     let sampler = linear_clamp_sampler(device);
     let mut pass = HierarchicalPass::new(device, FORMAT);
+    pass.ensure_pipeline(device, params.samples);
     let targets = ["pass 1", "pass 2", "pass 3"].map(|l| ColorTarget::new(device, l, w, h, FORMAT));
     pass.bind(device, [&occlusion.view, &targets[0].view, &targets[1].view], &occlusion.view, &sampler);
     pass.write(queue, params);
