@@ -68,12 +68,7 @@ pub fn hierarchical_kernel(density: f32, samples: u32, decay: f32) -> Hierarchic
     let (density, decay) = (finite_or_zero(density).clamp(0.0, 2.0), finite_or_zero(decay).clamp(0.0, 1.0));
     let m = hierarchical_taps(samples) as usize;
     let target = KernelFit::new(density, samples, decay);
-    // Start: Mitchell's step near the pixel, his decay between taps.
-    let s = (density / samples.max(1) as f64).max(1e-4);
-    let mut x0 = vec![s, 1.0];
-    for pass in 0..HIERARCHICAL_PASSES {
-        x0.extend((0..m).map(|q| decay.max(1e-6).ln() * (q * m.pow(pass as u32)) as f64));
-    }
+    let x0 = start(density, samples, decay, m);
     let score = |x: &[f64]| target.error(&tables(x, m), m);
     // A restart from the first result, with smaller steps, escapes the simplex's collapse.
     let x = nelder_mead(score, nelder_mead(score, x0, 0.2, 1500), 0.05, 1000);
@@ -85,6 +80,16 @@ pub fn hierarchical_kernel(density: f32, samples: u32, decay: f32) -> Hierarchic
         tap[1] *= scale;
     }
     kernel
+}
+
+/// The fit's start: Mitchell's step near the pixel, his decay between taps.
+fn start(density: f64, samples: u32, decay: f64, m: usize) -> Vec<f64> {
+    let s = (density / samples.max(1) as f64).max(1e-4);
+    let mut x0 = vec![s, 1.0];
+    for pass in 0..HIERARCHICAL_PASSES {
+        x0.extend((0..m).map(|q| decay.max(1e-6).ln() * (q * m.pow(pass as u32)) as f64));
+    }
+    x0
 }
 
 /// The tables for parameters x = [fine step, first tap's offset in steps, 3m log-weights].
@@ -248,13 +253,9 @@ mod tests {
             let m = hierarchical_taps(samples) as usize;
             let fit = KernelFit::new(density, samples, decay);
             let kernel = hierarchical_kernel(density as f32, samples, decay as f32);
-            let s = density / samples as f64;
-            let mut start = vec![s, 1.0];
-            for pass in 0..HIERARCHICAL_PASSES {
-                start.extend((0..m).map(|q| decay.ln() * (q * m.pow(pass as u32)) as f64));
-            }
             assert_eq!(kernel, hierarchical_kernel(density as f32, samples, decay as f32), "deterministic");
-            let (before, after) = (fit.error(&tables(&start, m), m), fit.error(&kernel.passes, m));
+            let (before, after) =
+                (fit.error(&tables(&start(density, samples, decay, m), m), m), fit.error(&kernel.passes, m));
             println!("{density}/{samples}/{decay}: {before} → {after}");
             assert!(after < 0.7 * before, "{density}/{samples}/{decay}: {before} → {after}");
             let total: f64 = kernel.combined().iter().map(|t| t[1]).sum();
