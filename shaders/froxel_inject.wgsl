@@ -11,26 +11,33 @@
 @group(1) @binding(4) var linear_clamp: sampler;
 @group(1) @binding(5) var injected: texture_storage_2d_array<rgba16float, write>;
 
-fn sun_visible(p: vec3<f32>) -> f32 {
-    let c = frame.light_view_proj * vec4<f32>(p, 1.0);
-    let l = vec3<f32>(c.x * 0.5 + 0.5, 0.5 - c.y * 0.5, c.z);
+// Specialisations chosen from the settings, as in the volumetric march: lavapipe pays
+// for code that a branch skips. MEDIUM_VARIES: height fog, noise or fog volumes;
+// LIGHTS: local lights in the medium.
+override MEDIUM_VARIES: bool = false;
+override LIGHTS: bool = false;
+
+// The taps' Halton points (bases 2, 3, 5), 0..1 per axis, from the CPU
+// (`froxel::tap_points`): the radical inverse's integer divisions cost more per tap
+// than the comparison they place.
+struct TapPoints {
+    points: array<vec4<f32>, 64>,
+};
+@group(1) @binding(6) var<uniform> taps_table: TapPoints;
+
+// A world point (w = 1) or direction (w = 0) in shadow-map space: uv with y down, and
+// stored depth. The sun's projection is orthographic, so the map is affine in p.
+fn shadow_space(p: vec4<f32>) -> vec3<f32> {
+    let c = frame.light_view_proj * p;
+    return vec3<f32>(0.5 * (c.x + p.w), 0.5 * (p.w - c.y), c.z);
+}
+
+// The sun's visibility at a shadow-space point; lit off the map.
+fn sun_visible(l: vec3<f32>) -> f32 {
     if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
         return 1.0;
     }
     return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, l.z + params.mapping.w);
-}
-
-// The radical inverse of i in base b: the Halton sequence's i-th value.
-fn radical_inverse(i: u32, b: u32) -> f32 {
-    var f = 1.0;
-    var r = 0.0;
-    var n = i;
-    while (n > 0u) {
-        f /= f32(b);
-        r += f * f32(n % b);
-        n /= b;
-    }
-    return r;
 }
 
 // A point of the cell (x, y, slice) at fractions o in 0..1 of its extent.
@@ -61,20 +68,30 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let cell = vec3<f32>(id);
     let taps = max(params.size.w, 1u);
+    // A point of the cell at fractions o is eye + ray(o.xy)·depth(o.z), and the ray at
+    // unit view depth is affine across the cell: each tap costs a few multiply-adds, an
+    // exp2 and its comparison.
+    let size = vec2<f32>(params.size.xy);
+    let ray0 = view_ray(cell.xy / size);
+    let ray_x = view_ray((cell.xy + vec2<f32>(1.0, 0.0)) / size) - ray0;
+    let ray_y = view_ray((cell.xy + vec2<f32>(0.0, 1.0)) / size) - ray0;
+    let l_eye = shadow_space(vec4<f32>(frame.camera_pos.xyz, 1.0));
+    let l_ray = shadow_space(vec4<f32>(ray0, 0.0));
+    let l_x = shadow_space(vec4<f32>(ray_x, 0.0));
+    let l_y = shadow_space(vec4<f32>(ray_y, 0.0));
     var v = 0.0;
     var lo = 1.0;
     var hi = 0.0;
     for (var t = 0u; t < taps; t++) {
         // Taps at Halton points of the cell, the whole set shifted by this frame's jitter.
-        let h = vec3<f32>(radical_inverse(t, 2u), radical_inverse(t, 3u), radical_inverse(t, 5u));
-        let o = fract(h + 0.5 + params.jitter.xyz);
-        let s = sun_visible(cell_point(cell, o));
+        let o = fract(taps_table.points[min(t, 63u)].xyz + 0.5 + params.jitter.xyz);
+        let s = sun_visible(l_eye + (l_ray + o.x * l_x + o.y * l_y) * slice_depth(cell.z + o.z));
         v += s;
         lo = min(lo, s);
         hi = max(hi, s);
     }
     v /= f32(taps);
-    let centre = cell_point(cell, vec3<f32>(0.5));
+    let centre = frame.camera_pos.xyz + (ray0 + 0.5 * (ray_x + ray_y)) * slice_depth(cell.z + 0.5);
     if (params.mapping.z > 0.0) {
         let h = reprojected(centre);
         if (h.y > 0.0) {
@@ -88,14 +105,19 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     let cos_theta = dot(dir, frame.sun_dir.xyz);
     // Height fog and fog volumes: the haze's own scattering at the cell, and the sunlight
     // they leave there.
-    let volumes = volumes_at(centre);
-    let local = haze_density(centre.y) + volumes.x;
-    let density = select(0.0, local * haze_noise_factor(centre), medium_varies());
+    var density = 0.0;
+    var sun = frame.sun_color.rgb;
+    if (MEDIUM_VARIES && medium_varies()) {
+        let volumes = volumes_at(centre);
+        density = (haze_density(centre.y) + volumes.x) * haze_noise_factor(centre);
+        sun *= haze_sun_transmittance(centre.y) * exp(-volumes.y);
+    }
     let haze = density * hg_phase(cos_theta, params.beta_mie.w);
-    let sun = frame.sun_color.rgb * (haze_sun_transmittance(centre.y) * exp(-volumes.y));
-    let s = (scattering(cos_theta) + haze) * sun * (v - contrast * (1.0 - v));
-    let lights = lights_source(centre, dir, density, cell_radius2(cell));
-    textureStore(injected, id.xy, id.z, vec4<f32>(s + lights, v));
+    var s = (scattering(cos_theta) + haze) * sun * (v - contrast * (1.0 - v));
+    if (LIGHTS && lights_on()) {
+        s += lights_source(centre, dir, density, cell_radius2(cell));
+    }
+    textureStore(injected, id.xy, id.z, vec4<f32>(s, v));
 }
 
 // Half the largest extent of a cell, squared (m²): across it at its centre's depth, or

@@ -9,6 +9,10 @@
 @group(1) @binding(2) var inscatter_volume: texture_storage_2d_array<rgba16float, write>;
 @group(1) @binding(3) var transmittance_volume: texture_storage_2d_array<rgba16float, write>;
 
+// A pipeline constant, as in the injection: the varying medium's path only where the
+// settings ask for it (lavapipe pays for code that a branch skips).
+override MEDIUM_VARIES: bool = false;
+
 @compute @workgroup_size(8, 8, 1)
 fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (any(id.xy >= params.size.xy)) {
@@ -30,12 +34,13 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
         let d = max(s1 - s0, 0.0);
         // Height fog: the slice's own haze, from the exact optical depth across it; fog
         // volumes: their density at the slice's middle, where the injection took it.
-        let start = frame.camera_pos.xyz + dir * s0;
-        let middle = start + dir * (d * 0.5);
-        let noise = haze_noise_factor(middle);
-        let local = haze_optical_depth(start, dir, d) / max(d, 1e-6) + volumes_density(middle);
-        let haze = select(0.0, local * noise, fog);
-        let sigma = clear + vec3<f32>(haze);
+        var sigma = clear;
+        if (MEDIUM_VARIES && fog) {
+            let start = frame.camera_pos.xyz + dir * s0;
+            let middle = start + dir * (d * 0.5);
+            let local = haze_optical_depth(start, dir, d) / max(d, 1e-6) + volumes_density(middle);
+            sigma += vec3<f32>(local * haze_noise_factor(middle));
+        }
         let source = textureLoad(injected, id.xy, k, 0).rgb;
         let t = exp(-sigma * d);
         let step = select(source * (1.0 - t) / max(sigma, vec3<f32>(1e-7)), source * d, naive);

@@ -27,6 +27,10 @@ pub struct Timings {
     pub passes: Vec<PassTiming>,
     /// Median of the frames' summed pass times (or wall time).
     pub total_ms: f64,
+    /// Median CPU wall time from recording a frame to its completion: beside the
+    /// timestamps, it shows any work they miss (see [`crate::gpu::GpuProfiler`]'s note
+    /// on lavapipe's compute passes).
+    pub wall_ms: f64,
 }
 
 /// The median; NaN for no values.
@@ -52,10 +56,12 @@ pub fn time_frames(h: &mut Headless, warmup: u32, frames: u32) -> Result<Timings
     }
     let mut per_pass: Vec<(&'static str, Vec<f64>)> = Vec::new();
     let mut totals = Vec::new();
+    let mut walls = Vec::new();
     for _ in 0..frames.max(1) {
         let t0 = Instant::now();
         h.render()?;
         let wall = t0.elapsed().as_secs_f64() * 1e3;
+        walls.push(wall);
         let times = h.renderer.profiler.read(&h.ctx.device);
         if times.is_empty() {
             totals.push(wall);
@@ -73,6 +79,7 @@ pub fn time_frames(h: &mut Headless, warmup: u32, frames: u32) -> Result<Timings
         source: if per_pass.is_empty() { "cpu-wall" } else { "gpu-timestamps" },
         passes: per_pass.into_iter().map(|(n, v)| PassTiming { pass: n.to_string(), median_ms: median(v) }).collect(),
         total_ms: median(totals),
+        wall_ms: median(walls),
     })
 }
 
@@ -83,6 +90,7 @@ pub fn print_table(label: &str, t: &Timings) {
         println!("  {:<14} {:>9.3} ms", p.pass, p.median_ms);
     }
     println!("  {:<14} {:>9.3} ms", "total", t.total_ms);
+    println!("  {:<14} {:>9.3} ms", "wall", t.wall_ms);
 }
 
 #[cfg(test)]

@@ -3,6 +3,13 @@
 //! Passes ask for their `timestamp_writes` by name; after submission the profiler
 //! resolves and reads the pairs back. On devices without timestamp support every call
 //! is a no-op and `read` returns nothing, so callers fall back to CPU wall time.
+//!
+//! lavapipe writes a timestamp only when it next flushes its rasterizer, and a compute
+//! dispatch does not flush: the timestamp that opens a compute pass was written after
+//! the dispatch had run, so the pass read near zero and its time fell between passes
+//! (froxel's injection: 0.01 ms by timestamps in a 1.8 s frame). Beginning a render pass
+//! flushes, so on a CPU device the compute pass's opening timestamp is written by an
+//! empty render pass just before it.
 
 use std::ops::Range;
 
@@ -15,6 +22,9 @@ pub struct GpuProfiler {
     readback: Option<wgpu::Buffer>,
     names: Vec<&'static str>,
     period_ns: f32,
+    /// A 1×1 target for the empty render pass that opens each compute pass's interval
+    /// (CPU devices only; see the module's note).
+    flush_target: Option<wgpu::TextureView>,
 }
 
 /// Milliseconds per named pass, in submission order.
@@ -23,6 +33,7 @@ pub type PassTimes = Vec<(&'static str, f64)>;
 impl GpuProfiler {
     /// A profiler on `device`; with `enabled` false (no timestamp support) every call is a no-op.
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, enabled: bool) -> Self {
+        let cpu = device.adapter_info().device_type == wgpu::DeviceType::Cpu;
         let size = (MAX_PASSES * 2 * 8) as u64;
         let make = |usage, label| {
             device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
@@ -40,6 +51,20 @@ impl GpuProfiler {
             readback: enabled.then(|| make(wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ, "ts readback")),
             names: Vec::with_capacity(MAX_PASSES as usize),
             period_ns: queue.get_timestamp_period(),
+            flush_target: (enabled && cpu).then(|| {
+                device
+                    .create_texture(&wgpu::TextureDescriptor {
+                        label: Some("ts flush target"),
+                        size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+                        mip_level_count: 1,
+                        sample_count: 1,
+                        dimension: wgpu::TextureDimension::D2,
+                        format: wgpu::TextureFormat::R8Unorm,
+                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                        view_formats: &[],
+                    })
+                    .create_view(&Default::default())
+            }),
         }
     }
 
@@ -74,13 +99,39 @@ impl GpuProfiler {
         })
     }
 
-    /// Timestamp writes for a compute pass named `name`; `None` when disabled or once 32 passes
-    /// have asked this frame.
-    pub fn compute_pass(&mut self, name: &'static str) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+    /// Timestamp writes for a compute pass named `name`, to begin next in `enc`; `None`
+    /// when disabled or once 32 passes have asked this frame. On a CPU device the opening
+    /// timestamp is written here, by an empty render pass (see the module's note).
+    pub fn compute_pass(
+        &mut self,
+        enc: &mut wgpu::CommandEncoder,
+        name: &'static str,
+    ) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
         let r = self.next_pair(name)?;
+        let query_set = self.queries.as_ref()?;
+        let mut beginning = Some(r.start);
+        if let Some(view) = &self.flush_target {
+            enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("ts flush"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Discard },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: Some(wgpu::RenderPassTimestampWrites {
+                    query_set,
+                    beginning_of_pass_write_index: beginning.take(),
+                    end_of_pass_write_index: None,
+                }),
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+        }
         Some(wgpu::ComputePassTimestampWrites {
-            query_set: self.queries.as_ref()?,
-            beginning_of_pass_write_index: Some(r.start),
+            query_set,
+            beginning_of_pass_write_index: beginning,
             end_of_pass_write_index: Some(r.start + 1),
         })
     }

@@ -22,7 +22,7 @@ use crate::gpu::GpuProfiler;
 use crate::passes::compute::ComputePass;
 use crate::passes::entry;
 use crate::passes::fullscreen::{FullscreenDesc, FullscreenPass};
-use crate::passes::targets::{linear_clamp_sampler, params_entry, ColorTarget, Params};
+use crate::passes::targets::{linear_clamp_sampler, params_entry, uniform_params_entry, ColorTarget, Params};
 use crate::settings::{FroxelIntegration, Settings};
 use glam::DVec3;
 
@@ -67,6 +67,18 @@ pub struct FroxelParams {
     pub size: [u32; 4],
     /// x: integration (0 analytic, 1 naive).
     pub modes: [u32; 4],
+}
+
+/// Most shadow taps per cell (`froxel.shadow_taps`' range).
+pub const MAX_TAPS: usize = 64;
+
+/// The injection's tap points in a cell, 0..1 per axis: Halton points in bases 2, 3
+/// and 5, one per tap (the shader shifts the whole set by each frame's jitter).
+pub fn tap_points() -> [[f32; 4]; MAX_TAPS] {
+    std::array::from_fn(|t| {
+        let t = t as u32;
+        [radical_inverse(t, 2), radical_inverse(t, 3), radical_inverse(t, 5), 0.0]
+    })
 }
 
 /// Unreal's slice distribution between the near plane and the reach.
@@ -234,6 +246,8 @@ pub struct FroxelShafts {
     integrate: ComputePass,
     apply: FullscreenPass,
     params: Params<FroxelParams>,
+    /// The injection's tap points ([`tap_points`]), written once.
+    tap_points: wgpu::Buffer,
     shadow_samplers: ShadowSamplers,
     linear: wgpu::Sampler,
     volumes: Option<Volumes>,
@@ -263,8 +277,13 @@ impl FroxelShafts {
                 volume_entry(3, true),
                 entry::sampler(4, wgpu::SamplerBindingType::Filtering),
                 storage_3d(5),
+                uniform_params_entry(6),
             ],
-        );
+        )
+        // Variant 1 | MEDIUM_VARIES, 2 | LIGHTS (see `prepare`).
+        .with_variant(device, &[("MEDIUM_VARIES", 1.0)])
+        .with_variant(device, &[("LIGHTS", 1.0)])
+        .with_variant(device, &[("MEDIUM_VARIES", 1.0), ("LIGHTS", 1.0)]);
         let integrate = ComputePass::new(
             device,
             "froxel integration",
@@ -272,7 +291,8 @@ impl FroxelShafts {
             "cs_main",
             frame_layout,
             &[params_entry(0), volume_entry(1, false), storage_3d(2), storage_3d(3)],
-        );
+        )
+        .with_variant(device, &[("MEDIUM_VARIES", 1.0)]);
         let apply = FullscreenPass::new(
             device,
             &FullscreenDesc {
@@ -295,6 +315,14 @@ impl FroxelShafts {
             integrate,
             apply,
             params: Params::new(device, "froxel params"),
+            tap_points: wgpu::util::DeviceExt::create_buffer_init(
+                device,
+                &wgpu::util::BufferInitDescriptor {
+                    label: Some("froxel tap points"),
+                    contents: bytemuck::cast_slice(&tap_points()),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                },
+            ),
             shadow_samplers: ShadowSamplers::new(device, "froxel shadow compare"),
             linear: linear_clamp_sampler(device),
             volumes: None,
@@ -322,6 +350,7 @@ impl FroxelShafts {
                 tv(&v.history.view),
                 wgpu::BindingResource::Sampler(&self.linear),
                 tv(&v.injected.view),
+                self.tap_points.as_entire_binding(),
             ],
         );
         let integrate = self.integrate.make_group(
@@ -437,6 +466,9 @@ impl ShaftTechnique for FroxelShafts {
         let index = info.history.index;
         let use_history = f.temporal && index > 0 && self.history_index == Some(index - 1);
         let weight = if use_history { info.history.blend_weight(f.history_weight) } else { 0.0 };
+        let varies = crate::atmosphere::medium_varies(&settings.atmosphere);
+        self.inject.variant = varies as usize | (!settings.lights.is_empty() as usize) << 1;
+        self.integrate.variant = varies as usize;
         self.last = Some(self.write_params(queue, settings, info, weight));
     }
 
@@ -452,7 +484,7 @@ impl ShaftTechnique for FroxelShafts {
         };
         let [gx, gy, gz] = v.grid;
         {
-            let ts = profiler.compute_pass("injection");
+            let ts = profiler.compute_pass(enc, "injection");
             let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("froxel injection"),
                 timestamp_writes: ts,
@@ -471,7 +503,7 @@ impl ShaftTechnique for FroxelShafts {
             self.history_index = None;
         }
         {
-            let ts = profiler.compute_pass("integration");
+            let ts = profiler.compute_pass(enc, "integration");
             let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("froxel integration"),
                 timestamp_writes: ts,

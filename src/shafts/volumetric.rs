@@ -246,7 +246,8 @@ impl ShaftTechnique for VolumetricShafts {
             self.march.draw(&mut p, frame);
         }
         if let Some((_, index)) = self.accumulate {
-            self.temporal.record(enc, frame, profiler.compute_pass("reprojection"));
+            let ts = profiler.compute_pass(enc, "reprojection");
+            self.temporal.record(enc, frame, ts);
             enc.copy_texture_to_texture(
                 self.accumulated.texture.as_image_copy(),
                 self.history.texture.as_image_copy(),

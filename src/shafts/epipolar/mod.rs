@@ -226,7 +226,7 @@ impl EpipolarShafts {
         let (Some(b), p) = (&self.buffers, &self.passes) else { return };
         enc.clear_buffer(&b.list, 0, Some(4));
         {
-            let ts = profiler.compute_pass("epi compact");
+            let ts = profiler.compute_pass(enc, "epi compact");
             let mut c = enc
                 .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("epi compact"), timestamp_writes: ts });
             p.compact.bind(&mut c, frame, compact);
@@ -239,7 +239,7 @@ impl EpipolarShafts {
             p.args.bind(&mut c, frame, compact);
             c.dispatch_workgroups(1, 1, 1);
         }
-        let ts = profiler.compute_pass("epi march");
+        let ts = profiler.compute_pass(enc, "epi march");
         let mut c =
             enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("epi march"), timestamp_writes: ts });
         p.march.bind(&mut c, frame, &b.groups.march);
