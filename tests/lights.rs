@@ -672,3 +672,37 @@ fn radial_blur_streaks_only_lights_the_eye_sees() {
         }
     }
 }
+
+/// With lights, the temporal accumulation's first frame is the single frame: the sun's
+/// part of each frame is clamped before the lights' light is added. The accumulation of
+/// the signed sun (which `shadow_contrast` makes negative in shadowed air) took the
+/// lamp's light under the canopy with it.
+#[test]
+fn a_lamp_under_the_canopy_keeps_its_light_in_the_accumulation() {
+    let h = headless(&[], 16, 9);
+    let info = h.renderer.frame_info();
+    let lamp = info.camera.position + info.camera.forward() * 10.0 + Vec3::Y * 0.5;
+    let l = lights(&[point(lamp, 200_000.0)]);
+    let added = |temporal: &str| {
+        let o = [
+            "technique=volumetric",
+            "volumetric.blur=none",
+            "volumetric.resolution_scale=1",
+            "scene.leaves_per_tree=600",
+            temporal,
+            &l,
+        ];
+        let mut h = headless(&o, 96, 54);
+        h.render().unwrap();
+        buffer(&h, "inscatter")
+    };
+    let (single, first) = (added("volumetric.temporal=false"), added("volumetric.temporal=true"));
+    let brightest = single.data.iter().fold(0.0f32, |m, x| m.max(*x));
+    let worst = single.data.iter().zip(&first.data).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+    println!("in-scatter: brightest {brightest:.3e}, largest difference of the first accumulated frame {worst:.2e}");
+    assert!(brightest > 0.0, "the lamp and the sun light the air");
+    assert!(
+        worst <= 1e-6 * brightest,
+        "the first accumulated frame differs by {worst:.2e} (brightest {brightest:.3e})"
+    );
+}

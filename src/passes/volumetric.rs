@@ -21,7 +21,8 @@ pub struct VolumetricParams {
     /// x: this frame's jitter offset, added (mod 1) to every pixel's start offset; 0
     /// when not accumulating over frames. y: 1 when accumulating: the sun's in-scatter is
     /// then written with its sign (`shadow_contrast` can make it negative) and clamped
-    /// after the accumulation, since the mean of clamped noisy frames is biased.
+    /// after the accumulation, since the mean of clamped noisy frames is biased; not
+    /// with local lights, whose light the negative sum would cancel.
     pub temporal: [f32; 4],
     /// x: equiangular samples per local light.
     pub lights: [u32; 4],

@@ -217,6 +217,11 @@ impl ShaftTechnique for VolumetricShafts {
         let varies = crate::atmosphere::medium_varies(&settings.atmosphere);
         self.march.specialise(v.soft_shadows, varies, !settings.lights.is_empty());
         let offset = if v.temporal { (index as f64 * GOLDEN_RATIO_FRACTION).fract() as f32 } else { 0.0 };
+        // The accumulation keeps the sun's in-scatter signed (passes::volumetric's
+        // `temporal`), but one buffer holds the sun and the lights: a negative sun sum
+        // would cancel the lights' light in shadowed air. With lights, each frame clamps
+        // the sun's part as a single frame does.
+        let signed = v.temporal && settings.lights.is_empty();
         self.march.params.write(
             queue,
             &VolumetricParams {
@@ -224,7 +229,7 @@ impl ShaftTechnique for VolumetricShafts {
                 beta_mie: rgb(c.beta_mie),
                 medium: [c.mie_g as f32, v.max_distance, v.shadow_contrast, bias],
                 march: [v.samples, jitter, low_w, low_h],
-                temporal: [offset, v.temporal as u32 as f32, 0.0, 0.0],
+                temporal: [offset, signed as u32 as f32, 0.0, 0.0],
                 lights: [v.light_samples, 0, 0, 0],
             },
         );
