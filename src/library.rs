@@ -460,6 +460,7 @@ impl LightShafts {
             shadow_generation: self.generation,
             target_generation: self.generation,
             capture: false,
+            interactive: false,
         };
         let (technique, settings) = (&mut self.technique, &self.settings);
         crate::gpu::context::creating(device, "shaft buffers", "the application's device", || {

@@ -295,3 +295,39 @@ fn sweep_smoothly(mode: &str) {
         mode,
     ]);
 }
+
+/// The kernel's (density, samples, decay) as the last frame's report gives them.
+fn fitted_for(h: &komorebi::headless::Headless) -> f64 {
+    let t = h.renderer.technique().expect("radial runs");
+    let report = t.report(&h.ctx.device, &h.ctx.queue, &h.renderer.settings);
+    report["radial"]["kernel_fitted_for"]["density"].as_f64().expect("a hierarchical kernel")
+}
+
+/// The viewer's frames refit the hierarchical kernel off the render thread: the frame
+/// after a change of `radial.density` still draws the previous kernel, and once the fit
+/// lands the frame is exactly the one a non-interactive renderer draws at once (the fit
+/// takes 50-150 ms, a stutter at every step of a dragged slider).
+#[test]
+fn interactive_frames_refit_the_kernel_in_the_background() {
+    let base = ["technique=radial-blur", "radial.mode=hierarchical", "scene.leaves_per_tree=300"];
+    let changed: Vec<&str> = base.iter().copied().chain(["radial.density=0.6"]).collect();
+    let mut h = headless(&base, 96, 54);
+    h.renderer.interactive = true;
+    h.render().unwrap();
+    let before = fitted_for(&h);
+    h.set_settings(&settings(&changed)).unwrap();
+    h.render().unwrap();
+    assert_eq!(fitted_for(&h), before, "the first interactive frame draws the previous kernel");
+    let mut frames = 1;
+    while (fitted_for(&h) - 0.6).abs() > 1e-6 {
+        assert!(frames < 400, "the background fit never landed");
+        std::thread::sleep(std::time::Duration::from_millis(25));
+        h.render().unwrap();
+        frames += 1;
+    }
+    let landed = h.read_ldr();
+    let mut at_once = headless(&changed, 96, 54);
+    at_once.render().unwrap();
+    assert!((fitted_for(&at_once) - 0.6).abs() < 1e-6, "a non-interactive frame fits at once");
+    assert_eq!(landed.data, at_once.read_ldr().data, "after {frames} frames the fitted kernel draws the same image");
+}

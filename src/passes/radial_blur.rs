@@ -132,15 +132,32 @@ pub struct HierarchicalPass {
     /// Each pass's parameters.
     pub params: [Params<HierarchicalParams>; HIERARCHICAL_PASSES],
     /// The kernel and the (density, samples, decay) bits it was built for.
-    kernel: Option<((u32, u32, u32), HierarchicalKernel)>,
+    kernel: Option<(KernelKey, HierarchicalKernel)>,
+    /// A kernel being fitted off the render thread, and what for.
+    pending: Option<(KernelKey, std::thread::JoinHandle<HierarchicalKernel>)>,
+    /// Refit in the background and draw with the last kernel until the fit lands
+    /// (interactive frames; [`crate::render::Renderer::interactive`]).
+    pub background_fit: bool,
 }
+
+/// The (density, samples, decay) bits a kernel is fitted for.
+type KernelKey = (u32, u32, u32);
 
 impl HierarchicalPass {
     /// The pipeline, writing `format`.
     pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
         let pass = FullscreenPass::new(device, &Self::desc(&Self::entries(), &[Some(format.into())]));
         let params = std::array::from_fn(|_| Params::new(device, "radial hierarchical params"));
-        HierarchicalPass { pass, format, taps_variant: [None; MAX_TAPS + 1], groups: Vec::new(), params, kernel: None }
+        HierarchicalPass {
+            pass,
+            format,
+            taps_variant: [None; MAX_TAPS + 1],
+            groups: Vec::new(),
+            params,
+            kernel: None,
+            pending: None,
+            background_fit: false,
+        }
     }
 
     fn entries() -> [wgpu::BindGroupLayoutEntry; 5] {
@@ -204,17 +221,46 @@ impl HierarchicalPass {
     }
 
     /// Writes the passes' parameters for Mitchell's; the kernel is rebuilt only when
-    /// `density`, `samples` or `decay` change.
+    /// `density`, `samples` or `decay` change (in the background with `background_fit`).
     pub fn write(&mut self, queue: &wgpu::Queue, p: &RadialParams) {
-        let key = (p.density.to_bits(), p.samples, p.decay.to_bits());
-        if self.kernel.as_ref().is_none_or(|(k, _)| *k != key) {
-            self.kernel = Some((key, hierarchical_kernel(p.density, p.samples, p.decay)));
-        }
-        let kernel = &self.kernel.as_ref().expect("set above").1;
+        self.update_kernel(p);
+        let Some((_, kernel)) = &self.kernel else { return };
         self.pass.variant = self.taps_variant[kernel.taps].unwrap_or(0);
         for (buffer, value) in self.params.iter().zip(hierarchical_params(p, kernel)) {
             buffer.write(queue, &value);
         }
+    }
+
+    /// Makes the kernel the one for `p`'s parameters, or with `background_fit` and a
+    /// kernel to draw with meanwhile, lands a finished fit and starts the next one (one
+    /// at a time: a dragged slider gets a fit for where it is when the last one lands).
+    fn update_kernel(&mut self, p: &RadialParams) {
+        let key = (p.density.to_bits(), p.samples, p.decay.to_bits());
+        if self.pending.as_ref().is_some_and(|(_, job)| job.is_finished()) {
+            let (fitted, job) = self.pending.take().expect("checked above");
+            // A fit that panicked is redone below, on this thread.
+            if let Ok(kernel) = job.join() {
+                self.kernel = Some((fitted, kernel));
+            }
+        }
+        if self.kernel.as_ref().is_some_and(|(k, _)| *k == key) {
+            return;
+        }
+        if self.background_fit && self.kernel.is_some() {
+            if self.pending.is_none() {
+                let (density, samples, decay) = (p.density, p.samples, p.decay);
+                let job = std::thread::spawn(move || hierarchical_kernel(density, samples, decay));
+                self.pending = Some((key, job));
+            }
+            return;
+        }
+        self.kernel = Some((key, hierarchical_kernel(p.density, p.samples, p.decay)));
+    }
+
+    /// The (density, samples, decay) the kernel in use was fitted for: the settings', or
+    /// a previous frame's while a background fit runs.
+    pub fn kernel_fitted_for(&self) -> Option<(f32, u32, f32)> {
+        self.kernel.as_ref().map(|((d, s, k), _)| (f32::from_bits(*d), *s, f32::from_bits(*k)))
     }
 
     /// Draws pass `i` into an already begun pass.

@@ -132,6 +132,10 @@ pub struct Renderer {
     haze_drift: (f32, f32),
     /// Fill the full-resolution copies that only dumps and tests read (costs a little).
     pub capture_buffers: bool,
+    /// Frames are shown as they come (the viewer): work that would stall one, such as
+    /// refitting the radial blur's kernel, runs off the render thread and lands in a
+    /// later frame. Off, every frame is exactly what its settings say.
+    pub interactive: bool,
     /// The techniques the last frame ran, as registry indices (left, then right).
     last_ran: Vec<usize>,
     /// What the next frame may reuse from this one (see [`Renderer::cut_history`]).
@@ -206,6 +210,7 @@ impl Renderer {
             haze_drift: (settings.animation.time_s, 0.0),
             wind: settings.animation.wind,
             capture_buffers: false,
+            interactive: false,
             last_ran: Vec::new(),
             history: FrameHistory::NONE,
             shadow_cache: None,
@@ -235,6 +240,7 @@ impl Renderer {
             shadow_generation: self.shadow_generation,
             target_generation: self.target_generation,
             capture: self.capture_buffers,
+            interactive: self.interactive,
         };
         let Some(t) = self.techniques[index].as_mut() else { return Ok(()) };
         let settings = &self.settings;

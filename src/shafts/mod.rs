@@ -104,6 +104,8 @@ pub struct FrameInputs<'a> {
     pub target_generation: u64,
     /// Whether the frame's intermediate buffers are kept for dumps and tests.
     pub capture: bool,
+    /// Whether slow set-up may finish in a later frame ([`crate::render::Renderer::interactive`]).
+    pub interactive: bool,
 }
 
 /// How the resolve pass brings a technique's in-scatter image to full resolution.

@@ -208,6 +208,7 @@ impl ShaftTechnique for RadialShafts {
         if s.mode == RadialMode::Hierarchical {
             self.hierarchical.ensure_pipeline(device, s.samples);
         }
+        self.hierarchical.background_fit = inputs.interactive;
         let key = (inputs.size, s.resolution_scale, inputs.target_generation);
         if self.key == Some(key) {
             return;
@@ -349,6 +350,11 @@ impl ShaftTechnique for RadialShafts {
         let entry = serde_json::json!({
             "mode": s.mode,
             "taps_per_pass": crate::passes::radial_blur::hierarchical_taps(s.samples),
+            // The viewer refits in the background: until a fit lands, the kernel drawn
+            // is the one for earlier settings.
+            "kernel_fitted_for": self.hierarchical.kernel_fitted_for().map(|(density, samples, decay)| {
+                serde_json::json!({ "density": density, "samples": samples, "decay": decay })
+            }),
             "samples": s.samples,
             "density": s.density,
             "weight": s.weight,

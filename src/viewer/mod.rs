@@ -238,7 +238,9 @@ impl State {
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
         surface.configure(&ctx.device, &config);
-        let renderer = Renderer::new(&ctx, settings, config.width, config.height, format)?;
+        let mut renderer = Renderer::new(&ctx, settings, config.width, config.height, format)?;
+        // A slider that refits the radial kernel (50-150 ms) must not stall the frame.
+        renderer.interactive = true;
         let gui = Gui::new(&window, &ctx.device, format.remove_srgb_suffix());
         let ui = UiState {
             preset: script.preset.clone(),
