@@ -11,13 +11,18 @@ struct ShadowOut {
     @location(1) @interpolate(flat) layer: u32,
 };
 
-@vertex
-fn vs_main(v: VertexIn) -> ShadowOut {
+// A caster's vertex through a light's view-projection, with the wind's sway.
+fn caster(v: VertexIn, view_proj: mat4x4<f32>) -> ShadowOut {
     var out: ShadowOut;
-    out.clip = frame.light_view_proj * vec4<f32>(wind_offset(v.position, v.sway), 1.0);
+    out.clip = view_proj * vec4<f32>(wind_offset(v.position, v.sway), 1.0);
     out.uv = v.uv;
     out.layer = v.layer;
     return out;
+}
+
+@vertex
+fn vs_main(v: VertexIn) -> ShadowOut {
+    return caster(v, frame.light_view_proj);
 }
 
 @fragment
@@ -38,9 +43,5 @@ struct LightView {
 
 @vertex
 fn vs_light(v: VertexIn) -> ShadowOut {
-    var out: ShadowOut;
-    out.clip = light_view.view_proj * vec4<f32>(wind_offset(v.position, v.sway), 1.0);
-    out.uv = v.uv;
-    out.layer = v.layer;
-    return out;
+    return caster(v, light_view.view_proj);
 }

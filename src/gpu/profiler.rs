@@ -52,17 +52,8 @@ impl GpuProfiler {
             names: Vec::with_capacity(MAX_PASSES as usize),
             period_ns: queue.get_timestamp_period(),
             flush_target: (enabled && cpu).then(|| {
-                device
-                    .create_texture(&wgpu::TextureDescriptor {
-                        label: Some("ts flush target"),
-                        size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
-                        mip_level_count: 1,
-                        sample_count: 1,
-                        dimension: wgpu::TextureDimension::D2,
-                        format: wgpu::TextureFormat::R8Unorm,
-                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-                        view_formats: &[],
-                    })
+                let usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
+                super::one_texel_texture(device, "ts flush target", wgpu::TextureFormat::R8Unorm, usage)
                     .create_view(&Default::default())
             }),
         }

@@ -220,17 +220,7 @@ fn map_size(resolution: u32, layers: u32) -> (u32, u32) {
 
 /// A 1×1 single-layer map, bound while no light is shadowed (or before the pass exists).
 pub fn placeholder_maps(device: &wgpu::Device) -> wgpu::TextureView {
-    device
-        .create_texture(&wgpu::TextureDescriptor {
-            label: Some("no light shadow maps"),
-            size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: FORMAT,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        })
+    crate::gpu::one_texel_texture(device, "no light shadow maps", FORMAT, wgpu::TextureUsages::TEXTURE_BINDING)
         .create_view(&wgpu::TextureViewDescriptor {
             dimension: Some(wgpu::TextureViewDimension::D2Array),
             ..Default::default()

@@ -498,17 +498,8 @@ impl Renderer {
 }
 
 fn placeholder_view(device: &wgpu::Device) -> wgpu::TextureView {
-    device
-        .create_texture(&wgpu::TextureDescriptor {
-            label: Some("placeholder"),
-            size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rgba8Unorm,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        })
+    let usage = wgpu::TextureUsages::TEXTURE_BINDING;
+    crate::gpu::one_texel_texture(device, "placeholder", wgpu::TextureFormat::Rgba8Unorm, usage)
         .create_view(&Default::default())
 }
 
