@@ -75,3 +75,47 @@ fn no_stale_shadows_after_new_settings_or_a_new_scene() {
         assert_eq!(image.data, expected.data, "{key}: the frame differs from a fresh renderer's");
     }
 }
+
+/// A shadowed spot over the avenue: `lights=[…]` at height `y`.
+fn spot_at(y: f32) -> String {
+    format!(
+        "lights=[{{kind=\"spot\", position=[0, {y}, 6], direction=[0, -1, -0.3], intensity_cd=2e6, range_m=100, \
+         inner_deg=25, outer_deg=35, color=[1, 1, 1], shadows=true}}]"
+    )
+}
+
+#[test]
+fn a_shadowed_spots_map_is_reused_until_the_light_or_the_leaves_move() {
+    let spot = spot_at(7.0);
+    let base: Vec<&str> =
+        BASE.iter().copied().chain(["sun.elevation_deg=-10", "technique=volumetric", &spot]).collect();
+    let mut on = headless(&base, 160, 90);
+    let mut off = headless(&[&base[..], &["shadow.cache=false"]].concat(), 160, 90);
+    let both = |on: &mut Headless, off: &mut Headless| {
+        let (a, b) = (frame(on).0, frame(off).0);
+        assert!(!off.renderer.light_shadows_cached, "with the cache off every frame draws the spot's map");
+        assert_eq!(a.data, b.data, "the reused spot map changed the image");
+        on.renderer.light_shadows_cached
+    };
+    for i in 0..3 {
+        assert_eq!(both(&mut on, &mut off), i > 0, "frame {i}: only the first frame draws the spot's map");
+    }
+    // The light moves: its map is redrawn, and the image is the uncached one.
+    let moved = spot_at(8.0);
+    for h in [&mut on, &mut off] {
+        let s = h.renderer.settings.with_override("lights", moved.trim_start_matches("lights=")).unwrap();
+        h.set_settings(&s).unwrap();
+    }
+    assert!(!both(&mut on, &mut off), "a moved spot redraws its map");
+    assert!(both(&mut on, &mut off), "and then reuses it");
+    // Swaying leaves redraw it every frame.
+    for h in [&mut on, &mut off] {
+        h.renderer.wind = 1.0;
+        h.renderer.time_s = 2.0;
+    }
+    assert!(!both(&mut on, &mut off), "the wind moved the leaves");
+    for h in [&mut on, &mut off] {
+        h.renderer.time_s = 2.5;
+    }
+    assert!(!both(&mut on, &mut off), "and moves them again a moment later");
+}

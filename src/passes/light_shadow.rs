@@ -30,6 +30,9 @@ pub struct LightShadowPass {
     pub array_view: wgpu::TextureView,
     layer_views: Vec<wgpu::TextureView>,
     slope_bias: f32,
+    /// What the maps were last drawn with: each layer's view-projection, and the
+    /// animation time while the wind sways the leaves (None: still leaves).
+    drawn: Option<(Vec<glam::Mat4>, Option<f32>)>,
 }
 
 impl LightShadowPass {
@@ -147,7 +150,15 @@ impl LightShadowPass {
             array_view,
             layer_views,
             slope_bias,
+            drawn: None,
         }
+    }
+
+    /// Whether the maps already hold these layers with these leaves, so the frame may
+    /// reuse them: each shadowed spot's map costs as much as a third of the sun's.
+    pub fn holds(&self, view_projs: impl Iterator<Item = glam::Mat4>, swaying_at: Option<f32>) -> bool {
+        let Some((drawn, sway)) = &self.drawn else { return false };
+        *sway == swaying_at && drawn.iter().copied().eq(view_projs.take(self.layer_views.len()))
     }
 
     /// Whether this pass was built for these settings (else rebuild it, and rebind group 0).
@@ -156,10 +167,20 @@ impl LightShadowPass {
         self.maps.width() == resolution && self.maps.depth_or_array_layers() == layers && self.slope_bias == slope_bias
     }
 
-    /// Writes the shadowed spots' view-projections, in layer order.
-    pub fn prepare(&self, queue: &wgpu::Queue, view_projs: impl Iterator<Item = glam::Mat4>) {
+    /// Writes the shadowed spots' view-projections, in layer order, for a frame that
+    /// draws the maps with the leaves at `swaying_at` (see [`LightShadowPass::holds`]).
+    pub fn prepare(
+        &mut self,
+        queue: &wgpu::Queue,
+        view_projs: impl Iterator<Item = glam::Mat4>,
+        swaying_at: Option<f32>,
+    ) {
+        let (drawn, sway) = self.drawn.get_or_insert_with(|| (Vec::new(), None));
+        drawn.clear();
+        *sway = swaying_at;
         for (layer, m) in view_projs.take(self.layer_views.len()).enumerate() {
             queue.write_buffer(&self.views, layer as u64 * VIEW_STRIDE, bytemuck::cast_slice(&m.to_cols_array()));
+            drawn.push(m);
         }
     }
 

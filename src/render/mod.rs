@@ -144,6 +144,9 @@ pub struct Renderer {
     shadow_cache: Option<ShadowCache>,
     /// Whether the last frame reused the shadow map instead of redrawing it.
     pub shadow_cached: bool,
+    /// Whether the last frame reused the shadowed spots' maps (same as `shadow_cached`,
+    /// for [`LightShadowPass`]).
+    pub light_shadows_cached: bool,
 }
 
 /// A second technique shown right of a vertical divider at `x` pixels.
@@ -215,6 +218,7 @@ impl Renderer {
             history: FrameHistory::NONE,
             shadow_cache: None,
             shadow_cached: false,
+            light_shadows_cached: false,
         };
         r.ensure_technique(ctx, r.active_technique())?;
         Ok(r)
@@ -404,8 +408,11 @@ impl Renderer {
             self.shadow_cache = Some(ShadowCache::new(info.shadow, self.shadow_generation, self.time_s, self.wind));
         }
         let spots = shadowed_lights(&self.settings);
-        if spots > 0 {
-            self.light_shadow.prepare(&ctx.queue, crate::frame::spot_shadow_layers(&self.settings));
+        let swaying_at = (self.wind != 0.0).then_some(self.time_s);
+        let layers = || crate::frame::spot_shadow_layers(&self.settings);
+        self.light_shadows_cached = self.settings.shadow.cache && self.light_shadow.holds(layers(), swaying_at);
+        if spots > 0 && !self.light_shadows_cached {
+            self.light_shadow.prepare(&ctx.queue, crate::frame::spot_shadow_layers(&self.settings), swaying_at);
             let ts = self.profiler.render_pass("light shadows");
             self.light_shadow.record(&mut enc, &self.scene_gpu, spots, ts);
         }
