@@ -161,9 +161,18 @@ fn speedup_reports_epipolar_against_its_brute_force() {
         let (own, brute) = (row["shafts_ms"].as_f64().unwrap(), row["brute_shafts_ms"].as_f64().unwrap());
         assert!(own > 0.0 && brute > 0.0);
         assert!((row["speedup"].as_f64().unwrap() - brute / own).abs() < 1e-9 * brute / own);
-        for k in ["flip", "brute_flip"] {
+        for k in ["flip", "brute_flip", "flip_vs_brute"] {
             assert!((0.0..=1.0).contains(&row[k].as_f64().unwrap()), "{k}");
         }
+        // Its own error is not zero (it interpolates), and is no more than its distance
+        // from the reference plus the brute force's (FLIP is a perceptual distance, not
+        // a metric, so with room).
+        let (own, total, floor) = (
+            row["flip_vs_brute"].as_f64().unwrap(),
+            row["flip"].as_f64().unwrap(),
+            row["brute_flip"].as_f64().unwrap(),
+        );
+        assert!(own > 0.0 && own <= 2.0 * (total + floor), "FLIP against the brute force {own}");
         let fraction = row["report"]["epipolar"]["marched_fraction"].as_f64().unwrap();
         assert!(fraction > 0.0 && fraction <= 1.0);
         let passes: Vec<&str> = row["passes"].as_array().unwrap().iter().map(|p| p["pass"].as_str().unwrap()).collect();

@@ -49,6 +49,10 @@ pub struct SpeedupRow {
     pub flip: f64,
     /// Mean FLIP of the brute force's frame against the reference.
     pub brute_flip: f64,
+    /// Mean FLIP of the technique's frame against the brute force's: its own error,
+    /// without the floor that both share against the reference (its 4096² shadow map).
+    #[serde(default)]
+    pub flip_vs_brute: f64,
     /// The technique's own `frame.json` entries for this frame.
     pub report: serde_json::Map<String, serde_json::Value>,
 }
@@ -68,18 +72,19 @@ pub struct SpeedupReport {
     pub rows: Vec<SpeedupRow>,
 }
 
-/// Times `settings` and scores its frame against `reference`: (timings, FLIP).
+/// Times `settings` and scores its frame against `reference`: (timings, FLIP, frame).
 fn measure(
     h: &mut Headless,
     settings: &Settings,
     frames: u32,
     reference: &crate::gpu::readback::Image,
-) -> anyhow::Result<(Timings, f64)> {
+) -> anyhow::Result<(Timings, f64, crate::gpu::readback::Image)> {
     h.set_settings(settings)?;
     let t = time_frames(h, 1, frames)?;
     h.renderer.capture_buffers = true;
     h.render()?;
-    Ok((t, metrics::flip_mean(reference, &h.read_ldr())))
+    let image = h.read_ldr();
+    Ok((t, metrics::flip_mean(reference, &image), image))
 }
 
 /// Runs every technique with a brute force, every rung, every size; `progress` gets
@@ -101,13 +106,13 @@ pub fn run(
         progress(done, total, &format!("reference {w}x{ht}"));
         for (entry, brute) in &entries {
             let technique = apply(base, &[("technique", entry.name)])?;
-            let (bt, brute_flip) =
+            let (bt, brute_flip, brute_image) =
                 measure(&mut h, &apply(&technique, &brute(&technique))?, o.brute_frames, &reference)?;
             done += 1;
             progress(done, total, &format!("{} brute force {w}x{ht}", entry.name));
             for rung in (entry.ladder)(o.quick) {
                 let settings = apply(&technique, &rung)?;
-                let (t, flip) = measure(&mut h, &settings, o.frames, &reference)?;
+                let (t, flip, image) = measure(&mut h, &settings, o.frames, &reference)?;
                 timing = t.source;
                 let report = h.renderer.technique().map(|t| t.report(&h.ctx.device, &h.ctx.queue, &settings));
                 let shafts_ms = own_passes_ms(&gpu_ms(&t));
@@ -125,6 +130,7 @@ pub fn run(
                     speedup: brute_shafts_ms / shafts_ms,
                     flip,
                     brute_flip,
+                    flip_vs_brute: metrics::flip_mean(&brute_image, &image),
                     report: report.unwrap_or_default(),
                 });
                 done += 1;
@@ -143,12 +149,12 @@ pub fn table(r: &SpeedupReport) -> String {
         r.device.adapter, r.device.backend, r.device.device_type, r.frames, r.brute_frames, r.timing
     );
     s += &format!(
-        "{:<10} {:>9} {:<40} {:>10} {:>10} {:>8} {:>8} {:>8}\n",
-        "technique", "size", "settings", "shafts ms", "brute ms", "speedup", "FLIP", "brute"
+        "{:<10} {:>9} {:<40} {:>10} {:>10} {:>8} {:>8} {:>8} {:>8}\n",
+        "technique", "size", "settings", "shafts ms", "brute ms", "speedup", "FLIP", "brute", "vs brute"
     );
     for x in &r.rows {
         s += &format!(
-            "{:<10} {:>9} {:<40} {:>10.2} {:>10.2} {:>7.1}x {:>8.4} {:>8.4}\n",
+            "{:<10} {:>9} {:<40} {:>10.2} {:>10.2} {:>7.1}x {:>8.4} {:>8.4} {:>8.4}\n",
             x.technique,
             format!("{}x{}", x.width, x.height),
             x.label,
@@ -156,7 +162,8 @@ pub fn table(r: &SpeedupReport) -> String {
             x.brute_shafts_ms,
             x.speedup,
             x.flip,
-            x.brute_flip
+            x.brute_flip,
+            x.flip_vs_brute
         );
     }
     s += "\nper pass (ms) and the technique's report\n";
