@@ -74,8 +74,9 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (any(p >= size)) {
         return;
     }
-    // The march writes the sun's in-scatter with its sign (shadow contrast can make it
-    // negative): the history accumulates it so, the image is its clamped mean.
+    // Without local lights the march writes the sun's in-scatter with its sign (shadow
+    // contrast can make it negative): the history accumulates it so, the image is its
+    // clamped mean. With lights each frame is clamped already.
     let out = accumulate(p, size);
     textureStore(accumulated, p, out);
     textureStore(image, p, vec4<f32>(max(out.rgb, vec3<f32>(0.0)), out.a));

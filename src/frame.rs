@@ -129,6 +129,13 @@ pub fn spot_shadow_layers(settings: &Settings) -> impl Iterator<Item = Mat4> + '
     settings.lights.iter().filter(|l| casts_shadow(l)).map(move |l| spot_shadow_view_proj(l, res))
 }
 
+/// What a shadow map's swaying leaves depend on: (animation time, wind strength) while
+/// the wind blows; None while the leaves are still. Two frames with the same value draw
+/// the leaves in the same place.
+pub fn swaying_leaves(time_s: f32, wind: f32) -> Option<[f32; 2]> {
+    (wind != 0.0).then_some([time_s, wind])
+}
+
 /// Whether a light has a shadow map: a spot with `shadows = true` (settings refuse it on points).
 pub fn casts_shadow(light: &crate::settings::LightSettings) -> bool {
     light.shadows && light.kind == crate::settings::LightKind::Spot

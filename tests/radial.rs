@@ -315,6 +315,16 @@ fn interactive_frames_refit_the_kernel_in_the_background() {
     h.renderer.interactive = true;
     h.render().unwrap();
     let before = fitted_for(&h);
+    // A change taken back before its fit lands: the fit for it is dropped when it lands,
+    // and the kernel stays the right one throughout.
+    h.set_settings(&settings(&changed)).unwrap();
+    h.render().unwrap();
+    h.set_settings(&settings(&base)).unwrap();
+    for _ in 0..12 {
+        h.render().unwrap();
+        assert_eq!(fitted_for(&h), before, "a fit for settings taken back replaced the right kernel");
+        std::thread::sleep(std::time::Duration::from_millis(25));
+    }
     h.set_settings(&settings(&changed)).unwrap();
     h.render().unwrap();
     assert_eq!(fitted_for(&h), before, "the first interactive frame draws the previous kernel");

@@ -118,4 +118,11 @@ fn a_shadowed_spots_map_is_reused_until_the_light_or_the_leaves_move() {
         h.renderer.time_s = 2.5;
     }
     assert!(!both(&mut on, &mut off), "and moves them again a moment later");
+    // A stronger wind at the same moment sways them further: both maps are redrawn.
+    for h in [&mut on, &mut off] {
+        h.renderer.wind = 2.0;
+    }
+    assert!(!both(&mut on, &mut off), "a stronger wind redraws the spot's map");
+    assert!(!on.renderer.shadow_cached, "and the sun's");
+    assert!(both(&mut on, &mut off) && on.renderer.shadow_cached, "the same wind at the same moment reuses both");
 }

@@ -51,8 +51,9 @@ pub struct SpeedupRow {
     pub brute_flip: f64,
     /// Mean FLIP of the technique's frame against the brute force's: its own error,
     /// without the floor that both share against the reference (its 4096² shadow map).
+    /// None in reports written before it was measured.
     #[serde(default)]
-    pub flip_vs_brute: f64,
+    pub flip_vs_brute: Option<f64>,
     /// The technique's own `frame.json` entries for this frame.
     pub report: serde_json::Map<String, serde_json::Value>,
 }
@@ -130,7 +131,7 @@ pub fn run(
                     speedup: brute_shafts_ms / shafts_ms,
                     flip,
                     brute_flip,
-                    flip_vs_brute: metrics::flip_mean(&brute_image, &image),
+                    flip_vs_brute: Some(metrics::flip_mean(&brute_image, &image)),
                     report: report.unwrap_or_default(),
                 });
                 done += 1;
@@ -154,7 +155,7 @@ pub fn table(r: &SpeedupReport) -> String {
     );
     for x in &r.rows {
         s += &format!(
-            "{:<10} {:>9} {:<40} {:>10.2} {:>10.2} {:>7.1}x {:>8.4} {:>8.4} {:>8.4}\n",
+            "{:<10} {:>9} {:<40} {:>10.2} {:>10.2} {:>7.1}x {:>8.4} {:>8.4} {:>8}\n",
             x.technique,
             format!("{}x{}", x.width, x.height),
             x.label,
@@ -163,7 +164,7 @@ pub fn table(r: &SpeedupReport) -> String {
             x.speedup,
             x.flip,
             x.brute_flip,
-            x.flip_vs_brute
+            x.flip_vs_brute.map_or("-".to_string(), |f| format!("{f:.4}"))
         );
     }
     s += "\nper pass (ms) and the technique's report\n";

@@ -90,9 +90,10 @@ impl GpuProfiler {
         })
     }
 
-    /// Timestamp writes for a compute pass named `name`, to begin next in `enc`; `None`
-    /// when disabled or once 32 passes have asked this frame. On a CPU device the opening
-    /// timestamp is written here, by an empty render pass (see the module's note).
+    /// Timestamp writes for a compute pass named `name`, which the caller must begin next
+    /// in `enc`; `None` when disabled or once 32 passes have asked this frame. On a CPU
+    /// device the opening timestamp is written here, by an empty render pass (see the
+    /// module's note).
     pub fn compute_pass(
         &mut self,
         enc: &mut wgpu::CommandEncoder,
@@ -108,7 +109,12 @@ impl GpuProfiler {
                     view,
                     depth_slice: None,
                     resolve_target: None,
-                    ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Discard },
+                    // A clear needs no initialisation tracking, which a load of a
+                    // discarded texture would pay for with a clear pass of its own.
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Discard,
+                    },
                 })],
                 depth_stencil_attachment: None,
                 timestamp_writes: Some(wgpu::RenderPassTimestampWrites {

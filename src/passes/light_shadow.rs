@@ -30,9 +30,9 @@ pub struct LightShadowPass {
     pub array_view: wgpu::TextureView,
     layer_views: Vec<wgpu::TextureView>,
     slope_bias: f32,
-    /// What the maps were last drawn with: each layer's view-projection, and the
-    /// animation time while the wind sways the leaves (None: still leaves).
-    drawn: Option<(Vec<glam::Mat4>, Option<f32>)>,
+    /// What the maps were last drawn with: each layer's view-projection, and the leaves'
+    /// animation state ([`crate::frame::swaying_leaves`]).
+    drawn: Option<(Vec<glam::Mat4>, Option<[f32; 2]>)>,
 }
 
 impl LightShadowPass {
@@ -156,7 +156,7 @@ impl LightShadowPass {
 
     /// Whether the maps already hold these layers with these leaves, so the frame may
     /// reuse them: each shadowed spot's map costs as much as a third of the sun's.
-    pub fn holds(&self, view_projs: impl Iterator<Item = glam::Mat4>, swaying_at: Option<f32>) -> bool {
+    pub fn holds(&self, view_projs: impl Iterator<Item = glam::Mat4>, swaying_at: Option<[f32; 2]>) -> bool {
         let Some((drawn, sway)) = &self.drawn else { return false };
         *sway == swaying_at && drawn.iter().copied().eq(view_projs.take(self.layer_views.len()))
     }
@@ -167,13 +167,18 @@ impl LightShadowPass {
         self.maps.width() == resolution && self.maps.depth_or_array_layers() == layers && self.slope_bias == slope_bias
     }
 
+    /// Forgets what the maps hold, so the next frame redraws them (a new scene).
+    pub fn forget(&mut self) {
+        self.drawn = None;
+    }
+
     /// Writes the shadowed spots' view-projections, in layer order, for a frame that
     /// draws the maps with the leaves at `swaying_at` (see [`LightShadowPass::holds`]).
     pub fn prepare(
         &mut self,
         queue: &wgpu::Queue,
         view_projs: impl Iterator<Item = glam::Mat4>,
-        swaying_at: Option<f32>,
+        swaying_at: Option<[f32; 2]>,
     ) {
         let (drawn, sway) = self.drawn.get_or_insert_with(|| (Vec::new(), None));
         drawn.clear();

@@ -236,23 +236,34 @@ impl HierarchicalPass {
     /// at a time: a dragged slider gets a fit for where it is when the last one lands).
     fn update_kernel(&mut self, p: &RadialParams) {
         let key = (p.density.to_bits(), p.samples, p.decay.to_bits());
+        let current =
+            |kernel: &Option<(KernelKey, HierarchicalKernel)>| kernel.as_ref().is_some_and(|(k, _)| *k == key);
+        let mut failed = false;
         if self.pending.as_ref().is_some_and(|(_, job)| job.is_finished()) {
             let (fitted, job) = self.pending.take().expect("checked above");
-            // A fit that panicked is redone below, on this thread.
-            if let Ok(kernel) = job.join() {
-                self.kernel = Some((fitted, kernel));
+            match job.join() {
+                // Not over a kernel that is already right (the settings went back to it).
+                Ok(kernel) if fitted == key || !current(&self.kernel) => self.kernel = Some((fitted, kernel)),
+                Ok(_) => {}
+                // A fit that panicked is redone below, on this thread.
+                Err(_) => failed = true,
             }
         }
-        if self.kernel.as_ref().is_some_and(|(k, _)| *k == key) {
+        if current(&self.kernel) {
             return;
         }
-        if self.background_fit && self.kernel.is_some() {
+        if self.background_fit && self.kernel.is_some() && !failed {
             if self.pending.is_none() {
                 let (density, samples, decay) = (p.density, p.samples, p.decay);
-                let job = std::thread::spawn(move || hierarchical_kernel(density, samples, decay));
-                self.pending = Some((key, job));
+                let fit = move || hierarchical_kernel(density, samples, decay);
+                // With no thread to be had, the fit runs here instead.
+                if let Ok(job) = std::thread::Builder::new().name("radial kernel fit".into()).spawn(fit) {
+                    self.pending = Some((key, job));
+                    return;
+                }
+            } else {
+                return;
             }
-            return;
         }
         self.kernel = Some((key, hierarchical_kernel(p.density, p.samples, p.decay)));
     }

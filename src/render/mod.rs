@@ -276,6 +276,8 @@ impl Renderer {
                 })?
             };
             warn_about(file.as_ref());
+            // Should a later step fail, the spots' maps must not pass for the new scene's.
+            self.light_shadow.forget();
             (self.scene, self.scene_file) = (scene, file);
             self.scene_gpu = ctx.creating("scene buffers", || SceneGpu::new(device, &self.scene, materials))?;
         }
@@ -408,7 +410,7 @@ impl Renderer {
             self.shadow_cache = Some(ShadowCache::new(info.shadow, self.shadow_generation, self.time_s, self.wind));
         }
         let spots = shadowed_lights(&self.settings);
-        let swaying_at = (self.wind != 0.0).then_some(self.time_s);
+        let swaying_at = crate::frame::swaying_leaves(self.time_s, self.wind);
         let layers = || crate::frame::spot_shadow_layers(&self.settings);
         self.light_shadows_cached = self.settings.shadow.cache && self.light_shadow.holds(layers(), swaying_at);
         if spots > 0 && !self.light_shadows_cached {

@@ -13,14 +13,15 @@ use glam::Vec3;
 pub struct ShadowCache {
     frustum: ShadowFrustum,
     generation: u64,
-    /// Animation time, while wind sways the leaves (otherwise the leaves are still).
-    swaying_at: Option<f32>,
+    /// Animation time and wind strength, while wind sways the leaves
+    /// ([`crate::frame::swaying_leaves`]).
+    swaying_at: Option<[f32; 2]>,
 }
 
 impl ShadowCache {
     /// The map drawn for `frustum`, `generation` and this animation state.
     pub fn new(frustum: ShadowFrustum, generation: u64, time_s: f32, wind: f32) -> Self {
-        ShadowCache { frustum, generation, swaying_at: (wind != 0.0).then_some(time_s) }
+        ShadowCache { frustum, generation, swaying_at: crate::frame::swaying_leaves(time_s, wind) }
     }
 
     /// The frustum of the cached map, if a frame with `wanted` (and this generation and
@@ -35,7 +36,7 @@ impl ShadowCache {
         bounds: &Aabb,
         resolution: u32,
     ) -> Option<ShadowFrustum> {
-        let same_leaves = self.swaying_at == (wind != 0.0).then_some(time_s);
+        let same_leaves = self.swaying_at == crate::frame::swaying_leaves(time_s, wind);
         let same = self.generation == generation && same_leaves;
         (same && texels_moved(&self.frustum, wanted, bounds, resolution) < 1.0).then_some(self.frustum)
     }
