@@ -237,8 +237,9 @@ fn each_cause_of_an_error_is_printed_once() {
 }
 
 /// An output path that exists and is not a regular file is refused, never replaced: a
-/// device node the test makes in its own directory (`mknod DIR/full c 1 7`, like
-/// /dev/full; root only, so elsewhere a FIFO stands in), a FIFO and a directory.
+/// device node the test makes in its own directory (`mknod DIR/full c 1 7`, the
+/// kernel's always-full device; root only, so elsewhere a FIFO stands in), a FIFO and a
+/// directory.
 #[test]
 fn an_output_that_is_not_a_regular_file_is_refused_and_left_alone() {
     use std::os::unix::fs::FileTypeExt;

@@ -253,15 +253,14 @@ impl HierarchicalPass {
             return;
         }
         if self.background_fit && self.kernel.is_some() && !failed {
-            if self.pending.is_none() {
-                let (density, samples, decay) = (p.density, p.samples, p.decay);
-                let fit = move || hierarchical_kernel(density, samples, decay);
-                // With no thread to be had, the fit runs here instead.
-                if let Ok(job) = std::thread::Builder::new().name("radial kernel fit".into()).spawn(fit) {
-                    self.pending = Some((key, job));
-                    return;
-                }
-            } else {
+            if self.pending.is_some() {
+                return;
+            }
+            let (density, samples, decay) = (p.density, p.samples, p.decay);
+            let fit = move || hierarchical_kernel(density, samples, decay);
+            // With no thread to be had, the fit runs here instead.
+            if let Ok(job) = std::thread::Builder::new().name("radial kernel fit".into()).spawn(fit) {
+                self.pending = Some((key, job));
                 return;
             }
         }

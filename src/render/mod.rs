@@ -414,7 +414,7 @@ impl Renderer {
         let layers = || crate::frame::spot_shadow_layers(&self.settings);
         self.light_shadows_cached = self.settings.shadow.cache && self.light_shadow.holds(layers(), swaying_at);
         if spots > 0 && !self.light_shadows_cached {
-            self.light_shadow.prepare(&ctx.queue, crate::frame::spot_shadow_layers(&self.settings), swaying_at);
+            self.light_shadow.prepare(&ctx.queue, layers(), swaying_at);
             let ts = self.profiler.render_pass("light shadows");
             self.light_shadow.record(&mut enc, &self.scene_gpu, spots, ts);
         }
