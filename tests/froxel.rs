@@ -119,10 +119,8 @@ fn froxel_converges_and_beats_every_single_frame() {
     );
     r.render().unwrap();
     let reference = buffer(&r, "inscatter");
-    // A quarter of the default grid's columns: the accumulation's convergence does not
-    // depend on the grid, and each frame's cost does (most of this suite's time).
     let run = |weight: &str| {
-        let mut h = headless(&["technique=froxel", "froxel.grid=[80, 45, 64]", weight], W, H);
+        let mut h = headless(&["technique=froxel", QUARTER_FROXEL_GRID, weight], W, H);
         (0..33)
             .map(|_| {
                 h.render().unwrap();

@@ -120,8 +120,7 @@ fn few_steps_accumulate_to_the_converged_march_without_bias() {
 
 #[test]
 fn a_camera_cut_drops_the_history_bit_for_bit() {
-    // froxel's grid at a quarter of its default columns: a cut is exact at any grid.
-    let grid = "froxel.grid=[80, 45, 64]";
+    let grid = QUARTER_FROXEL_GRID; // a cut is exact at any grid
     for technique in ["volumetric", "froxel"] {
         let t = format!("technique={technique}");
         let mut fresh = headless(&[&t, grid, "camera.position=[3.0, 2.5, 6.0]"], W, H);
@@ -222,8 +221,7 @@ fn temporal_march_flickers_less_under_wind_and_keeps_the_shafts() {
 fn drifting_noise_flickers_no_more_than_the_homogeneous_haze() {
     use komorebi::bench::stability::{flicker, shaft_mask, wind_animation, StabilityOptions};
     let o = StabilityOptions { warmup: 8, frames: 12, ..Default::default() };
-    // froxel's grid at a quarter of its default columns: a frame's cost is the grid's.
-    let small = ["shadow.resolution=1024", "scene.leaves_per_tree=400", "froxel.grid=[80, 45, 64]"];
+    let small = ["shadow.resolution=1024", "scene.leaves_per_tree=400", QUARTER_FROXEL_GRID];
     for technique in ["volumetric", "froxel"] {
         let t = format!("technique={technique}");
         let mut measured = Vec::new();

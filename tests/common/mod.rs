@@ -6,6 +6,11 @@ use komorebi::gpu::GpuContext;
 use komorebi::headless::Headless;
 use komorebi::Settings;
 
+/// froxel's grid at a quarter of the default's columns, for tests of its accumulation
+/// over many frames: what they assert does not depend on the grid, and a froxel frame's
+/// cost is the grid's, whatever the image size.
+pub const QUARTER_FROXEL_GRID: &str = "froxel.grid=[80, 45, 64]";
+
 /// Settings from overrides; panics with the error so a bad test setup is obvious.
 pub fn settings(overrides: &[&str]) -> Settings {
     let v: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
