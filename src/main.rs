@@ -170,9 +170,20 @@ struct BenchArgs {
     /// A short sweep: fewer configurations and small resolutions.
     #[arg(long)]
     quick: bool,
-    /// Time only the current settings, per pass, without the sweep.
+    /// Time only the current settings, per pass, without the sweep: the base frame
+    /// (technique none) and this frame alternate over --rounds, moving sun and static,
+    /// and the technique's cost is its own passes plus its share of the resolve.
     #[arg(long)]
     single: bool,
+    /// Rounds of --single (base frame, frame, base frame, ...): each figure is the
+    /// median over rounds with its min-max spread.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    rounds: u32,
+    /// With --single: another build's komorebi binary, run round by round interleaved
+    /// with this one (one process of each per round, the same size, frames and view
+    /// options), and per-pass ratios of the two printed.
+    #[arg(long, value_name = "PATH", requires = "single")]
+    baseline: Option<PathBuf>,
     /// Print the table and draw the plot of a saved report instead of running the sweep.
     #[arg(long, value_name = "FILE.json")]
     from_json: Option<PathBuf>,
@@ -263,6 +274,31 @@ struct RenderArgs {
 }
 
 impl ViewArgs {
+    /// The options as command-line arguments again, for another build's binary.
+    fn to_args(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if let Some(p) = &self.preset {
+            out.extend(["--preset".into(), p.clone()]);
+        }
+        if let Some(scene) = &self.scene {
+            let name = match scene {
+                SceneArg::Avenue => "avenue".into(),
+                SceneArg::Window => "window".into(),
+                SceneArg::Open => "open".into(),
+                SceneArg::Pinhole => "pinhole".into(),
+                SceneArg::File(path) => path.display().to_string(),
+            };
+            out.extend(["--scene".into(), name]);
+        }
+        if let Some(t) = &self.technique {
+            out.extend(["--technique".into(), t.clone()]);
+        }
+        for s in &self.set {
+            out.extend(["--set".into(), s.clone()]);
+        }
+        out
+    }
+
     fn settings(&self) -> anyhow::Result<Settings> {
         let mut overrides = Vec::new();
         if let Some(scene) = &self.scene {
@@ -320,22 +356,19 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     let plot_path = plot_path(args);
     komorebi::output::ImageKind::of_ldr(&plot_path)?;
     let settings = args.view.settings()?;
+    if let Some(baseline) = &args.baseline {
+        return bench_against(args, baseline);
+    }
     if args.single {
-        // Both frames a user sees: the sun (or wind) moving, so the shadow map is redrawn
-        // every frame, and a static view that reuses it.
-        let mut moving = settings.clone();
-        moving.shadow.cache = false;
-        let mut h = Headless::new(&moving, args.width, args.height)?;
+        let mut h = Headless::new(&settings, args.width, args.height)?;
         let adapter = &h.ctx.caps.adapter;
         println!("adapter: {} ({:?}, {:?})", adapter.name, adapter.backend, adapter.device_type);
-        let size = format!("{}x{}, {} frames, medians", args.width, args.height, args.frames);
-        let t = komorebi::bench::time_frames(&mut h, 3, args.frames)?;
-        komorebi::bench::print_table(&format!("moving sun (shadow map redrawn every frame), {size}"), &t);
-        let mut still = settings.clone();
-        still.shadow.cache = true;
-        h.set_settings(&still)?;
-        let t = komorebi::bench::time_frames(&mut h, 3, args.frames)?;
-        komorebi::bench::print_table(&format!("static (shadow map reused), {size}"), &t);
+        let runs = komorebi::bench::single::run(&mut h, &settings, args.frames, args.rounds)?;
+        let size = format!(
+            "{}x{}, {} frames x {} rounds, medians [min, max]",
+            args.width, args.height, args.frames, args.rounds
+        );
+        print!("{}", komorebi::bench::single::report(&runs, &settings.technique, &size));
         return Ok(());
     }
     if args.speedup {
@@ -378,6 +411,53 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     write_plot(&report, &plot_path)?;
     println!("wrote {} and {}", args.json.display(), plot_path.display());
     Ok(())
+}
+
+/// `bench --single --baseline PATH`: per round, one `bench --single` process of this
+/// build and one of the baseline's, in alternating order, then per-pass ratios.
+fn bench_against(args: &BenchArgs, baseline: &std::path::Path) -> anyhow::Result<()> {
+    use komorebi::bench::single::{baseline_report, frame_tables};
+    let this = std::env::current_exe().context("cannot find this build's own binary")?;
+    let mut common = vec!["bench".to_string(), "--single".into()];
+    for (flag, value) in [("--width", args.width), ("--height", args.height), ("--frames", args.frames)] {
+        common.extend([flag.to_string(), value.to_string()]);
+    }
+    common.extend(args.view.to_args());
+    let ours_args: Vec<String> = common.iter().cloned().chain(["--rounds".into(), "1".into()]).collect();
+    let (mut ours, mut theirs) = (Vec::new(), Vec::new());
+    for round in 0..args.rounds {
+        let run = |exe: &std::path::Path, argv: &[String], out: &mut Vec<_>| -> anyhow::Result<()> {
+            let tables = frame_tables(&run_bench_process(exe, argv)?);
+            anyhow::ensure!(!tables.is_empty(), "`{}` printed no timing table", exe.display());
+            out.push(tables);
+            Ok(())
+        };
+        if round % 2 == 0 {
+            run(&this, &ours_args, &mut ours)?;
+            run(baseline, &common, &mut theirs)?;
+        } else {
+            run(baseline, &common, &mut theirs)?;
+            run(&this, &ours_args, &mut ours)?;
+        }
+        eprintln!("komorebi: round {} of {} done", round + 1, args.rounds);
+    }
+    print!("{}", baseline_report(&ours, &theirs, &baseline.display().to_string()));
+    Ok(())
+}
+
+/// Runs `exe` with `argv` and returns its standard output; a failure names the binary
+/// and ends with what it printed.
+fn run_bench_process(exe: &std::path::Path, argv: &[String]) -> anyhow::Result<String> {
+    let out = std::process::Command::new(exe)
+        .args(argv)
+        .output()
+        .with_context(|| format!("cannot run `{}` (give --baseline the path of a komorebi binary)", exe.display()))?;
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        let tail: Vec<&str> = err.lines().rev().take(6).collect::<Vec<_>>().into_iter().rev().collect();
+        anyhow::bail!("`{} {}` failed ({}):\n{}", exe.display(), argv.join(" "), out.status, tail.join("\n"));
+    }
+    Ok(String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
 fn speedup(args: &BenchArgs, settings: &Settings) -> anyhow::Result<()> {
@@ -473,28 +553,9 @@ fn view_or_fallback(args: &ViewArgs, script: komorebi::viewer::Script) -> anyhow
     }
 }
 
-/// Mesa prints "XDG_RUNTIME_DIR is invalid or not set" at every device creation without
-/// one, which a newcomer reads as a failure: point it at a private directory first.
-fn ensure_runtime_dir() {
-    let usable = std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir());
-    if usable {
-        return;
-    }
-    let user = std::env::var("USER").unwrap_or_else(|_| "user".into());
-    let dir = std::env::temp_dir().join(format!("komorebi-xdg-{user}"));
-    if std::fs::create_dir_all(&dir).is_ok() {
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
-        }
-        // Single-threaded here: nothing else reads the environment yet.
-        std::env::set_var("XDG_RUNTIME_DIR", &dir);
-    }
-}
-
 fn main() -> ExitCode {
-    ensure_runtime_dir();
+    // Single-threaded here: nothing else reads the environment yet.
+    komorebi::gpu::environment::ensure_runtime_dir();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     // Usage errors exit 1 like every other bad input (clap's default is 2); help and
     // --version print and exit 0.

@@ -205,3 +205,55 @@ fn pass_timestamps_account_for_a_compute_heavy_frame() {
     );
     assert!(injection > 0.3 * t.total_ms, "160×90×64 cells × 8 taps are most of this small frame: {injection:.1} ms");
 }
+
+fn bench_single(extra: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_komorebi"))
+        .args(["bench", "--single", "--width", "32", "--height", "18", "--frames", "1"])
+        .args(["--set", "scene.leaves_per_tree=200", "--set", "shadow.resolution=256"])
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+/// `bench --single` alternates the base frame and the technique's over rounds and says
+/// what the technique adds in milliseconds, with its spread and its share of the base.
+#[test]
+fn single_bench_reports_the_technique_against_the_base_frame_over_rounds() {
+    let o = bench_single(&["--rounds", "2", "--technique", "volumetric"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let tables = komorebi::bench::single::parse_tables(&out);
+    let kinds: Vec<(bool, komorebi::bench::single::Motion)> = tables.iter().map(|t| (t.is_base_frame(), t.motion())).collect();
+    use komorebi::bench::single::Motion::{Moving, Static};
+    assert_eq!(kinds, [(true, Moving), (false, Moving), (true, Static), (false, Static)], "{out}");
+    for t in &tables {
+        assert!(t.ms("total").is_some_and(|ms| ms > 0.0), "{out}");
+        assert_eq!(t.ms("march").is_some(), !t.is_base_frame(), "the march is the technique's: {out}");
+        assert!(t.ms("shadow").is_some() == (t.motion() == Moving), "the shadow pass runs only for a moving sun: {out}");
+    }
+    let adds: Vec<&str> = out.lines().filter(|l| l.contains("volumetric adds")).collect();
+    assert_eq!(adds.len(), 2, "{out}");
+    assert!(adds.iter().all(|l| l.contains(" ms [") && l.contains("% of the base frame's")), "{out}");
+}
+
+/// `--baseline` runs another build's binary (here this one) round by round beside this
+/// build and prints each pass's milliseconds for both and their ratio; a baseline that
+/// cannot run is an error naming it.
+#[test]
+fn single_bench_compares_pass_by_pass_with_a_baseline_binary() {
+    let o = bench_single(&["--rounds", "2", "--baseline", env!("CARGO_BIN_EXE_komorebi")]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("medians over 2 rounds each"), "{out}");
+    for section in ["moving sun", "static (shadow map reused)"] {
+        assert!(out.contains(section), "{section}: {out}");
+    }
+    let rows: Vec<&str> = out.lines().filter(|l| ["forward", "resolve", "total"].contains(&l.split_whitespace().next().unwrap_or(""))).collect();
+    assert_eq!(rows.len(), 6, "forward, resolve and total, moving and static: {out}");
+    assert!(rows.iter().all(|r| r.matches(" ms [").count() == 2 && r.trim_end().ends_with('×')), "{out}");
+    let missing = std::env::temp_dir().join(format!("komorebi-no-such-build-{}", std::process::id()));
+    let o = bench_single(&["--baseline", missing.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains(missing.to_str().unwrap()) && !err.contains("panicked"), "{err}");
+}

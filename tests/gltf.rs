@@ -391,23 +391,22 @@ fn the_cli_refuses_a_hostile_scene_with_exit_1_and_writes_nothing() {
     assert!(!out.exists(), "an output file was written");
 }
 
-/// The Khronos glTF validator on every built-in scene's export, where it is installed
-/// (`npm install --prefix .ci/node gltf-validator@2.0.0-dev.3.10`; `.ci/run` does, and
-/// sets KOMOREBI_REQUIRE_GLTF_VALIDATOR so that CI fails without it). Elsewhere the test
-/// says loudly that it did not run.
+/// The Khronos glTF validator on every built-in scene's export. It is part of the test
+/// setup (README: `npm install --prefix .ci/node gltf-validator@2.0.0-dev.3.10`; `.ci/run`
+/// does it), and a missing validator fails the test with that command: a test never skips
+/// silently, and a pass that did not run would read as one that did.
 #[test]
 fn exported_scenes_pass_the_khronos_validator() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(".ci");
     let installed = root.join("node/node_modules/gltf-validator").exists();
     let node = std::process::Command::new("node").arg("--version").output().is_ok_and(|o| o.status.success());
-    if !(installed && node) {
-        assert!(
-            std::env::var_os("KOMOREBI_REQUIRE_GLTF_VALIDATOR").is_none(),
-            "the Khronos validator is required here but missing: npm install --prefix .ci/node gltf-validator@2.0.0-dev.3.10"
-        );
-        eprintln!("NOT RUN: the Khronos glTF validator is not installed (npm install --prefix .ci/node gltf-validator@2.0.0-dev.3.10)");
-        return;
-    }
+    assert!(
+        installed && node,
+        "the Khronos glTF validator is missing (node {}, validator {}): install Node.js and run \
+         npm install --prefix .ci/node gltf-validator@2.0.0-dev.3.10",
+        if node { "found" } else { "not found" },
+        if installed { "installed" } else { "not installed" }
+    );
     let dir = temp_dir("validator");
     for kind in ["avenue", "window", "open", "pinhole"] {
         let s = settings(&[&format!("scene.kind={kind}"), "scene.leaves_per_tree=200"]);

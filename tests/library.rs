@@ -4,6 +4,7 @@
 
 #[path = "../examples/own_scene/app.rs"]
 mod app;
+mod common;
 
 use glam::{Vec2, Vec3};
 use komorebi::atmosphere::phase::henyey_greenstein;
@@ -18,10 +19,7 @@ const BETA_MIE: f32 = 0.04;
 const MAX_DISTANCE: f32 = 30.0;
 
 fn ctx() -> GpuContext {
-    // Strict: a wgpu error no scope catches panics at the call that caused it.
-    let ctx = GpuContext::headless().unwrap_or_else(|e| panic!("{e}"));
-    ctx.panic_on_uncaptured_errors();
-    ctx
+    common::strict(GpuContext::headless().unwrap_or_else(|e| panic!("{e}")))
 }
 
 /// A march that converges: full resolution, many samples, no jitter or blur, no shadow

@@ -4,39 +4,13 @@
 //! Uses the session's display if there is one, else starts a private Xvfb. A missing
 //! Xvfb or xdotool fails the test with the package to install; it never skips.
 
+mod common;
+
+use common::x11::{display, Display};
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
-
-struct Display {
-    name: String,
-    server: Option<Child>,
-}
-
-impl Drop for Display {
-    fn drop(&mut self) {
-        if let Some(s) = &mut self.server {
-            let _ = s.kill();
-            let _ = s.wait();
-        }
-    }
-}
-
-fn display() -> Display {
-    if let Ok(name) = std::env::var("DISPLAY") {
-        return Display { name, server: None };
-    }
-    let mut server = Command::new("Xvfb")
-        .args(["-displayfd", "1", "-screen", "0", "1280x720x24", "-nolisten", "tcp"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap_or_else(|e| panic!("no DISPLAY and cannot start Xvfb ({e}): sudo apt-get install xvfb"));
-    let mut line = String::new();
-    BufReader::new(server.stdout.take().unwrap()).read_line(&mut line).unwrap();
-    Display { name: format!(":{}", line.trim()), server: Some(server) }
-}
 
 fn view(display: &Display, args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_komorebi"))

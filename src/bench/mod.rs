@@ -2,6 +2,7 @@
 //! or CPU wall time per frame where the device has no timestamps.
 
 pub mod metrics;
+pub mod single;
 pub mod speedup;
 pub mod stability;
 pub mod sweep;
@@ -81,16 +82,6 @@ pub fn time_frames(h: &mut Headless, warmup: u32, frames: u32) -> Result<Timings
         total_ms: median(totals),
         wall_ms: median(walls),
     })
-}
-
-/// Prints the times as a table on stdout.
-pub fn print_table(label: &str, t: &Timings) {
-    println!("{label}  ({})", t.source);
-    for p in &t.passes {
-        println!("  {:<14} {:>9.3} ms", p.pass, p.median_ms);
-    }
-    println!("  {:<14} {:>9.3} ms", "total", t.total_ms);
-    println!("  {:<14} {:>9.3} ms", "wall", t.wall_ms);
 }
 
 #[cfg(test)]

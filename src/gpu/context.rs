@@ -83,6 +83,9 @@ pub struct Capabilities {
     pub timestamps: bool,
     /// Largest width or height of a 2D texture the device allows, texels.
     pub max_texture_2d: u32,
+    /// Whether a surface may be viewed in other formats than its own (GL cannot): the
+    /// viewer draws its UI through a non-sRGB view of the sRGB surface where it may.
+    pub surface_view_formats: bool,
     /// The adapter's name, backend and device type, for logs and reports.
     pub adapter: wgpu::AdapterInfo,
 }
@@ -170,6 +173,10 @@ impl GpuContext {
         let caps = Capabilities {
             timestamps: features.contains(wanted),
             max_texture_2d: device.limits().max_texture_dimension_2d,
+            surface_view_formats: adapter
+                .get_downlevel_capabilities()
+                .flags
+                .contains(wgpu::DownlevelFlags::SURFACE_VIEW_FORMATS),
             adapter: info,
         };
         let uncaptured = Arc::new(Mutex::new(Vec::new()));

@@ -117,7 +117,11 @@ impl LightShadowPass {
         let foliage = make("light shadow foliage", Some("fs_alpha_test"));
         let maps = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("light shadow maps"),
-            size: wgpu::Extent3d { width: resolution, height: resolution, depth_or_array_layers: layers },
+            size: wgpu::Extent3d {
+                width: resolution,
+                height: resolution,
+                depth_or_array_layers: crate::gpu::array_layers(resolution, resolution, layers),
+            },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -164,7 +168,7 @@ impl LightShadowPass {
     /// Whether this pass was built for these settings (else rebuild it, and rebind group 0).
     pub fn matches(&self, resolution: u32, layers: u32, slope_bias: f32) -> bool {
         let (resolution, layers) = map_size(resolution, layers);
-        self.maps.width() == resolution && self.maps.depth_or_array_layers() == layers && self.slope_bias == slope_bias
+        self.maps.width() == resolution && self.layer_views.len() == layers as usize && self.slope_bias == slope_bias
     }
 
     /// Forgets what the maps hold, so the next frame redraws them (a new scene).
@@ -244,11 +248,7 @@ fn map_size(resolution: u32, layers: u32) -> (u32, u32) {
     }
 }
 
-/// A 1×1 single-layer map, bound while no light is shadowed (or before the pass exists).
+/// A 1×1 map, bound while no light is shadowed (or before the pass exists).
 pub fn placeholder_maps(device: &wgpu::Device) -> wgpu::TextureView {
-    crate::gpu::one_texel_texture(device, "no light shadow maps", FORMAT, wgpu::TextureUsages::TEXTURE_BINDING)
-        .create_view(&wgpu::TextureViewDescriptor {
-            dimension: Some(wgpu::TextureViewDimension::D2Array),
-            ..Default::default()
-        })
+    crate::gpu::one_texel_array(device, "no light shadow maps", FORMAT, wgpu::TextureUsages::TEXTURE_BINDING)
 }

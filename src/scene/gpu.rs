@@ -120,7 +120,11 @@ pub fn upload_materials(device: &wgpu::Device, queue: &wgpu::Queue, extra: &[Vec
     let layers = set.layers.len() as u32;
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("materials"),
-        size: wgpu::Extent3d { width: set.size, height: set.size, depth_or_array_layers: layers },
+        size: wgpu::Extent3d {
+            width: set.size,
+            height: set.size,
+            depth_or_array_layers: crate::gpu::array_layers(set.size, set.size, layers),
+        },
         mip_level_count: set.mip_count(),
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,

@@ -141,13 +141,19 @@ pub fn integrate_column(bounds: &[f64], source: &[DVec3], sigma: DVec3, mode: Fr
 struct Volume {
     texture: wgpu::Texture,
     view: wgpu::TextureView,
+    /// The grid's depth slices; the texture may hold a spare layer ([`crate::gpu::array_layers`]).
+    slices: u32,
 }
 
 impl Volume {
     fn new(device: &wgpu::Device, label: &str, [w, h, d]: [u32; 3]) -> Self {
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some(label),
-            size: wgpu::Extent3d { width: w.max(1), height: h.max(1), depth_or_array_layers: d.max(1) },
+            size: wgpu::Extent3d {
+                width: w.max(1),
+                height: h.max(1),
+                depth_or_array_layers: crate::gpu::array_layers(w.max(1), h.max(1), d.max(1)),
+            },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -162,12 +168,12 @@ impl Volume {
             dimension: Some(wgpu::TextureViewDimension::D2Array),
             ..Default::default()
         });
-        Volume { texture, view }
+        Volume { texture, view, slices: d.max(1) }
     }
 
     /// Every slice read back and tiled left to right, top to bottom, in a near-square grid.
     fn tiled(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Option<Image> {
-        let (w, h, d) = (self.texture.width(), self.texture.height(), self.texture.depth_or_array_layers());
+        let (w, h, d) = (self.texture.width(), self.texture.height(), self.slices);
         let columns = (d as f64).sqrt().ceil() as u32;
         let rows = d.div_ceil(columns);
         let mut out = Image {

@@ -365,7 +365,11 @@ fn upload_noise(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::TextureView
     let layers = [noise::white(), noise::blue(), noise::interleaved()];
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("jitter noise"),
-        size: wgpu::Extent3d { width: n, height: n, depth_or_array_layers: layers.len() as u32 },
+        size: wgpu::Extent3d {
+            width: n,
+            height: n,
+            depth_or_array_layers: crate::gpu::array_layers(n, n, layers.len() as u32),
+        },
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,

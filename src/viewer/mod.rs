@@ -225,6 +225,10 @@ impl State {
             .copied()
             .find(|f| f.is_srgb())
             .ok_or_else(|| anyhow::anyhow!("the window surface offers no sRGB format"))?;
+        // egui blends in gamma space: it draws through a non-sRGB view of the surface
+        // where the device allows one (not on GL), else into the sRGB view, which
+        // egui-wgpu supports with blending in linear space.
+        let ui_format = if ctx.caps.surface_view_formats { format.remove_srgb_suffix() } else { format };
         let config = wgpu::SurfaceConfiguration {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
             format,
@@ -233,15 +237,14 @@ impl State {
             present_mode: wgpu::PresentMode::Fifo,
             desired_maximum_frame_latency: 2,
             alpha_mode: caps.alpha_modes[0],
-            // egui blends in gamma space: it draws through a non-sRGB view of the surface.
-            view_formats: vec![format.remove_srgb_suffix()],
+            view_formats: (ui_format != format).then_some(ui_format).into_iter().collect(),
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
         surface.configure(&ctx.device, &config);
         let mut renderer = Renderer::new(&ctx, settings, config.width, config.height, format)?;
         // A slider that refits the radial kernel (50-150 ms) must not stall the frame.
         renderer.interactive = true;
-        let gui = Gui::new(&window, &ctx.device, format.remove_srgb_suffix());
+        let gui = Gui::new(&window, &ctx.device, ui_format);
         let ui = UiState {
             preset: script.preset.clone(),
             preset_path: "komorebi-preset.toml".into(),
@@ -560,8 +563,8 @@ impl State {
         Ok(())
     }
 
-    /// The 3D frame through an sRGB view of `target`, then the UI on top through a
-    /// linear one.
+    /// The 3D frame through an sRGB view of `target`, then the UI on top through the
+    /// surface's UI view (non-sRGB where the device allows it).
     fn draw(
         &mut self,
         target: &wgpu::Texture,
@@ -574,7 +577,8 @@ impl State {
             |format| target.create_view(&wgpu::TextureViewDescriptor { format: Some(format), ..Default::default() });
         self.renderer.render_split(&self.ctx, &view(self.config.format), split)?;
         let size = [target.width(), target.height()];
-        self.gui.paint(&self.ctx, &view(self.config.format.remove_srgb_suffix()), jobs, textures, size, ppp);
+        let ui_format = self.config.view_formats.first().copied().unwrap_or(self.config.format);
+        self.gui.paint(&self.ctx, &view(ui_format), jobs, textures, size, ppp);
         Ok(())
     }
 
@@ -597,7 +601,7 @@ impl State {
             dimension: wgpu::TextureDimension::D2,
             format: self.config.format,
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[self.config.format.remove_srgb_suffix()],
+            view_formats: &self.config.view_formats,
         });
         self.draw(&texture, jobs, Default::default(), ppp)?;
         let rgba = crate::gpu::readback::read_rgba8(&self.ctx.device, &self.ctx.queue, &texture)?;

@@ -6,6 +6,17 @@ use komorebi::gpu::GpuContext;
 use komorebi::headless::Headless;
 use komorebi::Settings;
 
+pub mod x11;
+
+/// Mesa's drivers print "error: XDG_RUNTIME_DIR is invalid or not set" at every device
+/// creation without one, and a passing run full of "error:" reads as a failure: every
+/// test process takes the binary's private directory, once, before `main` (so before any
+/// test thread could read the environment).
+#[ctor::ctor(unsafe)]
+fn private_runtime_dir() {
+    komorebi::gpu::environment::ensure_runtime_dir();
+}
+
 /// froxel's grid at a quarter of the default's columns, for tests of its accumulation
 /// over many frames: what they assert does not depend on the grid, and a froxel frame's
 /// cost is the grid's, whatever the image size.
