@@ -53,11 +53,11 @@ pub fn rung_label(pairs: &[(&str, String)]) -> String {
 }
 
 /// The milliseconds of a technique's own passes: everything but the shared base
-/// frame's (shadow, forward, resolve) and the total.
+/// frame's ([`super::single::BASE_PASSES`]) and the total.
 pub fn own_passes_ms(gpu_ms: &BTreeMap<String, f64>) -> f64 {
     gpu_ms
         .iter()
-        .filter(|(k, _)| !matches!(k.as_str(), "shadow" | "forward" | "resolve" | "total"))
+        .filter(|(k, _)| k.as_str() != "total" && !super::single::BASE_PASSES.contains(&k.as_str()))
         .map(|(_, v)| v)
         .sum::<f64>()
         + 0.0 // an empty f64 sum is -0.0
@@ -297,13 +297,14 @@ pub fn table(r: &Report) -> String {
         r.device.adapter, r.device.backend, r.device.device_type, r.width, r.height, r.frames, r.timing
     );
     s += &format!(
-        "{:<12} {:<36} {:>9} {:>9} {:>8} {:>8} {:>8} {:>9} {:>8}\n",
-        "technique", "settings", "total ms", "shafts ms", "FLIP", "FLIP ss", "PSNR dB", "flicker+", "ghosting"
+        "{:>3} {:<12} {:<36} {:>9} {:>9} {:>8} {:>8} {:>8} {:>9} {:>8}\n",
+        "#", "technique", "settings", "total ms", "shafts ms", "FLIP", "FLIP ss", "PSNR dB", "flicker+", "ghosting"
     );
-    for x in &r.results {
+    for (i, x) in r.results.iter().enumerate() {
         let shafts = own_passes_ms(&x.gpu_ms);
         s += &format!(
-            "{:<12} {:<36} {:>9.2} {:>9.2} {:>8.4} {:>8.4} {:>8.2} {:>9.5} {:>8.4}\n",
+            "{:>3} {:<12} {:<36} {:>9.2} {:>9.2} {:>8.4} {:>8.4} {:>8.2} {:>9.5} {:>8.4}\n",
+            i + 1,
             x.technique,
             x.label,
             x.gpu_ms["total"],
@@ -315,7 +316,8 @@ pub fn table(r: &Report) -> String {
             x.ghosting
         );
     }
-    s += "FLIP ss: against the brute force with the same shadow map; flicker+: in excess of the brute force's under wind\n";
+    s += "#: the point's number in the Pareto plot; FLIP ss: against the brute force with the same shadow map; \
+          flicker+: in excess of the brute force's under wind\n";
     if !r.resolution_sweep.is_empty() {
         s += "\nresolution sweep (total ms per frame, default settings)\n";
         for p in &r.resolution_sweep {
@@ -325,21 +327,54 @@ pub fn table(r: &Report) -> String {
     s
 }
 
-/// The Pareto chart: FLIP against total frame milliseconds.
-pub fn pareto_plot(r: &Report) -> image::RgbaImage {
-    use crate::figures::plot::{scatter, Point};
+/// The chart's points: each result's frame time and FLIP, its settings in short.
+pub fn pareto_points(r: &Report) -> Vec<crate::figures::plot::Point> {
     let series = |t: &str| registry::index_of(t).unwrap_or(0);
-    let points: Vec<Point> = r
-        .results
+    r.results
         .iter()
-        .map(|x| Point {
+        .map(|x| crate::figures::plot::Point {
             x_ms: x.gpu_ms["total"],
             y_error: x.flip_mean,
-            label: x.label.replace("samples=", "n=").replace("resolution_scale=", "s="),
+            label: short_label(&x.label),
             series: series(&x.technique),
         })
-        .collect();
+        .collect()
+}
+
+/// A rung's label for the chart: the longest keys abbreviated.
+fn short_label(label: &str) -> String {
+    [("samples_per_slice=", "per_slice="), ("samples=", "n="), ("resolution_scale=", "s="), ("mode=", "")]
+        .iter()
+        .fold(label.to_string(), |s, (long, short)| s.replace(long, short))
+}
+
+/// The Pareto chart: FLIP against total frame milliseconds.
+pub fn pareto_plot(r: &Report) -> image::RgbaImage {
     let title = format!("Error against frame time, {}x{}, {}", r.width, r.height, r.device.adapter);
     let legend: Vec<&str> = registry::names().collect();
-    scatter(&title, "frame time, ms (log)", "mean FLIP vs reference", &legend, &points)
+    crate::figures::plot::scatter(
+        &title,
+        "frame time, ms (log)",
+        "mean FLIP vs reference (log)",
+        &legend,
+        &pareto_points(r),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    /// The committed sweeps' charts can be read: every point labelled or numbered, no
+    /// label on another or on a point.
+    #[test]
+    fn the_committed_sweeps_plot_without_overlaps() {
+        for file in ["docs/bench.json", "docs/bench-640x360.json"] {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+            let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{file}: {e}"));
+            let report: super::Report = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{file}: {e}"));
+            let legend: Vec<&str> = super::registry::names().collect();
+            let points = super::pareto_points(&report);
+            assert!(points.len() >= 30, "{file}: {} points", points.len());
+            crate::figures::plot::tests::check(&points, &legend);
+        }
+    }
 }

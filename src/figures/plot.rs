@@ -1,5 +1,11 @@
-//! A small scatter plot for the benchmark's Pareto chart: error against milliseconds on
-//! a log time axis, labelled points, the Pareto front joined by a line.
+//! The benchmark's Pareto chart: error against milliseconds, both on log axes, the
+//! Pareto front joined by a line and labelled in place, every other point numbered and
+//! keyed to a table under the plot.
+//!
+//! A sweep puts 30 or more settings in one chart, most of them in a narrow band of
+//! error, so a label per point cannot be read: the front (what a user would ship) gets
+//! its settings written beside it, and the rest a short number. The error axis is
+//! logarithmic so the media techniques' 0.01–0.06 can be read beside radial blur's 0.5.
 //!
 //! The layout is computed first ([`layout`]) and drawn second, so tests can check what
 //! a reader needs: the legend sits outside the data area and covers nothing, ticks are
@@ -8,16 +14,23 @@
 use super::text::{draw_text, fill, text_width};
 use image::{Rgba, RgbaImage};
 
-/// One measured configuration: a labelled point of the scatter plot.
+/// One measured configuration: a point of the scatter plot.
 pub struct Point {
     /// Time in milliseconds: the x axis, log scale.
     pub x_ms: f64,
-    /// Error against the reference: the y axis, linear from 0.
+    /// Error against the reference: the y axis, log scale.
     pub y_error: f64,
-    /// Text drawn beside the point.
+    /// The settings in short: beside the point on the front, in the key otherwise.
     pub label: String,
-    /// Index into the palette: one colour per technique.
+    /// Index into the legend and the palette: one colour per technique.
     pub series: usize,
+}
+
+impl Point {
+    /// Whether the point can be drawn on log axes.
+    fn drawable(&self) -> bool {
+        self.x_ms.is_finite() && self.x_ms > 0.0 && self.y_error.is_finite() && self.y_error > 0.0
+    }
 }
 
 /// An axis-aligned box in image pixels.
@@ -55,6 +68,18 @@ impl Rect {
     }
 }
 
+/// A point's text in the plot and where it goes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Label {
+    /// What is written: the settings on the front, else the point's key number.
+    pub text: String,
+    /// Its box.
+    pub rect: Rect,
+    /// Where a leader line from the point's centre starts, when the label sits away
+    /// from it.
+    pub leader: Option<(f32, f32)>,
+}
+
 /// Where everything goes, in pixels.
 pub struct Layout {
     /// Image width, pixels.
@@ -65,27 +90,33 @@ pub struct Layout {
     pub plot: Rect,
     /// Tick values on the x axis, milliseconds.
     pub x_ticks: Vec<f64>,
-    /// Tick values on the y axis: 0 and then equal round steps.
+    /// Tick values on the y axis.
     pub y_ticks: Vec<f64>,
-    /// The y axis runs from 0 to this (a multiple of the tick step).
-    pub y_max: f64,
     /// The x axis's extent, (left, right), as log10 of milliseconds.
     pub x_range_log10: (f64, f64),
-    /// Each point's marker box, in the order of the points.
-    pub markers: Vec<Rect>,
-    /// Each point's label box.
-    pub labels: Vec<Rect>,
-    /// Where each point's leader line starts (the point's centre) when its label sits away
-    /// from the point; `None` when the label is right beside it.
-    pub leaders: Vec<Option<(f32, f32)>>,
+    /// The y axis's extent, (bottom, top), as log10 of the error.
+    pub y_range_log10: (f64, f64),
+    /// Each point's marker box, in the order of the points; `None` for a point log axes
+    /// cannot show (zero, negative or not finite), which the key still lists.
+    pub markers: Vec<Option<Rect>>,
+    /// Each drawn point's label; `None` where its marker is.
+    pub labels: Vec<Option<Label>>,
+    /// The points on the Pareto front, fastest first.
+    pub front: Vec<usize>,
     /// The legend box, to the right of the data area.
     pub legend: Rect,
+    /// The key under the plot: each point's row, top-left corner of its text.
+    pub key_rows: Vec<(f32, f32)>,
 }
 
 const PALETTE: [[u8; 3]; 6] =
     [[90, 90, 90], [220, 120, 30], [40, 110, 200], [40, 160, 90], [170, 60, 160], [200, 50, 50]];
 const LABEL_SIZE: f32 = 13.0;
+const KEY_SIZE: f32 = 13.0;
+const KEY_ROW: f32 = 17.0;
 const MARKER: f32 = 9.0;
+const WIDTH: u32 = 1100;
+const PLOT_HEIGHT: f32 = 560.0;
 
 /// The tick step for a range: 1, 2 or 5 times a power of ten, giving about `target` ticks.
 pub fn nice_step(range: f64, target: usize) -> f64 {
@@ -94,18 +125,18 @@ pub fn nice_step(range: f64, target: usize) -> f64 {
     [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * magnitude).find(|s| *s >= raw).unwrap_or(10.0 * magnitude)
 }
 
-/// A tick value as text with as many decimals as the step needs.
-fn tick_text(v: f64, step: f64) -> String {
-    let decimals = (-step.log10().floor()).max(0.0) as usize;
+/// A tick value as text with as many decimals as it needs (at most 4).
+fn tick_text(v: f64) -> String {
+    let decimals = (-v.log10().floor()).clamp(0.0, 4.0) as usize;
     format!("{v:.decimals$}")
 }
 
-/// Round ticks on a log axis: 1, 2, 3, 5 per decade within one decade, 1, 2, 5 over a
+/// Round ticks on a log axis: 1, 2, 3, 5 per decade within two decades, 1, 2, 5 over a
 /// few, every decade when the range is wide.
 fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     let mantissas: &[f64] = match hi - lo {
-        r if r > 2.5 => &[1.0],
-        r if r > 1.0 => &[1.0, 2.0, 5.0],
+        r if r > 3.0 => &[1.0],
+        r if r > 2.0 => &[1.0, 2.0, 5.0],
         _ => &[1.0, 2.0, 3.0, 5.0],
     };
     let mut out = Vec::new();
@@ -122,7 +153,7 @@ fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
 
 /// Points on the lower-left hull: no other point is both faster and more accurate.
 pub fn pareto_front(points: &[Point]) -> Vec<usize> {
-    let mut idx: Vec<usize> = (0..points.len()).collect();
+    let mut idx: Vec<usize> = (0..points.len()).filter(|&i| points[i].drawable()).collect();
     idx.sort_by(|&a, &b| points[a].x_ms.total_cmp(&points[b].x_ms));
     let mut best = f64::INFINITY;
     idx.into_iter()
@@ -134,89 +165,126 @@ pub fn pareto_front(points: &[Point]) -> Vec<usize> {
         .collect()
 }
 
-/// Places the data area, axis ticks, markers, labels and the legend (one entry per name in
-/// `legend`) for `points`, without drawing anything.
-pub fn layout(points: &[Point], legend: &[&str]) -> Layout {
-    let (width, height) = (960u32, 580u32);
-    let legend_w = legend.iter().map(|n| text_width(n, 15.0)).fold(0.0, f32::max) + 36.0;
-    let plot = Rect { x0: 80.0, y0: 74.0, x1: width as f32 - legend_w - 24.0, y1: height as f32 - 60.0 };
-    let legend_rect = Rect::at(plot.x1 + 16.0, plot.y0, legend_w, legend.len() as f32 * 20.0 + 8.0);
-    let finite = || points.iter().filter(|p| p.x_ms.is_finite() && p.y_error.is_finite());
-    let (xmin, xmax) = finite().fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.x_ms), b.max(p.x_ms)));
-    let (xmin, xmax) = if xmin.is_finite() { (xmin, xmax) } else { (1.0, 10.0) };
-    let data_max = finite().map(|p| p.y_error).fold(1e-6, f64::max);
-    let step = nice_step(data_max * 1.08, 4);
-    let y_max = (data_max * 1.08 / step).ceil() * step;
-    let y_ticks = (0..=((y_max / step).round() as usize)).map(|i| i as f64 * step).collect();
-    // Margins in log space so the outermost markers and their labels stay inside.
-    let (lx0, lx1) = ((xmin * 0.85).max(1e-3).log10(), (xmax * 1.3).max(1e-2).log10());
-    let lx1 = if lx1 - lx0 < 0.1 { lx0 + 0.1 } else { lx1 };
-    let px = |x: f64| plot.x0 + ((x.max(1e-3).log10() - lx0) / (lx1 - lx0)) as f32 * (plot.x1 - plot.x0);
-    let py = |y: f64| plot.y1 - (y / y_max) as f32 * (plot.y1 - plot.y0);
-    let centres: Vec<(f32, f32)> = points.iter().map(|p| (px(p.x_ms), py(p.y_error))).collect();
-    let markers: Vec<Rect> =
-        centres.iter().map(|&(x, y)| Rect::at(x - MARKER / 2.0, y - MARKER / 2.0, MARKER, MARKER)).collect();
-    let (labels, leaders) = place_labels(points, &centres, &markers, &plot);
-    Layout {
-        width,
-        height,
-        plot,
-        x_ticks: log_ticks(lx0, lx1),
-        y_ticks,
-        y_max,
-        x_range_log10: (lx0, lx1),
-        markers,
-        labels,
-        leaders,
-        legend: legend_rect,
+/// A point's row in the key: its number, technique, settings, milliseconds and error.
+pub fn key_text(i: usize, p: &Point, legend: &[&str]) -> String {
+    let technique = legend.get(p.series).copied().unwrap_or("?");
+    format!("{:>2}  {technique} {}  {:.1} ms  {:.4}", i + 1, p.label, p.x_ms, p.y_error)
+}
+
+/// The log10 extent of `values` with margins, at least `min_span` decades wide.
+fn log_range(values: impl Iterator<Item = f64>, below: f64, above: f64, min_span: f64) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (1.0, 10.0) };
+    let (l0, l1) = ((lo * below).log10(), (hi * above).log10());
+    if l1 - l0 < min_span {
+        let mid = 0.5 * (l0 + l1);
+        (mid - min_span / 2.0, mid + min_span / 2.0)
+    } else {
+        (l0, l1)
     }
 }
 
-/// Greedy label placement: for each point, the first spot around it (nearest first,
-/// then farther out with a leader line) that stays inside the plot and touches no
-/// marker and no label placed before; failing that, the spot that overlaps least.
+/// Places the data area, axis ticks, markers, labels, the legend (one entry per name in
+/// `legend`) and the key for `points`, without drawing anything.
+pub fn layout(points: &[Point], legend: &[&str]) -> Layout {
+    let legend_w = legend.iter().map(|n| text_width(n, 15.0)).fold(0.0, f32::max) + 36.0;
+    let plot = Rect { x0: 80.0, y0: 74.0, x1: WIDTH as f32 - legend_w - 24.0, y1: PLOT_HEIGHT - 60.0 };
+    let legend_rect = Rect::at(plot.x1 + 16.0, plot.y0, legend_w, legend.len() as f32 * 20.0 + 8.0);
+    let drawn = || points.iter().filter(|p| p.drawable());
+    let (lx0, lx1) = log_range(drawn().map(|p| p.x_ms), 0.85, 1.3, 0.3);
+    let (ly0, ly1) = log_range(drawn().map(|p| p.y_error), 0.7, 1.4, 0.5);
+    let px = |x: f64| plot.x0 + ((x.log10() - lx0) / (lx1 - lx0)) as f32 * (plot.x1 - plot.x0);
+    let py = |y: f64| plot.y1 - ((y.log10() - ly0) / (ly1 - ly0)) as f32 * (plot.y1 - plot.y0);
+    let centres: Vec<Option<(f32, f32)>> =
+        points.iter().map(|p| p.drawable().then(|| (px(p.x_ms), py(p.y_error)))).collect();
+    let markers: Vec<Option<Rect>> =
+        centres.iter().map(|c| c.map(|(x, y)| Rect::at(x - MARKER / 2.0, y - MARKER / 2.0, MARKER, MARKER))).collect();
+    let front = pareto_front(points);
+    let labels = place_labels(points, &centres, &markers, &front, &plot);
+    let (key_rows, key_height) = key_layout(points, legend, plot.y1 + 64.0);
+    Layout {
+        width: WIDTH,
+        height: (plot.y1 + 64.0 + key_height + 12.0) as u32,
+        plot,
+        x_ticks: log_ticks(lx0, lx1),
+        y_ticks: log_ticks(ly0, ly1),
+        x_range_log10: (lx0, lx1),
+        y_range_log10: (ly0, ly1),
+        markers,
+        labels,
+        front,
+        legend: legend_rect,
+        key_rows,
+    }
+}
+
+/// The key's rows in as many columns as fit the width, top to bottom then left to right,
+/// starting at `top`; and its height.
+fn key_layout(points: &[Point], legend: &[&str], top: f32) -> (Vec<(f32, f32)>, f32) {
+    let widest = (0..points.len()).map(|i| text_width(&key_text(i, &points[i], legend), KEY_SIZE)).fold(0.0, f32::max);
+    let (margin, gap) = (24.0, 28.0);
+    let columns = (((WIDTH as f32 - 2.0 * margin + gap) / (widest + gap)).floor() as usize).clamp(1, 3);
+    let rows = points.len().div_ceil(columns);
+    let rows_xy = (0..points.len())
+        .map(|i| (margin + (i / rows) as f32 * (widest + gap), top + (i % rows) as f32 * KEY_ROW))
+        .collect();
+    (rows_xy, rows as f32 * KEY_ROW)
+}
+
+/// Where a label of `w`×`h` may go around (x, y): nearest first, in sixteen directions,
+/// then farther out. The first ring touches the marker.
+fn candidates(x: f32, y: f32, w: f32, h: f32) -> impl Iterator<Item = (Rect, bool)> {
+    [6.0f32, 14.0, 26.0, 42.0, 62.0, 88.0, 120.0, 160.0].into_iter().enumerate().flat_map(move |(ring, gap)| {
+        (0..16).map(move |k| {
+            let a = k as f32 * std::f32::consts::TAU / 16.0;
+            let (c, s) = (a.cos(), a.sin());
+            let (cx, cy) = (x + c * (gap + w / 2.0), y - s * (gap + h / 2.0));
+            (Rect::at(cx - w / 2.0, cy - h / 2.0, w, h), ring > 1)
+        })
+    })
+}
+
+/// Greedy label placement, the front first: for each point, the first spot around it
+/// that stays inside the plot and touches no marker and no label placed before. A front
+/// point whose settings find no such spot is numbered instead; a number that finds none
+/// takes the spot that overlaps least.
 fn place_labels(
     points: &[Point],
-    centres: &[(f32, f32)],
-    markers: &[Rect],
+    centres: &[Option<(f32, f32)>],
+    markers: &[Option<Rect>],
+    front: &[usize],
     plot: &Rect,
-) -> (Vec<Rect>, Vec<Option<(f32, f32)>>) {
+) -> Vec<Option<Label>> {
+    let mut labels: Vec<Option<Label>> = vec![None; points.len()];
     let mut placed: Vec<Rect> = Vec::with_capacity(points.len());
-    let mut leaders = Vec::with_capacity(points.len());
-    let h = LABEL_SIZE + 2.0;
-    for (p, &(x, y)) in points.iter().zip(centres) {
-        let w = text_width(&p.label, LABEL_SIZE) + 2.0;
-        let mut best: Option<(f32, Rect, bool)> = None;
-        'rings: for (ring, gap) in [7.0f32, 18.0, 32.0, 50.0, 72.0].into_iter().enumerate() {
-            let candidates = [
-                (x + gap, y - h / 2.0),
-                (x - gap - w, y - h / 2.0),
-                (x - w / 2.0, y - gap - h),
-                (x - w / 2.0, y + gap),
-                (x + gap, y - gap - h),
-                (x + gap, y + gap),
-                (x - gap - w, y - gap - h),
-                (x - gap - w, y + gap),
-            ];
-            for (cx, cy) in candidates {
-                let r = Rect::at(cx, cy, w, h);
-                if !r.inside(plot) {
-                    continue;
-                }
-                let overlap: f32 = markers.iter().chain(&placed).map(|o| r.overlap_area(o)).sum();
-                if best.is_none_or(|(b, _, _)| overlap < b) {
-                    best = Some((overlap, r, ring > 0));
-                }
+    let order = front.iter().copied().chain((0..points.len()).filter(|i| !front.contains(i)));
+    for i in order {
+        let Some((x, y)) = centres[i] else { continue };
+        let number = (i + 1).to_string();
+        let texts: &[String] =
+            if front.contains(&i) { &[format!("{} {}", i + 1, points[i].label), number] } else { &[number] };
+        let mut best: Option<(f32, Label)> = None;
+        'texts: for text in texts {
+            let (w, h) = (text_width(text, LABEL_SIZE) + 2.0, LABEL_SIZE + 2.0);
+            for (rect, away) in candidates(x, y, w, h).filter(|(r, _)| r.inside(plot)) {
+                let overlap: f32 = markers.iter().flatten().chain(&placed).map(|o| rect.overlap_area(o)).sum();
+                let label = Label { text: text.clone(), rect, leader: away.then_some((x, y)) };
                 if overlap == 0.0 {
-                    break 'rings;
+                    best = Some((0.0, label));
+                    break 'texts;
+                }
+                if best.as_ref().is_none_or(|(b, _)| overlap < *b) {
+                    best = Some((overlap, label));
                 }
             }
         }
-        let (_, rect, leader) = best.unwrap_or((0.0, Rect::at(x + 7.0, y - h / 2.0, w, h), false));
-        placed.push(rect);
-        leaders.push(leader.then_some((x, y)));
+        let (_, label) = best.unwrap_or_else(|| {
+            (0.0, Label { text: (i + 1).to_string(), rect: Rect::at(x + 6.0, y - 8.0, 14.0, 15.0), leader: None })
+        });
+        placed.push(label.rect);
+        labels[i] = Some(label);
     }
-    (placed, leaders)
+    labels
 }
 
 fn line(img: &mut RgbaImage, (x0, y0): (f32, f32), (x1, y1): (f32, f32), color: [u8; 3]) {
@@ -236,52 +304,50 @@ fn nearest_on(r: &Rect, x: f32, y: f32) -> (f32, f32) {
 }
 
 /// Draws the plot [`layout`] places: title, axes with ticks and labels, the Pareto front as
-/// a grey line, each point in its series' colour with its label, and the legend.
+/// a grey line, each point in its series' colour with its label, the legend and the key.
 pub fn scatter(title: &str, x_label: &str, y_label: &str, legend: &[&str], points: &[Point]) -> RgbaImage {
     let l = layout(points, legend);
     let mut img = RgbaImage::new(l.width, l.height);
     fill(&mut img, 0, 0, l.width, l.height, [255, 255, 255]);
     draw_text(&mut img, l.plot.x0, 12.0, 22.0, [20, 20, 20], title);
     let axis = [60, 60, 60];
-    let (lx0, lx1) = l.x_range_log10;
+    let ((lx0, lx1), (ly0, ly1)) = (l.x_range_log10, l.y_range_log10);
     let px = |x: f64| l.plot.x0 + ((x.log10() - lx0) / (lx1 - lx0)) as f32 * (l.plot.x1 - l.plot.x0);
-    let py = |y: f64| l.plot.y1 - (y / l.y_max) as f32 * (l.plot.y1 - l.plot.y0);
+    let py = |y: f64| l.plot.y1 - ((y.log10() - ly0) / (ly1 - ly0)) as f32 * (l.plot.y1 - l.plot.y0);
     line(&mut img, (l.plot.x0, l.plot.y1), (l.plot.x1, l.plot.y1), axis);
     line(&mut img, (l.plot.x0, l.plot.y0), (l.plot.x0, l.plot.y1), axis);
     let mut last_label_end = f32::NEG_INFINITY;
     for &v in &l.x_ticks {
         let x = px(v);
         line(&mut img, (x, l.plot.y1), (x, l.plot.y1 + 5.0), axis);
-        let t = tick_text(v, if v >= 1.0 { 1.0 } else { v });
+        let t = tick_text(v);
         let tw = text_width(&t, 14.0);
         if x - tw / 2.0 > last_label_end + 6.0 {
             draw_text(&mut img, x - tw / 2.0, l.plot.y1 + 8.0, 14.0, axis, &t);
             last_label_end = x + tw / 2.0;
         }
     }
-    let step = l.y_ticks.get(1).copied().unwrap_or(l.y_max);
     for &v in &l.y_ticks {
         let y = py(v);
         line(&mut img, (l.plot.x0 - 5.0, y), (l.plot.x0, y), axis);
-        let t = tick_text(v, step);
+        let t = tick_text(v);
         draw_text(&mut img, l.plot.x0 - 10.0 - text_width(&t, 14.0), y - 8.0, 14.0, axis, &t);
     }
     let mid = (l.plot.x0 + l.plot.x1) / 2.0;
-    draw_text(&mut img, mid - text_width(x_label, 16.0) / 2.0, l.height as f32 - 28.0, 16.0, [20, 20, 20], x_label);
+    draw_text(&mut img, mid - text_width(x_label, 16.0) / 2.0, l.plot.y1 + 30.0, 16.0, [20, 20, 20], x_label);
     draw_text(&mut img, 8.0, l.plot.y0 - 30.0, 16.0, [20, 20, 20], y_label);
-    let front = pareto_front(points);
-    for pair in front.windows(2) {
+    for pair in l.front.windows(2) {
         let (a, b) = (&points[pair[0]], &points[pair[1]]);
         line(&mut img, (px(a.x_ms), py(a.y_error)), (px(b.x_ms), py(b.y_error)), [180, 180, 180]);
     }
     for (i, p) in points.iter().enumerate() {
+        let (Some(m), Some(label)) = (l.markers[i], &l.labels[i]) else { continue };
         let c = PALETTE[p.series % PALETTE.len()];
-        let (m, label) = (l.markers[i], l.labels[i]);
-        if let Some((x, y)) = l.leaders[i] {
-            line(&mut img, (x, y), nearest_on(&label, x, y), [200, 200, 200]);
+        if let Some((x, y)) = label.leader {
+            line(&mut img, (x, y), nearest_on(&label.rect, x, y), [200, 200, 200]);
         }
         fill(&mut img, m.x0.max(0.0) as u32, m.y0.max(0.0) as u32, MARKER as u32, MARKER as u32, c);
-        draw_text(&mut img, label.x0 + 1.0, label.y0, LABEL_SIZE, c, &p.label);
+        draw_text(&mut img, label.rect.x0 + 1.0, label.rect.y0, LABEL_SIZE, c, &label.text);
     }
     for (i, name) in legend.iter().enumerate() {
         let (x, y) = (l.legend.x0 + 8.0, l.legend.y0 + 4.0 + i as f32 * 20.0);
@@ -289,17 +355,23 @@ pub fn scatter(title: &str, x_label: &str, y_label: &str, legend: &[&str], point
         fill(&mut img, x as u32, y as u32 + 4, 10, 10, c);
         draw_text(&mut img, x + 16.0, y, 15.0, c, name);
     }
+    for (i, (p, &(x, y))) in points.iter().zip(&l.key_rows).enumerate() {
+        let c = PALETTE[p.series % PALETTE.len()];
+        let text = key_text(i, p, legend);
+        let front = l.front.contains(&i);
+        draw_text(&mut img, x, y, KEY_SIZE, if front { c } else { [70, 70, 70] }, &text);
+    }
     img
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     #[test]
     fn pareto_front_keeps_only_undominated_points() {
         let p = |x, y| Point { x_ms: x, y_error: y, label: String::new(), series: 0 };
-        let pts = [p(1.0, 0.5), p(2.0, 0.6), p(3.0, 0.2), p(4.0, 0.3), p(5.0, 0.1)];
+        let pts = [p(1.0, 0.5), p(2.0, 0.6), p(3.0, 0.2), p(4.0, 0.3), p(5.0, 0.1), p(f64::NAN, 0.01)];
         assert_eq!(pareto_front(&pts), vec![0, 2, 4]);
     }
 
@@ -311,67 +383,62 @@ mod tests {
         }
     }
 
-    /// The sweep's points as `bench` measured them at 1280×720 (docs/bench.json), where
-    /// the old legend hid radial blur's point and its label.
-    fn measured() -> Vec<Point> {
-        let p = |x, y, l: &str, s| Point { x_ms: x, y_error: y, label: l.into(), series: s };
-        vec![
-            p(161.7, 0.207, "default", 0),
-            p(212.1, 0.480, "n=32", 1),
-            p(242.3, 0.483, "n=64", 1),
-            p(289.1, 0.405, "n=128", 1),
-            p(237.6, 0.079, "n=8 s=0.5", 2),
-            p(219.6, 0.062, "n=16 s=0.5", 2),
-            p(257.0, 0.053, "n=32 s=0.5", 2),
-            p(241.9, 0.049, "n=64 s=0.5", 2),
-            p(292.5, 0.072, "n=8 s=1", 2),
-            p(305.7, 0.055, "n=16 s=1", 2),
-            p(336.9, 0.044, "n=32 s=1", 2),
-            p(393.0, 0.039, "n=64 s=1", 2),
-        ]
-    }
-
-    fn check(points: &[Point]) {
-        let l = layout(points, &["none", "radial-blur", "volumetric"]);
-        for (i, label) in l.labels.iter().enumerate() {
-            assert!(label.inside(&l.plot), "label {} leaves the plot", points[i].label);
-            assert!(!label.intersects(&l.legend), "label {} under the legend", points[i].label);
+    /// What a reader needs of a layout: every drawn point labelled, no label on another
+    /// label, a marker or the legend, round ticks on both log axes, the key one row a
+    /// point under the plot.
+    pub(crate) fn check(points: &[Point], legend: &[&str]) {
+        let l = layout(points, legend);
+        for (i, p) in points.iter().enumerate() {
+            assert_eq!(l.markers[i].is_some(), p.drawable(), "point {} drawn or not", p.label);
+            let Some(label) = &l.labels[i] else {
+                assert!(!p.drawable(), "point {} has no label", p.label);
+                continue;
+            };
+            let want = if l.front.contains(&i) {
+                vec![format!("{} {}", i + 1, p.label), (i + 1).to_string()]
+            } else {
+                vec![(i + 1).to_string()]
+            };
+            assert!(want.contains(&label.text), "point {} is labelled {:?}", p.label, label.text);
+            let r = label.rect;
+            assert!(r.inside(&l.plot), "label {} leaves the plot", label.text);
+            assert!(!r.intersects(&l.legend), "label {} under the legend", label.text);
             for (j, m) in l.markers.iter().enumerate() {
-                assert!(!label.intersects(m), "label {} covers point {}", points[i].label, points[j].label);
+                assert!(!m.is_some_and(|m| r.intersects(&m)), "label {} covers point {}", label.text, j + 1);
             }
             for (j, other) in l.labels.iter().enumerate().skip(i + 1) {
-                assert!(!label.intersects(other), "labels {} and {} overlap", points[i].label, points[j].label);
+                if let Some(o) = other {
+                    assert!(!r.intersects(&o.rect), "labels {} and {} overlap", label.text, j + 1);
+                }
             }
         }
-        for m in &l.markers {
+        for m in l.markers.iter().flatten() {
             assert!(!m.intersects(&l.legend) && m.inside(&l.plot), "a point under the legend or outside");
         }
-        let step = l.y_ticks[1] - l.y_ticks[0];
-        assert!((nice_step(step * 4.0, 4) - step).abs() < 1e-12, "y step {step} is not round");
-        for t in &l.y_ticks {
-            assert!(((t / step) - (t / step).round()).abs() < 1e-9, "y tick {t}");
-        }
-        assert!(l.y_max >= points.iter().map(|p| p.y_error).fold(0.0, f64::max));
-        for t in &l.x_ticks {
+        for t in l.x_ticks.iter().chain(&l.y_ticks) {
             let m = t / 10f64.powf(t.log10().floor());
-            assert!([1.0, 2.0, 3.0, 5.0].iter().any(|r| (m - r).abs() < 1e-9), "x tick {t}");
+            assert!([1.0, 2.0, 3.0, 5.0].iter().any(|r| (m - r).abs() < 1e-9), "tick {t}");
         }
-        assert!(l.x_ticks.len() >= 2, "x axis has {} ticks", l.x_ticks.len());
+        assert!(l.x_ticks.len() >= 2 && l.y_ticks.len() >= 2, "{} x and {} y ticks", l.x_ticks.len(), l.y_ticks.len());
+        assert_eq!(l.key_rows.len(), points.len(), "one key row a point");
+        assert!(l.key_rows.iter().all(|&(_, y)| y > l.plot.y1 && y + KEY_ROW <= l.height as f32), "key under the plot");
     }
 
     #[test]
-    fn legend_covers_nothing_ticks_are_round_and_labels_never_overlap() {
-        check(&measured());
-        // A tight cluster, as a ladder of nearby settings makes.
-        let cluster: Vec<Point> = (0..10)
+    fn a_tight_cluster_is_numbered_without_overlaps() {
+        let cluster: Vec<Point> = (0..30)
             .map(|i| Point {
                 x_ms: 100.0 + i as f64 * 3.0,
-                y_error: 0.05 + (i % 3) as f64 * 0.004,
+                y_error: 0.03 + (i % 5) as f64 * 0.002,
                 label: format!("slices={} n={}", 64 << (i % 4), 8 * (i + 1)),
                 series: i % 3,
             })
-            .chain(measured())
+            .chain([Point { x_ms: 90.0, y_error: 0.5, label: "far".into(), series: 1 }])
+            .chain([Point { x_ms: 0.0, y_error: 0.0, label: "exact".into(), series: 0 }])
             .collect();
-        check(&cluster);
+        check(&cluster, &["none", "radial-blur", "volumetric"]);
+        let l = layout(&cluster, &["none", "radial-blur", "volumetric"]);
+        assert!(l.front.contains(&30), "the fastest point is on the front");
+        assert!(l.labels[31].is_none(), "a zero error cannot sit on a log axis; the key lists it");
     }
 }
