@@ -58,6 +58,38 @@ pub fn peak_resident_bytes() -> Option<u64> {
     status_kib("VmHWM:").map(|k| k * 1024)
 }
 
+/// What the C heap (glibc's malloc: Rust's allocator here, and Mesa's drivers') holds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct HeapStats {
+    /// Bytes in live allocations, small and mmap'd.
+    pub in_use: u64,
+    /// Bytes the allocator holds free for reuse: its high-water mark beyond `in_use`.
+    pub free: u64,
+}
+
+/// The heap's statistics (glibc's `mallinfo2`; `None` on other platforms).
+pub fn heap_stats() -> Option<HeapStats> {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        // SAFETY: mallinfo2 only reads the allocator's counters.
+        let m = unsafe { libc::mallinfo2() };
+        Some(HeapStats { in_use: (m.uordblks + m.hblkhd) as u64, free: m.fordblks as u64 })
+    }
+    #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+    None
+}
+
+/// Returns the heap's free pages to the system (glibc's `malloc_trim`), so that the
+/// resident size reads what is in use rather than the allocator's high-water mark; a
+/// no-op elsewhere.
+pub fn trim_heap() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim takes the allocator's own lock; no pointer is involved.
+    unsafe {
+        libc::malloc_trim(0);
+    }
+}
+
 fn status_kib(field: &str) -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = status.lines().find(|l| l.starts_with(field))?;
@@ -66,14 +98,22 @@ fn status_kib(field: &str) -> Option<u64> {
 
 #[cfg(test)]
 mod tests {
-    #[cfg(target_os = "linux")]
+    /// One test, not two: the heap's counters are the process's, and a second test's
+    /// block allocated or freed meanwhile would move them.
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
     #[test]
-    fn resident_size_is_read_and_grows_with_a_touched_allocation() {
-        let before = super::resident_bytes().expect("VmRSS");
-        let block = vec![1u8; 64 << 20];
-        let after = super::resident_bytes().expect("VmRSS");
-        assert!(block.iter().step_by(4096).all(|b| *b == 1));
-        assert!(after >= before + (48 << 20), "{before} -> {after}");
-        assert!(super::peak_resident_bytes().unwrap() >= after);
+    fn resident_size_and_heap_follow_a_touched_block_and_trimming_returns_it() {
+        let (rss_before, heap_before) = (super::resident_bytes().expect("VmRSS"), super::heap_stats().unwrap());
+        let block = vec![7u8; 96 << 20];
+        let (rss_during, heap_during) = (super::resident_bytes().unwrap(), super::heap_stats().unwrap());
+        assert!(block.iter().step_by(4096).all(|b| *b == 7));
+        assert!(rss_during >= rss_before + (80 << 20), "{rss_before} -> {rss_during}");
+        assert!(super::peak_resident_bytes().unwrap() >= rss_during);
+        assert!(heap_during.in_use >= heap_before.in_use + (96 << 20), "{heap_before:?} -> {heap_during:?}");
+        drop(block);
+        super::trim_heap();
+        let heap_after = super::heap_stats().unwrap();
+        assert!(heap_after.in_use < heap_during.in_use - (90 << 20), "{heap_during:?} -> {heap_after:?}");
+        assert!(super::resident_bytes().unwrap() < rss_during - (80 << 20), "a trimmed heap gives its pages back");
     }
 }

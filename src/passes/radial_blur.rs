@@ -196,6 +196,12 @@ impl HierarchicalPass {
         }
     }
 
+    /// How many tap-count pipelines [`HierarchicalPass::ensure_pipeline`] has built:
+    /// at most one per tap count, `MAX_TAPS + 1` in all.
+    pub fn cached_pipelines(&self) -> usize {
+        self.taps_variant.iter().flatten().count()
+    }
+
     /// Binds pass i's source (`sources[i]`: the occlusion, then each pass's output).
     pub fn bind(
         &mut self,

@@ -67,6 +67,9 @@ pub struct ResolveBinding {
     key: (u64, u64, bool),
 }
 
+/// Upsampling modes (0–3) × transmittance modes (0–3): the most resolve variants.
+pub const RESOLVE_MODE_COMBINATIONS: usize = 16;
+
 /// The pipelines for one combination of upsampling and transmittance modes.
 struct Variant {
     modes: [u32; 2],
@@ -134,11 +137,19 @@ impl ResolvePass {
         pass
     }
 
+    /// The pipelines built on first use beyond the plain frame's: one or two (with
+    /// capture) per mode combination a technique asked for, at most
+    /// [`RESOLVE_MODE_COMBINATIONS`] combinations.
+    pub fn cached_pipelines(&self) -> usize {
+        self.variants.iter().skip(1).map(|v| 1 + v.capture.is_some() as usize).sum()
+    }
+
     /// The index of the pipelines for `modes`, building them the first time.
     fn variant(&mut self, device: &wgpu::Device, modes: [u32; 2]) -> usize {
         if let Some(i) = self.variants.iter().position(|v| v.modes == modes) {
             return i;
         }
+        debug_assert!(modes[0] < 4 && modes[1] < 4, "resolve modes {modes:?} beyond the shader's");
         let constants = [("UPSAMPLE", modes[0] as f64), ("TRANSMITTANCE", modes[1] as f64)];
         let pipeline = |fragment, targets: &[Option<wgpu::ColorTargetState>]| {
             let desc = FullscreenDesc {

@@ -479,6 +479,14 @@ impl Renderer {
         }
     }
 
+    /// Pipelines built on first use and kept (the resolve's and every technique's mode
+    /// and tap-count specialisations), each with its own shader module: bounded caches
+    /// that fill as settings first ask for a variant. The viewer's soak counts them
+    /// apart from wgpu's live objects, so a cache filling up is not taken for a leak.
+    pub fn cached_pipelines(&self) -> usize {
+        self.resolve.cached_pipelines() + self.techniques.iter().flatten().map(|t| t.cached_pipelines()).sum::<usize>()
+    }
+
     /// The technique that ran on the left (or alone) in the last frame.
     pub fn technique(&self) -> Option<&dyn ShaftTechnique> {
         self.last_ran.first().and_then(|&t| self.techniques[t].as_deref())

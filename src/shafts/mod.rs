@@ -212,6 +212,12 @@ pub trait ShaftTechnique {
     fn derived(&self, _device: &wgpu::Device, _queue: &wgpu::Queue) -> Vec<DerivedBuffer> {
         Vec::new()
     }
+    /// Pipelines built on first use and kept, each with its own shader module (a
+    /// specialisation a setting first asked for): a bounded cache filling up, which a
+    /// leak check must tell from a leak.
+    fn cached_pipelines(&self) -> usize {
+        0
+    }
 }
 
 /// Size of a technique's buffer for a frame size and scale.

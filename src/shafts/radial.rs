@@ -339,6 +339,10 @@ impl ShaftTechnique for RadialShafts {
         ]
     }
 
+    fn cached_pipelines(&self) -> usize {
+        self.hierarchical.cached_pipelines()
+    }
+
     fn report(
         &self,
         _: &wgpu::Device,

@@ -8,7 +8,7 @@
 //! returns to the settings, size and layout it started with, renders a few frames,
 //! and only then reads the counters: a leak shows as growth from one report to the next.
 
-use crate::gpu::memory::{peak_resident_bytes, resident_bytes, GpuCounts};
+use crate::gpu::memory::{heap_stats, peak_resident_bytes, resident_bytes, trim_heap, GpuCounts, HeapStats};
 use crate::settings::{choices, range_of, Settings};
 use crate::shafts::registry::REGISTRY;
 use rand::{Rng, SeedableRng};
@@ -91,12 +91,37 @@ pub struct Chaos {
 pub struct Report {
     /// Frames (redraws) so far.
     pub frame: u64,
-    /// Resident set size, bytes.
+    /// Resident set size after the heap's free pages went back to the system, bytes.
     pub rss: u64,
     /// Peak resident set size, bytes.
     pub peak_rss: u64,
+    /// The C heap's bytes in use and held free.
+    pub heap: HeapStats,
     /// wgpu's live objects.
     pub gpu: GpuCounts,
+    /// Pipelines built on first use and kept by the renderer's bounded caches
+    /// ([`crate::render::Renderer::cached_pipelines`]), each with its own shader module.
+    pub cached_pipelines: usize,
+}
+
+impl Report {
+    /// The live objects a leak would grow: wgpu's counts less the caches' pipelines and
+    /// their modules, and less the texture count (see [`Chaos::verdict`]).
+    fn objects(&self) -> GpuCounts {
+        let cached = self.cached_pipelines as isize;
+        GpuCounts {
+            textures: 0,
+            pipelines: self.gpu.pipelines - cached,
+            shader_modules: self.gpu.shader_modules - cached,
+            ..self.gpu.clone()
+        }
+    }
+
+    /// Resident bytes less what the allocator holds free: the process's memory in use,
+    /// without the allocator's high-water mark.
+    fn rss_in_use(&self) -> u64 {
+        self.rss.saturating_sub(self.heap.free)
+    }
 }
 
 /// What a frame of the soak asks the viewer to do.
@@ -172,25 +197,33 @@ impl Chaos {
 
     /// Records and prints a report; returns it. Waits for the device first, so objects
     /// dropped by frames still in flight are gone and the counts are comparable.
-    pub fn report(&mut self, frame: u64, device: &wgpu::Device) -> &Report {
+    pub fn report(&mut self, frame: u64, device: &wgpu::Device, cached_pipelines: usize) -> &Report {
         let _ = device.poll(wgpu::PollType::wait_indefinitely());
+        trim_heap();
         let report = Report {
             frame,
             rss: resident_bytes().unwrap_or(0),
             peak_rss: peak_resident_bytes().unwrap_or(0),
+            heap: heap_stats().unwrap_or_default(),
             gpu: GpuCounts::of(device),
+            cached_pipelines,
         };
-        let g = &report.gpu;
+        let (g, mb) = (&report.gpu, |b: u64| b as f64 / 1048576.0);
         eprintln!(
-            "komorebi-chaos: frame {frame} rss {:.1} MB peak {:.1} MB buffers {} textures {} views {} bind_groups {} \
-             pipelines {} allocations {} buffer_bytes {} texture_bytes {}",
-            report.rss as f64 / 1048576.0,
-            report.peak_rss as f64 / 1048576.0,
+            "komorebi-chaos: frame {frame} rss {:.1} MB peak {:.1} MB heap in use {:.1} MB free {:.1} MB buffers {} \
+             textures {} views {} bind_groups {} pipelines {} (cached variants {}) shader_modules {} allocations {} \
+             buffer_bytes {} texture_bytes {}",
+            mb(report.rss),
+            mb(report.peak_rss),
+            mb(report.heap.in_use),
+            mb(report.heap.free),
             g.buffers,
             g.textures,
             g.texture_views,
             g.bind_groups,
             g.pipelines,
+            cached_pipelines,
+            g.shader_modules,
             g.allocations,
             g.buffer_bytes,
             g.texture_bytes
@@ -201,42 +234,67 @@ impl Chaos {
 }
 
 impl Chaos {
-    /// The soak's verdict from its reports. Live objects: every report after the first
-    /// must hold the second's exactly. Resident size: over the second half of the run
-    /// and at least [`RSS_WARM_UP_FRAMES`] in, every report within [`RSS_TOLERANCE`] of
-    /// the first. Before that, Mesa's shader caches and the allocators' high-water marks
-    /// still grow, in a step each time the random settings first reach a heavier frame
-    /// (seed 7 steps from 447 to 594 MB between frames 1,000 and 1,500, at a new peak);
-    /// a leak grows on through the second half. wgpu-hal's texture count is left out: it counts
-    /// the destruction of swapchain textures but not their creation, so it falls by one
-    /// per presented frame.
+    /// The soak's verdict from its reports.
+    ///
+    /// Live objects: every report after the first must hold the second's exactly, less
+    /// the pipelines (and their modules) that bounded caches built on first use
+    /// ([`Report::objects`]). wgpu-hal's texture count is left out: it counts the
+    /// destruction of swapchain textures but not their creation, so it falls by one per
+    /// presented frame.
+    ///
+    /// Memory, over the second half of the run and at least [`RSS_WARM_UP_FRAMES`] in,
+    /// each report within [`RSS_TOLERANCE`] of the first: the heap's bytes in use (a leak
+    /// of allocations), and the resident size less what the allocator holds free (a leak
+    /// of anything else: mapped memory, driver code). Before each report the heap's free
+    /// pages go back to the system; a resident size that still moves, while both of these
+    /// hold, is the allocator's high-water mark, which the verdict names but passes. Before
+    /// the warm-up ends, Mesa's shader caches and the high-water marks still grow, in a
+    /// step each time the random settings first reach a heavier frame.
     pub fn verdict(&self) -> Result<String, String> {
         let [_, base, later @ ..] = self.reports.as_slice() else {
             return Ok(format!("{} reports: too few to judge (the first is warm-up)", self.reports.len()));
         };
-        let objects = |r: &Report| GpuCounts { textures: 0, ..r.gpu.clone() };
-        if let Some(r) = later.iter().find(|r| objects(r) != objects(base)) {
-            let (a, b) = (objects(base), objects(r));
-            return Err(format!("live wgpu objects changed from frame {} to {}: {a:?} -> {b:?}", base.frame, r.frame));
+        if let Some(r) = later.iter().find(|r| r.objects() != base.objects()) {
+            let (a, b) = (base.objects(), r.objects());
+            return Err(format!(
+                "live wgpu objects changed from frame {} to {} (cached variants {} and {} left out): {a:?} -> {b:?}",
+                base.frame, r.frame, base.cached_pipelines, r.cached_pipelines
+            ));
         }
         let mut said = format!("live objects unchanged from frame {} on", base.frame);
         let last = self.reports.last().map_or(0, |r| r.frame);
         let from = RSS_WARM_UP_FRAMES.max(last / 2);
         let warm: Vec<&Report> = self.reports.iter().filter(|r| r.frame >= from).collect();
-        if let [first, rest @ ..] = warm.as_slice() {
-            let moved = |r: &&Report| (r.rss as f64 / first.rss.max(1) as f64 - 1.0).abs();
-            let worst = rest.iter().map(moved).fold(0.0, f64::max);
-            let mb = first.rss as f64 / 1048576.0;
+        let [first, rest @ ..] = warm.as_slice() else { return Ok(said) };
+        let moved = |f: &dyn Fn(&Report) -> u64| {
+            rest.iter().map(|r| (f(r) as f64 / f(first).max(1) as f64 - 1.0).abs()).fold(0.0, f64::max)
+        };
+        let mb = |b: u64| b as f64 / 1048576.0;
+        let limit = RSS_TOLERANCE * 100.0;
+        for (what, f) in [
+            ("the heap's bytes in use", &(|r: &Report| r.heap.in_use) as &dyn Fn(&Report) -> u64),
+            ("the resident size less the allocator's free bytes", &|r: &Report| r.rss_in_use()),
+        ] {
+            let worst = moved(f);
             if worst > RSS_TOLERANCE {
-                let limit = RSS_TOLERANCE * 100.0;
                 return Err(format!(
-                    "resident size moved by {:.1}% from {mb:.1} MB at frame {} (limit {limit:.0}%)",
+                    "{what} moved by {:.1}% from {:.1} MB at frame {} (limit {limit:.0}%)",
                     worst * 100.0,
+                    mb(f(first)),
                     first.frame
                 ));
             }
-            said +=
-                &format!("; resident size within {:.2}% of {mb:.1} MB from frame {} on", worst * 100.0, first.frame);
+            said += &format!("; {what} within {:.2}% of {:.1} MB", worst * 100.0, mb(f(first)));
+        }
+        let rss = moved(&|r: &Report| r.rss);
+        said += &format!(
+            " from frame {} on; the resident size within {:.2}% of {:.1} MB",
+            first.frame,
+            rss * 100.0,
+            mb(first.rss)
+        );
+        if rss > RSS_TOLERANCE {
+            said += " (the allocator's high-water mark: its free bytes, not a leak)";
         }
         Ok(said)
     }
@@ -406,7 +464,8 @@ mod tests {
 
     fn report(frame: u64, rss_mb: u64, buffers: isize) -> Report {
         let gpu = GpuCounts { buffers, textures: -(frame as isize), ..Default::default() };
-        Report { frame, rss: rss_mb << 20, peak_rss: rss_mb << 20, gpu }
+        let heap = HeapStats { in_use: rss_mb << 19, free: 0 };
+        Report { frame, rss: rss_mb << 20, peak_rss: rss_mb << 20, heap, gpu, cached_pipelines: 0 }
     }
 
     #[test]
@@ -431,8 +490,47 @@ mod tests {
         // A leak goes on growing through the second half.
         let grown =
             judge(vec![report(1000, 800, 40), report(2000, 800, 40), report(3000, 850, 40), report(4000, 900, 40)]);
-        assert!(grown.as_ref().is_err_and(|e| e.contains("resident size moved by 12.5%")), "{grown:?}");
+        assert!(grown.as_ref().is_err_and(|e| e.contains("heap's bytes in use moved by 12.5%")), "{grown:?}");
         assert!(judge(vec![report(100, 800, 40)]).is_ok_and(|v| v.contains("too few")));
+        // Memory outside the heap (mapped by a driver) that grows: the resident size less
+        // the heap's free bytes moves, the heap does not.
+        let mapped =
+            |frame, rss_mb| Report { heap: HeapStats { in_use: 400 << 20, free: 0 }, ..report(frame, rss_mb, 40) };
+        let outside = judge(vec![mapped(1000, 800), mapped(2000, 800), mapped(3000, 900)]);
+        assert!(
+            outside.as_ref().is_err_and(|e| e.contains("resident size less the allocator's free bytes")),
+            "{outside:?}"
+        );
+    }
+
+    #[test]
+    fn a_cache_filling_up_is_not_a_leak_but_the_same_growth_uncached_is() {
+        let judge = |reports: Vec<Report>| {
+            let mut c = Chaos::new(1, 1000).unwrap();
+            c.reports = reports;
+            c.verdict()
+        };
+        let at = |frame, pipelines, cached| {
+            let mut r = report(frame, 800, 40);
+            (r.gpu.pipelines, r.gpu.shader_modules, r.cached_pipelines) = (pipelines, pipelines - 10, cached);
+            r
+        };
+        let filling = judge(vec![at(500, 60, 0), at(1000, 68, 2), at(1500, 69, 3), at(2000, 71, 5)]);
+        assert!(filling.is_ok(), "{filling:?}");
+        let leak = judge(vec![at(500, 60, 0), at(1000, 68, 2), at(1500, 69, 2)]);
+        assert!(leak.is_err_and(|e| e.contains("live wgpu objects changed")));
+    }
+
+    #[test]
+    fn the_allocators_high_water_mark_is_named_and_passes() {
+        let mut c = Chaos::new(1, 1000).unwrap();
+        let held = |frame, rss_mb: u64, free_mb: u64| Report {
+            heap: HeapStats { in_use: 300 << 20, free: free_mb << 20 },
+            ..report(frame, rss_mb, 40)
+        };
+        c.reports = vec![held(1000, 700, 0), held(2000, 700, 0), held(3000, 780, 80), held(4000, 790, 90)];
+        let v = c.verdict();
+        assert!(v.as_ref().is_ok_and(|v| v.contains("high-water mark")), "{v:?}");
     }
 
     #[test]

@@ -322,7 +322,7 @@ impl State {
                 self.fly = FlyCamera::from_settings(&self.renderer.settings.camera);
             }
             chaos::Step::Report => {
-                c.report(frame, &self.ctx.device);
+                c.report(frame, &self.ctx.device, self.renderer.cached_pipelines());
             }
             chaos::Step::Idle => {}
         }
