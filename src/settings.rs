@@ -1166,7 +1166,7 @@ impl Settings {
             return Err(SettingsError::Invalid {
                 key: "froxel.depth_distribution".into(),
                 message: format!(
-                    "must be at least the depth slices / 64 ({}), or the last slice would be 2^64 times the first",
+                    "must be at least froxel.grid's depth slices / 64 ({}), or the last slice would be 2^64 times the first",
                     self.froxel.grid[2] as f32 / 64.0
                 ),
             });

@@ -40,8 +40,60 @@ fn value() -> impl Strategy<Value = String> {
     ]
 }
 
-fn names_the_key(err: &str, key: &str) -> bool {
-    err.contains(key.trim()) || err.contains("key=value") || key.trim().is_empty()
+/// The keys an error names between backticks.
+fn named_keys(err: &str) -> Vec<&str> {
+    err.split('`').skip(1).step_by(2).collect()
+}
+
+/// Whether `err` names one of the `changed` dotted keys: the key itself, a table on its
+/// path (an unknown group), a list item under it (`lights[2].position`), or, for a rule
+/// between keys, the changed key in the rule's text.
+fn names_a_changed_key(err: &str, changed: &[String]) -> bool {
+    let named = named_keys(err);
+    changed.iter().any(|c| {
+        err.contains(c.as_str())
+            || named.iter().any(|k| {
+                !k.is_empty() && (c.starts_with(&format!("{k}.")) || k.starts_with(&format!("{c}[")) || *k == c)
+            })
+    })
+}
+
+/// Every leaf's dotted key in a TOML table (arrays, and lists of tables, are leaves).
+fn leaves(table: &toml::Table, prefix: &str, out: &mut Vec<(String, toml::Value)>) {
+    for (k, v) in table {
+        let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        match v {
+            toml::Value::Table(t) => leaves(t, &key, out),
+            _ => out.push((key, v.clone())),
+        }
+    }
+}
+
+/// The dotted keys whose values differ between two presets, or that only one has.
+fn changed_keys(before: &toml::Table, after: &toml::Table) -> Vec<String> {
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    leaves(before, "", &mut a);
+    leaves(after, "", &mut b);
+    let differs = |x: &[(String, toml::Value)], y: &[(String, toml::Value)]| -> Vec<String> {
+        x.iter().filter(|(k, v)| !y.iter().any(|(k2, v2)| k == k2 && v == v2)).map(|(k, _)| k.clone()).collect()
+    };
+    let mut out = differs(&b, &a);
+    out.extend(differs(&a, &b));
+    out
+}
+
+/// What an error about a preset file must say: a file that is not TOML is named by its
+/// path; otherwise the error names a key the text changed (against `original`, the
+/// empty preset for random text).
+fn check_preset_error(text: &str, original: &toml::Table, path: &str, err: &str) -> Result<(), TestCaseError> {
+    match toml::from_str::<toml::Table>(text) {
+        Err(_) => prop_assert!(err.contains(path) && err.contains("not valid TOML"), "not TOML, but: {err}"),
+        Ok(parsed) => {
+            let changed = changed_keys(original, &parsed);
+            prop_assert!(names_a_changed_key(err, &changed), "changed {changed:?}, but: {err}");
+        }
+    }
+    Ok(())
 }
 
 proptest! {
@@ -52,11 +104,11 @@ proptest! {
         let text = format!("{k}={v}");
         if let Err(e) = Settings::load(None, std::slice::from_ref(&text)) {
             let err = e.to_string();
-            // The key is what precedes the first `=`, as the parser splits it.
-            let k = text.split_once('=').map_or("", |(k, _)| k);
-            // Cross-field rules name the key they check, which may be another one.
-            let cross = err.contains("must be greater") || err.contains("must differ") || err.contains("needs a file");
-            prop_assert!(names_the_key(&err, k) || cross, "`{text}`: {err}");
+            // The key is what precedes the first `=`, as the parser splits it. A rule
+            // between keys is reported under the key it checks, and names this one in
+            // its text.
+            let k = text.split_once('=').map_or("", |(k, _)| k).trim();
+            prop_assert!(err.contains(k), "`{text}`: {err}");
         }
     }
 
@@ -75,12 +127,14 @@ fn presets() -> Vec<String> {
         .collect()
 }
 
-fn load_text(text: &str) -> Result<Settings, String> {
+/// Loads `text` as a preset file; on error, the message and the file's path.
+fn load_text(text: &str) -> Result<Settings, (String, String)> {
     let dir = std::env::temp_dir().join(format!("komorebi-props-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(format!("p{}.toml", rand_suffix(text)));
     std::fs::write(&path, text).unwrap();
-    let r = Settings::load(Some(path.to_str().unwrap()), &[]).map_err(|e| e.to_string());
+    let path = path.to_str().unwrap().to_string();
+    let r = Settings::load(Some(&path), &[]).map_err(|e| (e.to_string(), path.clone()));
     let _ = std::fs::remove_file(&path);
     r
 }
@@ -98,21 +152,36 @@ proptest! {
 
     #[test]
     fn random_presets_never_panic_and_errors_name_the_file_or_key(text in "\\PC{0,200}") {
-        if let Err(err) = load_text(&text) {
-            prop_assert!(err.contains("preset") || err.contains('`'), "{err}");
+        if let Err((err, path)) = load_text(&text) {
+            check_preset_error(&text, &toml::Table::new(), &path, &err)?;
+        }
+    }
+
+    /// Valid TOML with keys drawn from the real ones and values from anywhere, so that the
+    /// range and type checks, not only the parser, answer.
+    #[test]
+    fn presets_of_real_keys_name_the_key_they_break(entries in prop::collection::vec((key(), value()), 1..4)) {
+        let mut text = String::new();
+        for (k, v) in &entries {
+            // A value TOML cannot read is written as a string: a wrong type, not a syntax error.
+            let v = if toml::from_str::<toml::Table>(&format!("x = {v}")).is_ok() { v.clone() } else { toml::Value::String(v.clone()).to_string() };
+            text += &format!("{k} = {v}\n");
+        }
+        if let Err((err, path)) = load_text(&text) {
+            check_preset_error(&text, &toml::Table::new(), &path, &err)?;
         }
     }
 
     #[test]
-    fn mutated_presets_never_panic(which in 0usize..3, cut in any::<prop::sample::Index>(), insert in "\\PC{0,12}", drop in 0usize..20) {
+    fn mutated_presets_never_panic_and_errors_name_the_changed_key(which in 0usize..3, cut in any::<prop::sample::Index>(), insert in "\\PC{0,12}", drop in 0usize..20) {
         let text = &presets()[which];
         let at = cut.index(text.len() + 1);
         let at = (0..=at).rev().find(|&i| text.is_char_boundary(i)).unwrap_or(0);
         let end = (at + drop).min(text.len());
         let end = (end..=text.len()).find(|&i| text.is_char_boundary(i)).unwrap_or(text.len());
         let mutated = format!("{}{}{}", &text[..at], insert, &text[end..]);
-        if let Err(err) = load_text(&mutated) {
-            prop_assert!(err.contains("preset") || err.contains('`'), "{err}");
+        if let Err((err, path)) = load_text(&mutated) {
+            check_preset_error(&mutated, &toml::from_str(text).unwrap(), &path, &err)?;
         }
     }
 }
