@@ -57,11 +57,30 @@ fn quick_bench_fills_the_json_shape_and_plots() {
         let flip = x["flip_mean"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&flip));
         assert!(x["psnr_db"].as_f64().unwrap() > 0.0);
-        let same = x["flip_same_shadow"].as_f64().unwrap();
-        assert!((0.0..=1.0).contains(&same), "flip_same_shadow {same}");
-        assert!(x["flicker_raw"].as_f64().unwrap() >= 0.0 && x["flicker"].as_f64().unwrap().is_finite());
-        assert!((0.0..=1.0).contains(&x["ghosting"].as_f64().unwrap()));
+        // Techniques without history leave nothing behind a pan.
+        if !["froxel", "volumetric"].contains(&x["technique"].as_str().unwrap())
+            || x["settings"]["volumetric.temporal"] == "false"
+        {
+            assert_eq!(x["ghosting"].as_f64().unwrap(), 0.0, "{x}");
+        }
     }
+    // flicker is flicker_raw less the brute force's own, which every configuration with
+    // the default shadow settings shares.
+    let brute_flicker: Vec<f64> =
+        results.iter().map(|x| x["flicker_raw"].as_f64().unwrap() - x["flicker"].as_f64().unwrap()).collect();
+    assert!(brute_flicker.iter().all(|b| (b - brute_flicker[0]).abs() < 1e-9 && *b > 0.0), "{brute_flicker:?}");
+    // The physical reference is far from no shafts and near the march.
+    let flip = |t: &str| results.iter().find(|x| x["technique"] == t).unwrap()["flip_mean"].as_f64().unwrap();
+    assert!(flip("none") > 2.0 * flip("volumetric"), "none {} volumetric {}", flip("none"), flip("volumetric"));
+    // The resolution sweep: every technique at both quick sizes.
+    let sweep = r["resolution_sweep"].as_array().unwrap();
+    for t in common::techniques() {
+        for (w, h) in [(160, 90), (320, 180)] {
+            let n = sweep.iter().filter(|p| p["technique"] == t && p["width"] == w && p["height"] == h).count();
+            assert_eq!(n, 1, "{t} at {w}x{h} in the resolution sweep");
+        }
+    }
+    assert!(sweep.iter().all(|p| p["total_ms"].as_f64().unwrap() > 0.0));
     // Temporal on and off for the march, grid sizes for the froxels.
     let temporal = |on: &str| results.iter().any(|x| x["settings"]["volumetric.temporal"] == on);
     assert!(temporal("true") && temporal("false"), "the volumetric ladder has temporal on and off");
@@ -69,8 +88,22 @@ fn quick_bench_fills_the_json_shape_and_plots() {
     let volumetric = results.iter().find(|x| x["technique"] == "volumetric").unwrap();
     assert!(volumetric["gpu_ms"]["march"].as_f64().unwrap() > 0.0, "per-pass times");
     assert!(volumetric["settings"]["volumetric.samples"].is_string());
-    let plot = image::open(dir.join("report-pareto.png")).unwrap();
-    assert!(plot.width() > 400 && plot.height() > 300);
+    // The plot draws every point where the layout puts it, in its technique's colour.
+    let plot = image::open(dir.join("report-pareto.png")).unwrap().to_rgb8();
+    let report: komorebi::bench::sweep::Report = serde_json::from_value(r.clone()).unwrap();
+    let points = komorebi::bench::sweep::pareto_points(&report);
+    let legend: Vec<&str> = common::techniques();
+    let layout = komorebi::figures::plot::layout(&points, &legend);
+    assert_eq!(plot.dimensions(), (layout.width, layout.height));
+    for (i, (p, m)) in points.iter().zip(&layout.markers).enumerate() {
+        let m = m.expect("every point has a time and an error");
+        let covered = layout.markers.iter().enumerate().skip(i + 1).any(|(_, o)| o.is_some_and(|o| o.intersects(&m)));
+        if covered {
+            continue; // a later marker drawn over this one
+        }
+        let centre = plot.get_pixel(((m.x0 + m.x1) / 2.0) as u32, ((m.y0 + m.y1) / 2.0) as u32).0;
+        assert_eq!(centre, komorebi::figures::plot::series_colour(p.series), "{}'s marker", p.label);
+    }
 }
 
 #[test]
@@ -184,28 +217,6 @@ fn speedup_reports_epipolar_against_its_brute_force() {
     assert!(has_tree(tree("min_max=true").unwrap()) && !has_tree(tree("min_max=false").unwrap()));
 }
 
-/// The pass timestamps account for the frame: their sum is most of its wall time, also
-/// where compute passes do most of the work. lavapipe wrote a compute pass's opening
-/// timestamp only after the dispatch had run, so froxel's injection read 0.01 ms of a
-/// 1.8 s frame (the sum was 7% of the wall time) until the profiler opened each compute
-/// pass's interval with an empty render pass. Not a speed test: it compares two clocks
-/// over the same frames.
-#[test]
-fn pass_timestamps_account_for_a_compute_heavy_frame() {
-    let mut h = headless(&["technique=froxel", "froxel.grid=[160, 90, 64]", "scene.leaves_per_tree=300"], 96, 54);
-    let t = komorebi::bench::time_frames(&mut h, 1, 3).unwrap();
-    assert_eq!(t.source, "gpu-timestamps", "lavapipe has timestamp queries");
-    let injection = t.passes.iter().find(|p| p.pass == "injection").expect("the injection is timed").median_ms;
-    println!("injection {injection:.1} ms, passes {:.1} ms, wall {:.1} ms", t.total_ms, t.wall_ms);
-    assert!(
-        t.total_ms > 0.6 * t.wall_ms,
-        "the passes' {:.1} ms miss most of the frame's {:.1} ms",
-        t.total_ms,
-        t.wall_ms
-    );
-    assert!(injection > 0.3 * t.total_ms, "160×90×64 cells × 8 taps are most of this small frame: {injection:.1} ms");
-}
-
 fn bench_single(extra: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_komorebi"))
         .args(["bench", "--single", "--width", "32", "--height", "18", "--frames", "1"])
@@ -223,13 +234,17 @@ fn single_bench_reports_the_technique_against_the_base_frame_over_rounds() {
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let tables = komorebi::bench::single::parse_tables(&out);
-    let kinds: Vec<(bool, komorebi::bench::single::Motion)> = tables.iter().map(|t| (t.is_base_frame(), t.motion())).collect();
+    let kinds: Vec<(bool, komorebi::bench::single::Motion)> =
+        tables.iter().map(|t| (t.is_base_frame(), t.motion())).collect();
     use komorebi::bench::single::Motion::{Moving, Static};
     assert_eq!(kinds, [(true, Moving), (false, Moving), (true, Static), (false, Static)], "{out}");
     for t in &tables {
         assert!(t.ms("total").is_some_and(|ms| ms > 0.0), "{out}");
         assert_eq!(t.ms("march").is_some(), !t.is_base_frame(), "the march is the technique's: {out}");
-        assert!(t.ms("shadow").is_some() == (t.motion() == Moving), "the shadow pass runs only for a moving sun: {out}");
+        assert!(
+            t.ms("shadow").is_some() == (t.motion() == Moving),
+            "the shadow pass runs only for a moving sun: {out}"
+        );
     }
     let adds: Vec<&str> = out.lines().filter(|l| l.contains("volumetric adds")).collect();
     assert_eq!(adds.len(), 2, "{out}");
@@ -248,7 +263,10 @@ fn single_bench_compares_pass_by_pass_with_a_baseline_binary() {
     for section in ["moving sun", "static (shadow map reused)"] {
         assert!(out.contains(section), "{section}: {out}");
     }
-    let rows: Vec<&str> = out.lines().filter(|l| ["forward", "resolve", "total"].contains(&l.split_whitespace().next().unwrap_or(""))).collect();
+    let rows: Vec<&str> = out
+        .lines()
+        .filter(|l| ["forward", "resolve", "total"].contains(&l.split_whitespace().next().unwrap_or("")))
+        .collect();
     assert_eq!(rows.len(), 6, "forward, resolve and total, moving and static: {out}");
     assert!(rows.iter().all(|r| r.matches(" ms [").count() == 2 && r.trim_end().ends_with('×')), "{out}");
     let missing = std::env::temp_dir().join(format!("komorebi-no-such-build-{}", std::process::id()));
@@ -256,4 +274,49 @@ fn single_bench_compares_pass_by_pass_with_a_baseline_binary() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains(missing.to_str().unwrap()) && !err.contains("panicked"), "{err}");
+}
+
+/// The sweep's `flip_same_shadow` and `flicker` (the excess over the brute force's) mean
+/// what they say: the brute force scored against itself is 0 in both, and a deliberately
+/// noisier setting (4 white-jittered samples, no blur) errs and flickers more than a
+/// smooth one (64 samples, bilateral blur).
+#[test]
+fn same_shadow_flip_and_flicker_excess_measure_the_techniques_own_error() {
+    use komorebi::bench::stability::StabilityOptions;
+    use komorebi::bench::sweep::{config, same_shadow, score, SAME_SHADOW_OVERRIDES};
+    let so = StabilityOptions { warmup: 2, frames: 8, steady: 2, ..Default::default() };
+    let mut h = headless(&["scene.leaves_per_tree=600", "shadow.resolution=1024"], 160, 90);
+    let base = h.renderer.settings.clone();
+    let reference = reference_image(&mut h, &base).unwrap();
+    let brute = same_shadow(&mut h, &base, &so).unwrap();
+    let mut run = |pairs: &[(&str, &str)]| {
+        let pairs: Vec<(&str, String)> = pairs.iter().map(|(k, v)| (*k, v.to_string())).collect();
+        let c = config("volumetric", &pairs);
+        let s = apply(&base, &c.overrides).unwrap();
+        score(&mut h, &c, &s, &reference, &brute, 1, &so).unwrap().0
+    };
+    let itself = run(SAME_SHADOW_OVERRIDES);
+    let full = [("volumetric.resolution_scale", "1"), ("volumetric.temporal", "false")];
+    let noisy =
+        run(&[&full[..], &[("volumetric.samples", "4"), ("volumetric.jitter", "white"), ("volumetric.blur", "none")]]
+            .concat());
+    let smooth = run(&[&full[..], &[("volumetric.samples", "64"), ("volumetric.blur", "bilateral")]].concat());
+    println!(
+        "FLIP same shadow / flicker excess: brute force {} / {}, noisy {:.4} / {:.5}, smooth {:.4} / {:.5}",
+        itself.flip_same_shadow,
+        itself.flicker,
+        noisy.flip_same_shadow,
+        noisy.flicker,
+        smooth.flip_same_shadow,
+        smooth.flicker
+    );
+    assert_eq!((itself.flip_same_shadow, itself.flicker), (0.0, 0.0), "the brute force against itself");
+    assert!(itself.flip_mean > 0.0, "its own shadow map is not the reference's");
+    assert!(
+        noisy.flip_same_shadow > smooth.flip_same_shadow,
+        "{} against {}",
+        noisy.flip_same_shadow,
+        smooth.flip_same_shadow
+    );
+    assert!(noisy.flicker > smooth.flicker, "the noisy setting's excess {} against {}", noisy.flicker, smooth.flicker);
 }

@@ -63,7 +63,8 @@ pub fn own_passes_ms(gpu_ms: &BTreeMap<String, f64>) -> f64 {
         + 0.0 // an empty f64 sum is -0.0
 }
 
-fn config(technique: &'static str, pairs: &[(&str, String)]) -> Config {
+/// A configuration of `technique` with `pairs` overrides, labelled by them.
+pub fn config(technique: &'static str, pairs: &[(&str, String)]) -> Config {
     let label = rung_label(pairs);
     let mut overrides = vec![("technique".to_string(), technique.to_string())];
     overrides.extend(pairs.iter().map(|(k, v)| (k.to_string(), v.clone())));
@@ -202,15 +203,20 @@ pub struct SweepOptions {
     pub stability: StabilityOptions,
 }
 
-/// The brute force with one shadow map: its still image, the shaft region of its wind
-/// animation, and that animation's flicker.
-struct SameShadow {
-    image: crate::gpu::readback::Image,
-    mask: Vec<bool>,
-    flicker: f64,
+/// The brute force with one shadow map ([`SAME_SHADOW_OVERRIDES`]): its still image, the
+/// shaft region of its wind animation, and that animation's flicker. Configurations
+/// with the same shadow settings share one.
+pub struct SameShadow {
+    /// Its still image, tonemapped.
+    pub image: crate::gpu::readback::Image,
+    /// The shaft region: where its added light is above the median.
+    pub mask: Vec<bool>,
+    /// Its own flicker under wind over `mask`.
+    pub flicker: f64,
 }
 
-fn same_shadow(h: &mut Headless, settings: &Settings, o: &StabilityOptions) -> anyhow::Result<SameShadow> {
+/// The brute force for `settings`' shadow map.
+pub fn same_shadow(h: &mut Headless, settings: &Settings, o: &StabilityOptions) -> anyhow::Result<SameShadow> {
     h.set_settings(&apply(settings, SAME_SHADOW_OVERRIDES)?)?;
     let image = stability::steady_image(h, &StabilityOptions { steady: 1, ..*o })?;
     let (ldr, added) = stability::wind_animation(h, o)?;
@@ -218,6 +224,41 @@ fn same_shadow(h: &mut Headless, settings: &Settings, o: &StabilityOptions) -> a
     let mask = stability::shaft_mask(&mean);
     let flicker = stability::flicker(&ldr, &mask);
     Ok(SameShadow { image, mask, flicker })
+}
+
+/// One configuration timed over `frames` and scored: FLIP and PSNR against `reference`
+/// at steady state, FLIP against its brute force `brute`, flicker in excess of the
+/// brute force's over its shaft region, and ghosting.
+pub fn score(
+    h: &mut Headless,
+    c: &Config,
+    settings: &Settings,
+    reference: &crate::gpu::readback::Image,
+    brute: &SameShadow,
+    frames: u32,
+    so: &StabilityOptions,
+) -> anyhow::Result<(BenchResult, &'static str)> {
+    h.set_settings(settings)?;
+    let t = time_frames(h, 2, frames)?;
+    h.renderer.capture_buffers = true;
+    // Temporal techniques are scored at steady state; the others' frames are all alike.
+    let image = stability::steady_image(h, so)?;
+    let (ldr, _) = stability::wind_animation(h, so)?;
+    let flicker_raw = stability::flicker(&ldr, &brute.mask);
+    let ghosting = stability::ghosting(h, settings, so)?;
+    let result = BenchResult {
+        flip_same_shadow: metrics::flip_mean(&brute.image, &image),
+        flicker: flicker_raw - brute.flicker,
+        flicker_raw,
+        ghosting,
+        technique: c.technique.to_string(),
+        label: c.label.clone(),
+        settings: c.overrides.iter().skip(1).cloned().collect(),
+        gpu_ms: gpu_ms(&t),
+        flip_mean: metrics::flip_mean(reference, &image),
+        psnr_db: metrics::psnr_db(reference, &image),
+    };
+    Ok((result, t.source))
 }
 
 /// Runs the sweep; `progress` is called after each step with (done, total, label).
@@ -231,35 +272,15 @@ pub fn run(base: &Settings, o: &SweepOptions, mut progress: impl FnMut(usize, us
     let mut results = Vec::new();
     let mut timing = "gpu-timestamps";
     let mut brute: BTreeMap<String, SameShadow> = BTreeMap::new();
-    let so = &o.stability;
     for (i, c) in configs.iter().enumerate() {
         let settings = apply(base, &c.overrides)?;
         let shadow_key = format!("{:?}", settings.shadow);
         if !brute.contains_key(&shadow_key) {
-            brute.insert(shadow_key.clone(), same_shadow(&mut h, &settings, so)?);
+            brute.insert(shadow_key.clone(), same_shadow(&mut h, &settings, &o.stability)?);
         }
-        let b = &brute[&shadow_key];
-        h.set_settings(&settings)?;
-        let t = time_frames(&mut h, 2, o.frames)?;
-        timing = t.source;
-        h.renderer.capture_buffers = true;
-        // Temporal techniques are scored at steady state; the others' frames are all alike.
-        let image = stability::steady_image(&mut h, so)?;
-        let (ldr, _) = stability::wind_animation(&mut h, so)?;
-        let flicker_raw = stability::flicker(&ldr, &b.mask);
-        let ghosting = stability::ghosting(&mut h, &settings, so)?;
-        results.push(BenchResult {
-            flip_same_shadow: metrics::flip_mean(&b.image, &image),
-            flicker: flicker_raw - b.flicker,
-            flicker_raw,
-            ghosting,
-            technique: c.technique.to_string(),
-            label: c.label.clone(),
-            settings: c.overrides.iter().skip(1).cloned().collect(),
-            gpu_ms: gpu_ms(&t),
-            flip_mean: metrics::flip_mean(&reference, &image),
-            psnr_db: metrics::psnr_db(&reference, &image),
-        });
+        let (result, source) = score(&mut h, c, &settings, &reference, &brute[&shadow_key], o.frames, &o.stability)?;
+        timing = source;
+        results.push(result);
         progress(i + 2, total, &c.label);
     }
     let base_frame_ms = results.iter().find(|r| r.technique == "none").map_or(f64::NAN, |r| r.gpu_ms["total"]);

@@ -118,6 +118,11 @@ const MARKER: f32 = 9.0;
 const WIDTH: u32 = 1100;
 const PLOT_HEIGHT: f32 = 560.0;
 
+/// The colour of a series' markers, labels and legend entry.
+pub fn series_colour(series: usize) -> [u8; 3] {
+    PALETTE[series % PALETTE.len()]
+}
+
 /// The tick step for a range: 1, 2 or 5 times a power of ten, giving about `target` ticks.
 pub fn nice_step(range: f64, target: usize) -> f64 {
     let raw = (range / target.max(1) as f64).max(1e-12);
@@ -340,23 +345,26 @@ pub fn scatter(title: &str, x_label: &str, y_label: &str, legend: &[&str], point
         let (a, b) = (&points[pair[0]], &points[pair[1]]);
         line(&mut img, (px(a.x_ms), py(a.y_error)), (px(b.x_ms), py(b.y_error)), [180, 180, 180]);
     }
-    for (i, p) in points.iter().enumerate() {
-        let (Some(m), Some(label)) = (l.markers[i], &l.labels[i]) else { continue };
-        let c = PALETTE[p.series % PALETTE.len()];
+    // Leader lines first, so none crosses a marker or a label drawn after it.
+    for label in l.labels.iter().flatten() {
         if let Some((x, y)) = label.leader {
             line(&mut img, (x, y), nearest_on(&label.rect, x, y), [200, 200, 200]);
         }
+    }
+    for (i, p) in points.iter().enumerate() {
+        let (Some(m), Some(label)) = (l.markers[i], &l.labels[i]) else { continue };
+        let c = series_colour(p.series);
         fill(&mut img, m.x0.max(0.0) as u32, m.y0.max(0.0) as u32, MARKER as u32, MARKER as u32, c);
         draw_text(&mut img, label.rect.x0 + 1.0, label.rect.y0, LABEL_SIZE, c, &label.text);
     }
     for (i, name) in legend.iter().enumerate() {
         let (x, y) = (l.legend.x0 + 8.0, l.legend.y0 + 4.0 + i as f32 * 20.0);
-        let c = PALETTE[i % PALETTE.len()];
+        let c = series_colour(i);
         fill(&mut img, x as u32, y as u32 + 4, 10, 10, c);
         draw_text(&mut img, x + 16.0, y, 15.0, c, name);
     }
     for (i, (p, &(x, y))) in points.iter().zip(&l.key_rows).enumerate() {
-        let c = PALETTE[p.series % PALETTE.len()];
+        let c = series_colour(p.series);
         let text = key_text(i, p, legend);
         let front = l.front.contains(&i);
         draw_text(&mut img, x, y, KEY_SIZE, if front { c } else { [70, 70, 70] }, &text);
