@@ -238,8 +238,8 @@ fn each_cause_of_an_error_is_printed_once() {
 
 /// An output path that exists and is not a regular file is refused, never replaced: a
 /// device node the test makes in its own directory (`mknod DIR/full c 1 7`, the
-/// kernel's always-full device; root only, so elsewhere a FIFO stands in), a FIFO and a
-/// directory.
+/// kernel's always-full device; mknod needs root, as CI has, and the test fails without
+/// it rather than drop the case), a FIFO and a directory.
 #[test]
 fn an_output_that_is_not_a_regular_file_is_refused_and_left_alone() {
     use std::os::unix::fs::FileTypeExt;
@@ -247,16 +247,13 @@ fn an_output_that_is_not_a_regular_file_is_refused_and_left_alone() {
     let node = dir.join("full.png");
     let made_node =
         std::process::Command::new("mknod").arg(&node).args(["c", "1", "7"]).status().is_ok_and(|s| s.success());
+    assert!(made_node, "mknod {}: this test needs root (CI runs as root)", node.display());
     let fifo = dir.join("fifo.png");
     assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success(), "mkfifo failed");
     let folder = dir.join("folder.png");
     std::fs::create_dir(&folder).unwrap();
-    let mut cases = vec![(fifo.clone(), "not a regular file"), (folder.clone(), "a directory")];
-    if made_node {
-        cases.push((node.clone(), "not a regular file"));
-    } else {
-        eprintln!("mknod needs root: the device-node case ran as a FIFO only");
-    }
+    let cases =
+        [(fifo.clone(), "not a regular file"), (folder.clone(), "a directory"), (node.clone(), "not a regular file")];
     for (path, says) in cases {
         let o = komorebi(&["render", "--out", path.to_str().unwrap(), "--width", "32", "--height", "18"], &[]);
         let err = String::from_utf8_lossy(&o.stderr);
@@ -265,9 +262,7 @@ fn an_output_that_is_not_a_regular_file_is_refused_and_left_alone() {
         let t = std::fs::symlink_metadata(&path).unwrap().file_type();
         assert!(!t.is_file(), "{} was replaced by a file", path.display());
     }
-    if made_node {
-        assert!(std::fs::symlink_metadata(&node).unwrap().file_type().is_char_device(), "the device node was replaced");
-    }
+    assert!(std::fs::symlink_metadata(&node).unwrap().file_type().is_char_device(), "the device node was replaced");
     assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
     // No temporary sibling is left either.
     let partial = std::fs::read_dir(&dir)

@@ -129,37 +129,65 @@ fn near_depth_break(depth: &Image, x: u32, y: u32) -> bool {
     false
 }
 
+/// Epipolar against the per-pixel march with one step per shadow-map texel (its own step
+/// count), same settings otherwise: the mean relative error over the frame, and the worst
+/// pixel away from depth breaks as a share of its local in-scatter, or of `floor` times the
+/// frame's brightest in-scatter where that is more.
+fn against_the_march(base: &[&str], w: u32, ht: u32, floor: f64) -> (f64, f64, usize) {
+    let ep = render(&[base, &["technique=epipolar"]].concat(), w, ht);
+    let vo = render(&[base, &["technique=volumetric", "volumetric.samples=1024"]].concat(), w, ht);
+    let (e, v, depth) = (buffer(&ep, "inscatter"), buffer(&vo, "inscatter"), ep.read_linear_depth());
+    let floor = v.texels().map(lum).fold(0.0, f64::max) * floor;
+    let (mut sum_err, mut sum_ref, mut worst, mut excused) = (0.0, 0.0, 0.0f64, 0);
+    for y in 0..ht {
+        for x in 0..w {
+            let (a, b) = (lum(e.at(x, y)), lum(v.at(x, y)));
+            sum_err += (a - b).abs();
+            sum_ref += b;
+            // The local in-scatter: the march's 3×3 mean here.
+            let local = window_luminance(&v, x, y, 1) as f64;
+            let off = (a - b).abs() / local.max(floor);
+            if near_depth_break(&depth, x, y) {
+                excused += 1;
+                continue;
+            }
+            worst = worst.max(off);
+        }
+    }
+    (sum_err / sum_ref, worst, excused)
+}
+
 #[test]
 fn epipolar_matches_the_per_pixel_march_with_the_same_steps() {
     for scene in ["window", "avenue"] {
         let kind = format!("scene.kind={scene}");
         let base = [EXACT, &[kind.as_str(), "shadow.resolution=1024", "scene.leaves_per_tree=600"]].concat();
-        let (w, ht) = (160, 90);
-        let ep = render(&[&base[..], &["technique=epipolar"]].concat(), w, ht);
-        // One step per shadow-map texel: the epipolar march's own step count.
-        let vo = render(&[&base[..], &["technique=volumetric", "volumetric.samples=1024"]].concat(), w, ht);
-        let (e, v, depth) = (buffer(&ep, "inscatter"), buffer(&vo, "inscatter"), ep.read_linear_depth());
-        let floor = v.texels().map(lum).fold(0.0, f64::max) * 1e-3;
-        let (mut sum_err, mut sum_ref, mut worst, mut excused) = (0.0, 0.0, 0.0f64, 0);
-        for y in 0..ht {
-            for x in 0..w {
-                let (a, b) = (lum(e.at(x, y)), lum(v.at(x, y)));
-                sum_err += (a - b).abs();
-                sum_ref += b;
-                // The local in-scatter: the march's 3×3 mean here.
-                let local = window_luminance(&v, x, y, 1) as f64;
-                let off = (a - b).abs() / local.max(floor);
-                if near_depth_break(&depth, x, y) {
-                    excused += 1;
-                    continue;
-                }
-                worst = worst.max(off);
-            }
-        }
-        let mean = sum_err / sum_ref;
+        let (mean, worst, excused) = against_the_march(&base, 160, 90, 1e-3);
         println!("{scene}: mean relative error {mean:.4}, worst off-break pixel {worst:.3} of the local in-scatter ({excused} pixels near depth breaks)");
         assert!(mean < 0.03, "{scene}: mean relative error {mean}");
         assert!(worst <= 0.5, "{scene}: a pixel away from depth breaks is off by {worst} of its local in-scatter");
+    }
+}
+
+/// The same comparison with the sun off every edge, far off screen, square to the view
+/// and behind the camera, where the slices come in from outside the screen or run from
+/// the anti-solar point. Behind the camera the shafts are back-scatter, a hundredth of
+/// the forward peak, and the ground a few metres ahead under the leaves holds the
+/// finest detail across slices: there pixels of 2–4·10⁻³ are off by up to their own
+/// value (also with every sample marched: the error is the slices' sampling of that
+/// ground, not the refinement), so the worst pixel is taken against the larger of its
+/// local in-scatter and 1% of the frame's peak.
+#[test]
+fn epipolar_matches_the_per_pixel_march_with_the_sun_off_screen_or_behind() {
+    for (case, camera) in sun_cases().into_iter().filter(|(c, _)| *c != "on screen" && *c != "straight down the sun") {
+        let camera: Vec<&str> = camera.iter().map(String::as_str).collect();
+        let base = [EXACT, &["shadow.resolution=1024", "scene.leaves_per_tree=600"], &camera[..]].concat();
+        let (mean, worst, excused) = against_the_march(&base, 96, 54, 0.01);
+        println!(
+            "{case}: mean relative error {mean:.4}, worst off-break pixel {worst:.3} ({excused} near depth breaks)"
+        );
+        assert!(mean < 0.03, "{case}: mean relative error {mean}");
+        assert!(worst <= 0.5, "{case}: a pixel away from depth breaks is off by {worst} of its local in-scatter");
     }
 }
 
@@ -191,7 +219,27 @@ fn sun_cases() -> Vec<(&'static str, Vec<String>)> {
         ("far off screen", look(80.0, 5.0)),
         ("behind the camera", look(160.0, 10.0)),
         ("straight down the sun", look(0.0, 0.0)),
+        ("nearly square to the sun (the epipole clamped)", look(89.9, 0.05)),
     ]
+}
+
+/// The sun's screen position from the camera's own basis, not its matrices: the pinhole
+/// projection (d·right, d·up)/(d·forward) over the half-extents tan(fov/2)·(aspect, 1),
+/// scaled back along its line to ±100 where it lies farther out. A sun behind the camera
+/// (d·forward < 0) projects to the same formula's anti-solar point. Returns (NDC, in front).
+fn projected_sun(settings: &komorebi::Settings, to_sun: Vec3, w: u32, h: u32) -> (DVec2, bool) {
+    let c = &settings.camera;
+    let (eye, target) = (glam::DVec3::from(Vec3::from(c.position)), glam::DVec3::from(Vec3::from(c.target)));
+    let forward = (target - eye).normalize();
+    let right = forward.cross(glam::DVec3::Y).normalize();
+    let up = right.cross(forward);
+    let d = to_sun.as_dvec3();
+    let half = (c.fov_deg as f64).to_radians() * 0.5;
+    let (sx, sy) = (half.tan() * w as f64 / h as f64, half.tan());
+    let z = d.dot(forward);
+    let p = DVec2::new(d.dot(right) / (z * sx), d.dot(up) / (z * sy));
+    let m = p.abs().max_element();
+    (if m > 100.0 { p * (100.0 / m) } else { p }, z > 0.0)
 }
 
 #[test]
@@ -237,7 +285,19 @@ fn the_gpu_slice_endpoints_match_the_f64_reference() {
         let h = run(&o, 96, 54);
         let ends = buffer(&h, "epipolar_ends");
         let info = h.last.clone().unwrap();
-        let (epipole, _) = geometry::epipole(info.camera.view_proj().as_dmat4(), info.sun_direction.as_dvec3());
+        let (epipole, front) = projected_sun(&h.renderer.settings, info.sun_direction, 96, 54);
+        let (used, used_front) = geometry::epipole(info.camera.view_proj().as_dmat4(), info.sun_direction.as_dvec3());
+        assert_eq!(front, used_front, "{case}: in front or behind");
+        assert!(
+            (used - epipole).length() < 1e-4 * epipole.length().max(1.0),
+            "{case}: epipole {used} against {epipole}"
+        );
+        if case.contains("clamped") {
+            assert!((epipole.abs().max_element() - 100.0).abs() < 1e-9, "{case}: {epipole} is not clamped");
+        }
+        if case.contains("behind") {
+            assert!(!front, "{case}: the sun is behind the camera");
+        }
         let mut worst = 0.0f64;
         for i in 0..64 {
             let gpu = ends.at(i, 0);

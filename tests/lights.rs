@@ -214,8 +214,10 @@ fn the_spots_cone_on_the_ground_matches_its_cpu_function() {
 /// #18: with temporal accumulation, once converged, a light 0.2 m from the central ray
 /// (where the 1/d² peak is sharpest) does not flicker on screen: no pixel of the
 /// displayed frame changes by a level from one frame to the next, as with a light far
-/// from every ray. The in-scatter's own relative change is printed for both: the
-/// equiangular samples take the 1/d² peak out, the phase function's forward peak stays.
+/// from every ray. Beneath the accumulation, each frame's own march (its jitter advanced)
+/// changes no more beside the light than far from it: the equiangular samples take the
+/// 1/d² peak out (evenly spaced samples make the near light's frames 3× as noisy as the
+/// far one's). The accumulated in-scatter's relative change is printed for both.
 #[test]
 fn a_light_beside_the_ray_flickers_no_more_than_one_far_away() {
     let h = headless(&["scene.kind=open"], 16, 9);
@@ -227,24 +229,35 @@ fn a_light_beside_the_ray_flickers_no_more_than_one_far_away() {
         let o = ["scene.kind=open", "technique=volumetric", "sun.elevation_deg=-10", "volumetric.temporal=true", &l];
         let mut h = headless(&o, 96, 54);
         h.render_frames(24).unwrap();
-        let (a, a_ldr) = (buffer(&h, "inscatter"), h.read_ldr());
+        let (a, a_ldr, a_raw) = (buffer(&h, "inscatter"), h.read_ldr(), buffer(&h, "inscatter_raw"));
         h.render_frames(1).unwrap();
-        let (b, b_ldr) = (buffer(&h, "inscatter"), h.read_ldr());
+        let (b, b_ldr, b_raw) = (buffer(&h, "inscatter"), h.read_ldr(), buffer(&h, "inscatter_raw"));
         let change: f32 = a.data.iter().zip(&b.data).map(|(x, y)| (x - y).abs()).sum();
         let total: f32 = a.data.iter().sum();
         let levels = a_ldr.data.iter().zip(&b_ldr.data).map(|(x, y)| (x - y).abs() * 255.0).fold(0.0f32, f32::max);
-        (change / total, levels, total)
+        // The raw march's colour channels (alpha holds depth).
+        let rgb = |img: &komorebi::gpu::readback::Image| -> Vec<f32> {
+            img.data.chunks(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
+        };
+        let (ra, rb) = (rgb(&a_raw), rgb(&b_raw));
+        let raw = ra.iter().zip(&rb).map(|(x, y)| (x - y).abs()).sum::<f32>() / ra.iter().sum::<f32>();
+        (change / total, levels, total, raw)
     };
-    let (near, near_levels, near_total) = flicker(eye + forward * 12.0 + side * 0.2);
-    let (far, far_levels, far_total) = flicker(eye + forward * 40.0 + side * 15.0 + Vec3::Y * 6.0);
+    let (near, near_levels, near_total, near_raw) = flicker(eye + forward * 12.0 + side * 0.2);
+    let (far, far_levels, far_total, far_raw) = flicker(eye + forward * 40.0 + side * 15.0 + Vec3::Y * 6.0);
     println!(
         "frame-to-frame change of the in-scatter: light 0.2 m from the ray {near:.2e}, far from it {far:.2e}; \
+         of each frame's own march {near_raw:.3} and {far_raw:.3}; \
          largest change on screen {near_levels:.2} and {far_levels:.2} levels of 255"
     );
     assert!(near_total > 0.0 && far_total > 0.0, "both lights scatter");
     // One level is a value on a rounding boundary; more would be visible flicker.
     assert!(near_levels <= 1.001 && far_levels <= 1.001, "flicker on screen: {near_levels} and {far_levels} levels");
     assert!(near < 1e-3, "the in-scatter beside the light changes by {near} per frame");
+    assert!(
+        near_raw <= 1.5 * far_raw,
+        "each frame's march beside the light changes by {near_raw}, far from it {far_raw}"
+    );
 }
 
 /// #18: no NaN or Inf with a light inside a wall, at the camera, with zero intensity, and
@@ -574,7 +587,8 @@ const NIGHT_RADIAL: [&str; 4] =
 
 /// #18: radial blur streaks a local light on screen toward its screen position, over
 /// its own glow: the GPU's loop against the f64 reference of the same algorithm
-/// (`shafts::reference::light_streaks`), from the same glow and the frame's depth.
+/// (`shafts::reference::light_streaks`), from the same glow and the frame's depth. The
+/// glows sit where the camera's basis projects the lights, and the streaks centre there.
 #[test]
 fn radial_blur_streaks_a_light_on_screen_like_its_cpu_reference() {
     use komorebi::shafts::reference::{light_streaks, ImageF64, RadialBlurParams};
@@ -589,6 +603,23 @@ fn radial_blur_streaks_a_light_on_screen_like_its_cpu_reference() {
     let s = &h.renderer.settings;
     let (glows, count) = komorebi::shafts::radial::light_glows(s, &info, (added.width, added.height));
     assert_eq!(count, 2, "both lights are on screen");
+    // Where each light is on screen, from the camera's own basis, not its matrices.
+    let screen = |p: Vec3| -> Vec2 {
+        let c = &s.camera;
+        let (eye, target) = (Vec3::from(c.position), Vec3::from(c.target));
+        let forward = (target - eye).normalize();
+        let right = forward.cross(Vec3::Y).normalize();
+        let up = right.cross(forward);
+        let (d, half) = (p - eye, (c.fov_deg.to_radians() * 0.5).tan());
+        let z = d.dot(forward);
+        let ndc = Vec2::new(d.dot(right) / (z * half * 160.0 / 90.0), d.dot(up) / (z * half));
+        Vec2::new(0.5 + 0.5 * ndc.x, 0.5 - 0.5 * ndc.y)
+    };
+    let light_uvs: Vec<Vec2> = s.lights.iter().map(|l| screen(Vec3::from(l.position))).collect();
+    for (g, uv) in glows[..2].iter().zip(&light_uvs) {
+        let place = Vec2::new(g.place[0], g.place[1]);
+        assert!((place - *uv).length() < 1e-4, "the glow is placed at {place}, the light projects to {uv}");
+    }
     let depth = h.read_linear_depth();
     let depth64 = ImageF64 {
         width: depth.width as usize,
@@ -620,8 +651,7 @@ fn radial_blur_streaks_a_light_on_screen_like_its_cpu_reference() {
                 errors.push((gl - cl).abs() / cl);
             }
             let at = Vec2::new((x as f32 + 0.5) / added.width as f32, (y as f32 + 0.5) / added.height as f32);
-            let first = Vec2::new(glows[0].place[0], glows[0].place[1]);
-            if (at - first).length() < 0.2 {
+            if (at - light_uvs[0]).length() < 0.2 {
                 centroid += at * luminance(g);
                 weight += luminance(g);
             }
@@ -630,7 +660,7 @@ fn radial_blur_streaks_a_light_on_screen_like_its_cpu_reference() {
     errors.sort_by(f64::total_cmp);
     let (median, p95) = median_p95(&errors);
     let centroid = centroid / weight;
-    let light_uv = Vec2::new(glows[0].place[0], glows[0].place[1]);
+    let light_uv = light_uvs[0];
     println!(
         "radial lights: median {median:.2e}, 95th percentile {p95:.2e} over {} texels; centroid {centroid:?}, light at {light_uv:?}",
         errors.len()

@@ -329,7 +329,11 @@ fn height_fog_matches_the_f64_quadrature_with_sun_path_attenuation() {
     let (e_sun, to_sun) = (info.sun_color.as_dvec3(), info.sun_direction.as_dvec3());
     let origin = info.camera.position.as_dvec3();
     let max_d = h.renderer.settings.volumetric.max_distance as f64;
-    let mut errors = Vec::new();
+    // The same haze without its height profile, homogeneous at β₀ along the whole ray
+    // and to the sun: the paper's eq (4) in closed form.
+    let homogeneous =
+        Coefficients::from_settings(&komorebi::settings::AtmosphereSettings { haze_height_m: 0.0, ..a.clone() });
+    let (mut errors, mut profile_effect) = (Vec::new(), Vec::new());
     for y in (0..raw.height).step_by(3) {
         for x in (0..raw.width).step_by(3) {
             let t = raw.at(x, y);
@@ -342,17 +346,20 @@ fn height_fog_matches_the_f64_quadrature_with_sun_path_attenuation() {
             let expect = inscatter_march(&clear, &fog, &[], origin, dir, to_sun, e_sun, s, 4096, sun, |_| 1.0);
             let got = DVec3::new(t[0] as f64, t[1] as f64, t[2] as f64);
             errors.push(((got - expect).abs() / expect).max_element());
+            let flat = komorebi::atmosphere::scattering::inscatter_closed_form(&homogeneous, dir.dot(to_sun), e_sun, s);
+            profile_effect.push(((flat - expect).abs() / expect).max_element());
         }
     }
     errors.sort_by(f64::total_cmp);
     let (median, p95) = (errors[errors.len() / 2], errors[errors.len() * 95 / 100]);
     println!("height fog, 512 samples: median {median:.2e}, 95th percentile {p95:.2e} over {} rays", errors.len());
+    // The mist is thick near the ground and the sunlight through it dims: the profile's
+    // integral is far from the homogeneous one's, so matching it says something.
+    profile_effect.sort_by(f64::total_cmp);
+    let effect = profile_effect[profile_effect.len() / 2];
+    println!("the profile against homogeneous haze: median relative difference {effect:.3}");
+    assert!(effect > 0.1, "the height profile changes the integral by only {effect}");
     assert!(median < 0.01 && p95 < 0.03, "median {median}, 95th percentile {p95}");
-    // The mist is thick near the ground and the sunlight through it dims: the reference
-    // is not the homogeneous one.
-    let homogeneous =
-        Coefficients::from_settings(&komorebi::settings::AtmosphereSettings { haze_height_m: 0.0, ..a.clone() });
-    assert_ne!(homogeneous, clear);
 }
 
 /// #17: the `mist` preset keeps the sunlit open field beyond the avenue from turning
@@ -395,7 +402,7 @@ fn density_noise_moves_the_haze_about_without_adding_much() {
         let base = ["scene.kind=open", "technique=volumetric", "volumetric.jitter=none", "volumetric.blur=none"];
         let fog = [
             "atmosphere.haze=0.02",
-            "atmosphere.haze_height_m=4",
+            "atmosphere.haze_height_m=3",
             "atmosphere.noise_scale_m=8",
             "shadow.resolution=512",
         ];
