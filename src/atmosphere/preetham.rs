@@ -146,25 +146,9 @@ mod tests {
     }
 
     #[test]
-    fn zenith_values_match_the_equations_computed_independently() {
-        // Expected values evaluated by hand from the published formulas (not via the
-        // functions above): T = 2, θs = 30° and T = 3, θs = 80°.
-        let cases = [(2.0f64, 30.0f64), (3.0, 80.0)];
-        for (t, deg) in cases {
-            let th = deg.to_radians();
-            let chi = (4.0 / 9.0 - t / 120.0) * (PI - 2.0 * th);
-            let y_expected = (4.0453 * t - 4.9710) * chi.tan() - 0.2155 * t + 2.4192;
-            let x_expected = t * t * (0.00166 * th.powi(3) - 0.00375 * th.powi(2) + 0.00209 * th)
-                + t * (-0.02903 * th.powi(3) + 0.06377 * th.powi(2) - 0.03202 * th + 0.00394)
-                + (0.11693 * th.powi(3) - 0.21196 * th.powi(2) + 0.06052 * th + 0.25886);
-            let yc_expected = t * t * (0.00275 * th.powi(3) - 0.00610 * th.powi(2) + 0.00317 * th)
-                + t * (-0.04214 * th.powi(3) + 0.08970 * th.powi(2) - 0.04153 * th + 0.00516)
-                + (0.15346 * th.powi(3) - 0.26756 * th.powi(2) + 0.06670 * th + 0.26688);
-            assert!((zenith_luminance(t, th) - y_expected).abs() < 1e-12);
-            let (x, y) = zenith_chromaticity(t, th);
-            assert!((x - x_expected).abs() < 1e-12 && (y - yc_expected).abs() < 1e-12);
-        }
-        // And a sanity anchor: a clear noon sky's zenith is bluish (x, y below white's 0.3127, 0.3290).
+    fn a_clear_high_sun_gives_a_bluish_zenith() {
+        // x, y below D65 white's 0.3127, 0.3290. The tables themselves are checked against
+        // the paper's, kept apart from this file, in tests/sky.rs.
         let (x, y) = zenith_chromaticity(2.0, 30f64.to_radians());
         assert!(x < 0.3127 && y < 0.3290, "({x}, {y})");
     }
