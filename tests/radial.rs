@@ -303,10 +303,28 @@ fn fitted_for(h: &komorebi::headless::Headless) -> f64 {
     report["radial"]["kernel_fitted_for"]["density"].as_f64().expect("a hierarchical kernel")
 }
 
+/// The background fit in flight: the density it fits for and whether it has finished.
+fn in_flight(h: &komorebi::headless::Headless) -> Option<(f64, bool)> {
+    let t = h.renderer.technique().expect("radial runs");
+    let report = t.report(&h.ctx.device, &h.ctx.queue, &h.renderer.settings);
+    let f = &report["radial"]["kernel_fit_in_flight"];
+    (!f.is_null()).then(|| (f["density"].as_f64().unwrap(), f["finished"].as_bool().unwrap()))
+}
+
+/// Blocks until the fit in flight says it has finished: the fit's own signal, not a clock
+/// (the loop's bound only turns a hang into a failure).
+fn wait_for_the_fit(h: &komorebi::headless::Headless) {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while in_flight(h).is_some_and(|(_, finished)| !finished) {
+        assert!(std::time::Instant::now() < deadline, "the background fit never finished");
+        std::thread::yield_now();
+    }
+}
+
 /// The viewer's frames refit the hierarchical kernel off the render thread: the frame
-/// after a change of `radial.density` still draws the previous kernel, and once the fit
-/// lands the frame is exactly the one a non-interactive renderer draws at once (the fit
-/// takes 50-150 ms, a stutter at every step of a dragged slider).
+/// after a change of `radial.density` still draws the previous kernel, and the first
+/// frame after the fit has finished lands it, exactly the one a non-interactive renderer
+/// draws at once (the fit takes 50-150 ms, a stutter at every step of a dragged slider).
 #[test]
 fn interactive_frames_refit_the_kernel_in_the_background() {
     let base = ["technique=radial-blur", "radial.mode=hierarchical", "scene.leaves_per_tree=300"];
@@ -315,29 +333,30 @@ fn interactive_frames_refit_the_kernel_in_the_background() {
     h.renderer.interactive = true;
     h.render().unwrap();
     let before = fitted_for(&h);
+    assert_eq!(in_flight(&h), None, "the first kernel is fitted on the render thread");
     // A change taken back before its fit lands: the fit for it is dropped when it lands,
     // and the kernel stays the right one throughout.
     h.set_settings(&settings(&changed)).unwrap();
     h.render().unwrap();
+    assert!(in_flight(&h).is_some_and(|(d, _)| (d - 0.6).abs() < 1e-6), "a fit for 0.6 runs: {:?}", in_flight(&h));
     h.set_settings(&settings(&base)).unwrap();
-    for _ in 0..12 {
-        h.render().unwrap();
-        assert_eq!(fitted_for(&h), before, "a fit for settings taken back replaced the right kernel");
-        std::thread::sleep(std::time::Duration::from_millis(25));
-    }
+    h.render().unwrap();
+    assert_eq!(fitted_for(&h), before, "a fit for settings taken back replaced the right kernel");
+    wait_for_the_fit(&h);
+    h.render().unwrap();
+    assert_eq!(in_flight(&h), None, "the finished fit was taken in");
+    assert_eq!(fitted_for(&h), before, "a fit for settings taken back replaced the right kernel");
+    // A change kept: the first frame draws the previous kernel, the first frame after
+    // the fit has finished the new one.
     h.set_settings(&settings(&changed)).unwrap();
     h.render().unwrap();
     assert_eq!(fitted_for(&h), before, "the first interactive frame draws the previous kernel");
-    let mut frames = 1;
-    while (fitted_for(&h) - 0.6).abs() > 1e-6 {
-        assert!(frames < 400, "the background fit never landed");
-        std::thread::sleep(std::time::Duration::from_millis(25));
-        h.render().unwrap();
-        frames += 1;
-    }
+    wait_for_the_fit(&h);
+    h.render().unwrap();
+    assert!((fitted_for(&h) - 0.6).abs() < 1e-6, "the frame after the fit finished draws {}", fitted_for(&h));
     let landed = h.read_ldr();
     let mut at_once = headless(&changed, 96, 54);
     at_once.render().unwrap();
     assert!((fitted_for(&at_once) - 0.6).abs() < 1e-6, "a non-interactive frame fits at once");
-    assert_eq!(landed.data, at_once.read_ldr().data, "after {frames} frames the fitted kernel draws the same image");
+    assert_eq!(landed.data, at_once.read_ldr().data, "the fitted kernel draws the same image");
 }

@@ -168,6 +168,8 @@ struct Driven {
     child: Child,
     events: mpsc::Receiver<String>,
     seen: Vec<String>,
+    /// Events read while waiting for frames, not yet expected.
+    backlog: std::collections::VecDeque<String>,
     display: String,
     window: String,
     /// The time-of-day slider's x, y, width, height in window pixels.
@@ -206,6 +208,7 @@ impl Driven {
             child,
             events,
             seen: Vec::new(),
+            backlog: Default::default(),
             display: d.name.clone(),
             window: String::new(),
             slider: [0.0; 4],
@@ -231,8 +234,14 @@ impl Driven {
         o
     }
 
-    /// Waits for the next event line starting with `prefix`; returns its text.
+    /// Waits for the next event line starting with `prefix` (first among those
+    /// [`Driven::frames`] kept); returns its text.
     fn expect(&mut self, prefix: &str) -> String {
+        while let Some(event) = self.backlog.pop_front() {
+            if event.starts_with(prefix) {
+                return event;
+            }
+        }
         let deadline = Instant::now() + Duration::from_secs(90);
         while let Some(left) = deadline.checked_duration_since(Instant::now()) {
             match self.events.recv_timeout(left) {
@@ -247,7 +256,28 @@ impl Driven {
                 Err(_) => break,
             }
         }
-        panic!("no `{prefix}` event; the viewer said:\n{}", self.seen.join("\n"));
+        let said: Vec<&str> = self.seen.iter().filter(|l| !l.contains("event: frame ")).map(String::as_str).collect();
+        panic!("no `{prefix}` event; the viewer said:\n{}", said.join("\n"));
+    }
+
+    /// Waits until the viewer has presented `n` more frames than it had when this was
+    /// called (it traces each one): input sent before has then been handled, however
+    /// slow the frames are. A frame counter, not a clock. Other events read meanwhile are
+    /// kept for [`Driven::expect`].
+    fn frames(&mut self, n: u64) {
+        let number = |line: &str| line.strip_prefix("komorebi-event: frame ").and_then(|k| k.parse::<u64>().ok());
+        let start = self.seen.iter().rev().find_map(|l| number(l)).unwrap_or(0);
+        let deadline = Instant::now() + Duration::from_secs(90);
+        while let Some(left) = deadline.checked_duration_since(Instant::now()) {
+            let Ok(line) = self.events.recv_timeout(left) else { break };
+            self.seen.push(line.clone());
+            match number(&line) {
+                Some(k) if k >= start + n => return,
+                Some(_) => {}
+                None => self.backlog.extend(line.strip_prefix("komorebi-event: ").map(String::from)),
+            }
+        }
+        panic!("the viewer presented no {n} frames after frame {start}");
     }
 
     fn key(&mut self, key: &str, then: &str) -> String {
@@ -294,7 +324,7 @@ fn shortcuts_work_with_real_key_events_even_after_a_slider_has_focus() {
     ];
     for step in steps {
         v.xdotool(&step.iter().map(String::as_str).collect::<Vec<_>>());
-        std::thread::sleep(Duration::from_millis(600));
+        v.frames(3);
     }
     v.expect("sun elevation_deg=");
     v.key("2", "technique=radial-blur");

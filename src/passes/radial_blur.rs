@@ -279,6 +279,13 @@ impl HierarchicalPass {
         self.kernel.as_ref().map(|((d, s, k), _)| (f32::from_bits(*d), *s, f32::from_bits(*k)))
     }
 
+    /// The background fit in flight, if any: the (density, samples, decay) it fits for and
+    /// whether it has finished (the next frame then lands it, or drops it where the
+    /// settings went back). Tests wait on this, not on time.
+    pub fn fit_in_flight(&self) -> Option<((f32, u32, f32), bool)> {
+        self.pending.as_ref().map(|((d, s, k), job)| ((f32::from_bits(*d), *s, f32::from_bits(*k)), job.is_finished()))
+    }
+
     /// Draws pass `i` into an already begun pass.
     pub fn draw(&self, pass: &mut wgpu::RenderPass, i: usize) {
         pass.set_pipeline(self.pass.active());

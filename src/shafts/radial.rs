@@ -359,6 +359,9 @@ impl ShaftTechnique for RadialShafts {
             "kernel_fitted_for": self.hierarchical.kernel_fitted_for().map(|(density, samples, decay)| {
                 serde_json::json!({ "density": density, "samples": samples, "decay": decay })
             }),
+            "kernel_fit_in_flight": self.hierarchical.fit_in_flight().map(|((density, samples, decay), finished)| {
+                serde_json::json!({ "density": density, "samples": samples, "decay": decay, "finished": finished })
+            }),
             "samples": s.samples,
             "density": s.density,
             "weight": s.weight,

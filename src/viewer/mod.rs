@@ -549,6 +549,8 @@ impl State {
             self.screenshot(&unused_screenshot_path(), &jobs, ppp)?;
         }
         self.frames += 1;
+        // Tests wait for frames, not for time, after sending input.
+        trace(self.trace, format_args!("frame {}", self.frames));
         if self.frames == 2 {
             if let Some(r) = self.ui.day_slider {
                 let ppp = self.window.scale_factor() as f32;
