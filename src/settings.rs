@@ -235,6 +235,10 @@ pub struct VolumetricSettings {
     pub temporal: bool,
     /// Weight of the reprojected history in the temporal blend. Range 0 to 0.99.
     pub history_weight: f32,
+    /// Relative depth difference beyond which a reprojected history tap counts as
+    /// disoccluded and is dropped (0.05: 5% of the surface's distance). Large values
+    /// keep every tap, which trails old light behind a moving edge. Range 0.001 to 1000.
+    pub disocclusion_tolerance: f32,
     /// Light each march sample through the sun's disk (a few-tap version of
     /// `shadow.softness = sun_disk`, its taps rotated per pixel and per step): a shaft
     /// under a small gap widens by L·α and dims as the fleck it lands on does. Also
@@ -262,6 +266,7 @@ impl Default for VolumetricSettings {
             shadow_contrast: 0.15,
             temporal: true,
             history_weight: 0.9,
+            disocclusion_tolerance: 0.05,
             soft_shadows: false,
             soft_shadow_taps: 4,
             light_samples: 16,
@@ -986,6 +991,7 @@ pub const RANGES: &[KeyRange] = &[
     r("volumetric.depth_sigma", 0.001, 1.0, ""),
     r("volumetric.shadow_contrast", 0.0, 1.0, ""),
     r("volumetric.history_weight", 0.0, 0.99, ""),
+    r("volumetric.disocclusion_tolerance", 0.001, 1000.0, ""),
     r("volumetric.soft_shadow_taps", 1.0, 32.0, "taps"),
     r("volumetric.light_samples", 1.0, 1024.0, "samples"),
     r("froxel.grid", 1.0, 1024.0, "cells"),

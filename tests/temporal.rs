@@ -234,3 +234,37 @@ fn drifting_noise_flickers_no_more_than_the_homogeneous_haze() {
         assert!(measured[1] <= measured[0] * 1.1, "{technique}: the noise flickers more: {measured:?}");
     }
 }
+
+/// bench's ghosting metric (`bench::stability::ghosting`, FLIP of the last frame of a
+/// sideways pan against the converged render of its view) says what it claims: exactly
+/// 0 for a technique without history, more for the temporal march than for the same
+/// march without history, and more again for a history blind to disocclusion
+/// (`volumetric.disocclusion_tolerance=1000` keeps every reprojected tap).
+#[test]
+fn ghosting_is_zero_without_history_and_grows_as_the_history_trails() {
+    use komorebi::bench::stability::{ghosting, StabilityOptions};
+    let o = StabilityOptions { warmup: 6, frames: 12, steady: 12, pan_speed_m_s: 2.0, ..Default::default() };
+    let base = [
+        "scene.leaves_per_tree=600",
+        "shadow.resolution=1024",
+        "technique=volumetric",
+        "volumetric.resolution_scale=1",
+        "volumetric.blur=none",
+    ];
+    let mut h = headless(&base, W, H);
+    let mut score = |extra: &[&str]| {
+        let s = settings(&[&base[..], extra].concat());
+        ghosting(&mut h, &s, &o).unwrap()
+    };
+    let none = score(&["technique=none"]);
+    let single = score(&["volumetric.temporal=false"]);
+    let epipolar = score(&["technique=epipolar"]);
+    let temporal = score(&["volumetric.temporal=true"]);
+    let blind = score(&["volumetric.temporal=true", "volumetric.disocclusion_tolerance=1000"]);
+    println!(
+        "ghosting: none {none}, single frame {single}, epipolar {epipolar}, temporal {temporal:.4}, blind {blind:.4}"
+    );
+    assert_eq!((none, single, epipolar), (0.0, 0.0, 0.0), "no history, no ghosting");
+    assert!(temporal > 0.0, "the temporal march trails its history: {temporal}");
+    assert!(blind > 1.2 * temporal, "a history blind to disocclusion trails more: {blind} against {temporal}");
+}

@@ -26,7 +26,11 @@ pub struct TemporalParams {
 impl TemporalParams {
     /// The parameters for a frame: the history is used when the frame has a previous
     /// camera and `valid` (the caller's own history buffer holds that frame).
-    pub fn for_frame(info: &FrameInfo, valid: bool, weight: f32) -> Self {
+    /// `tolerance`: `volumetric.disocclusion_tolerance`, the relative depth difference
+    /// beyond which a history tap is disoccluded (0.05 by default: it passes the march's
+    /// own depth quantisation, f16 stores depth to 0.05%, and a half-resolution texel's
+    /// spread on slanted ground).
+    pub fn for_frame(info: &FrameInfo, valid: bool, weight: f32, tolerance: f32) -> Self {
         let previous = info.history.previous.filter(|_| valid);
         let camera = previous.unwrap_or(info.camera);
         TemporalParams {
@@ -35,15 +39,10 @@ impl TemporalParams {
             previous_fwd: camera.forward().extend(weight).to_array(),
             // Nothing moves in a still view: the history needs no clamp, whose noisy
             // bounds would keep re-injecting this frame's noise.
-            values: [DISOCCLUSION_TOLERANCE, (info.history.still_frames == 0) as u32 as f32, 0.0, 0.0],
+            values: [tolerance, (info.history.still_frames == 0) as u32 as f32, 0.0, 0.0],
         }
     }
 }
-
-/// A history tap whose stored depth differs from the reprojected point's by more than
-/// this fraction is disoccluded. 5% passes the march's own depth quantisation (f16
-/// stores depth to 0.05%) and a half-resolution texel's spread on slanted ground.
-pub const DISOCCLUSION_TOLERANCE: f32 = 0.05;
 
 /// The accumulation pass (compute, 8×8 texels per workgroup).
 pub struct TemporalPass {

@@ -211,8 +211,15 @@ impl ShaftTechnique for VolumetricShafts {
         let (low_w, low_h) = self.raw.size();
         let index = info.history.index;
         let use_history = v.temporal && index > 0 && self.history_index == Some(index - 1);
-        self.temporal
-            .write(queue, &TemporalParams::for_frame(info, use_history, info.history.blend_weight(v.history_weight)));
+        self.temporal.write(
+            queue,
+            &TemporalParams::for_frame(
+                info,
+                use_history,
+                info.history.blend_weight(v.history_weight),
+                v.disocclusion_tolerance,
+            ),
+        );
         self.accumulate = v.temporal.then_some((use_history, index));
         let varies = crate::atmosphere::medium_varies(&settings.atmosphere);
         self.march.specialise(v.soft_shadows, varies, !settings.lights.is_empty());
