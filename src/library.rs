@@ -31,7 +31,7 @@ use crate::passes::linear_depth::LinearDepthPass;
 use crate::passes::resolve::{ResolveBinding, ResolvePass, ResolveTarget};
 use crate::passes::{forward, FrameBindings};
 use crate::scene::{Camera, DepthConvention, Sun};
-use crate::settings::{EpipolarSettings, RadialSettings, Settings, SettingsError, VolumetricSettings};
+use crate::settings::{EpipolarSettings, FroxelSettings, RadialSettings, Settings, SettingsError, VolumetricSettings};
 use crate::shafts::registry::{self, REGISTRY};
 use crate::shafts::{FrameInputs, ShadowDepth, ShaftTechnique, TechniqueGpu};
 use glam::{DVec3, Mat4, Vec3};
@@ -122,8 +122,8 @@ impl Default for Medium {
 /// The technique and its parameters.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ShaftOptions {
-    /// A registered technique the library offers: `volumetric` (default), `epipolar` or
-    /// `radial-blur`.
+    /// A registered technique the library offers: `volumetric` (default), `epipolar`,
+    /// `froxel` or `radial-blur`.
     pub technique: String,
     /// The ray march's parameters (units and ranges on [`VolumetricSettings`]); epipolar
     /// sampling shares its physics (`max_distance`, `shadow_contrast`).
@@ -132,6 +132,8 @@ pub struct ShaftOptions {
     pub epipolar: EpipolarSettings,
     /// The radial blur's parameters (units and ranges on [`RadialSettings`]).
     pub radial: RadialSettings,
+    /// The froxel grid's parameters (units and ranges on [`FroxelSettings`]).
+    pub froxel: FroxelSettings,
     /// What the air scatters.
     pub medium: Medium,
     /// The sun disk's angular diameter, degrees (radial blur's disk).
@@ -145,6 +147,7 @@ impl Default for ShaftOptions {
             volumetric: VolumetricSettings::default(),
             epipolar: EpipolarSettings::default(),
             radial: RadialSettings::default(),
+            froxel: FroxelSettings::default(),
             medium: Medium::default(),
             sun_angular_diameter_deg: 0.53,
         }
@@ -476,6 +479,7 @@ fn settings_of(o: &ShaftOptions) -> Result<Settings, SettingsError> {
     s.volumetric = o.volumetric.clone();
     s.epipolar = o.epipolar.clone();
     s.radial = o.radial.clone();
+    s.froxel = o.froxel.clone();
     s.sun.angular_diameter_deg = o.sun_angular_diameter_deg;
     s.atmosphere.mie_g = o.medium.mie_g;
     let a = &mut s.atmosphere;

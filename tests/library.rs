@@ -315,3 +315,316 @@ fn bad_haze_options_are_errors_naming_the_setting() {
     let e = with(komorebi::Haze { drift_m: f32::INFINITY, ..Default::default() });
     assert!(e.contains("drift_m"), "{e}");
 }
+
+/// A copy of the depth texture `src` in `format`, reversed (1 − d) if asked: a full-screen
+/// pass that writes each texel's depth, as an application that renders either
+/// convention into any depth format would have it.
+fn depth_copy(
+    ctx: &GpuContext,
+    src: &wgpu::TextureView,
+    size: (u32, u32),
+    format: wgpu::TextureFormat,
+    reversed: bool,
+) -> wgpu::Texture {
+    let device = &ctx.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("depth copy"),
+        source: wgpu::ShaderSource::Wgsl(
+            "override REVERSED: bool = false;
+            @group(0) @binding(0) var src: texture_depth_2d;
+            @vertex fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+                let p = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+                return vec4<f32>(p * 2.0 - 1.0, 0.0, 1.0);
+            }
+            @fragment fn fs(@builtin(position) p: vec4<f32>) -> @builtin(frag_depth) f32 {
+                let d = textureLoad(src, vec2<i32>(p.xy), 0);
+                return select(d, 1.0 - d, REVERSED);
+            }"
+            .into(),
+        ),
+    });
+    let constants = [("REVERSED", reversed as u32 as f64)];
+    let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("depth copy"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs"),
+            buffers: &[],
+            compilation_options: options.clone(),
+        },
+        primitive: Default::default(),
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Always),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs"),
+            targets: &[],
+            compilation_options: options,
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("depth copy"),
+        size: wgpu::Extent3d { width: size.0, height: size.1, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(src) }],
+    });
+    let mut enc = device.create_command_encoder(&Default::default());
+    {
+        let view = texture.create_view(&Default::default());
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("depth copy"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &view,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+    ctx.queue.submit([enc.finish()]);
+    texture
+}
+
+/// The light's view-projection for a map written reversed: clip z' = w − z (1 − z for an
+/// orthographic projection).
+fn reversed(m: glam::Mat4) -> glam::Mat4 {
+    glam::Mat4::from_cols(
+        glam::Vec4::X,
+        glam::Vec4::Y,
+        glam::Vec4::new(0.0, 0.0, -1.0, 0.0),
+        glam::Vec4::new(0.0, 0.0, 1.0, 1.0),
+    ) * m
+}
+
+/// The shafts over black (L_in alone) of `lib` on the app's frame with the given depth
+/// buffer and shadow input.
+fn shafts_with(
+    ctx: &GpuContext,
+    lib: &mut LightShafts,
+    scene: &app::OwnScene,
+    depth: &wgpu::TextureView,
+    shadow: ShadowInput,
+) -> Image {
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let black = app::hdr_target(device, W, H);
+    let out = app::hdr_target(device, W, H);
+    let mut enc = device.create_command_encoder(&Default::default());
+    clear(&mut enc, &black.create_view(&Default::default()));
+    let (color, output) = (black.create_view(&Default::default()), out.create_view(&Default::default()));
+    let f = AppFrame { depth, shadow, ..frame(scene, &color, &output) };
+    lib.render(device, queue, &mut enc, &f).unwrap();
+    queue.submit([enc.finish()]);
+    ctx.check("the library frame").unwrap();
+    read_texture(device, queue, &out)
+}
+
+/// Σ|a − b| over Σ|b|, in luminance.
+fn relative(a: &Image, b: &Image) -> f64 {
+    let (d, s) = a
+        .texels()
+        .zip(b.texels())
+        .fold((0.0, 0.0), |(d, s), (x, y)| (d + (luminance(x) - luminance(y)).abs(), s + luminance(y)));
+    d / s
+}
+
+/// The shadow map in either convention and every depth format the library takes
+/// (Depth16Unorm, Depth24Plus, Depth32Float), and the camera's depth in each format, give
+/// the shafts of the app's own Depth32Float buffers; a reversed map declared standard
+/// does not (so the comparison can tell).
+#[test]
+fn every_depth_format_and_a_reversed_shadow_map_give_the_same_shafts() {
+    let ctx = ctx();
+    let scene = app::OwnScene::new(&ctx.device, W, H, false, app::LDR);
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    scene.draw(&ctx.queue, &mut enc);
+    ctx.queue.submit([enc.finish()]);
+    // One instance for every input, without history: a frame's shafts are its inputs' alone.
+    let mut o = options(BETA_MIE);
+    o.volumetric.temporal = false;
+    let mut lib = LightShafts::new(&ctx.device, &ctx.queue, &o, app::HDR).unwrap();
+    let own = ShadowInput {
+        map: &scene.shadow_view,
+        light_view_proj: app::light_view_proj(),
+        depth: DepthConvention::Standard,
+    };
+    let reference = shafts_with(&ctx, &mut lib, &scene, &scene.depth_view, own);
+    assert!(reference.texels().map(luminance).sum::<f64>() > 0.0, "the shafts are there");
+    use wgpu::TextureFormat::{Depth16Unorm, Depth24Plus, Depth32Float};
+    let shadow_size = (app::SHADOW_SIZE, app::SHADOW_SIZE);
+    for format in [Depth16Unorm, Depth24Plus, Depth32Float] {
+        for convention in [DepthConvention::Standard, DepthConvention::Reversed] {
+            let rev = convention == DepthConvention::Reversed;
+            let map = depth_copy(&ctx, &scene.shadow_view, shadow_size, format, rev).create_view(&Default::default());
+            let light_view_proj = if rev { reversed(app::light_view_proj()) } else { app::light_view_proj() };
+            let got = shafts_with(
+                &ctx,
+                &mut lib,
+                &scene,
+                &scene.depth_view,
+                ShadowInput { map: &map, light_view_proj, depth: convention },
+            );
+            let e = relative(&got, &reference);
+            println!("shadow map {format:?} {convention:?}: {:.3}% of the in-scatter", 100.0 * e);
+            assert!(e < 0.01, "shadow map {format:?} {convention:?} differs by {:.2}%", 100.0 * e);
+            if rev {
+                let wrong = ShadowInput { map: &map, light_view_proj, depth: DepthConvention::Standard };
+                let e = relative(&shafts_with(&ctx, &mut lib, &scene, &scene.depth_view, wrong), &reference);
+                assert!(e > 0.1, "a reversed map declared standard changes the shafts by only {:.2}%", 100.0 * e);
+            }
+        }
+        let depth = depth_copy(&ctx, &scene.depth_view, (W, H), format, false).create_view(&Default::default());
+        let e = relative(&shafts_with(&ctx, &mut lib, &scene, &depth, own), &reference);
+        println!("camera depth {format:?}: {:.3}% of the in-scatter", 100.0 * e);
+        assert!(e < 0.01, "camera depth {format:?} differs by {:.2}%", 100.0 * e);
+    }
+}
+
+/// Froxels through the library: the same lit air as the march, within the grid's error.
+#[test]
+fn froxels_run_on_the_applications_frame_like_the_march() {
+    let ctx = ctx();
+    let mut o = options(BETA_MIE);
+    let (march, _, _) = shafts(&ctx, false, &o, true);
+    o.technique = "froxel".into();
+    let (froxel, _, _) = shafts(&ctx, false, &o, true);
+    assert!(froxel.data.iter().all(|v| v.is_finite()), "NaN or Inf");
+    let total = |i: &Image| i.texels().map(luminance).sum::<f64>();
+    let (e, ratio) = (relative(&froxel, &march), total(&froxel) / total(&march));
+    println!("froxel against the march: {:.2}% per pixel, total {ratio:.3}", 100.0 * e);
+    assert!((ratio - 1.0).abs() < 0.1, "froxel's total in-scatter is {ratio} of the march's");
+    assert!(e < 0.25, "froxel differs from the march by {:.2}% per pixel", 100.0 * e);
+}
+
+/// Radial blur through the library: with the sun ahead on screen it adds light that
+/// gathers toward the sun's screen position; with the sun behind the camera it adds
+/// nothing (the effect fades out as the sun leaves the screen).
+#[test]
+fn radial_blur_runs_on_the_applications_frame() {
+    let ctx = ctx();
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let scene = app::OwnScene::new(device, W, H, false, app::LDR);
+    let mut enc = device.create_command_encoder(&Default::default());
+    scene.draw(queue, &mut enc);
+    queue.submit([enc.finish()]);
+    let o = ShaftOptions { technique: "radial-blur".into(), ..options(BETA_MIE) };
+    let mut lib = LightShafts::new(device, queue, &o, app::HDR).unwrap();
+    let c = &scene.camera;
+    let forward = -c.view.row(2).truncate().normalize();
+    let ahead = (forward + Vec3::Y * 0.15).normalize();
+    let added = |lib: &mut LightShafts, direction: Vec3| {
+        let out = app::hdr_target(device, W, H);
+        let output = out.create_view(&Default::default());
+        let sun = SunInput { direction, illuminance: Vec3::splat(app::SUN_ILLUMINANCE) };
+        let mut enc = device.create_command_encoder(&Default::default());
+        lib.render(device, queue, &mut enc, &AppFrame { sun, ..frame(&scene, &scene.color_view, &output) }).unwrap();
+        queue.submit([enc.finish()]);
+        let (result, color) = (read_texture(device, queue, &out), read_texture(device, queue, &scene.color));
+        let d: Vec<f64> = result.texels().zip(color.texels()).map(|(r, c)| luminance(r) - luminance(c)).collect();
+        d
+    };
+    let lit = added(&mut lib, ahead);
+    assert!(lit.iter().all(|v| v.is_finite()) && lit.iter().sum::<f64>() > 0.0, "radial blur adds light");
+    let clip = c.projection * c.view * ahead.extend(0.0);
+    let sun_px = Vec2::new((clip.x / clip.w * 0.5 + 0.5) * W as f32, (0.5 - clip.y / clip.w * 0.5) * H as f32);
+    let (mut near, mut far) = (0.0, 0.0);
+    for (i, v) in lit.iter().enumerate() {
+        let p = Vec2::new((i as u32 % W) as f32 + 0.5, (i as u32 / W) as f32 + 0.5);
+        if p.distance(sun_px) < H as f32 * 0.25 {
+            near += v.max(0.0)
+        } else {
+            far += v.max(0.0)
+        }
+    }
+    let area = std::f32::consts::PI * (H as f32 * 0.25).powi(2) / (W * H) as f32;
+    println!(
+        "radial blur in the library: {:.1}% of the added light within a quarter-height of the sun ({:.1}% of the area)",
+        100.0 * near / (near + far),
+        100.0 * area
+    );
+    assert!(near / (near + far) > 2.0 * area as f64, "the streaks gather toward the sun at {sun_px}");
+    let behind = added(&mut lib, -ahead);
+    assert!(behind.iter().all(|v| v.abs() < 1e-6), "the sun behind the camera adds light");
+}
+
+/// `set_options` takes effect on the next frame exactly as a new `LightShafts` with those
+/// options would; and changing the technique is refused with what to do instead.
+#[test]
+fn set_options_gives_the_frame_of_a_new_instance_with_those_options() {
+    let ctx = ctx();
+    let scene = app::OwnScene::new(&ctx.device, W, H, false, app::LDR);
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    scene.draw(&ctx.queue, &mut enc);
+    ctx.queue.submit([enc.finish()]);
+    let own = ShadowInput {
+        map: &scene.shadow_view,
+        light_view_proj: app::light_view_proj(),
+        depth: DepthConvention::Standard,
+    };
+    let mut lib = LightShafts::new(&ctx.device, &ctx.queue, &options(BETA_MIE), app::HDR).unwrap();
+    let before = shafts_with(&ctx, &mut lib, &scene, &scene.depth_view, own);
+    let thicker = options(2.0 * BETA_MIE);
+    lib.set_options(&thicker).unwrap();
+    let changed = shafts_with(&ctx, &mut lib, &scene, &scene.depth_view, own);
+    let mut fresh = LightShafts::new(&ctx.device, &ctx.queue, &thicker, app::HDR).unwrap();
+    let expected = shafts_with(&ctx, &mut fresh, &scene, &scene.depth_view, own);
+    assert_eq!(changed.data, expected.data, "set_options differs from a new instance with the options");
+    assert!(relative(&changed, &before) > 0.1, "twice the Mie coefficient changed the shafts too little");
+    let e = lib.set_options(&ShaftOptions { technique: "epipolar".into(), ..thicker }).unwrap_err().to_string();
+    assert!(e.contains("make a new LightShafts"), "{e}");
+}
+
+/// The library's temporal march accumulates over frames, and `cut_history` drops what it
+/// has: the frame after a cut is bit for bit a new instance's first frame.
+#[test]
+fn cut_history_makes_the_next_frame_a_first_frame() {
+    let ctx = ctx();
+    let scene = app::OwnScene::new(&ctx.device, W, H, false, app::LDR);
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    scene.draw(&ctx.queue, &mut enc);
+    ctx.queue.submit([enc.finish()]);
+    let own = ShadowInput {
+        map: &scene.shadow_view,
+        light_view_proj: app::light_view_proj(),
+        depth: DepthConvention::Standard,
+    };
+    let mut o = options(BETA_MIE);
+    (o.volumetric.samples, o.volumetric.jitter, o.volumetric.temporal) = (4, komorebi::settings::Jitter::Blue, true);
+    let mut lib = LightShafts::new(&ctx.device, &ctx.queue, &o, app::HDR).unwrap();
+    let first = shafts_with(&ctx, &mut lib, &scene, &scene.depth_view, own);
+    let mut accumulated = first.clone();
+    for _ in 0..4 {
+        accumulated = shafts_with(&ctx, &mut lib, &scene, &scene.depth_view, own);
+    }
+    assert!(relative(&accumulated, &first) > 1e-3, "the history changed nothing over four frames");
+    lib.cut_history();
+    let after_cut = shafts_with(&ctx, &mut lib, &scene, &scene.depth_view, own);
+    let mut fresh = LightShafts::new(&ctx.device, &ctx.queue, &o, app::HDR).unwrap();
+    let fresh_first = shafts_with(&ctx, &mut fresh, &scene, &scene.depth_view, own);
+    assert_eq!(fresh_first.data, first.data, "two instances' first frames agree");
+    assert_eq!(after_cut.data, fresh_first.data, "the frame after cut_history is not a first frame");
+}
