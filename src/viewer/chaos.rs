@@ -238,7 +238,7 @@ impl Chaos {
     ///
     /// Live objects: every report after the first must hold the second's exactly, less
     /// the pipelines (and their modules) that bounded caches built on first use
-    /// ([`Report::objects`]). wgpu-hal's texture count is left out: it counts the
+    /// (`Report::objects`). wgpu-hal's texture count is left out: it counts the
     /// destruction of swapchain textures but not their creation, so it falls by one per
     /// presented frame.
     ///
