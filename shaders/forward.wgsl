@@ -12,8 +12,32 @@
 // `shadow.softness = sun_disk`: a pipeline constant, so the hard pipeline carries none of
 // the disk's loops.
 override SUN_DISK: bool = true;
+// Whether `fs_foliage` discards the cards' transparent texels itself. The depth pre-pass
+// has done it (`fs_foliage_depth`), so the shading pipeline skips it: a shader without a
+// discard is depth-tested before it runs, and each pixel is shaded once, not once per
+// leaf behind it.
+override ALPHA_TEST: bool = true;
+// What the frame uses, as pipeline constants so that a frame pays for none of the rest:
+// local lights, and a medium that varies (a height profile or fog volumes dim the
+// sunlight on the surfaces).
+override LIGHTS: bool = true;
+override MEDIUM: bool = true;
 
+// With the depth pre-pass the shading pipelines test depth for equality, so every
+// pipeline drawing the scene must compute exactly the same position: `@invariant`, on
+// the vertex stage's output only (GLSL allows it on no fragment input).
 struct SurfaceOut {
+    @builtin(position) @invariant clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) @interpolate(flat) layer: u32,
+    @location(4) sky_view: f32,
+    @location(5) emissive: vec3<f32>,
+};
+
+// What the fragment stages read of it.
+struct SurfaceIn {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
@@ -111,7 +135,10 @@ fn shade_lit(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f3
     }
     // Sunlight dimmed by the height fog above the surface (none when the haze is
     // homogeneous) and by the fog volumes toward the sun.
-    let sun = frame.sun_color.rgb * vis * (haze_sun_transmittance(world.y) * volumes_sun_transmittance(world));
+    var sun = frame.sun_color.rgb * vis;
+    if (MEDIUM) {
+        sun *= haze_sun_transmittance(world.y) * volumes_sun_transmittance(world);
+    }
     let n_dot_l = max(dot(n, l), 0.0);
     let h = normalize(l + v);
     let spec = pow(max(dot(n, h), 0.0), frame.shading.y) * 0.04 * (frame.shading.y + 8.0) / (8.0 * PI);
@@ -119,7 +146,9 @@ fn shade_lit(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f3
     // Light through a thin leaf: the back-lit glow that makes canopies read as foliage.
     c += sun * albedo / PI * translucency * max(dot(-n, l), 0.0);
     // The local lights, each through its shadow map if it has one.
-    c += lights_on_surface(world, n, v, albedo);
+    if (LIGHTS) {
+        c += lights_on_surface(world, n, v, albedo);
+    }
     // Hemisphere ambient from the sky above and the ground below.
     let sky_up = mix(frame.sky_horizon.rgb, frame.sky_zenith.rgb, 0.5);
     let ground = frame.sky_horizon.rgb * 0.25;
@@ -168,19 +197,31 @@ fn forward_out(c: vec4<f32>, world: vec3<f32>) -> ForwardOut {
 }
 
 @fragment
-fn fs_opaque(in: SurfaceOut) -> ForwardOut {
+fn fs_opaque(in: SurfaceIn) -> ForwardOut {
     let albedo = material_texel(materials, material_sampler, in.uv, in.layer).rgb;
     let c = shade(in.world, normalize(in.normal), albedo, 0.0, in.sky_view, in.clip.xy);
     return forward_out(with_emission(c, in.emissive), in.world);
 }
 
 @fragment
-fn fs_foliage(in: SurfaceOut, @builtin(front_facing) front: bool) -> ForwardOut {
+fn fs_foliage(in: SurfaceIn, @builtin(front_facing) front: bool) -> ForwardOut {
     let texel = material_texel(materials, material_sampler, in.uv, in.layer);
-    if (texel.a < 0.5) {
+    if (ALPHA_TEST && texel.a < 0.5) {
         discard;
     }
     let n = normalize(in.normal) * select(-1.0, 1.0, front);
     let c = shade(in.world, n, texel.rgb, 0.6, in.sky_view, in.clip.xy);
     return forward_out(with_emission(c, in.emissive), in.world);
+}
+
+// The depth pre-pass: opaque surfaces write depth alone, the foliage cards where their
+// texels are solid. Nothing is shaded; the colour targets are not written.
+@fragment
+fn fs_opaque_depth(in: SurfaceIn) {}
+
+@fragment
+fn fs_foliage_depth(in: SurfaceIn) {
+    if (material_texel(materials, material_sampler, in.uv, in.layer).a < 0.5) {
+        discard;
+    }
 }

@@ -15,7 +15,14 @@ struct VertexIn {
 // (src/scene/mesh.rs `wrap`: 0 repeat, which the sampler does; 1 clamp; 2 mirror).
 // Implicit derivatives of the wrapped coordinates (lavapipe takes a third longer over
 // explicit gradients); where they break, at a mirror seam, one pixel picks a finer mip.
+// WRAP_MODES: whether any material of the scene clamps or mirrors (a pipeline constant;
+// without, the texel is a plain repeating sample, as the sampler wraps).
+override WRAP_MODES: bool = true;
+
 fn material_texel(t: texture_2d_array<f32>, s: sampler, uv: vec2<f32>, layer: u32) -> vec4<f32> {
+    if (!WRAP_MODES) {
+        return textureSample(t, s, uv, layer & 0xffffffu);
+    }
     let modes = vec2<u32>((layer >> 24u) & 3u, (layer >> 26u) & 3u);
     // Half a texel of the mip level the gradients pick: closer to the edge, the repeating
     // sampler's bilinear footprint would reach around to the far edge.

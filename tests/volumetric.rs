@@ -362,6 +362,48 @@ fn height_fog_matches_the_f64_quadrature_with_sun_path_attenuation() {
     assert!(median < 0.01 && p95 < 0.03, "median {median}, 95th percentile {p95}");
 }
 
+/// #32: the sunlight on the ground is dimmed by the height fog's closed-form
+/// transmittance toward the sun (`HeightFog::optical_depth_to_sun`), pixel for pixel
+/// against the same frame with the haze homogeneous, which leaves the sunlight whole. With
+/// no ambient light and inside the march's range (no aerial perspective), the forward
+/// pass's radiance is the sunlight times the surface's response, so the ratio of the two
+/// frames is the transmittance itself. A forward shader specialised without its medium
+/// code (the `MEDIUM` pipeline constant off while the medium varies) gives 1.
+#[test]
+fn height_fog_dims_the_sunlight_on_the_ground_by_its_transmittance() {
+    use komorebi::atmosphere::height_fog::HeightFog;
+    let fog = ["sun.elevation_deg=20", "atmosphere.haze=0.05", "atmosphere.haze_base_m=0.5", "shading.ambient=0"];
+    let shaded = |height: &str| {
+        let o = [&OPEN_EXACT[..], &fog[..], &[height][..]].concat();
+        let mut h = headless(&o, 96, 54);
+        h.render().unwrap();
+        let hdr = read_texture(&h.ctx.device, &h.ctx.queue, &h.renderer.targets.hdr);
+        (hdr, h.read_linear_depth(), h)
+    };
+    let (clear, _, _) = shaded("atmosphere.haze_height_m=0");
+    let (dimmed, depth, h) = shaded("atmosphere.haze_height_m=3");
+    let a = &h.renderer.settings.atmosphere;
+    let profile = HeightFog::from_settings(a).expect("a height profile");
+    let sin_elevation = h.last.as_ref().unwrap().sun_direction.y as f64;
+    let expect = (-profile.optical_depth_to_sun(0.0, sin_elevation)).exp();
+    let max_d = h.renderer.settings.volumetric.max_distance;
+    let mut ratios = Vec::new();
+    for y in 0..clear.height {
+        for x in 0..clear.width {
+            let (c, d) = (luminance(clear.at(x, y)), luminance(dimmed.at(x, y)));
+            if depth.at(x, y)[0] < 0.9 * max_d && c > 1e-3 {
+                ratios.push((d / c) as f64);
+            }
+        }
+    }
+    assert!(ratios.len() > 500, "{} ground pixels in range", ratios.len());
+    ratios.sort_by(f64::total_cmp);
+    let (lo, hi) = (ratios[0], ratios[ratios.len() - 1]);
+    println!("ground under the fog / clear: {lo:.5}..{hi:.5} over {} pixels, closed form {expect:.5}", ratios.len());
+    assert!(expect < 0.7, "the fog dims the sun to only {expect}: the test needs a denser one");
+    assert!((lo - expect).abs() < 2e-3 * expect && (hi - expect).abs() < 2e-3 * expect, "{lo}..{hi} against {expect}");
+}
+
 /// #17: the `mist` preset keeps the sunlit open field beyond the avenue from turning
 /// white, where today's homogeneous haze veils it, and its light gathers under the trees:
 /// the light added over the avenue's sunlit ground, against that over the field, is a

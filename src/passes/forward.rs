@@ -2,8 +2,11 @@
 //! Out: `hdr` (Rgba16Float, linear radiance), `depth` (Depth32Float, reversed Z: 1 near,
 //! 0 far) and `linear_depth` (R32Float, view depth in metres, the far plane for sky).
 //!
-//! Opaque geometry first, then alpha-tested foliage, then the sky as one full-screen
-//! triangle at the far plane, so the sky is only shaded where nothing covers it.
+//! A depth pre-pass first: opaque geometry's depth, then the alpha-tested foliage's where
+//! its texels are solid. Then the shading, tested for equal depth, so each pixel is shaded
+//! once: under the canopy a pixel lies behind several leaves, and the sun disk's filter
+//! costs tens of taps a fragment. Then the sky as one full-screen triangle at the far
+//! plane, so the sky is only shaded where nothing covers it.
 
 use super::{entry, pipeline_layout, FrameBindings};
 use crate::scene::gpu::SceneGpu;
@@ -22,6 +25,12 @@ const TARGETS: [Option<wgpu::ColorTargetState>; 2] = [
     Some(wgpu::ColorTargetState { format: LINEAR_DEPTH_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL }),
 ];
 
+/// The pre-pass's targets: the pass's two, neither written.
+const NO_COLOUR: [Option<wgpu::ColorTargetState>; 2] = [
+    Some(wgpu::ColorTargetState { format: HDR_FORMAT, blend: None, write_mask: wgpu::ColorWrites::empty() }),
+    Some(wgpu::ColorTargetState { format: LINEAR_DEPTH_FORMAT, blend: None, write_mask: wgpu::ColorWrites::empty() }),
+];
+
 /// Where the forward pass draws.
 #[derive(Clone, Copy)]
 pub struct ForwardTargets<'a> {
@@ -33,13 +42,58 @@ pub struct ForwardTargets<'a> {
     pub linear_depth: &'a wgpu::TextureView,
 }
 
-/// The forward pass's pipelines (opaque, foliage, sky) and its material and shadow bindings.
-pub struct ForwardPass {
-    /// Opaque and foliage pipelines: [hard, sun_disk] (the shader's `SUN_DISK` constant).
-    opaque: [wgpu::RenderPipeline; 2],
-    foliage: [wgpu::RenderPipeline; 2],
-    /// Which shadow filter [`ForwardPass::record`] draws with: `shadow.softness = sun_disk`.
+/// What a frame's surfaces need of the forward shader, each a pipeline constant, so that
+/// a frame pays for none of what it does not use (lavapipe runs a fragment shader's
+/// untaken code all the same).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SurfaceFeatures {
+    /// `shadow.softness = sun_disk` (else the hard tent).
     pub sun_disk: bool,
+    /// Local lights light the surfaces.
+    pub lights: bool,
+    /// A height profile or fog volumes dim the sunlight on them
+    /// ([`crate::atmosphere::medium_varies`]).
+    pub medium: bool,
+    /// A material clamps or mirrors ([`SceneGpu::wrap_modes`]).
+    pub wrap_modes: bool,
+}
+
+impl SurfaceFeatures {
+    /// The default frame's: the sun's disk, nothing else.
+    pub const DEFAULT: Self = SurfaceFeatures { sun_disk: true, lights: false, medium: false, wrap_modes: false };
+
+    fn constants(&self) -> [(&'static str, f64); 5] {
+        let c = |b: bool| b as u32 as f64;
+        [
+            ("SUN_DISK", c(self.sun_disk)),
+            ("LIGHTS", c(self.lights)),
+            ("MEDIUM", c(self.medium)),
+            ("WRAP_MODES", c(self.wrap_modes)),
+            ("ALPHA_TEST", 0.0),
+        ]
+    }
+}
+
+/// The pipelines for one set of [`SurfaceFeatures`]: the depth pre-pass's and the
+/// shading's, opaque and foliage.
+struct Variant {
+    features: SurfaceFeatures,
+    opaque_depth: wgpu::RenderPipeline,
+    foliage_depth: wgpu::RenderPipeline,
+    opaque: wgpu::RenderPipeline,
+    foliage: wgpu::RenderPipeline,
+}
+
+/// The forward pass's pipelines (depth pre-pass, opaque, foliage, sky) and its material
+/// and shadow bindings.
+pub struct ForwardPass {
+    /// Built on first use, one per feature set a frame asks for (at most 16): the
+    /// default frame's up front.
+    variants: Vec<Variant>,
+    /// The variant [`ForwardPass::record`] draws with.
+    active: usize,
+    module: wgpu::ShaderModule,
+    pipeline_layout: wgpu::PipelineLayout,
     sky: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
     shadow_sampler: wgpu::Sampler,
@@ -64,39 +118,10 @@ impl ForwardPass {
                 entry::texture(4, wgpu::TextureSampleType::Float { filterable: false }, wgpu::TextureViewDimension::D2),
             ],
         });
-        let pl = pipeline_layout(device, "forward", &[&frame.layout, &layout]);
-        let module = crate::shaders::create(device, "forward");
-        let surface = |label, fragment, cull, sun_disk: bool| {
-            let constants = [("SUN_DISK", sun_disk as u32 as f64)];
-            let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(&pl),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_main"),
-                    buffers: &[Some(Vertex::layout())],
-                    compilation_options: options.clone(),
-                },
-                primitive: wgpu::PrimitiveState { cull_mode: cull, ..Default::default() },
-                depth_stencil: Some(depth_state(true, wgpu::CompareFunction::Greater)),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(fragment),
-                    targets: &TARGETS,
-                    compilation_options: options.clone(),
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
-        // Specialised, not branched: the sun disk's loops inside the hard shader's code cost
-        // it a quarter of its time on lavapipe even when never taken.
-        let opaque = [false, true].map(|s| surface("forward opaque", "fs_opaque", Some(wgpu::Face::Back), s));
-        let foliage = [false, true].map(|s| surface("forward foliage", "fs_foliage", None, s));
-        let sky_module = crate::shaders::create(device, "sky");
         let sky_layout = pipeline_layout(device, "sky", &[&frame.layout]);
+        let surfaces_layout = pipeline_layout(device, "forward", &[&frame.layout, &layout]);
+        let module = crate::shaders::create(device, "forward");
+        let sky_module = crate::shaders::create(device, "sky");
         let sky = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("sky"),
             layout: Some(&sky_layout),
@@ -125,7 +150,76 @@ impl ForwardPass {
             compare: Some(wgpu::CompareFunction::LessEqual),
             ..Default::default()
         });
-        ForwardPass { opaque, foliage, sun_disk: true, sky, layout, shadow_sampler, group: None }
+        let mut pass = ForwardPass {
+            variants: Vec::new(),
+            active: 0,
+            module,
+            pipeline_layout: surfaces_layout,
+            sky,
+            layout,
+            shadow_sampler,
+            group: None,
+        };
+        pass.use_features(device, SurfaceFeatures::DEFAULT);
+        pass
+    }
+
+    /// Makes `features`' pipelines the ones [`ForwardPass::record`] draws with, building
+    /// them the first time. Specialised, not branched: the sun disk's loops inside the
+    /// hard shader's code cost it a quarter of its time on lavapipe even when never taken.
+    pub fn use_features(&mut self, device: &wgpu::Device, features: SurfaceFeatures) {
+        if let Some(i) = self.variants.iter().position(|v| v.features == features) {
+            self.active = i;
+            return;
+        }
+        let constants = features.constants();
+        // `depth`: the pre-pass (depth written, no colour) or the shading (depth equal).
+        let surface = |label, fragment, cull, depth: bool| {
+            let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
+            let (targets, test) = if depth {
+                (&NO_COLOUR, depth_state(true, wgpu::CompareFunction::Greater))
+            } else {
+                (&TARGETS, depth_state(false, wgpu::CompareFunction::Equal))
+            };
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&self.pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &self.module,
+                    entry_point: Some("vs_main"),
+                    buffers: &[Some(Vertex::layout())],
+                    compilation_options: options.clone(),
+                },
+                primitive: wgpu::PrimitiveState { cull_mode: cull, ..Default::default() },
+                depth_stencil: Some(test),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &self.module,
+                    entry_point: Some(fragment),
+                    targets,
+                    compilation_options: options,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let back = Some(wgpu::Face::Back);
+        let variant = Variant {
+            features,
+            opaque_depth: surface("forward opaque depth", "fs_opaque_depth", back, true),
+            foliage_depth: surface("forward foliage depth", "fs_foliage_depth", None, true),
+            opaque: surface("forward opaque", "fs_opaque", back, false),
+            foliage: surface("forward foliage", "fs_foliage", None, false),
+        };
+        self.variants.push(variant);
+        self.active = self.variants.len() - 1;
+    }
+
+    /// The pipelines [`ForwardPass::use_features`] built beyond the default frame's,
+    /// four per feature set, all of one shader module (see
+    /// [`crate::render::Renderer::cached_pipelines`]).
+    pub fn cached_pipelines(&self) -> usize {
+        4 * (self.variants.len() - 1)
     }
 
     /// Binds the materials and the current shadow map; call again when either changes.
@@ -143,7 +237,8 @@ impl ForwardPass {
         }));
     }
 
-    /// Records the pass: opaque geometry, alpha-tested foliage, then the sky where nothing covers it.
+    /// Records the pass: the depth pre-pass, the shading of what it left visible, then
+    /// the sky where nothing covers it.
     pub fn record(
         &self,
         enc: &mut wgpu::CommandEncoder,
@@ -179,13 +274,18 @@ impl ForwardPass {
         });
         pass.set_bind_group(0, &frame.group, &[]);
         pass.set_bind_group(1, self.group.as_ref().expect("ForwardPass::bind first"), &[]);
-        if let Some(m) = &scene.opaque {
-            pass.set_pipeline(&self.opaque[self.sun_disk as usize]);
-            m.draw(&mut pass);
-        }
-        if let Some(m) = &scene.foliage {
-            pass.set_pipeline(&self.foliage[self.sun_disk as usize]);
-            m.draw(&mut pass);
+        let v = &self.variants[self.active];
+        let draws = [
+            (&scene.opaque, &v.opaque_depth),
+            (&scene.foliage, &v.foliage_depth),
+            (&scene.opaque, &v.opaque),
+            (&scene.foliage, &v.foliage),
+        ];
+        for (mesh, pipeline) in draws {
+            if let Some(m) = mesh {
+                pass.set_pipeline(pipeline);
+                m.draw(&mut pass);
+            }
         }
         pass.set_pipeline(&self.sky);
         pass.draw(0..3, 0..1);

@@ -111,6 +111,7 @@ impl LightShadowPass {
                 fragment,
                 wgpu::CompareFunction::Greater,
                 bias,
+                scene.wrap_modes,
             )
         };
         let opaque = make("light shadow opaque", None);

@@ -38,7 +38,8 @@ impl ShadowPass {
         let module = crate::shaders::create(device, "shadow");
         let bias = wgpu::DepthBiasState { constant: 0, slope_scale: slope_bias, clamp: 0.0 };
         let make = |label, fragment| {
-            caster_pipeline(device, &pl, &module, label, "vs_main", fragment, wgpu::CompareFunction::Less, bias)
+            let less = wgpu::CompareFunction::Less;
+            caster_pipeline(device, &pl, &module, label, "vs_main", fragment, less, bias, scene.wrap_modes)
         };
         let opaque = make("shadow opaque", None);
         let foliage = make("shadow foliage", Some("fs_alpha_test"));
@@ -118,7 +119,8 @@ pub fn materials_group(device: &wgpu::Device, scene: &SceneGpu) -> (wgpu::BindGr
 
 /// A depth-only caster pipeline: the vertex entry point `vs`, an optional alpha-test
 /// fragment stage, both faces drawn (thin walls and leaf cards must block light whichever
-/// side faces it), and the depth test and bias of the map's convention.
+/// side faces it), and the depth test and bias of the map's convention. `wrap_modes`:
+/// the scene's [`SceneGpu::wrap_modes`], the alpha test's `WRAP_MODES` constant.
 #[allow(clippy::too_many_arguments)]
 pub fn caster_pipeline(
     device: &wgpu::Device,
@@ -129,7 +131,10 @@ pub fn caster_pipeline(
     fragment: Option<&str>,
     compare: wgpu::CompareFunction,
     bias: wgpu::DepthBiasState,
+    wrap_modes: bool,
 ) -> wgpu::RenderPipeline {
+    let constants = [("WRAP_MODES", wrap_modes as u32 as f64)];
+    let fragment_options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(label),
         layout: Some(layout),
@@ -152,7 +157,7 @@ pub fn caster_pipeline(
             module,
             entry_point: Some(f),
             targets: &[],
-            compilation_options: Default::default(),
+            compilation_options: fragment_options,
         }),
         multiview_mask: None,
         cache: None,

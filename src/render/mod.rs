@@ -95,6 +95,15 @@ impl Captured {
     }
 }
 
+/// Counts of [`Renderer::cached_pipelines`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct CachedPipelines {
+    /// Render and compute pipelines.
+    pub pipelines: usize,
+    /// Shader modules built for them.
+    pub shader_modules: usize,
+}
+
 /// Komorebi's own frame: its scene, shadow map, shading, techniques and resolve.
 pub struct Renderer {
     /// The settings the frame uses; change them with [`Renderer::set_settings`].
@@ -422,7 +431,13 @@ impl Renderer {
         let t = &self.targets;
         let targets =
             forward::ForwardTargets { hdr: &t.hdr_view, depth: &t.depth_view, linear_depth: &t.linear_depth_view };
-        self.forward.sun_disk = self.settings.shadow.softness == crate::settings::ShadowSoftness::SunDisk;
+        let features = forward::SurfaceFeatures {
+            sun_disk: self.settings.shadow.softness == crate::settings::ShadowSoftness::SunDisk,
+            lights: !self.settings.lights.is_empty(),
+            medium: crate::atmosphere::medium_varies(&self.settings.atmosphere),
+            wrap_modes: self.scene_gpu.wrap_modes,
+        };
+        self.forward.use_features(&ctx.device, features);
         self.forward.record(&mut enc, &self.frame, &self.scene_gpu, targets, info.camera.far, ts);
         for &t in &sides {
             let technique = self.techniques[t].as_mut().expect("ensured above");
@@ -479,12 +494,15 @@ impl Renderer {
         }
     }
 
-    /// Pipelines built on first use and kept (the resolve's and every technique's mode
-    /// and tap-count specialisations), each with its own shader module: bounded caches
-    /// that fill as settings first ask for a variant. The viewer's soak counts them
-    /// apart from wgpu's live objects, so a cache filling up is not taken for a leak.
-    pub fn cached_pipelines(&self) -> usize {
-        self.resolve.cached_pipelines() + self.techniques.iter().flatten().map(|t| t.cached_pipelines()).sum::<usize>()
+    /// Pipelines built on first use and kept, and the shader modules built with them: the
+    /// forward pass's feature sets (four pipelines of one module each), the resolve's mode
+    /// combinations and every technique's specialisations (a module each). Bounded caches
+    /// that fill as settings first ask for a variant: the viewer's soak counts them apart
+    /// from wgpu's live objects, so a cache filling up is not taken for a leak.
+    pub fn cached_pipelines(&self) -> CachedPipelines {
+        let own = self.resolve.cached_pipelines()
+            + self.techniques.iter().flatten().map(|t| t.cached_pipelines()).sum::<usize>();
+        CachedPipelines { pipelines: self.forward.cached_pipelines() + own, shader_modules: own }
     }
 
     /// The technique that ran on the left (or alone) in the last frame.

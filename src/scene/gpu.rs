@@ -61,6 +61,9 @@ pub struct SceneGpu {
     pub materials: wgpu::TextureView,
     /// Repeating, trilinear sampler for `materials`.
     pub material_sampler: wgpu::Sampler,
+    /// Whether any vertex asks for a wrap mode other than repeat (glTF's clamp or
+    /// mirror): only then do the shaders pay for `material_texel`'s wrapping.
+    pub wrap_modes: bool,
 }
 
 impl SceneGpu {
@@ -80,6 +83,7 @@ impl SceneGpu {
             sorted_for: glam::Vec3::ZERO,
             materials,
             material_sampler: material_sampler(device),
+            wrap_modes: [&scene.opaque, &scene.foliage].iter().flat_map(|m| &m.vertices).any(|v| v.layer >> 24 != 0),
         }
     }
 }

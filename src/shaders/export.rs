@@ -205,7 +205,8 @@ fn translate(
             Ok((out.into_bytes(), "hlsl"))
         }
         ShaderLang::Msl => {
-            let options = msl::Options { lang_version: (2, 0), fake_missing_bindings: true, ..Default::default() };
+            // 2.1: the forward pass's position is `invariant` (its depth pre-pass).
+            let options = msl::Options { lang_version: (2, 1), fake_missing_bindings: true, ..Default::default() };
             let pipeline =
                 msl::PipelineOptions { entry_point: Some((stage, entry_point.into())), ..Default::default() };
             let (out, _) = msl::write_string(module, info, &options, &pipeline).map_err(|x| e(&x))?;

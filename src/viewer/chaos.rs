@@ -99,20 +99,19 @@ pub struct Report {
     pub heap: HeapStats,
     /// wgpu's live objects.
     pub gpu: GpuCounts,
-    /// Pipelines built on first use and kept by the renderer's bounded caches
-    /// ([`crate::render::Renderer::cached_pipelines`]), each with its own shader module.
-    pub cached_pipelines: usize,
+    /// Pipelines (and their shader modules) built on first use and kept by the
+    /// renderer's bounded caches ([`crate::render::Renderer::cached_pipelines`]).
+    pub cached: crate::render::CachedPipelines,
 }
 
 impl Report {
     /// The live objects a leak would grow: wgpu's counts less the caches' pipelines and
     /// their modules, and less the texture count (see [`Chaos::verdict`]).
     fn objects(&self) -> GpuCounts {
-        let cached = self.cached_pipelines as isize;
         GpuCounts {
             textures: 0,
-            pipelines: self.gpu.pipelines - cached,
-            shader_modules: self.gpu.shader_modules - cached,
+            pipelines: self.gpu.pipelines - self.cached.pipelines as isize,
+            shader_modules: self.gpu.shader_modules - self.cached.shader_modules as isize,
             ..self.gpu.clone()
         }
     }
@@ -197,7 +196,7 @@ impl Chaos {
 
     /// Records and prints a report; returns it. Waits for the device first, so objects
     /// dropped by frames still in flight are gone and the counts are comparable.
-    pub fn report(&mut self, frame: u64, device: &wgpu::Device, cached_pipelines: usize) -> &Report {
+    pub fn report(&mut self, frame: u64, device: &wgpu::Device, cached: crate::render::CachedPipelines) -> &Report {
         let _ = device.poll(wgpu::PollType::wait_indefinitely());
         trim_heap();
         let report = Report {
@@ -206,12 +205,13 @@ impl Chaos {
             peak_rss: peak_resident_bytes().unwrap_or(0),
             heap: heap_stats().unwrap_or_default(),
             gpu: GpuCounts::of(device),
-            cached_pipelines,
+            cached,
         };
         let (g, mb) = (&report.gpu, |b: u64| b as f64 / 1048576.0);
         eprintln!(
             "komorebi-chaos: frame {frame} rss {:.1} MB peak {:.1} MB heap in use {:.1} MB free {:.1} MB buffers {} \
-             textures {} views {} bind_groups {} pipelines {} (cached variants {}) shader_modules {} allocations {} \
+             textures {} views {} bind_groups {} pipelines {} (cached variants {}) shader_modules {} (cached {}) \
+             allocations {} \
              buffer_bytes {} texture_bytes {}",
             mb(report.rss),
             mb(report.peak_rss),
@@ -222,8 +222,9 @@ impl Chaos {
             g.texture_views,
             g.bind_groups,
             g.pipelines,
-            cached_pipelines,
+            cached.pipelines,
             g.shader_modules,
+            cached.shader_modules,
             g.allocations,
             g.buffer_bytes,
             g.texture_bytes
@@ -258,7 +259,7 @@ impl Chaos {
             let (a, b) = (base.objects(), r.objects());
             return Err(format!(
                 "live wgpu objects changed from frame {} to {} (cached variants {} and {} left out): {a:?} -> {b:?}",
-                base.frame, r.frame, base.cached_pipelines, r.cached_pipelines
+                base.frame, r.frame, base.cached.pipelines, r.cached.pipelines
             ));
         }
         let mut said = format!("live objects unchanged from frame {} on", base.frame);
@@ -465,7 +466,7 @@ mod tests {
     fn report(frame: u64, rss_mb: u64, buffers: isize) -> Report {
         let gpu = GpuCounts { buffers, textures: -(frame as isize), ..Default::default() };
         let heap = HeapStats { in_use: rss_mb << 19, free: 0 };
-        Report { frame, rss: rss_mb << 20, peak_rss: rss_mb << 20, heap, gpu, cached_pipelines: 0 }
+        Report { frame, rss: rss_mb << 20, peak_rss: rss_mb << 20, heap, gpu, cached: Default::default() }
     }
 
     #[test]
@@ -512,7 +513,8 @@ mod tests {
         };
         let at = |frame, pipelines, cached| {
             let mut r = report(frame, 800, 40);
-            (r.gpu.pipelines, r.gpu.shader_modules, r.cached_pipelines) = (pipelines, pipelines - 10, cached);
+            (r.gpu.pipelines, r.gpu.shader_modules) = (pipelines, pipelines - 10);
+            r.cached = crate::render::CachedPipelines { pipelines: cached, shader_modules: cached };
             r
         };
         let filling = judge(vec![at(500, 60, 0), at(1000, 68, 2), at(1500, 69, 3), at(2000, 71, 5)]);
