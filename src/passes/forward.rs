@@ -88,7 +88,8 @@ struct Variant {
 /// and shadow bindings.
 pub struct ForwardPass {
     /// Built on first use, one per feature set a frame asks for (at most 16): the
-    /// default frame's up front.
+    /// default frame's up front, the rest by [`ForwardPass::build_every_variant`] or
+    /// when first asked for.
     variants: Vec<Variant>,
     /// The variant [`ForwardPass::record`] draws with.
     active: usize,
@@ -213,6 +214,18 @@ impl ForwardPass {
         };
         self.variants.push(variant);
         self.active = self.variants.len() - 1;
+    }
+
+    /// Builds every feature set's pipelines now, leaving the active one as it was: what a
+    /// caller does who would rather pay for all sixteen once than for each on first use.
+    pub fn build_every_variant(&mut self, device: &wgpu::Device) {
+        let active = self.variants[self.active].features;
+        for bits in 0..16u32 {
+            let on = |b: u32| bits & (1 << b) != 0;
+            let features = SurfaceFeatures { sun_disk: on(0), lights: on(1), medium: on(2), wrap_modes: on(3) };
+            self.use_features(device, features);
+        }
+        self.use_features(device, active);
     }
 
     /// The pipelines [`ForwardPass::use_features`] built beyond the default frame's,

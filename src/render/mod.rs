@@ -494,6 +494,15 @@ impl Renderer {
         }
     }
 
+    /// Builds the forward pass's pipelines for every feature set now (64 pipelines of
+    /// one shader module), instead of each the first time a frame asks for it. The chaos
+    /// soak does this before its first report: each pipeline holds about 2 MB of
+    /// lavapipe's compiled code, and sixteen feature sets built as the random events
+    /// first ask for them would grow the heap the soak judges, with no leak.
+    pub fn build_every_surface_variant(&mut self, ctx: &GpuContext) {
+        self.forward.build_every_variant(&ctx.device);
+    }
+
     /// Pipelines built on first use and kept, and the shader modules built with them: the
     /// forward pass's feature sets (four pipelines of one module each), the resolve's mode
     /// combinations and every technique's specialisations (a module each). Bounded caches

@@ -127,8 +127,10 @@ impl Report {
 pub enum Step {
     /// The first frames: draw the registry's technique `i` (and the next one split beside
     /// it) with every capped key at its cap, in the largest window the soak makes, so
-    /// that every allocator reaches its high-water mark before the first report. Past
-    /// the registry's end: back to the starting settings and size.
+    /// that every allocator reaches its high-water mark before the first report; the
+    /// first also builds the forward pass's every feature set
+    /// ([`crate::render::Renderer::build_every_surface_variant`]). Past the registry's
+    /// end: back to the starting settings and size.
     WarmUp(usize),
     /// Apply an event.
     Event(Event),

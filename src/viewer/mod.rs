@@ -294,6 +294,7 @@ impl State {
                     Some(e) => {
                         if i == 0 {
                             self.set_window_size(side, side)?;
+                            self.renderer.build_every_surface_variant(&self.ctx);
                         }
                         (self.ui.split, self.ui.split_right) = (true, REGISTRY[(i + 1) % REGISTRY.len()].name);
                         Settings { technique: e.name.into(), ..heaviest }
