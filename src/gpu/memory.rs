@@ -98,8 +98,10 @@ fn status_kib(field: &str) -> Option<u64> {
 
 #[cfg(test)]
 mod tests {
-    /// One test, not two: the heap's counters are the process's, and a second test's
-    /// block allocated or freed meanwhile would move them.
+    /// One test, not two: the heap's counters are the process's. Other tests of this
+    /// binary run meanwhile and allocate and free a few MB (once 0.5 MB freed while the
+    /// block went in made the heap grow by less than the block): each bound leaves 6 MB
+    /// for them, against a 96 MB block.
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     #[test]
     fn resident_size_and_heap_follow_a_touched_block_and_trimming_returns_it() {
@@ -109,7 +111,7 @@ mod tests {
         assert!(block.iter().step_by(4096).all(|b| *b == 7));
         assert!(rss_during >= rss_before + (80 << 20), "{rss_before} -> {rss_during}");
         assert!(super::peak_resident_bytes().unwrap() >= rss_during);
-        assert!(heap_during.in_use >= heap_before.in_use + (96 << 20), "{heap_before:?} -> {heap_during:?}");
+        assert!(heap_during.in_use >= heap_before.in_use + (90 << 20), "{heap_before:?} -> {heap_during:?}");
         drop(block);
         super::trim_heap();
         let heap_after = super::heap_stats().unwrap();
