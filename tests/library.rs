@@ -421,6 +421,20 @@ fn reversed(m: glam::Mat4) -> glam::Mat4 {
     ) * m
 }
 
+/// The app's own scene at W × H (standard depth), drawn and submitted.
+fn drawn_scene(ctx: &GpuContext) -> app::OwnScene {
+    let scene = app::OwnScene::new(&ctx.device, W, H, false, app::LDR);
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    scene.draw(&ctx.queue, &mut enc);
+    ctx.queue.submit([enc.finish()]);
+    scene
+}
+
+/// The scene's own shadow map, as drawn: standard depth.
+fn standard_shadow(scene: &app::OwnScene) -> ShadowInput<'_> {
+    ShadowInput { map: &scene.shadow_view, light_view_proj: app::light_view_proj(), depth: DepthConvention::Standard }
+}
+
 /// The shafts over black (L_in alone) of `lib` on the app's frame with the given depth
 /// buffer and shadow input.
 fn shafts_with(
@@ -459,19 +473,12 @@ fn relative(a: &Image, b: &Image) -> f64 {
 #[test]
 fn every_depth_format_and_a_reversed_shadow_map_give_the_same_shafts() {
     let ctx = ctx();
-    let scene = app::OwnScene::new(&ctx.device, W, H, false, app::LDR);
-    let mut enc = ctx.device.create_command_encoder(&Default::default());
-    scene.draw(&ctx.queue, &mut enc);
-    ctx.queue.submit([enc.finish()]);
+    let scene = drawn_scene(&ctx);
     // One instance for every input, without history: a frame's shafts are its inputs' alone.
     let mut o = options(BETA_MIE);
     o.volumetric.temporal = false;
     let mut lib = LightShafts::new(&ctx.device, &ctx.queue, &o, app::HDR).unwrap();
-    let own = ShadowInput {
-        map: &scene.shadow_view,
-        light_view_proj: app::light_view_proj(),
-        depth: DepthConvention::Standard,
-    };
+    let own = standard_shadow(&scene);
     let reference = shafts_with(&ctx, &mut lib, &scene, &scene.depth_view, own);
     assert!(reference.texels().map(luminance).sum::<f64>() > 0.0, "the shafts are there");
     use wgpu::TextureFormat::{Depth16Unorm, Depth24Plus, Depth32Float};
@@ -576,15 +583,8 @@ fn radial_blur_runs_on_the_applications_frame() {
 #[test]
 fn set_options_gives_the_frame_of_a_new_instance_with_those_options() {
     let ctx = ctx();
-    let scene = app::OwnScene::new(&ctx.device, W, H, false, app::LDR);
-    let mut enc = ctx.device.create_command_encoder(&Default::default());
-    scene.draw(&ctx.queue, &mut enc);
-    ctx.queue.submit([enc.finish()]);
-    let own = ShadowInput {
-        map: &scene.shadow_view,
-        light_view_proj: app::light_view_proj(),
-        depth: DepthConvention::Standard,
-    };
+    let scene = drawn_scene(&ctx);
+    let own = standard_shadow(&scene);
     let mut lib = LightShafts::new(&ctx.device, &ctx.queue, &options(BETA_MIE), app::HDR).unwrap();
     let before = shafts_with(&ctx, &mut lib, &scene, &scene.depth_view, own);
     let thicker = options(2.0 * BETA_MIE);
@@ -603,15 +603,8 @@ fn set_options_gives_the_frame_of_a_new_instance_with_those_options() {
 #[test]
 fn cut_history_makes_the_next_frame_a_first_frame() {
     let ctx = ctx();
-    let scene = app::OwnScene::new(&ctx.device, W, H, false, app::LDR);
-    let mut enc = ctx.device.create_command_encoder(&Default::default());
-    scene.draw(&ctx.queue, &mut enc);
-    ctx.queue.submit([enc.finish()]);
-    let own = ShadowInput {
-        map: &scene.shadow_view,
-        light_view_proj: app::light_view_proj(),
-        depth: DepthConvention::Standard,
-    };
+    let scene = drawn_scene(&ctx);
+    let own = standard_shadow(&scene);
     let mut o = options(BETA_MIE);
     (o.volumetric.samples, o.volumetric.jitter, o.volumetric.temporal) = (4, komorebi::settings::Jitter::Blue, true);
     let mut lib = LightShafts::new(&ctx.device, &ctx.queue, &o, app::HDR).unwrap();
