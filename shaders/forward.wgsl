@@ -103,10 +103,9 @@ fn sun_visibility(world: vec3<f32>, n: vec3<f32>, pixel: vec2<f32>) -> f32 {
         return hard_visibility(p.xy, p.z);
     }
     let r = Receiver(p.xy, p.z, receiver_slope(n));
-    let phi = pixel_noise(pixel) * 6.2831853;
     let texel = max(frame.shadow_x.w, frame.shadow_y.w) / f32(textureDimensions(shadow_map).x);
     let taps = u32(frame_branch.shadow_soft.y);
-    return sun_disk_lit(shadow_texels, shadow_map, shadow_sampler, r, u32(frame_branch.shadow_soft.z), taps, phi, (frame.shadow.w + 0.5) * texel);
+    return sun_disk_lit(shadow_texels, shadow_map, shadow_sampler, r, u32(frame_branch.shadow_soft.z), taps, turn_of(pixel_noise(pixel) * 6.2831853), (frame.shadow.w + 0.5) * texel);
 }
 
 // The shaded radiance (rgb) and the fraction of the whole sun disk visible (a).

@@ -11,11 +11,15 @@
 
 const GOLDEN_ANGLE: f32 = 2.39996323;
 
-// Point i of n on a Vogel spiral: uniform over the unit disk, turned by `phi` radians.
-fn vogel_point(i: u32, n: u32, phi: f32) -> vec2<f32> {
-    let r = sqrt((f32(i) + 0.5) / f32(n));
-    let t = f32(i) * GOLDEN_ANGLE + phi;
-    return r * vec2<f32>(cos(t), sin(t));
+// cos and sin of the golden angle: a spiral's next direction is its last turned by it.
+const GOLDEN_TURN: vec2<f32> = vec2<f32>(-0.73736887, 0.67549029);
+
+// The direction `d` turned by the golden angle. The loops below step their taps' angles
+// i·golden + phi by this rotation instead of a cos and a sin per tap: on lavapipe each is
+// a polynomial of tens of instructions, and two of them cost a tap as much as its fetch.
+// Over 256 taps the rotation's rounding moves a direction by about 1e-5 radians.
+fn golden_turn(d: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(d.x * GOLDEN_TURN.x - d.y * GOLDEN_TURN.y, d.x * GOLDEN_TURN.y + d.y * GOLDEN_TURN.x);
 }
 
 // A per-pixel value in 0..1 (the PCG hash, Jarzynski & Olano 2020): the kernel's
@@ -28,6 +32,11 @@ fn pixel_noise(p: vec2<f32>) -> f32 {
     h = ((h >> ((h >> 28u) + 4u)) ^ h) * 277803737u;
     h = (h >> 22u) ^ h;
     return f32(h) / 4294967296.0;
+}
+
+// The turn of angle `phi` radians: the spirals' first direction, as its cos and sin.
+fn turn_of(phi: f32) -> vec2<f32> {
+    return vec2<f32>(cos(phi), sin(phi));
 }
 
 // Whether the moon hides the disk point `s` (sun radii along the map's axes).
@@ -70,67 +79,101 @@ fn metres_to_uv(o: vec2<f32>) -> vec2<f32> {
 // far as that one's cone: most taps then land where a blocker can count, so the thin
 // slivers of blocked disk at a penumbra's inner rim are found. Where the scouts find
 // nothing above the receiver at all, the search ends early.
-fn blocker_gap(texels: texture_2d<f32>, r: Receiver, taps: u32, phi: f32) -> f32 {
-    let metres = frame.shadow_depth.x;
-    var reach = max((r.depth - frame.shadow_depth.y) * metres, 0.0) * frame.sun_disk.x;
-    let scout = max(taps / 4u, 1u);
-    var highest = 0.0;
-    var sum = 0.0;
-    var count = 0.0;
-    for (var i = 0u; i < taps; i++) {
-        if (i == scout) {
-            // Nothing at all above the receiver anywhere four or more scouts looked: lit
-            // open ground, which is most of a sunny frame, stops here.
-            if (highest <= 0.0 && scout >= 4u) {
-                break;
-            }
-            if (highest > 0.0) {
-                reach = min(reach, highest * frame.sun_disk.x);
-            }
-        }
-        // Of four or more scouts the first reads the centre; scouts spread evenly over the area;
-        // after them every fourth tap crowds toward the centre, for low blockers and
-        // their narrow cones.
-        let k = select(i - scout, i, i < scout);
-        let n = select(taps - scout, scout, i < scout);
-        let u = (f32(k) + 0.5) / f32(n);
-        let t = f32(i) * GOLDEN_ANGLE + phi;
-        let radius = select(select(sqrt(u), u * u, i >= scout && k % 4u == 0u), 0.0, i == 0u && scout >= 4u);
-        let o = vec2<f32>(cos(t), sin(t)) * (radius * reach);
-        let gap = blocker_height(texels, r, o);
-        highest = max(highest, gap);
-        if (gap > 0.0 && length(o) <= gap * frame.sun_disk.x) {
-            sum += gap;
-            count += 1.0;
-        }
+fn blocker_gap(texels: texture_2d<f32>, r: Receiver, taps: u32, turn: vec2<f32>) -> f32 {
+    let tan_radius = frame.sun_disk.x;
+    var reach = max((r.depth - frame.shadow_depth.y) * frame.shadow_depth.x, 0.0) * tan_radius;
+    let map = map_texels(texels, r);
+    // A quarter of the taps, at least one (none of none).
+    let scout = min(max(taps / 4u, 1u), taps);
+    var dir = turn;
+    var found = Blockers(0.0, 0.0, 0.0);
+    // Of four or more scouts the first reads the centre; the others spread evenly over the
+    // area.
+    for (var i = 0u; i < scout; i++) {
+        let radius = select(sqrt((f32(i) + 0.5) / f32(scout)), 0.0, i == 0u && scout >= 4u);
+        found = add_blocker(found, texels, map, dir, radius * reach);
+        dir = golden_turn(dir);
     }
-    return select(0.0, sum / max(count, 1.0), count > 0.0);
+    // Nothing at all above the receiver anywhere four or more scouts looked: lit open
+    // ground, which is most of a sunny frame, stops here.
+    if (found.highest <= 0.0 && scout >= 4u) {
+        return 0.0;
+    }
+    if (found.highest > 0.0) {
+        reach = min(reach, found.highest * tan_radius);
+    }
+    // After the scouts every fourth tap crowds toward the centre, for low blockers and
+    // their narrow cones.
+    let rest = taps - scout;
+    for (var k = 0u; k < rest; k++) {
+        let u = (f32(k) + 0.5) / f32(rest);
+        let radius = select(sqrt(u), u * u, k % 4u == 0u);
+        found = add_blocker(found, texels, map, dir, radius * reach);
+        dir = golden_turn(dir);
+    }
+    return select(0.0, found.sum / max(found.count, 1.0), found.count > 0.0);
+}
+
+// What a blocker search has found so far: the highest gap read, and the sum and count of
+// the gaps inside their cones.
+struct Blockers {
+    highest: f32,
+    sum: f32,
+    count: f32,
+};
+
+// `found` with the tap `distance` metres from the receiver along the unit `dir`.
+fn add_blocker(found: Blockers, texels: texture_2d<f32>, map: MapTexels, dir: vec2<f32>, distance: f32) -> Blockers {
+    let gap = map_height(texels, map, dir * distance);
+    let counts = gap > 0.0 && distance <= gap * frame.sun_disk.x;
+    return Blockers(max(found.highest, gap), found.sum + select(0.0, gap, counts), found.count + select(0.0, 1.0, counts));
+}
+
+// A receiver's place on the map in texels, and the map's texels per metre along its axes
+// (v runs down): what every search tap needs, worked out once.
+struct MapTexels {
+    centre: vec2<f32>,
+    per_metre: vec2<f32>,
+    size: vec2<i32>,
+    depth: f32,
+    slope: vec2<f32>,
+};
+
+fn map_texels(texels: texture_2d<f32>, r: Receiver) -> MapTexels {
+    let size = vec2<i32>(textureDimensions(texels));
+    let s = vec2<f32>(size);
+    return MapTexels(r.uv * s, s * vec2<f32>(1.0 / frame.shadow_x.w, -1.0 / frame.shadow_y.w), size, r.depth, r.slope);
 }
 
 // How far above the receiver's plane, along the light, the map's surface lies at
 // lateral offset `o` metres (negative below it).
-fn blocker_height(texels: texture_2d<f32>, r: Receiver, o: vec2<f32>) -> f32 {
-    let size = vec2<i32>(textureDimensions(texels));
-    let uv = r.uv + metres_to_uv(o);
-    let texel = clamp(vec2<i32>(floor(uv * vec2<f32>(size))), vec2<i32>(0), size - 1);
-    return (r.depth + dot(r.slope, o) - textureLoad(texels, texel, 0).r) * frame.shadow_depth.x;
+fn map_height(texels: texture_2d<f32>, map: MapTexels, o: vec2<f32>) -> f32 {
+    let texel = clamp(vec2<i32>(floor(map.centre + o * map.per_metre)), vec2<i32>(0), map.size - 1);
+    return (map.depth + dot(map.slope, o) - textureLoad(texels, texel, 0).r) * frame.shadow_depth.x;
 }
 
 // Lit fraction of the visible disk for blockers `gap` metres above: `taps` bilinear
 // comparisons over the visible disk's image, at least `min_radius` metres wide.
-fn disk_filter(map: texture_depth_2d, cmp: sampler_comparison, r: Receiver, gap: f32, taps: u32, phi: f32, min_radius: f32) -> f32 {
+fn disk_filter(map: texture_depth_2d, cmp: sampler_comparison, r: Receiver, gap: f32, taps: u32, turn: vec2<f32>, min_radius: f32) -> f32 {
     let radius = max(gap * frame.sun_disk.x, min_radius);
     // Enough candidates that about `taps` of them fall outside the moon.
     let candidates = min(u32(ceil(f32(taps) / max(frame_branch.sun_disk.y, 0.25))), 4u * taps);
     var lit = 0.0;
     var seen = 0.0;
+    // Vogel's spiral, uniform over the unit disk: point i of n at radius sqrt((i+½)/n),
+    // angle i·golden + phi.
+    var dir = turn;
+    let per_tap = 1.0 / f32(candidates);
+    // A unit-disk point s lands at uv + s·uv_step, receiver depth + s·depth_step.
+    let uv_step = metres_to_uv(vec2<f32>(radius));
+    let depth_step = r.slope * radius;
     for (var i = 0u; i < candidates; i++) {
-        let s = vogel_point(i, candidates, phi);
+        let s = sqrt((f32(i) + 0.5) * per_tap) * dir;
+        dir = golden_turn(dir);
         if (moon_hides(s)) {
             continue;
         }
-        let o = s * radius;
-        lit += textureSampleCompareLevel(map, cmp, r.uv + metres_to_uv(o), r.depth + dot(r.slope, o));
+        lit += textureSampleCompareLevel(map, cmp, r.uv + s * uv_step, r.depth + dot(depth_step, s));
         seen += 1.0;
     }
     return select(1.0, lit / seen, seen > 0.0);
@@ -139,12 +182,12 @@ fn disk_filter(map: texture_depth_2d, cmp: sampler_comparison, r: Receiver, gap:
 // Lit fraction of the part of the sun's disk the moon leaves visible, seen from the
 // receiver: `blocker_taps` reads, then (if any blocker counts) `taps` comparisons.
 // Multiply by `frame.sun_disk.y` for the fraction of the whole disk.
-fn sun_disk_lit(texels: texture_2d<f32>, map: texture_depth_2d, cmp: sampler_comparison, r: Receiver, blocker_taps: u32, taps: u32, phi: f32, min_radius: f32) -> f32 {
-    let gap = blocker_gap(texels, r, blocker_taps, phi);
+fn sun_disk_lit(texels: texture_2d<f32>, map: texture_depth_2d, cmp: sampler_comparison, r: Receiver, blocker_taps: u32, taps: u32, turn: vec2<f32>, min_radius: f32) -> f32 {
+    let gap = blocker_gap(texels, r, blocker_taps, turn);
     if (gap <= 0.0) {
         return 1.0;
     }
-    return disk_filter(map, cmp, r, gap, taps, phi, min_radius);
+    return disk_filter(map, cmp, r, gap, taps, turn, min_radius);
 }
 
 // A march sample's lit fraction with `volumetric.soft_shadows`: the same disk with
@@ -157,7 +200,7 @@ fn march_sun_disk(texels: texture_2d<f32>, map: texture_depth_2d, cmp: sampler_c
     }
     let taps = u32(frame_branch.shadow_soft.w);
     let texel = max(frame.shadow_x.w, frame.shadow_y.w) / f32(textureDimensions(map).x);
-    return sun_disk_lit(texels, map, cmp, Receiver(l.xy, depth, vec2<f32>(0.0)), taps, taps, phi, texel);
+    return sun_disk_lit(texels, map, cmp, Receiver(l.xy, depth, vec2<f32>(0.0)), taps, taps, turn_of(phi), texel);
 }
 
 // Where `dir` points on a sun disk of angular radius atan(`tan_radius`), in radii along

@@ -552,9 +552,10 @@ pub struct ShadowSettings {
     /// Shadow-map reads of the `sun_disk` blocker search. Range 4 to 128.
     pub blocker_taps: u32,
     /// Reuse the last frame's map while nothing it depends on changed (the sun, the
-    /// scene, these settings, swaying leaves, a fit that moved by a texel), and the
-    /// shadowed spots' maps while their lights and the leaves stay; false redraws them
-    /// every frame.
+    /// scene, these settings, swaying leaves, a fit that moved by a texel), the
+    /// shadowed spots' maps while their lights and the leaves stay, and the shaded
+    /// surfaces (the forward pass) while those maps and the view stay too; false redraws
+    /// them every frame.
     pub cache: bool,
     /// Width and height in texels of each shadowed spot light's perspective map (one
     /// layer of an array per light with `shadows = true`). Range 128 to 8192 (and the

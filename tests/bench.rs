@@ -267,7 +267,10 @@ fn single_bench_compares_pass_by_pass_with_a_baseline_binary() {
         .lines()
         .filter(|l| ["forward", "resolve", "total"].contains(&l.split_whitespace().next().unwrap_or("")))
         .collect();
-    assert_eq!(rows.len(), 6, "forward, resolve and total, moving and static: {out}");
+    // A still view keeps the forward pass's frame (`shadow.cache`): static has no forward row.
+    assert_eq!(rows.len(), 5, "forward, resolve and total moving, resolve and total static: {out}");
+    let static_rows = &out[out.find("static (shadow map reused)").unwrap()..];
+    assert!(!static_rows.contains("forward"), "{out}");
     assert!(rows.iter().all(|r| r.matches(" ms [").count() == 2 && r.trim_end().ends_with('×')), "{out}");
     let missing = std::env::temp_dir().join(format!("komorebi-no-such-build-{}", std::process::id()));
     let o = bench_single(&["--baseline", missing.to_str().unwrap()]);

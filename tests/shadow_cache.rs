@@ -126,3 +126,49 @@ fn a_shadowed_spots_map_is_reused_until_the_light_or_the_leaves_move() {
     assert!(!on.renderer.shadow_cached, "and the sun's");
     assert!(both(&mut on, &mut off) && on.renderer.shadow_cached, "the same wind at the same moment reuses both");
 }
+
+/// A still view keeps the forward pass's shaded frame (#32: on lavapipe it is most of a
+/// still frame); a camera step too small to move the shadow map, any setting the pass
+/// reads, a moved spot light or swaying leaves draw it again, and the frame is then a
+/// fresh renderer's. `technique=none`, so that no temporal history tells the two apart.
+#[test]
+fn a_still_view_keeps_the_shaded_frame_and_any_change_redraws_it() {
+    let spot = spot_at(7.0);
+    let base: Vec<&str> = BASE.iter().copied().chain(["technique=none", "sun.elevation_deg=30"]).collect();
+    let mut h = headless(&base, 160, 90);
+    frame(&mut h);
+    assert!(!h.renderer.forward_cached, "the first frame draws the surfaces");
+    h.renderer.time_s = 2.0;
+    let (still, _) = frame(&mut h);
+    assert!(h.renderer.forward_cached, "a still view a moment later keeps them");
+    let p = h.renderer.settings.camera.position;
+    let step = format!("[{}, {}, {}]", p[0] + 1e-4, p[1], p[2]);
+    let changes: [(&str, &str); 6] = [
+        ("camera.position", &step),
+        ("shadow.sun_disk_taps", "8"),
+        ("shading.debug_view", "albedo"),
+        ("shadow.softness", "hard"),
+        ("atmosphere.haze_height_m", "40"),
+        ("lights", spot.trim_start_matches("lights=")),
+    ];
+    for (key, value) in changes {
+        let s = with(&h, key, value);
+        h.set_settings(&s).unwrap();
+        let (image, shadow_kept) = frame(&mut h);
+        assert!(!h.renderer.forward_cached, "{key}: the surfaces must be drawn again");
+        if key == "camera.position" {
+            assert!(shadow_kept, "the step kept the shadow map: only the view changed");
+        }
+        let (expected, _) = frame(&mut common::open(&s, 160, 90));
+        assert_eq!(image.data, expected.data, "{key}: the frame differs from a fresh renderer's");
+        assert_eq!(frame(&mut h).0.data, image.data, "{key}: kept, the frame stays the same");
+        assert!(h.renderer.forward_cached, "{key}: then kept");
+    }
+    assert_ne!(still.data, frame(&mut h).0.data, "the changes changed the frame");
+    h.renderer.wind = 1.0;
+    frame(&mut h);
+    assert!(!h.renderer.forward_cached, "the wind moved the leaves");
+    h.renderer.time_s = 2.5;
+    frame(&mut h);
+    assert!(!h.renderer.forward_cached, "and moves them again a moment later");
+}

@@ -147,6 +147,7 @@ fn each_technique_runs_60_frames_with_the_panel_showing() {
         );
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(o.status.success(), "{technique}: viewer failed:\n{err}");
+        frame_times_are_reported(&err, 40, technique);
         let img = image::open(&shot).unwrap().to_rgba8();
         assert_eq!(img.dimensions(), (640, 360));
         // The panel: egui's dark panel fill covers most of the left columns, with text on it.
@@ -161,6 +162,23 @@ fn each_technique_runs_60_frames_with_the_panel_showing() {
         let (mean, var) = stats(&img, 420..640);
         assert!(mean > 40.0 && var > 200.0, "{technique}: blank view (mean {mean}, var {var})");
     }
+}
+
+/// `view --frames N` ends with its frame times (#32 measures the viewer by them): at
+/// least `kept` intervals, a median between the fastest and the 90th percentile, and
+/// frames per second that are 1000 over the median.
+fn frame_times_are_reported(stderr: &str, kept: usize, what: &str) {
+    let line = stderr.lines().find_map(|l| l.strip_prefix("komorebi: frame times over the last "));
+    let line = line.unwrap_or_else(|| panic!("{what}: no frame times in\n{stderr}"));
+    let numbers: Vec<f64> = line
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter(|w| !w.is_empty() && *w != "." && *w != "90")
+        .map(|w| w.trim_end_matches('.').parse().unwrap())
+        .collect();
+    let [n, median, fps, p90, min] = numbers[..] else { panic!("{what}: unreadable frame times: {line}") };
+    assert!(n as usize >= kept, "{what}: {n} intervals kept: {line}");
+    assert!(min > 0.0 && min <= median && median <= p90, "{what}: {line}");
+    assert!((fps - 1000.0 / median).abs() < 0.1 + 0.01 * fps, "{what}: {line}");
 }
 
 /// A viewer process started with `--trace-events`, and its event lines.

@@ -6,6 +6,7 @@
 //! technique runs. Each technique reads the frame's linear depth and shadow map and says
 //! what it adds; the resolve pass writes L = L₀·T + L_in and tonemaps.
 
+pub mod forward_cache;
 pub mod shadow_cache;
 
 use crate::frame::{FrameHistory, FrameInfo};
@@ -18,6 +19,7 @@ use crate::scene::Scene;
 use crate::settings::{DebugView, Settings};
 use crate::shafts::registry::{self, REGISTRY};
 use crate::shafts::{FrameInputs, ShadowDepth, ShaftTechnique, TechniqueGpu, Transmittance};
+use forward_cache::ForwardCache;
 use shadow_cache::ShadowCache;
 
 /// Textures sized to the output.
@@ -156,6 +158,11 @@ pub struct Renderer {
     /// Whether the last frame reused the shadowed spots' maps (same as `shadow_cached`,
     /// for [`LightShadowPass`]).
     pub light_shadows_cached: bool,
+    /// What the forward pass's targets hold, for reuse by a still view.
+    forward_cache: Option<ForwardCache>,
+    /// Whether the last frame kept the forward pass's targets instead of drawing them:
+    /// with `shadow.cache`, every shadow map reused and nothing the pass reads changed.
+    pub forward_cached: bool,
 }
 
 /// A second technique shown right of a vertical divider at `x` pixels.
@@ -228,6 +235,8 @@ impl Renderer {
             shadow_cache: None,
             shadow_cached: false,
             light_shadows_cached: false,
+            forward_cache: None,
+            forward_cached: false,
         };
         r.ensure_technique(ctx, r.active_technique())?;
         Ok(r)
@@ -427,18 +436,7 @@ impl Renderer {
             let ts = self.profiler.render_pass("light shadows");
             self.light_shadow.record(&mut enc, &self.scene_gpu, spots, ts);
         }
-        let ts = self.profiler.render_pass("forward");
-        let t = &self.targets;
-        let targets =
-            forward::ForwardTargets { hdr: &t.hdr_view, depth: &t.depth_view, linear_depth: &t.linear_depth_view };
-        let features = forward::SurfaceFeatures {
-            sun_disk: self.settings.shadow.softness == crate::settings::ShadowSoftness::SunDisk,
-            lights: !self.settings.lights.is_empty(),
-            medium: crate::atmosphere::medium_varies(&self.settings.atmosphere),
-            wrap_modes: self.scene_gpu.wrap_modes,
-        };
-        self.forward.use_features(&ctx.device, features);
-        self.forward.record(&mut enc, &self.frame, &self.scene_gpu, targets, info.camera.far, ts);
+        self.record_forward(ctx, &mut enc, &uniforms, spots, info.camera.far);
         for &t in &sides {
             let technique = self.techniques[t].as_mut().expect("ensured above");
             technique.prepare(&ctx.queue, &self.settings, &info);
@@ -457,6 +455,37 @@ impl Renderer {
         ctx.queue.submit([enc.finish()]);
         self.last_ran = sides;
         Ok(info)
+    }
+
+    /// The forward pass, unless a still view may keep what it drew last frame
+    /// ([`ForwardCache`]).
+    fn record_forward(
+        &mut self,
+        ctx: &GpuContext,
+        enc: &mut wgpu::CommandEncoder,
+        uniforms: &crate::frame::FrameUniforms,
+        spots: u32,
+        far: f32,
+    ) {
+        let features = forward::SurfaceFeatures {
+            sun_disk: self.settings.shadow.softness == crate::settings::ShadowSoftness::SunDisk,
+            lights: !self.settings.lights.is_empty(),
+            medium: crate::atmosphere::medium_varies(&self.settings.atmosphere),
+            wrap_modes: self.scene_gpu.wrap_modes,
+        };
+        let key = ForwardCache::new(uniforms, features, self.shadow_generation, self.target_generation);
+        let maps_kept = self.settings.shadow.cache && self.shadow_cached && (spots == 0 || self.light_shadows_cached);
+        self.forward_cached = maps_kept && self.forward_cache.is_some_and(|c| c.reusable(&key));
+        if self.forward_cached {
+            return;
+        }
+        let ts = self.profiler.render_pass("forward");
+        let t = &self.targets;
+        let targets =
+            forward::ForwardTargets { hdr: &t.hdr_view, depth: &t.depth_view, linear_depth: &t.linear_depth_view };
+        self.forward.use_features(&ctx.device, features);
+        self.forward.record(enc, &self.frame, &self.scene_gpu, targets, far, ts);
+        self.forward_cache = Some(key);
     }
 
     fn record_resolve(

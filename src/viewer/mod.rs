@@ -13,6 +13,7 @@
 mod bookmarks;
 pub mod chaos;
 mod fly;
+mod frame_times;
 mod gui;
 mod overlay;
 mod panel;
@@ -191,6 +192,8 @@ struct State {
     pending: Actions,
     trace: bool,
     frames: u64,
+    /// Redraw-to-redraw intervals, reported when a scripted run exits.
+    frame_times: frame_times::FrameTimes,
 }
 
 impl Drop for State {
@@ -274,6 +277,7 @@ impl State {
             pending: Actions::default(),
             trace: script.trace,
             frames: 0,
+            frame_times: frame_times::FrameTimes::new(),
         })
     }
 
@@ -518,8 +522,12 @@ impl State {
             return Ok(());
         }
         let now = Instant::now();
-        let dt = (now - self.last_frame).as_secs_f32().min(0.1);
+        let interval = now - self.last_frame;
+        let dt = interval.as_secs_f32().min(0.1);
         self.last_frame = now;
+        if self.frames > 0 {
+            self.frame_times.push(interval.as_secs_f64() * 1e3);
+        }
         let (actions, jobs, textures, ppp) = self.run_ui();
         let screenshot = actions.screenshot;
         self.apply(actions, dt)?;
@@ -747,6 +755,9 @@ fn step_script(script: &Script, ticks: u32, state: &mut State, event_loop: &Acti
         if ticks >= n && resizes_done {
             if let Some(path) = &script.screenshot {
                 state.screenshot_now(path)?;
+            }
+            if let Some(summary) = state.frame_times.summary() {
+                eprintln!("komorebi: {summary}");
             }
             event_loop.exit();
         }
