@@ -132,24 +132,24 @@ fn add_blocker(found: Blockers, texels: texture_2d<f32>, map: MapTexels, dir: ve
 // A receiver's place on the map in texels, and the map's texels per metre along its axes
 // (v runs down): what every search tap needs, worked out once.
 struct MapTexels {
+    receiver: Receiver,
     centre: vec2<f32>,
     per_metre: vec2<f32>,
     size: vec2<i32>,
-    depth: f32,
-    slope: vec2<f32>,
 };
 
 fn map_texels(texels: texture_2d<f32>, r: Receiver) -> MapTexels {
     let size = vec2<i32>(textureDimensions(texels));
     let s = vec2<f32>(size);
-    return MapTexels(r.uv * s, s * vec2<f32>(1.0 / frame.shadow_x.w, -1.0 / frame.shadow_y.w), size, r.depth, r.slope);
+    return MapTexels(r, r.uv * s, s * metres_to_uv(vec2<f32>(1.0)), size);
 }
 
 // How far above the receiver's plane, along the light, the map's surface lies at
 // lateral offset `o` metres (negative below it).
 fn map_height(texels: texture_2d<f32>, map: MapTexels, o: vec2<f32>) -> f32 {
     let texel = clamp(vec2<i32>(floor(map.centre + o * map.per_metre)), vec2<i32>(0), map.size - 1);
-    return (map.depth + dot(map.slope, o) - textureLoad(texels, texel, 0).r) * frame.shadow_depth.x;
+    let r = map.receiver;
+    return (r.depth + dot(r.slope, o) - textureLoad(texels, texel, 0).r) * frame.shadow_depth.x;
 }
 
 // Lit fraction of the visible disk for blockers `gap` metres above: `taps` bilinear

@@ -42,7 +42,7 @@ impl FrameTimes {
         let mut v = self.ring.clone();
         v.sort_by(f64::total_cmp);
         let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
-        let median = crate::bench::median(v.clone());
+        let median = (v[(v.len() - 1) / 2] + v[v.len() / 2]) / 2.0;
         Some(format!(
             "frame times over the last {} frames: median {median:.1} ms ({:.1} fps), 90th percentile {:.1} ms, min {:.1} ms",
             v.len(),
