@@ -7,6 +7,10 @@ use komorebi::settings::{SceneKind, Settings};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// Counts the Rust heap, so the viewer's soak tells our allocations from the drivers'.
+#[global_allocator]
+static ALLOCATOR: komorebi::gpu::memory::CountingAllocator = komorebi::gpu::memory::CountingAllocator;
+
 #[derive(Parser)]
 #[command(
     name = "komorebi",
@@ -124,6 +128,11 @@ struct ViewerArgs {
     #[arg(long, value_name = "N", default_value_t = 1000, requires = "chaos",
           value_parser = clap::value_parser!(u64).range(10..=1_000_000))]
     chaos_report_every: u64,
+    /// Replay a --chaos soak from frame N: after the warm-up, the events of the frames
+    /// before N are drawn and dropped, and the run goes on from N to --frames, reporting
+    /// where the whole run reports (to chase one report without the hours before it).
+    #[arg(long, value_name = "N", requires = "chaos")]
+    chaos_from: Option<u64>,
     #[command(flatten)]
     view: ViewArgs,
 }
@@ -581,6 +590,7 @@ fn main() -> ExitCode {
                 trace: a.trace_events,
                 chaos: a.chaos,
                 chaos_report_every: a.chaos_report_every,
+                chaos_from: a.chaos_from,
             },
         ),
         Some(Command::Bench(args)) => bench(args),

@@ -67,6 +67,58 @@ pub struct HeapStats {
     pub free: u64,
 }
 
+/// The system allocator, counting the bytes it holds for Rust code (Komorebi, wgpu,
+/// egui and the other crates): the binary installs it as its `#[global_allocator]`, so
+/// the soak can tell a leak of Rust allocations from the C heap the drivers use.
+pub struct CountingAllocator;
+
+static RUST_HEAP_BYTES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+// SAFETY: every call goes to `System` unchanged; the counter only adds what it handed out
+// and subtracts what it took back, by the layouts the caller gives.
+unsafe impl std::alloc::GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        // SAFETY: the caller's contract, passed on.
+        let p = unsafe { std::alloc::System.alloc(layout) };
+        if !p.is_null() {
+            RUST_HEAP_BYTES.fetch_add(layout.size(), std::sync::atomic::Ordering::Relaxed);
+        }
+        p
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: std::alloc::Layout) -> *mut u8 {
+        // SAFETY: the caller's contract, passed on.
+        let p = unsafe { std::alloc::System.alloc_zeroed(layout) };
+        if !p.is_null() {
+            RUST_HEAP_BYTES.fetch_add(layout.size(), std::sync::atomic::Ordering::Relaxed);
+        }
+        p
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        // SAFETY: the caller's contract, passed on.
+        unsafe { std::alloc::System.dealloc(ptr, layout) };
+        RUST_HEAP_BYTES.fetch_sub(layout.size(), std::sync::atomic::Ordering::Relaxed);
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: std::alloc::Layout, new_size: usize) -> *mut u8 {
+        // SAFETY: the caller's contract, passed on.
+        let p = unsafe { std::alloc::System.realloc(ptr, layout, new_size) };
+        if !p.is_null() {
+            RUST_HEAP_BYTES.fetch_add(new_size, std::sync::atomic::Ordering::Relaxed);
+            RUST_HEAP_BYTES.fetch_sub(layout.size(), std::sync::atomic::Ordering::Relaxed);
+        }
+        p
+    }
+}
+
+/// Bytes Rust code holds from the heap, where the binary counts them
+/// ([`CountingAllocator`]); `None` in a process that does not (tests, a host app).
+pub fn rust_heap_bytes() -> Option<u64> {
+    let n = RUST_HEAP_BYTES.load(std::sync::atomic::Ordering::Relaxed);
+    (n > 0).then_some(n as u64)
+}
+
 /// The heap's statistics (glibc's `mallinfo2`; `None` on other platforms).
 pub fn heap_stats() -> Option<HeapStats> {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]

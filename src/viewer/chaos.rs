@@ -8,7 +8,9 @@
 //! returns to the settings, size and layout it started with, renders a few frames,
 //! and only then reads the counters: a leak shows as growth from one report to the next.
 
-use crate::gpu::memory::{heap_stats, peak_resident_bytes, resident_bytes, trim_heap, GpuCounts, HeapStats};
+use crate::gpu::memory::{
+    heap_stats, peak_resident_bytes, resident_bytes, rust_heap_bytes, trim_heap, GpuCounts, HeapStats,
+};
 use crate::settings::{choices, range_of, Settings};
 use crate::shafts::registry::REGISTRY;
 use rand::{Rng, SeedableRng};
@@ -84,6 +86,9 @@ pub struct Chaos {
     /// Where screenshots go: a private directory, removed when the soak ends.
     dir: PathBuf,
     reports: Vec<Report>,
+    /// Frames skipped after the warm-up by [`Chaos::replay_from`]: their events were drawn,
+    /// not applied.
+    skipped: u64,
 }
 
 /// One report: the process's memory and wgpu's live objects at a frame.
@@ -102,6 +107,18 @@ pub struct Report {
     /// Pipelines (and their shader modules) built on first use and kept by the
     /// renderer's bounded caches ([`crate::render::Renderer::cached_pipelines`]).
     pub cached: crate::render::CachedPipelines,
+    /// The GPU allocator's live allocations by label, sorted, and the bytes its memory
+    /// blocks reserve (on lavapipe, C heap): what a changed object count names.
+    #[serde(skip)]
+    pub allocations: Vec<(String, u64)>,
+    /// Bytes the GPU allocator's memory blocks reserve (0 where it gives no report).
+    pub allocator_reserved: u64,
+    /// Whether device memory comes from this process's C heap (a CPU device: lavapipe
+    /// allocates it with `malloc`), so the allocator's blocks are part of `heap`.
+    pub device_memory_in_heap: bool,
+    /// The Rust heap's bytes in use, where the binary counts them
+    /// ([`crate::gpu::memory::CountingAllocator`]).
+    pub rust_heap: Option<u64>,
 }
 
 impl Report {
@@ -120,6 +137,23 @@ impl Report {
     /// without the allocator's high-water mark.
     fn rss_in_use(&self) -> u64 {
         self.rss.saturating_sub(self.heap.free)
+    }
+
+    /// The GPU allocator's blocks, where they are heap: kept while any allocation lives
+    /// in them, and on lavapipe mostly untouched pages. The live objects and bytes in
+    /// them are judged exactly; the blocks are the GPU allocator's high-water mark.
+    fn gpu_blocks_in_heap(&self) -> u64 {
+        if self.device_memory_in_heap {
+            self.allocator_reserved
+        } else {
+            0
+        }
+    }
+
+    /// The heap's bytes in use less the Rust heap's and the GPU allocator's blocks: what
+    /// the drivers hold for themselves (Mesa's compiled shaders and state).
+    fn drivers_heap(&self) -> u64 {
+        self.heap.in_use.saturating_sub(self.rust_heap.unwrap_or(0)).saturating_sub(self.gpu_blocks_in_heap())
     }
 }
 
@@ -149,7 +183,34 @@ impl Chaos {
         let dir = std::env::temp_dir().join(format!("komorebi-chaos-{}-{seed}", std::process::id()));
         std::fs::create_dir_all(&dir)?;
         let report_every = report_every.max(settle_frames() + REGISTRY.len() as u64 + 10);
-        Ok(Chaos { rng: Pcg64::seed_from_u64(seed), report_every, dir, reports: Vec::new() })
+        Ok(Chaos { rng: Pcg64::seed_from_u64(seed), report_every, dir, reports: Vec::new(), skipped: 0 })
+    }
+
+    /// The last frame of the warm-up.
+    fn warm_up_frames() -> u64 {
+        REGISTRY.len() as u64 + 1
+    }
+
+    /// Replays the soak from frame `from` on, to chase a report without the hours before
+    /// it: the warm-up runs as ever, then the events of the frames up to `from` are drawn
+    /// from the random stream (as the full run draws them: a draw depends on the settings'
+    /// keys, not their values) and dropped, and the frame after the warm-up is `from`.
+    pub fn replay_from(&mut self, from: u64, settings: &Settings) {
+        let first = Self::warm_up_frames() + 1;
+        for frame in first..from {
+            let _ = self.step(frame, settings);
+        }
+        self.skipped = from.saturating_sub(first);
+    }
+
+    /// The soak's frame number at the viewer's `tick` (counted from 1): the same, less
+    /// the frames [`Chaos::replay_from`] skipped.
+    pub fn frame_of(&self, tick: u64) -> u64 {
+        if tick <= Self::warm_up_frames() {
+            tick
+        } else {
+            tick + self.skipped
+        }
     }
 
     /// Where the soak's screenshots go (each replaces the one before).
@@ -159,7 +220,7 @@ impl Chaos {
 
     /// What frame `frame` (counted from 1) does.
     pub fn step(&mut self, frame: u64, settings: &Settings) -> Step {
-        if frame <= REGISTRY.len() as u64 + 1 {
+        if frame <= Self::warm_up_frames() {
             return Step::WarmUp(frame as usize - 1);
         }
         let phase = frame % self.report_every;
@@ -201,24 +262,37 @@ impl Chaos {
     pub fn report(&mut self, frame: u64, device: &wgpu::Device, cached: crate::render::CachedPipelines) -> &Report {
         let _ = device.poll(wgpu::PollType::wait_indefinitely());
         trim_heap();
-        let report = Report {
+        let mut report = Report {
             frame,
             rss: resident_bytes().unwrap_or(0),
             peak_rss: peak_resident_bytes().unwrap_or(0),
             heap: heap_stats().unwrap_or_default(),
             gpu: GpuCounts::of(device),
             cached,
+            allocations: Vec::new(),
+            allocator_reserved: 0,
+            device_memory_in_heap: device.adapter_info().device_type == wgpu::DeviceType::Cpu,
+            rust_heap: rust_heap_bytes(),
         };
+        if let Some(a) = device.generate_allocator_report() {
+            report.allocations = a.allocations.into_iter().map(|a| (a.name, a.size)).collect();
+            report.allocations.sort_unstable();
+            report.allocator_reserved = a.total_reserved_bytes;
+        }
         let (g, mb) = (&report.gpu, |b: u64| b as f64 / 1048576.0);
         eprintln!(
-            "komorebi-chaos: frame {frame} rss {:.1} MB peak {:.1} MB heap in use {:.1} MB free {:.1} MB buffers {} \
+            "komorebi-chaos: frame {frame} rss {:.1} MB peak {:.1} MB heap in use {:.1} MB free {:.1} MB \
+             (rust {:.1} MB, gpu blocks {:.1} MB, drivers {:.1} MB) buffers {} \
              textures {} views {} bind_groups {} pipelines {} (cached variants {}) shader_modules {} (cached {}) \
              allocations {} \
-             buffer_bytes {} texture_bytes {}",
+             buffer_bytes {} texture_bytes {} allocator_reserved {}",
             mb(report.rss),
             mb(report.peak_rss),
             mb(report.heap.in_use),
             mb(report.heap.free),
+            mb(report.rust_heap.unwrap_or(0)),
+            mb(report.gpu_blocks_in_heap()),
+            mb(report.drivers_heap()),
             g.buffers,
             g.textures,
             g.texture_views,
@@ -229,7 +303,8 @@ impl Chaos {
             cached.shader_modules,
             g.allocations,
             g.buffer_bytes,
-            g.texture_bytes
+            g.texture_bytes,
+            report.allocator_reserved
         );
         self.reports.push(report);
         self.reports.last().expect("just pushed")
@@ -245,14 +320,22 @@ impl Chaos {
     /// destruction of swapchain textures but not their creation, so it falls by one per
     /// presented frame.
     ///
-    /// Memory, over the second half of the run and at least [`RSS_WARM_UP_FRAMES`] in,
-    /// each report within [`RSS_TOLERANCE`] of the first: the heap's bytes in use (a leak
-    /// of allocations), and the resident size less what the allocator holds free (a leak
-    /// of anything else: mapped memory, driver code). Before each report the heap's free
-    /// pages go back to the system; a resident size that still moves, while both of these
-    /// hold, is the allocator's high-water mark, which the verdict names but passes. Before
-    /// the warm-up ends, Mesa's shader caches and the high-water marks still grow, in a
-    /// step each time the random settings first reach a heavier frame.
+    /// Memory, over the second half of the run and at least [`RSS_WARM_UP_FRAMES`] in:
+    /// no report more than [`RSS_TOLERANCE`] above the first, in each of
+    /// - the Rust heap's bytes in use (a leak of Komorebi's, wgpu's or egui's allocations;
+    ///   where the binary counts them),
+    /// - the drivers' heap: the heap's bytes in use less the Rust heap's and less the GPU
+    ///   allocator's memory blocks where device memory is heap (a leak inside Mesa),
+    /// - the resident size less what the allocator holds free (a leak of anything else:
+    ///   mapped memory, driver code).
+    ///
+    /// Memory that falls is given back, not leaked. The GPU allocator's blocks are its
+    /// high-water mark (a block stays while any allocation lives in it; what lives there
+    /// is the live objects' bytes, judged exactly above), and so is a resident size that
+    /// moves while these hold (the heap's free pages go back to the system before each
+    /// report): the verdict names both and passes. Before the warm-up ends, Mesa's shader
+    /// caches and the high-water marks still grow, in a step each time the random
+    /// settings first reach a heavier frame.
     pub fn verdict(&self) -> Result<String, String> {
         let [_, base, later @ ..] = self.reports.as_slice() else {
             return Ok(format!("{} reports: too few to judge (the first is warm-up)", self.reports.len()));
@@ -260,8 +343,12 @@ impl Chaos {
         if let Some(r) = later.iter().find(|r| r.objects() != base.objects()) {
             let (a, b) = (base.objects(), r.objects());
             return Err(format!(
-                "live wgpu objects changed from frame {} to {} (cached variants {} and {} left out): {a:?} -> {b:?}",
-                base.frame, r.frame, base.cached.pipelines, r.cached.pipelines
+                "live wgpu objects changed from frame {} to {} (cached variants {} and {} left out): {a:?} -> {b:?}{}",
+                base.frame,
+                r.frame,
+                base.cached.pipelines,
+                r.cached.pipelines,
+                allocations_changed(&base.allocations, &r.allocations)
             ));
         }
         let mut said = format!("live objects unchanged from frame {} on", base.frame);
@@ -269,29 +356,33 @@ impl Chaos {
         let from = RSS_WARM_UP_FRAMES.max(last / 2);
         let warm: Vec<&Report> = self.reports.iter().filter(|r| r.frame >= from).collect();
         let [first, rest @ ..] = warm.as_slice() else { return Ok(said) };
-        let moved = |f: &dyn Fn(&Report) -> u64| {
-            rest.iter().map(|r| (f(r) as f64 / f(first).max(1) as f64 - 1.0).abs()).fold(0.0, f64::max)
-        };
+        let grew = |f: Measure| rest.iter().map(|r| f(r) as f64 / f(first).max(1) as f64 - 1.0).fold(0.0, f64::max);
         let mb = |b: u64| b as f64 / 1048576.0;
         let limit = RSS_TOLERANCE * 100.0;
-        for (what, f) in [
-            ("the heap's bytes in use", &(|r: &Report| r.heap.in_use) as &dyn Fn(&Report) -> u64),
-            ("the resident size less the allocator's free bytes", &|r: &Report| r.rss_in_use()),
-        ] {
-            let worst = moved(f);
+        let mut judged: Vec<(&str, Measure)> = Vec::new();
+        if first.rust_heap.is_some() {
+            judged.push(("the Rust heap's bytes in use", |r| r.rust_heap.unwrap_or(0)));
+        }
+        judged.push(("the drivers' heap", Report::drivers_heap));
+        judged.push(("the resident size less the allocator's free bytes", Report::rss_in_use));
+        for (what, f) in judged {
+            let worst = grew(f);
             if worst > RSS_TOLERANCE {
                 return Err(format!(
-                    "{what} moved by {:.1}% from {:.1} MB at frame {} (limit {limit:.0}%)",
+                    "{what} grew by {:.1}% from {:.1} MB at frame {} (limit {limit:.0}%)",
                     worst * 100.0,
                     mb(f(first)),
                     first.frame
                 ));
             }
-            said += &format!("; {what} within {:.2}% of {:.1} MB", worst * 100.0, mb(f(first)));
+            said += &format!("; {what} at most {:+.2}% from {:.1} MB", worst * 100.0, mb(f(first)));
         }
-        let rss = moved(&|r: &Report| r.rss);
+        let rss = grew(|r| r.rss);
+        let blocks = |r: &Report| mb(r.gpu_blocks_in_heap());
+        let (lo, hi) = warm.iter().map(|r| blocks(r)).fold((f64::MAX, 0.0f64), |(lo, hi), b| (lo.min(b), hi.max(b)));
         said += &format!(
-            " from frame {} on; the resident size within {:.2}% of {:.1} MB",
+            " from frame {} on; the GPU allocator's blocks in the heap {lo:.0}–{hi:.0} MB; the resident size at most \
+             {:+.2}% from {:.1} MB",
             first.frame,
             rss * 100.0,
             mb(first.rss)
@@ -300,6 +391,27 @@ impl Chaos {
             said += " (the allocator's high-water mark: its free bytes, not a leak)";
         }
         Ok(said)
+    }
+}
+
+/// One quantity the soak's verdict watches, in bytes.
+type Measure = fn(&Report) -> u64;
+
+/// The GPU allocations in one list and not the other, by label and size, as
+/// `; allocations gone: […]; new: […]` (empty when the lists hold the same).
+fn allocations_changed(before: &[(String, u64)], after: &[(String, u64)]) -> String {
+    let mut count: std::collections::BTreeMap<&(String, u64), isize> = Default::default();
+    before.iter().for_each(|a| *count.entry(a).or_default() -= 1);
+    after.iter().for_each(|a| *count.entry(a).or_default() += 1);
+    let list = |sign: isize| {
+        let items = count.iter().filter(|(_, n)| n.signum() == sign);
+        items.map(|((name, bytes), n)| format!("{}× {name:?} {bytes} B", n.abs())).collect::<Vec<_>>().join(", ")
+    };
+    let (gone, new) = (list(-1), list(1));
+    if gone.is_empty() && new.is_empty() {
+        String::new()
+    } else {
+        format!("; allocations gone: [{gone}]; new: [{new}]")
     }
 }
 
@@ -468,7 +580,20 @@ mod tests {
     fn report(frame: u64, rss_mb: u64, buffers: isize) -> Report {
         let gpu = GpuCounts { buffers, textures: -(frame as isize), ..Default::default() };
         let heap = HeapStats { in_use: rss_mb << 19, free: 0 };
-        Report { frame, rss: rss_mb << 20, peak_rss: rss_mb << 20, heap, gpu, cached: Default::default() }
+        let (rss, cached, allocations) = (rss_mb << 20, Default::default(), Vec::new());
+        let (allocator_reserved, device_memory_in_heap, rust_heap) = (0, false, None);
+        Report {
+            frame,
+            rss,
+            peak_rss: rss,
+            heap,
+            gpu,
+            cached,
+            allocations,
+            allocator_reserved,
+            device_memory_in_heap,
+            rust_heap,
+        }
     }
 
     #[test]
@@ -478,8 +603,8 @@ mod tests {
             c.reports = reports;
             c.verdict()
         };
-        // Growth within the warm-up (the first half, here up to frame 2,000), texture
-        // counts falling: flat.
+        // Growth within the warm-up (the first half, here up to frame 2,000), then a fall,
+        // texture counts falling: no growth.
         let ok = judge(vec![
             report(500, 500, 30),
             report(1000, 800, 40),
@@ -487,13 +612,18 @@ mod tests {
             report(3000, 790, 40),
             report(4000, 800, 40),
         ]);
-        assert!(ok.as_ref().is_ok_and(|v| v.contains("within 3.66% of 820.0 MB from frame 2000")), "{ok:?}");
+        assert!(
+            ok.as_ref()
+                .is_ok_and(|v| v.contains("the resident size at most +0.00% from 820.0 MB")
+                    && v.contains("from frame 2000 on")),
+            "{ok:?}"
+        );
         let leak = judge(vec![report(1000, 500, 30), report(2000, 800, 40), report(3000, 800, 41)]);
         assert!(leak.is_err_and(|e| e.contains("live wgpu objects changed")));
         // A leak goes on growing through the second half.
         let grown =
             judge(vec![report(1000, 800, 40), report(2000, 800, 40), report(3000, 850, 40), report(4000, 900, 40)]);
-        assert!(grown.as_ref().is_err_and(|e| e.contains("heap's bytes in use moved by 12.5%")), "{grown:?}");
+        assert!(grown.as_ref().is_err_and(|e| e.contains("drivers' heap grew by 12.5%")), "{grown:?}");
         assert!(judge(vec![report(100, 800, 40)]).is_ok_and(|v| v.contains("too few")));
         // Memory outside the heap (mapped by a driver) that grows: the resident size less
         // the heap's free bytes moves, the heap does not.
@@ -523,6 +653,75 @@ mod tests {
         assert!(filling.is_ok(), "{filling:?}");
         let leak = judge(vec![at(500, 60, 0), at(1000, 68, 2), at(1500, 69, 2)]);
         assert!(leak.is_err_and(|e| e.contains("live wgpu objects changed")));
+    }
+
+    #[test]
+    fn a_gpu_block_taken_from_the_heap_or_memory_given_back_passes_but_rust_or_driver_growth_fails() {
+        let judge = |reports: Vec<Report>| {
+            let mut c = Chaos::new(1, 1000).unwrap();
+            c.reports = reports;
+            c.verdict()
+        };
+        // Heap (MB): Rust's, the GPU allocator's blocks, the drivers' own.
+        let at = |frame, rust: u64, blocks: u64, drivers: u64| {
+            let mut r = report(frame, 900, 40);
+            r.heap.in_use = (rust + blocks + drivers) << 20;
+            (r.rust_heap, r.allocator_reserved, r.device_memory_in_heap) = (Some(rust << 20), blocks << 20, true);
+            r
+        };
+        let block = judge(vec![at(1000, 100, 192, 300), at(2000, 100, 192, 300), at(3000, 100, 320, 300)]);
+        assert!(block.as_ref().is_ok_and(|v| v.contains("blocks in the heap 192–320 MB")), "{block:?}");
+        let given_back = judge(vec![at(1000, 100, 192, 300), at(2000, 120, 192, 340), at(3000, 80, 192, 250)]);
+        assert!(given_back.is_ok(), "{given_back:?}");
+        let rust = judge(vec![at(1000, 100, 192, 300), at(2000, 100, 192, 300), at(3000, 110, 192, 300)]);
+        assert!(rust.as_ref().is_err_and(|e| e.contains("Rust heap's bytes in use grew by 10.0%")), "{rust:?}");
+        let drivers = judge(vec![at(1000, 100, 192, 300), at(2000, 100, 192, 300), at(3000, 100, 192, 330)]);
+        assert!(drivers.as_ref().is_err_and(|e| e.contains("drivers' heap grew by 10.0%")), "{drivers:?}");
+        // On a GPU the blocks are device memory, not heap: the same heap growth is the drivers'.
+        let gpu = |frame, heap_mb: u64| Report { device_memory_in_heap: false, ..at(frame, 100, 0, heap_mb) };
+        let on_gpu = judge(vec![gpu(1000, 492), gpu(2000, 492), gpu(3000, 620)]);
+        assert!(on_gpu.is_err_and(|e| e.contains("drivers' heap grew")));
+    }
+
+    #[test]
+    fn changed_objects_name_the_allocations_that_came_and_went() {
+        let mut c = Chaos::new(1, 1000).unwrap();
+        let with = |frame, views, allocations: &[(&str, u64)]| {
+            let mut r = report(frame, 800, 40);
+            r.gpu.texture_views = views;
+            r.allocations = allocations.iter().map(|(n, b)| (n.to_string(), *b)).collect();
+            r
+        };
+        let base = [("frame targets", 4096), ("shadow map", 65536)];
+        c.reports = vec![with(1000, 73, &base), with(2000, 73, &base), with(3000, 77, &[base[0], ("noise", 512)])];
+        let v = c.verdict();
+        let said = "allocations gone: [1× \"shadow map\" 65536 B]; new: [1× \"noise\" 512 B]";
+        assert!(v.as_ref().is_err_and(|e| e.contains(said)), "{v:?}");
+        assert_eq!(allocations_changed(&c.reports[0].allocations, &c.reports[1].allocations), "");
+    }
+
+    #[test]
+    fn a_replay_draws_the_same_events_from_its_first_frame_as_the_whole_run() {
+        let s = Settings::default();
+        let events = |c: &mut Chaos, frames: std::ops::RangeInclusive<u64>| {
+            let mut v = Vec::new();
+            for tick in frames {
+                if let Step::Event(e) = c.step(c.frame_of(tick), &s) {
+                    v.push((c.frame_of(tick), e));
+                }
+            }
+            v
+        };
+        let mut whole = Chaos::new(5, 100).unwrap();
+        let all = events(&mut whole, 1..=400);
+        let mut replay = Chaos::new(5, 100).unwrap();
+        replay.replay_from(250, &s);
+        let warm_up = Chaos::warm_up_frames();
+        assert_eq!(replay.frame_of(warm_up), warm_up);
+        assert_eq!(replay.frame_of(warm_up + 1), 250);
+        let tail = events(&mut replay, 1..=400 - 250 + warm_up + 1);
+        assert!(tail.len() > 20, "{}", tail.len());
+        assert_eq!(tail, all.into_iter().filter(|(f, _)| *f >= 250).collect::<Vec<_>>());
     }
 
     #[test]

@@ -75,6 +75,9 @@ pub struct Script {
     pub chaos: Option<u64>,
     /// Frames between chaos reports (default 1000).
     pub chaos_report_every: u64,
+    /// Replay the chaos soak from this frame on ([`chaos::Chaos::replay_from`]): the
+    /// frames before it after the warm-up are skipped, their events drawn and dropped.
+    pub chaos_from: Option<u64>,
 }
 
 /// One line of `--trace-events` output.
@@ -98,6 +101,12 @@ pub fn run_script(settings: Settings, script: Script) -> Result<(), ViewerError>
     let chaos = match script.chaos {
         Some(seed) => Some(
             chaos::Chaos::new(seed, script.chaos_report_every)
+                .map(|mut c| {
+                    if let Some(from) = script.chaos_from {
+                        c.replay_from(from, &settings);
+                    }
+                    c
+                })
                 .map_err(|e| ViewerError::Other(anyhow::anyhow!("cannot create the chaos soak's directory: {e}")))?,
         ),
         None => None,
@@ -128,7 +137,7 @@ struct App {
 }
 
 /// Frames between scripted resizes.
-const RESIZE_EVERY: u32 = 4;
+const RESIZE_EVERY: u64 = 4;
 
 /// Keys 1–9 pick the registry's first nine techniques, in its order.
 const DIGITS: [KeyCode; 9] = [
@@ -318,6 +327,10 @@ impl State {
                     let (w, h) = size.unwrap_or((1280, 720));
                     self.set_window_size(w, h)?;
                     self.ui.split = false;
+                    // Edits and loads queued while the window was minimized (a minimized
+                    // window draws no frame, so nothing takes them) would land on the
+                    // next frame, over the start settings.
+                    self.pending = Actions::default();
                 }
                 let mut settings = start.clone();
                 if let Some(e) = REGISTRY.get(i) {
@@ -744,15 +757,15 @@ fn timestamp() -> String {
     format!("{y:04}{m:02}{d:02}-{:02}{:02}{:02}", rem / 3600, rem % 3600 / 60, rem % 60)
 }
 
-fn step_script(script: &Script, ticks: u32, state: &mut State, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
+fn step_script(script: &Script, ticks: u64, state: &mut State, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
     if ticks % RESIZE_EVERY == 0 {
         if let Some(&(w, h)) = script.resizes.get((ticks / RESIZE_EVERY - 1) as usize) {
             state.set_window_size(w, h)?;
         }
     }
-    let resizes_done = ticks >= RESIZE_EVERY * (script.resizes.len() as u32 + 1);
+    let resizes_done = ticks >= RESIZE_EVERY * (script.resizes.len() as u64 + 1);
     if let Some(n) = script.frames {
-        if ticks >= n && resizes_done {
+        if ticks >= u64::from(n) && resizes_done {
             if let Some(path) = &script.screenshot {
                 state.screenshot_now(path)?;
             }
@@ -810,10 +823,12 @@ impl ApplicationHandler for App {
             WindowEvent::Resized(size) => state.resize(size.width, size.height),
             WindowEvent::RedrawRequested => state.redraw().and_then(|_| {
                 self.ticks += 1;
+                let mut frame = self.ticks as u64;
                 if let Some(c) = self.chaos.as_mut() {
-                    state.chaos_step(c, self.ticks as u64, &self.settings, self.script.size)?;
+                    frame = c.frame_of(frame);
+                    state.chaos_step(c, frame, &self.settings, self.script.size)?;
                 }
-                step_script(&self.script, self.ticks, state, event_loop)
+                step_script(&self.script, frame, state, event_loop)
             }),
             _ => Ok(()),
         };
