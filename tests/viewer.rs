@@ -87,6 +87,44 @@ fn a_500_frame_chaos_soak_survives_with_flat_live_objects() {
     assert!(err.contains("komorebi-chaos: live objects unchanged from frame 200 on"), "{err}");
 }
 
+/// A defect the 10,000-frame soak found (#31): events that came while the window was
+/// minimized (seed 1 minimizes it at frame 8929, then loads a preset and edits settings)
+/// waited for the next drawn frame and landed over the soak's return to its start
+/// settings, so the report at frame 9000 held 4 more texture views than that state does.
+/// Replayed from frame 8920, that report's live objects must be those of the replay
+/// from 8990, which leaves no event in between.
+#[test]
+fn events_queued_while_minimized_do_not_outlive_the_soaks_return_to_its_start() {
+    let d = display();
+    let run = |from: &str| {
+        let args = ["--size", "320x180", "--frames", "9000", "--chaos", "1", "--chaos-from", from, "--trace-events"];
+        let o = view(&d, &args);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "the replay failed:\n{err}");
+        err
+    };
+    // The live objects at the report, less the texture count (it falls with every
+    // presented frame) and the bytes of buffers (egui's grow with its longest text).
+    let objects = |err: &str| -> Vec<String> {
+        let line = err.lines().find(|l| l.starts_with("komorebi-chaos: frame 9000 ")).expect("the report at 9000");
+        let words: Vec<&str> = line.split_whitespace().collect();
+        ["buffers", "views", "bind_groups", "texture_bytes"]
+            .iter()
+            .map(|k| {
+                let at = words.iter().position(|w| w == k).unwrap_or_else(|| panic!("{k} in {line}"));
+                format!("{k} {}", words[at + 1])
+            })
+            .collect()
+    };
+    let queued = run("8920");
+    let events: Vec<&str> = queued.lines().filter_map(|l| l.strip_prefix("komorebi-event: chaos ")).collect();
+    let minimize = events.iter().rposition(|e| e.starts_with("Resize(")).expect("a resize in the replay");
+    assert!(events[minimize].contains("(0,") || events[minimize].contains(" 0)"), "{events:?}");
+    let edits_after = events[minimize..].iter().filter(|e| e.starts_with("Set(") || e.starts_with("Preset(")).count();
+    assert!(edits_after >= 5, "the window stays minimized through edits and a preset load: {events:?}");
+    assert_eq!(objects(&queued), objects(&run("8990")));
+}
+
 /// The viewer on a glTF scene: the built-in window room exported as .glb, then opened
 /// with `--scene FILE` (its camera comes from the file).
 #[test]
