@@ -107,8 +107,8 @@ pub struct Report {
     /// Pipelines (and their shader modules) built on first use and kept by the
     /// renderer's bounded caches ([`crate::render::Renderer::cached_pipelines`]).
     pub cached: crate::render::CachedPipelines,
-    /// The GPU allocator's live allocations by label, sorted, and the bytes its memory
-    /// blocks reserve (on lavapipe, C heap): what a changed object count names.
+    /// The GPU allocator's live allocations, (label, bytes) sorted: what the verdict names
+    /// when the live objects change.
     #[serde(skip)]
     pub allocations: Vec<(String, u64)>,
     /// Bytes the GPU allocator's memory blocks reserve (0 where it gives no report).
@@ -151,7 +151,8 @@ impl Report {
     }
 
     /// The heap's bytes in use less the Rust heap's and the GPU allocator's blocks: what
-    /// the drivers hold for themselves (Mesa's compiled shaders and state).
+    /// the drivers hold for themselves (Mesa's compiled shaders and state), and malloc's
+    /// few bytes of overhead on each Rust allocation.
     fn drivers_heap(&self) -> u64 {
         self.heap.in_use.saturating_sub(self.rust_heap.unwrap_or(0)).saturating_sub(self.gpu_blocks_in_heap())
     }
