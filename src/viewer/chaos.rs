@@ -578,6 +578,13 @@ mod tests {
         assert!(a.iter().any(|e| *e == Event::Resize(0, 0) || matches!(e, Event::Resize(1, _) | Event::Resize(_, 1))));
     }
 
+    /// The verdict on these reports.
+    fn judge(reports: Vec<Report>) -> Result<String, String> {
+        let mut c = Chaos::new(1, 1000).unwrap();
+        c.reports = reports;
+        c.verdict()
+    }
+
     fn report(frame: u64, rss_mb: u64, buffers: isize) -> Report {
         let gpu = GpuCounts { buffers, textures: -(frame as isize), ..Default::default() };
         let heap = HeapStats { in_use: rss_mb << 19, free: 0 };
@@ -599,11 +606,6 @@ mod tests {
 
     #[test]
     fn the_verdict_fails_on_changed_objects_or_grown_memory_after_warm_up() {
-        let judge = |reports: Vec<Report>| {
-            let mut c = Chaos::new(1, 1000).unwrap();
-            c.reports = reports;
-            c.verdict()
-        };
         // Growth within the warm-up (the first half, here up to frame 2,000), then a fall,
         // texture counts falling: no growth.
         let ok = judge(vec![
@@ -639,11 +641,6 @@ mod tests {
 
     #[test]
     fn a_cache_filling_up_is_not_a_leak_but_the_same_growth_uncached_is() {
-        let judge = |reports: Vec<Report>| {
-            let mut c = Chaos::new(1, 1000).unwrap();
-            c.reports = reports;
-            c.verdict()
-        };
         let at = |frame, pipelines, cached| {
             let mut r = report(frame, 800, 40);
             (r.gpu.pipelines, r.gpu.shader_modules) = (pipelines, pipelines - 10);
@@ -658,11 +655,6 @@ mod tests {
 
     #[test]
     fn a_gpu_block_taken_from_the_heap_or_memory_given_back_passes_but_rust_or_driver_growth_fails() {
-        let judge = |reports: Vec<Report>| {
-            let mut c = Chaos::new(1, 1000).unwrap();
-            c.reports = reports;
-            c.verdict()
-        };
         // Heap (MB): Rust's, the GPU allocator's blocks, the drivers' own.
         let at = |frame, rust: u64, blocks: u64, drivers: u64| {
             let mut r = report(frame, 900, 40);
@@ -727,13 +719,11 @@ mod tests {
 
     #[test]
     fn the_allocators_high_water_mark_is_named_and_passes() {
-        let mut c = Chaos::new(1, 1000).unwrap();
         let held = |frame, rss_mb: u64, free_mb: u64| Report {
             heap: HeapStats { in_use: 300 << 20, free: free_mb << 20 },
             ..report(frame, rss_mb, 40)
         };
-        c.reports = vec![held(1000, 700, 0), held(2000, 700, 0), held(3000, 780, 80), held(4000, 790, 90)];
-        let v = c.verdict();
+        let v = judge(vec![held(1000, 700, 0), held(2000, 700, 0), held(3000, 780, 80), held(4000, 790, 90)]);
         assert!(v.as_ref().is_ok_and(|v| v.contains("high-water mark")), "{v:?}");
     }
 
