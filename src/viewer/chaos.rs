@@ -86,9 +86,18 @@ pub struct Chaos {
     /// Where screenshots go: a private directory, removed when the soak ends.
     dir: PathBuf,
     reports: Vec<Report>,
-    /// Frames skipped after the warm-up by [`Chaos::replay_from`]: their events were drawn,
-    /// not applied.
-    skipped: u64,
+    /// Soak frames less viewer ticks after the warm-up: the frames [`Chaos::replay_from`]
+    /// skipped (their events drawn, not applied), less the frames played twice.
+    skipped: i64,
+    /// The random stream as it stood at the first frame of the interval now playing, and
+    /// that frame: where the interval starts again when its report grew
+    /// ([`Chaos::report`]).
+    interval: (Pcg64, u64),
+    /// The run's length in frames, where known ([`Chaos::ending_at`]): the memory verdict
+    /// is judged as the report comes, so that a report that grew can be played again.
+    frames: Option<u64>,
+    /// Whether the interval now playing is a second play of the one before.
+    again: bool,
 }
 
 /// One report: the process's memory and wgpu's live objects at a frame.
@@ -119,6 +128,9 @@ pub struct Report {
     /// The Rust heap's bytes in use, where the binary counts them
     /// ([`crate::gpu::memory::CountingAllocator`]).
     pub rust_heap: Option<u64>,
+    /// Whether this report ends a second play of the same events as the report before it
+    /// (the same frame): a cache fills up once, a leak grows again.
+    pub again: bool,
 }
 
 impl Report {
@@ -184,7 +196,18 @@ impl Chaos {
         let dir = std::env::temp_dir().join(format!("komorebi-chaos-{}-{seed}", std::process::id()));
         std::fs::create_dir_all(&dir)?;
         let report_every = report_every.max(settle_frames() + REGISTRY.len() as u64 + 10);
-        Ok(Chaos { rng: Pcg64::seed_from_u64(seed), report_every, dir, reports: Vec::new(), skipped: 0 })
+        let rng = Pcg64::seed_from_u64(seed);
+        let interval = (rng.clone(), Self::warm_up_frames() + 1);
+        let (reports, skipped, frames, again) = (Vec::new(), 0, None, false);
+        Ok(Chaos { rng, report_every, dir, reports, skipped, interval, frames, again })
+    }
+
+    /// Tells the soak it runs `frames` frames, so that it judges memory as each report
+    /// comes: a report whose growth would fail the verdict is played again, from the
+    /// report before it, with the same events ([`Chaos::report`]).
+    pub fn ending_at(mut self, frames: u64) -> Self {
+        self.frames = Some(frames);
+        self
     }
 
     /// The last frame of the warm-up.
@@ -201,7 +224,8 @@ impl Chaos {
         for frame in first..from {
             let _ = self.step(frame, settings);
         }
-        self.skipped = from.saturating_sub(first);
+        self.skipped = from.saturating_sub(first) as i64;
+        self.interval = (self.rng.clone(), from.max(first));
     }
 
     /// The soak's frame number at the viewer's `tick` (counted from 1): the same, less
@@ -210,7 +234,7 @@ impl Chaos {
         if tick <= Self::warm_up_frames() {
             tick
         } else {
-            tick + self.skipped
+            tick.saturating_add_signed(self.skipped)
         }
     }
 
@@ -260,6 +284,13 @@ impl Chaos {
 
     /// Records and prints a report; returns it. Waits for the device first, so objects
     /// dropped by frames still in flight are gone and the counts are comparable.
+    ///
+    /// Where the run's length is known ([`Chaos::ending_at`]) and the memory verdict would
+    /// fail at this report, the frames since the report before it are played again with
+    /// the same events (they start from the same settled state), ending in a second
+    /// report at this frame: the verdict then tells a cache or high-water mark that the
+    /// first play filled from a leak that grows again. The events after it are the run's
+    /// as ever.
     pub fn report(&mut self, frame: u64, device: &wgpu::Device, cached: crate::render::CachedPipelines) -> &Report {
         let _ = device.poll(wgpu::PollType::wait_indefinitely());
         trim_heap();
@@ -274,6 +305,7 @@ impl Chaos {
             allocator_reserved: 0,
             device_memory_in_heap: device.adapter_info().device_type == wgpu::DeviceType::Cpu,
             rust_heap: rust_heap_bytes(),
+            again: false,
         };
         if let Some(a) = device.generate_allocator_report() {
             report.allocations = a.allocations.into_iter().map(|a| (a.name, a.size)).collect();
@@ -282,11 +314,12 @@ impl Chaos {
         }
         let (g, mb) = (&report.gpu, |b: u64| b as f64 / 1048576.0);
         eprintln!(
-            "komorebi-chaos: frame {frame} rss {:.1} MB peak {:.1} MB heap in use {:.1} MB free {:.1} MB \
+            "komorebi-chaos: frame {frame}{} rss {:.1} MB peak {:.1} MB heap in use {:.1} MB free {:.1} MB \
              (rust {:.1} MB, gpu blocks {:.1} MB, drivers {:.1} MB) buffers {} \
              textures {} views {} bind_groups {} pipelines {} (cached variants {}) shader_modules {} (cached {}) \
              allocations {} \
              buffer_bytes {} texture_bytes {} allocator_reserved {}",
+            if report.again { " (the same events again)" } else { "" },
             mb(report.rss),
             mb(report.peak_rss),
             mb(report.heap.in_use),
@@ -307,9 +340,57 @@ impl Chaos {
             g.texture_bytes,
             report.allocator_reserved
         );
-        self.reports.push(report);
+        self.record(report)
+    }
+
+    /// Keeps a report (marked as a second play where it is one) and decides what plays
+    /// next.
+    fn record(&mut self, report: Report) -> &Report {
+        let frame = report.frame;
+        self.reports.push(Report { again: self.again, ..report });
+        self.play_again_if_grown(frame);
         self.reports.last().expect("just pushed")
     }
+
+    /// Starts the interval that ended at `frame` again when the memory verdict fails there
+    /// and a second play could tell why; else the next interval starts here.
+    fn play_again_if_grown(&mut self, frame: u64) {
+        let failed_here = |f: &Failure| f.repeatable && f.frame == frame;
+        let grew =
+            !self.again && self.frames.is_some_and(|n| self.judge_until(n).err().is_some_and(|f| failed_here(&f)));
+        if grew {
+            eprintln!(
+                "komorebi-chaos: memory grew by frame {frame}: playing frames {} to {frame} again with the same events",
+                self.interval.1
+            );
+            self.rng = self.interval.0.clone();
+            self.skipped -= (frame + 1 - self.interval.1) as i64;
+        } else {
+            self.interval = (self.rng.clone(), frame + 1);
+        }
+        self.again = grew;
+    }
+}
+
+/// Why a soak failed: the message, the report's frame, and whether playing the events
+/// that led to it a second time could show its growth to be a cache filling up.
+struct Failure {
+    message: String,
+    frame: u64,
+    repeatable: bool,
+}
+
+impl Failure {
+    fn final_at(frame: u64, message: String) -> Self {
+        Failure { message, frame, repeatable: false }
+    }
+}
+
+/// One judged quantity over the second half: its largest growth over the base, and the
+/// steps that a second play of the same events showed to be a cache filling up.
+struct Judged {
+    worst: f64,
+    filled: String,
 }
 
 impl Chaos {
@@ -330,6 +411,13 @@ impl Chaos {
     /// - the resident size less what the allocator holds free (a leak of anything else:
     ///   mapped memory, driver code).
     ///
+    /// A report above that limit is played again: the frames since the report before it
+    /// run a second time with the same events ([`Chaos::report`]). Where the second play
+    /// grows by at most [`SECOND_PLAY_SHARE`] of the first, the first filled a cache or
+    /// high-water mark (llvmpipe's shader variants, built the first time a pipeline meets a
+    /// state it has not drawn with): the verdict names the step and judges the reports
+    /// after it against the second play's. A leak grows again.
+    ///
     /// Memory that falls is given back, not leaked. The GPU allocator's blocks are its
     /// high-water mark (a block stays while any allocation lives in it; what lives there
     /// is the live objects' bytes, judged exactly above), and so is a resident size that
@@ -338,28 +426,33 @@ impl Chaos {
     /// caches and the high-water marks still grow, in a step each time the random
     /// settings first reach a heavier frame.
     pub fn verdict(&self) -> Result<String, String> {
+        self.judge_until(self.reports.last().map_or(0, |r| r.frame)).map_err(|f| f.message)
+    }
+
+    /// The verdict on the reports so far, for a run whose last report is at frame `last`.
+    fn judge_until(&self, last: u64) -> Result<String, Failure> {
         let [_, base, later @ ..] = self.reports.as_slice() else {
             return Ok(format!("{} reports: too few to judge (the first is warm-up)", self.reports.len()));
         };
         if let Some(r) = later.iter().find(|r| r.objects() != base.objects()) {
             let (a, b) = (base.objects(), r.objects());
-            return Err(format!(
-                "live wgpu objects changed from frame {} to {} (cached variants {} and {} left out): {a:?} -> {b:?}{}",
-                base.frame,
+            return Err(Failure::final_at(
                 r.frame,
-                base.cached.pipelines,
-                r.cached.pipelines,
-                allocations_changed(&base.allocations, &r.allocations)
+                format!(
+                    "live wgpu objects changed from frame {} to {} (cached variants {} and {} left out): {a:?} -> {b:?}{}",
+                    base.frame,
+                    r.frame,
+                    base.cached.pipelines,
+                    r.cached.pipelines,
+                    allocations_changed(&base.allocations, &r.allocations)
+                ),
             ));
         }
         let mut said = format!("live objects unchanged from frame {} on", base.frame);
-        let last = self.reports.last().map_or(0, |r| r.frame);
         let from = RSS_WARM_UP_FRAMES.max(last / 2);
         let warm: Vec<&Report> = self.reports.iter().filter(|r| r.frame >= from).collect();
-        let [first, rest @ ..] = warm.as_slice() else { return Ok(said) };
-        let grew = |f: Measure| rest.iter().map(|r| f(r) as f64 / f(first).max(1) as f64 - 1.0).fold(0.0, f64::max);
+        let Some(first) = warm.first() else { return Ok(said) };
         let mb = |b: u64| b as f64 / 1048576.0;
-        let limit = RSS_TOLERANCE * 100.0;
         let mut judged: Vec<(&str, Measure)> = Vec::new();
         if first.rust_heap.is_some() {
             judged.push(("the Rust heap's bytes in use", |r| r.rust_heap.unwrap_or(0)));
@@ -367,18 +460,11 @@ impl Chaos {
         judged.push(("the drivers' heap", Report::drivers_heap));
         judged.push(("the resident size less the allocator's free bytes", Report::rss_in_use));
         for (what, f) in judged {
-            let worst = grew(f);
-            if worst > RSS_TOLERANCE {
-                return Err(format!(
-                    "{what} grew by {:.1}% from {:.1} MB at frame {} (limit {limit:.0}%)",
-                    worst * 100.0,
-                    mb(f(first)),
-                    first.frame
-                ));
-            }
-            said += &format!("; {what} at most {:+.2}% from {:.1} MB", worst * 100.0, mb(f(first)));
+            let j = judge_growth(&warm, what, f)?;
+            said += &format!("; {what} at most {:+.2}% from {:.1} MB{}", j.worst * 100.0, mb(f(first)), j.filled);
         }
-        let rss = grew(|r| r.rss);
+        let ratio = |r: &&Report| r.rss as f64 / first.rss.max(1) as f64 - 1.0;
+        let rss = warm.iter().map(ratio).fold(0.0, f64::max);
         let blocks = |r: &Report| mb(r.gpu_blocks_in_heap());
         let (lo, hi) = warm.iter().map(|r| blocks(r)).fold((f64::MAX, 0.0f64), |(lo, hi), b| (lo.min(b), hi.max(b)));
         said += &format!(
@@ -394,6 +480,62 @@ impl Chaos {
         Ok(said)
     }
 }
+
+/// Judges one quantity over the reports of the second half (`warm`, in order): no report
+/// more than [`RSS_TOLERANCE`] above the first, except where the report after it played
+/// the same events again ([`Report::again`]) and grew by at most [`SECOND_PLAY_SHARE`] of
+/// what the first play grew: a cache or high-water mark filled by the first play, which
+/// the reports after are judged against.
+fn judge_growth(warm: &[&Report], what: &str, f: Measure) -> Result<Judged, Failure> {
+    let mb = |b: i64| b as f64 / 1048576.0;
+    let (mut base, mut worst, mut filled, mut paired) = (f(warm[0]), 0.0f64, String::new(), false);
+    for (i, r) in warm.iter().enumerate().skip(1) {
+        if std::mem::take(&mut paired) {
+            continue;
+        }
+        let grew = f(r) as f64 / base.max(1) as f64 - 1.0;
+        if grew <= RSS_TOLERANCE {
+            worst = worst.max(grew);
+            continue;
+        }
+        let Some(second) = warm.get(i + 1).filter(|n| n.again && !r.again) else {
+            let message = format!(
+                "{what} grew by {:.1}% from {:.1} MB at frame {} to frame {} (limit {:.0}%)",
+                grew * 100.0,
+                mb(base as i64),
+                warm[0].frame,
+                r.frame,
+                RSS_TOLERANCE * 100.0
+            );
+            return Err(Failure { message, frame: r.frame, repeatable: !r.again });
+        };
+        let first_play = f(r) as i64 - f(warm[i - 1]) as i64;
+        let second_play = f(second) as i64 - f(r) as i64;
+        if second_play as f64 > SECOND_PLAY_SHARE * first_play.max(0) as f64 {
+            let message = format!(
+                "{what} grew by {:+.1} MB in the frames to {} and by {:+.1} MB when the same events were played again \
+                 (more than {:.0}% of the first time: a leak, not a cache filling up)",
+                mb(first_play),
+                r.frame,
+                mb(second_play),
+                SECOND_PLAY_SHARE * 100.0
+            );
+            return Err(Failure::final_at(r.frame, message));
+        }
+        filled += &format!(
+            " (a cache filled by frame {}: {:+.1} MB, and {:+.1} MB when the same events were played again)",
+            r.frame,
+            mb(first_play),
+            mb(second_play)
+        );
+        (base, paired) = (base.max(f(second)), true);
+    }
+    Ok(Judged { worst, filled })
+}
+
+/// How much of a first play's growth a second play of the same events may add and still
+/// be a cache filling up rather than a leak: a quarter.
+pub const SECOND_PLAY_SHARE: f64 = 0.25;
 
 /// One quantity the soak's verdict watches, in bytes.
 type Measure = fn(&Report) -> u64;
@@ -601,6 +743,7 @@ mod tests {
             allocator_reserved,
             device_memory_in_heap,
             rust_heap,
+            again: false,
         }
     }
 
@@ -623,10 +766,16 @@ mod tests {
         );
         let leak = judge(vec![report(1000, 500, 30), report(2000, 800, 40), report(3000, 800, 41)]);
         assert!(leak.is_err_and(|e| e.contains("live wgpu objects changed")));
-        // A leak goes on growing through the second half.
+        // A leak goes on growing through the second half: the first report over the limit
+        // fails.
         let grown =
             judge(vec![report(1000, 800, 40), report(2000, 800, 40), report(3000, 850, 40), report(4000, 900, 40)]);
-        assert!(grown.as_ref().is_err_and(|e| e.contains("drivers' heap grew by 12.5%")), "{grown:?}");
+        assert!(
+            grown
+                .as_ref()
+                .is_err_and(|e| e.contains("drivers' heap grew by 6.2% from 400.0 MB at frame 2000 to frame 3000")),
+            "{grown:?}"
+        );
         assert!(judge(vec![report(100, 800, 40)]).is_ok_and(|v| v.contains("too few")));
         // Memory outside the heap (mapped by a driver) that grows: the resident size less
         // the heap's free bytes moves, the heap does not.
@@ -715,6 +864,65 @@ mod tests {
         let tail = events(&mut replay, 1..=400 - 250 + warm_up + 1);
         assert!(tail.len() > 20, "{}", tail.len());
         assert_eq!(tail, all.into_iter().filter(|(f, _)| *f >= 250).collect::<Vec<_>>());
+    }
+
+    /// Plays a soak of `frames` frames on the event stream alone, its reports' drivers'
+    /// heap from `drivers_mb(frame, again)`: the events applied, by frame, and the reports.
+    fn play(mut c: Chaos, frames: u64, drivers_mb: impl Fn(u64, bool) -> u64) -> (Vec<(u64, Event)>, Chaos) {
+        let (s, mut events) = (Settings::default(), Vec::new());
+        for tick in 1.. {
+            let frame = c.frame_of(tick);
+            match c.step(frame, &s) {
+                Step::Event(e) => events.push((frame, e)),
+                Step::Report => {
+                    let mb = drivers_mb(frame, c.again);
+                    c.record(Report { heap: HeapStats { in_use: mb << 20, free: 0 }, ..report(frame, 900, 40) });
+                }
+                _ => {}
+            }
+            if frame >= frames {
+                break;
+            }
+        }
+        (events, c)
+    }
+
+    #[test]
+    fn a_report_that_grew_plays_its_frames_again_with_the_same_events_and_the_run_goes_on_as_without() {
+        // The drivers' heap steps from 300 to 340 MB in the frames to 3000, once: a cache.
+        let cache = |frame, _again| if frame < 3000 { 300 } else { 340 };
+        let (whole, c) = play(Chaos::new(5, 1000).unwrap(), 4000, cache);
+        assert!(c.verdict().is_err_and(|e| e.contains("drivers' heap grew by 13.3%")), "without a second play");
+        let (played, c) = play(Chaos::new(5, 1000).unwrap().ending_at(4000), 4000, cache);
+        let frames: Vec<(u64, bool)> = c.reports.iter().map(|r| (r.frame, r.again)).collect();
+        assert_eq!(frames, [(1000, false), (2000, false), (3000, false), (3000, true), (4000, false)]);
+        let interval = whole.iter().filter(|(f, _)| (2001..=3000).contains(f)).cloned().collect::<Vec<_>>();
+        let (before, after) = whole.split_at(whole.iter().position(|(f, _)| *f > 3000).unwrap());
+        assert!(interval.len() > 100, "{}", interval.len());
+        assert_eq!(played, [before, &interval, after].concat(), "the same events twice, then the run's own");
+        let v = c.verdict();
+        assert!(v.as_ref().is_ok_and(|v| v.contains("a cache filled by frame 3000: +40.0 MB, and +0.0 MB")), "{v:?}");
+        // A leak grows again in the second play, and fails.
+        let leak = |frame: u64, again| 300 + 20 * (frame / 1000) + 20 * u64::from(again);
+        let (_, c) = play(Chaos::new(5, 1000).unwrap().ending_at(4000), 4000, leak);
+        let v = c.verdict();
+        assert!(v.as_ref().is_err_and(|e| e.contains("by +20.0 MB when the same events were played again")), "{v:?}");
+    }
+
+    #[test]
+    fn a_second_play_judges_the_reports_after_it_against_the_filled_cache() {
+        let at = |frame, again, mb: u64| Report {
+            again,
+            heap: HeapStats { in_use: mb << 20, free: 0 },
+            ..report(frame, 900, 40)
+        };
+        let filled = [at(1000, false, 300), at(2000, false, 300), at(3000, false, 340), at(3000, true, 341)];
+        let then = |mb| judge([filled.as_slice(), &[at(4000, false, mb)]].concat());
+        assert!(then(350).is_ok(), "within 5% of the second play's 341 MB");
+        assert!(then(370).is_err_and(|e| e.contains("drivers' heap grew by 8.5%")));
+        // A second play that grows by more than a quarter of the first is a leak.
+        let slow = judge(vec![at(1000, false, 300), at(2000, false, 300), at(3000, false, 320), at(3000, true, 330)]);
+        assert!(slow.is_err_and(|e| e.contains("a leak, not a cache filling up")));
     }
 
     #[test]

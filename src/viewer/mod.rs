@@ -101,6 +101,10 @@ pub fn run_script(settings: Settings, script: Script) -> Result<(), ViewerError>
     let chaos = match script.chaos {
         Some(seed) => Some(
             chaos::Chaos::new(seed, script.chaos_report_every)
+                .map(|c| match script.frames {
+                    Some(n) => c.ending_at(n.into()),
+                    None => c,
+                })
                 .map(|mut c| {
                     if let Some(from) = script.chaos_from {
                         c.replay_from(from, &settings);
@@ -825,8 +829,9 @@ impl ApplicationHandler for App {
                 self.ticks += 1;
                 let mut frame = self.ticks as u64;
                 if let Some(c) = self.chaos.as_mut() {
+                    state.chaos_step(c, c.frame_of(frame), &self.settings, self.script.size)?;
+                    // A report that grew plays its frames again: the run's frame goes back.
                     frame = c.frame_of(frame);
-                    state.chaos_step(c, frame, &self.settings, self.script.size)?;
                 }
                 step_script(&self.script, frame, state, event_loop)
             }),
