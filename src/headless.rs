@@ -52,6 +52,12 @@ impl Headless {
         self.finish(info)
     }
 
+    /// Submits one frame and returns at once, as a window's frame loop does: the GPU may
+    /// still be running it.
+    pub fn submit(&mut self) -> Result<(), GpuError> {
+        self.renderer.render(&self.ctx, &self.output_view).map(|_| ())
+    }
+
     /// Renders `frames` frames of the same view and waits for the last: animation time
     /// starts at `animation.time_s` and advances by 1/`animation.frame_rate` per frame,
     /// with `animation.wind`, so temporal techniques accumulate as they would live.

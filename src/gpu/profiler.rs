@@ -4,6 +4,13 @@
 //! resolves and reads the pairs back. On devices without timestamp support every call
 //! is a no-op and `read` returns nothing, so callers fall back to CPU wall time.
 //!
+//! Each frame's pairs go to one of [`READBACK_SLOTS`] mappable buffers. `bench` waits
+//! for the frame it just submitted ([`GpuProfiler::read`]); the viewer takes the newest
+//! frame the GPU has finished ([`GpuProfiler::read_latest`]) and never waits, so that the
+//! CPU's work on the next frame overlaps the GPU's on this one. On lavapipe a submit runs
+//! most of its frame before it returns, so this gains only about 1 ms of the viewer's
+//! 45 ms frame at 640×360; on a GPU, waiting idles the CPU for the GPU's whole frame.
+//!
 //! lavapipe writes a timestamp only when it next flushes its rasterizer, and a compute
 //! dispatch does not flush: the timestamp that opens a compute pass was written after
 //! the dispatch had run, so the pass read near zero and its time fell between passes
@@ -12,14 +19,24 @@
 //! empty render pass just before it.
 
 use std::ops::Range;
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::Arc;
 
 const MAX_PASSES: u32 = 32;
+
+/// Frames whose timestamps may be in flight at once: the frame latency the viewer's
+/// surface allows (2), and one being read.
+pub const READBACK_SLOTS: usize = 3;
 
 /// Timestamp queries for up to 32 passes a frame, and the buffers that read them back.
 pub struct GpuProfiler {
     queries: Option<wgpu::QuerySet>,
     resolve: Option<wgpu::Buffer>,
-    readback: Option<wgpu::Buffer>,
+    slots: Vec<Slot>,
+    /// The slot the last [`GpuProfiler::resolve`] copied into, not yet asked to map.
+    written: Option<usize>,
+    /// Frames resolved so far: a slot's age.
+    resolved: u64,
     names: Vec<&'static str>,
     period_ns: f32,
     /// A 1×1 target for the empty render pass that opens each compute pass's interval
@@ -48,7 +65,11 @@ impl GpuProfiler {
             }),
             resolve: enabled
                 .then(|| make(wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC, "ts resolve")),
-            readback: enabled.then(|| make(wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ, "ts readback")),
+            slots: (0..if enabled { READBACK_SLOTS } else { 0 })
+                .map(|_| Slot::new(make(wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ, "ts readback")))
+                .collect(),
+            written: None,
+            resolved: 0,
             names: Vec::with_capacity(MAX_PASSES as usize),
             period_ns: queue.get_timestamp_period(),
             flush_target: (enabled && cpu).then(|| {
@@ -133,47 +154,136 @@ impl GpuProfiler {
         })
     }
 
-    /// Records the resolve and the copy into the mappable buffer; call before submit.
-    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
-        let (Some(q), Some(res), Some(rb)) = (&self.queries, &self.resolve, &self.readback) else {
+    /// Records the resolve and the copy into a free readback slot (or over the last
+    /// frame's copy, where nothing read it); call before submit. Where every slot is still
+    /// in flight (a reader that falls behind), this frame's timestamps are dropped.
+    pub fn resolve(&mut self, encoder: &mut wgpu::CommandEncoder) {
+        let (Some(q), Some(res)) = (&self.queries, &self.resolve) else {
             return;
         };
         let n = self.names.len() as u32 * 2;
+        // A copy not yet read is replaced: its frame's timestamps were never asked for.
+        let free = self.written.or_else(|| self.slots.iter().position(|s| s.state == SlotState::Free));
         if n == 0 {
             return;
         }
+        let Some(i) = free else {
+            return;
+        };
         encoder.resolve_query_set(q, 0..n, res, 0);
-        encoder.copy_buffer_to_buffer(res, 0, rb, 0, n as u64 * 8);
+        let slot = &mut self.slots[i];
+        encoder.copy_buffer_to_buffer(res, 0, &slot.buffer, 0, n as u64 * 8);
+        slot.names.clone_from(&self.names);
+        self.resolved += 1;
+        (slot.state, slot.frame, self.written) = (SlotState::Written, self.resolved, Some(i));
     }
 
-    /// Blocks until the frame's timestamps are available and returns them.
-    pub fn read(&self, device: &wgpu::Device) -> PassTimes {
-        let Some(rb) = &self.readback else {
+    /// Blocks until the timestamps of the frame just submitted are available and returns
+    /// them (nothing where that frame's were dropped).
+    pub fn read(&mut self, device: &wgpu::Device) -> PassTimes {
+        let Some(i) = self.written.take() else {
             return Vec::new();
         };
-        let n = self.names.len() as u64 * 2;
-        if n == 0 {
-            return Vec::new();
-        }
-        let slice = rb.slice(..n * 8);
-        slice.map_async(wgpu::MapMode::Read, |_| {});
+        self.slots[i].map();
         if device.poll(wgpu::PollType::wait_indefinitely()).is_err() {
             return Vec::new();
         }
-        let ticks: Vec<u64> = match slice.get_mapped_range() {
-            Ok(view) => view.chunks_exact(8).map(|b| u64::from_le_bytes(b.try_into().unwrap())).collect(),
-            Err(_) => return Vec::new(),
-        };
-        rb.unmap();
+        self.slots[i].take(self.period_ns).unwrap_or_default()
+    }
+
+    /// The timestamps of the newest frame the GPU has finished, without waiting; `None`
+    /// where no frame finished since the last call. Older finished frames are dropped.
+    pub fn read_latest(&mut self, device: &wgpu::Device) -> Option<PassTimes> {
+        if let Some(i) = self.written.take() {
+            self.slots[i].map();
+        }
+        let _ = device.poll(wgpu::PollType::Poll);
+        let newest =
+            self.slots.iter().enumerate().filter(|(_, s)| s.mapped() == Some(true)).max_by_key(|(_, s)| s.frame);
+        let newest = newest.map(|(i, _)| i);
+        let mut times = None;
+        for (i, slot) in self.slots.iter_mut().enumerate() {
+            match slot.mapped() {
+                Some(true) if Some(i) == newest => times = slot.take(self.period_ns),
+                Some(_) => slot.free(),
+                None => {}
+            }
+        }
+        times
+    }
+}
+
+/// Whether a readback slot is free, holds a copy not yet asked to map, or is mapping.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum SlotState {
+    Free,
+    Written,
+    Mapping,
+}
+
+/// One frame's timestamps on their way back: the mappable buffer, the frame's pass names,
+/// and the map's outcome as the callback left it.
+struct Slot {
+    buffer: wgpu::Buffer,
+    names: Vec<&'static str>,
+    state: SlotState,
+    frame: u64,
+    /// 0 while mapping, 1 mapped, 2 failed.
+    outcome: Arc<AtomicU8>,
+}
+
+impl Slot {
+    fn new(buffer: wgpu::Buffer) -> Self {
+        let names = Vec::with_capacity(MAX_PASSES as usize);
+        Slot { buffer, names, state: SlotState::Free, frame: 0, outcome: Arc::new(AtomicU8::new(0)) }
+    }
+
+    /// Asks for the copy to be mapped; call after the submit that holds it.
+    fn map(&mut self) {
+        self.outcome.store(0, Ordering::Relaxed);
+        let outcome = self.outcome.clone();
+        let bytes = self.names.len() as u64 * 16;
+        self.buffer.slice(..bytes).map_async(wgpu::MapMode::Read, move |r| {
+            outcome.store(if r.is_ok() { 1 } else { 2 }, Ordering::Release);
+        });
+        self.state = SlotState::Mapping;
+    }
+
+    /// While mapping: `Some(true)` once mapped, `Some(false)` once the map failed.
+    fn mapped(&self) -> Option<bool> {
+        let outcome = self.outcome.load(Ordering::Acquire);
+        (self.state == SlotState::Mapping && outcome != 0).then_some(outcome == 1)
+    }
+
+    /// Unmaps (where mapped) and frees the slot.
+    fn free(&mut self) {
+        if self.outcome.load(Ordering::Acquire) == 1 {
+            self.buffer.unmap();
+        }
+        self.state = SlotState::Free;
+    }
+
+    /// The mapped frame's milliseconds per pass; frees the slot.
+    fn take(&mut self, period_ns: f32) -> Option<PassTimes> {
+        let times = (self.mapped() == Some(true)).then(|| self.times(period_ns)).flatten();
+        self.free();
+        times
+    }
+
+    fn times(&self, period_ns: f32) -> Option<PassTimes> {
+        let view = self.buffer.slice(..self.names.len() as u64 * 16).get_mapped_range().ok()?;
+        let ticks = view.chunks_exact(8).map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")));
+        let mut pairs = ticks.clone().step_by(2).zip(ticks.skip(1).step_by(2));
         // Passes that share a name (the levels of a tree) are one entry: their sum.
         let mut out: PassTimes = Vec::with_capacity(self.names.len());
-        for (name, t) in self.names.iter().zip(ticks.chunks_exact(2)) {
-            let ms = t[1].saturating_sub(t[0]) as f64 * self.period_ns as f64 * 1e-6;
+        for name in &self.names {
+            let (start, end) = pairs.next()?;
+            let ms = end.saturating_sub(start) as f64 * period_ns as f64 * 1e-6;
             match out.iter_mut().find(|(n, _)| n == name) {
                 Some((_, total)) => *total += ms,
                 None => out.push((name, ms)),
             }
         }
-        out
+        Some(out)
     }
 }

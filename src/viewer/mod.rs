@@ -568,9 +568,10 @@ impl State {
         self.ctx.queue.present(frame);
         self.ctx.check("a viewer frame")?;
         let cpu_ms = now.elapsed().as_secs_f64() * 1e3;
-        let passes = self.renderer.profiler.read(&self.ctx.device);
-        let gpu = !passes.is_empty();
-        self.ui.timings.update(passes, cpu_ms, gpu, self.renderer.shadow_cached);
+        // The newest frame the GPU has finished: waiting for this one's would stall the
+        // next frame's CPU work behind it.
+        let passes = self.renderer.profiler.read_latest(&self.ctx.device);
+        self.ui.timings.update(passes, cpu_ms, self.renderer.profiler.enabled());
         if screenshot {
             self.screenshot(&unused_screenshot_path(), &jobs, ppp)?;
         }

@@ -9,15 +9,21 @@ pub struct Timings {
     /// CPU milliseconds for the whole frame, the fallback without timestamps.
     pub cpu_frame_ms: f64,
     pub gpu: bool,
-    /// The last frame reused the shadow map: its row reads "cached".
+    /// The shown frame reused the shadow map: its row reads "cached".
     pub shadow_cached: bool,
     fps: f64,
 }
 
 impl Timings {
-    pub fn update(&mut self, passes: Vec<(&'static str, f64)>, cpu_frame_ms: f64, gpu: bool, shadow_cached: bool) {
-        self.passes = passes;
-        self.shadow_cached = shadow_cached;
+    /// A frame's figures; `passes` is `None` where no newer frame's timestamps came back,
+    /// and the last ones stay. Those passes may be a frame or two older than this one, so
+    /// whether their frame kept its shadow map is read from them (no shadow pass), not
+    /// from the current frame.
+    pub fn update(&mut self, passes: Option<Vec<(&'static str, f64)>>, cpu_frame_ms: f64, gpu: bool) {
+        if let Some(passes) = passes {
+            self.shadow_cached = !passes.iter().any(|(name, _)| *name == "shadow");
+            self.passes = passes;
+        }
         self.cpu_frame_ms = cpu_frame_ms;
         self.gpu = gpu;
         let fps = 1000.0 / cpu_frame_ms.max(1e-3);
