@@ -305,7 +305,7 @@ impl Chaos {
             allocator_reserved: 0,
             device_memory_in_heap: device.adapter_info().device_type == wgpu::DeviceType::Cpu,
             rust_heap: rust_heap_bytes(),
-            again: false,
+            again: self.again,
         };
         if let Some(a) = device.generate_allocator_report() {
             report.allocations = a.allocations.into_iter().map(|a| (a.name, a.size)).collect();
