@@ -162,12 +162,11 @@ impl GpuProfiler {
             return;
         };
         let n = self.names.len() as u32 * 2;
-        // A copy not yet read is replaced: its frame's timestamps were never asked for.
-        let free = self.written.or_else(|| self.slots.iter().position(|s| s.state == SlotState::Free));
         if n == 0 {
             return;
         }
-        let Some(i) = free else {
+        // A copy not yet read is replaced: its frame's timestamps were never asked for.
+        let Some(i) = self.written.or_else(|| self.slots.iter().position(|s| !s.mapping)) else {
             return;
         };
         encoder.resolve_query_set(q, 0..n, res, 0);
@@ -175,7 +174,7 @@ impl GpuProfiler {
         encoder.copy_buffer_to_buffer(res, 0, &slot.buffer, 0, n as u64 * 8);
         slot.names.clone_from(&self.names);
         self.resolved += 1;
-        (slot.state, slot.frame, self.written) = (SlotState::Written, self.resolved, Some(i));
+        (slot.frame, self.written) = (self.resolved, Some(i));
     }
 
     /// Blocks until the timestamps of the frame just submitted are available and returns
@@ -213,20 +212,14 @@ impl GpuProfiler {
     }
 }
 
-/// Whether a readback slot is free, holds a copy not yet asked to map, or is mapping.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum SlotState {
-    Free,
-    Written,
-    Mapping,
-}
-
 /// One frame's timestamps on their way back: the mappable buffer, the frame's pass names,
 /// and the map's outcome as the callback left it.
 struct Slot {
     buffer: wgpu::Buffer,
     names: Vec<&'static str>,
-    state: SlotState,
+    /// Asked to map and not yet freed. A slot that is not is free, unless it is the
+    /// profiler's `written` one.
+    mapping: bool,
     frame: u64,
     /// 0 while mapping, 1 mapped, 2 failed.
     outcome: Arc<AtomicU8>,
@@ -235,24 +228,28 @@ struct Slot {
 impl Slot {
     fn new(buffer: wgpu::Buffer) -> Self {
         let names = Vec::with_capacity(MAX_PASSES as usize);
-        Slot { buffer, names, state: SlotState::Free, frame: 0, outcome: Arc::new(AtomicU8::new(0)) }
+        Slot { buffer, names, mapping: false, frame: 0, outcome: Arc::new(AtomicU8::new(0)) }
     }
 
     /// Asks for the copy to be mapped; call after the submit that holds it.
     fn map(&mut self) {
         self.outcome.store(0, Ordering::Relaxed);
         let outcome = self.outcome.clone();
-        let bytes = self.names.len() as u64 * 16;
-        self.buffer.slice(..bytes).map_async(wgpu::MapMode::Read, move |r| {
+        self.buffer.slice(..self.bytes()).map_async(wgpu::MapMode::Read, move |r| {
             outcome.store(if r.is_ok() { 1 } else { 2 }, Ordering::Release);
         });
-        self.state = SlotState::Mapping;
+        self.mapping = true;
+    }
+
+    /// The copy's size: a start and an end tick per pass.
+    fn bytes(&self) -> u64 {
+        self.names.len() as u64 * 16
     }
 
     /// While mapping: `Some(true)` once mapped, `Some(false)` once the map failed.
     fn mapped(&self) -> Option<bool> {
         let outcome = self.outcome.load(Ordering::Acquire);
-        (self.state == SlotState::Mapping && outcome != 0).then_some(outcome == 1)
+        (self.mapping && outcome != 0).then_some(outcome == 1)
     }
 
     /// Unmaps (where mapped) and frees the slot.
@@ -260,7 +257,7 @@ impl Slot {
         if self.outcome.load(Ordering::Acquire) == 1 {
             self.buffer.unmap();
         }
-        self.state = SlotState::Free;
+        self.mapping = false;
     }
 
     /// The mapped frame's milliseconds per pass; frees the slot.
@@ -271,7 +268,7 @@ impl Slot {
     }
 
     fn times(&self, period_ns: f32) -> Option<PassTimes> {
-        let view = self.buffer.slice(..self.names.len() as u64 * 16).get_mapped_range().ok()?;
+        let view = self.buffer.slice(..self.bytes()).get_mapped_range().ok()?;
         let ticks = view.chunks_exact(8).map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")));
         let mut pairs = ticks.clone().step_by(2).zip(ticks.skip(1).step_by(2));
         // Passes that share a name (the levels of a tree) are one entry: their sum.

@@ -343,11 +343,10 @@ impl Chaos {
         self.record(report)
     }
 
-    /// Keeps a report (marked as a second play where it is one) and decides what plays
-    /// next.
+    /// Keeps a report and decides what plays next.
     fn record(&mut self, report: Report) -> &Report {
         let frame = report.frame;
-        self.reports.push(Report { again: self.again, ..report });
+        self.reports.push(report);
         self.play_again_if_grown(frame);
         self.reports.last().expect("just pushed")
     }
@@ -875,8 +874,8 @@ mod tests {
             match c.step(frame, &s) {
                 Step::Event(e) => events.push((frame, e)),
                 Step::Report => {
-                    let mb = drivers_mb(frame, c.again);
-                    c.record(Report { heap: HeapStats { in_use: mb << 20, free: 0 }, ..report(frame, 900, 40) });
+                    let (mb, again) = (drivers_mb(frame, c.again), c.again);
+                    c.record(Report { again, heap: HeapStats { in_use: mb << 20, free: 0 }, ..report(frame, 900, 40) });
                 }
                 _ => {}
             }

@@ -101,11 +101,10 @@ pub fn run_script(settings: Settings, script: Script) -> Result<(), ViewerError>
     let chaos = match script.chaos {
         Some(seed) => Some(
             chaos::Chaos::new(seed, script.chaos_report_every)
-                .map(|c| match script.frames {
-                    Some(n) => c.ending_at(n.into()),
-                    None => c,
-                })
                 .map(|mut c| {
+                    if let Some(n) = script.frames {
+                        c = c.ending_at(n.into());
+                    }
                     if let Some(from) = script.chaos_from {
                         c.replay_from(from, &settings);
                     }
