@@ -92,29 +92,46 @@ fn hard_visibility(uv: vec2<f32>, depth: f32) -> f32 {
 }
 
 // Lit fraction of the part of the sun's disk the moon leaves visible, from `world`:
-// `hard` PCF, or `sun_disk` (sun_disk.wgsl) with its kernel turned per pixel. Its
+// `hard` PCF, or `sun_disk` (sun_disk.wgsl) with its filter turned per pixel. Its
 // narrowest filter is the hard tent's half-width, so it is never sharper than `hard`.
-fn sun_visibility(world: vec3<f32>, n: vec3<f32>, pixel: vec2<f32>) -> f32 {
+// `needed`: whether the fragment uses the answer. With a search shared by the quad
+// (quad_shared.wgsl) every fragment of the quad takes its share of the search, needed or
+// not, so the search runs in quad-uniform control flow.
+fn sun_visibility(world: vec3<f32>, n: vec3<f32>, pixel: vec2<f32>, needed: bool) -> f32 {
     let p = shadow_position(world, n);
-    if (any(p.xy < vec2<f32>(0.0)) || any(p.xy > vec2<f32>(1.0)) || p.z > 1.0) {
-        return 1.0;
-    }
-    if (!SUN_DISK) {
-        return hard_visibility(p.xy, p.z);
+    let inside = all(p.xy >= vec2<f32>(0.0)) && all(p.xy <= vec2<f32>(1.0)) && p.z <= 1.0;
+    let counts_own = needed && inside;
+    if (!SUN_DISK || QUAD_LANES == 1u) {
+        if (!counts_own) {
+            return 1.0;
+        }
+        if (!SUN_DISK) {
+            return hard_visibility(p.xy, p.z);
+        }
     }
     let r = Receiver(p.xy, p.z, receiver_slope(n));
     let texel = max(frame.shadow_x.w, frame.shadow_y.w) / f32(textureDimensions(shadow_map).x);
-    let taps = u32(frame_branch.shadow_soft.y);
-    return sun_disk_lit(shadow_texels, shadow_map, shadow_sampler, r, u32(frame_branch.shadow_soft.z), taps, turn_of(pixel_noise(pixel) * 6.2831853), (frame.shadow.w + 0.5) * texel);
+    let turn = turn_of(pixel_noise(pixel) * 6.2831853);
+    let shared_turn = turn_of(pixel_noise(quad_pixel(pixel)) * 6.2831853);
+    let gap = blocker_gap(shadow_texels, r, u32(frame_branch.shadow_soft.z), turn, shared_turn, quad_lane(pixel), counts_own);
+    if (gap <= 0.0 || !counts_own) {
+        return 1.0;
+    }
+    // A disk image no wider than the hard tent's half-width is filtered as the tent: the
+    // same width, in 4 taps where the spiral takes 8 and grain. Under leaves a few metres
+    // up that is most of the shade.
+    let min_radius = (frame.shadow.w + 0.5) * texel;
+    if (gap * frame.sun_disk.x <= min_radius) {
+        return hard_visibility(p.xy, p.z);
+    }
+    return disk_filter(shadow_map, shadow_sampler, r, gap, u32(frame_branch.shadow_soft.y), turn, min_radius);
 }
 
 // The shaded radiance (rgb) and the fraction of the whole sun disk visible (a).
 // An opaque surface facing away from the sun hides the disk itself: no lookup.
 fn shade(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f32, sky_view: f32, pixel: vec2<f32>) -> vec4<f32> {
-    var vis = 0.0;
-    if (translucency > 0.0 || dot(n, frame.sun_dir.xyz) > 0.0) {
-        vis = sun_visibility(world, n, pixel);
-    }
+    let needed = translucency > 0.0 || dot(n, frame.sun_dir.xyz) > 0.0;
+    let vis = select(0.0, sun_visibility(world, n, pixel, needed), needed);
     return vec4<f32>(shade_lit(world, n, albedo, translucency, sky_view, vis), vis * frame.sun_disk.y);
 }
 

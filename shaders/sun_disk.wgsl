@@ -19,7 +19,7 @@ const GOLDEN_TURN: vec2<f32> = vec2<f32>(-0.73736887, 0.67549029);
 // a polynomial of tens of instructions, and two of them cost a tap as much as its fetch.
 // Over 256 taps the rotation's rounding moves a direction by about 1e-5 radians.
 fn golden_turn(d: vec2<f32>) -> vec2<f32> {
-    return vec2<f32>(d.x * GOLDEN_TURN.x - d.y * GOLDEN_TURN.y, d.x * GOLDEN_TURN.y + d.y * GOLDEN_TURN.x);
+    return turn_by(d, GOLDEN_TURN);
 }
 
 // A per-pixel value in 0..1 (the PCG hash, Jarzynski & Olano 2020): the kernel's
@@ -79,23 +79,34 @@ fn metres_to_uv(o: vec2<f32>) -> vec2<f32> {
 // far as that one's cone: most taps then land where a blocker can count, so the thin
 // slivers of blocked disk at a penumbra's inner rim are found. Where the scouts find
 // nothing above the receiver at all, the search ends early.
-fn blocker_gap(texels: texture_2d<f32>, r: Receiver, taps: u32, turn: vec2<f32>) -> f32 {
+// `QUAD_LANES` invocations may share the search's rest (quad_shared.wgsl): each makes its
+// own scouts, turned by `turn`, but of the rest lane `lane` makes taps lane,
+// lane + QUAD_LANES, … of one spiral turned by `shared_turn`, and each sums all lanes'
+// finds. The scouts stay each pixel's own because they decide, for that pixel alone,
+// whether anything is above it at all: where a pixel is wider than the blockers' cones
+// (the canopy seen from afar), a neighbour's scouts say nothing of it. A lane with
+// `counts_own` false still takes its share of the reads, for its neighbours, but counts
+// nothing of its own.
+fn blocker_gap(texels: texture_2d<f32>, r: Receiver, taps: u32, turn: vec2<f32>, shared_turn: vec2<f32>, lane: u32, counts_own: bool) -> f32 {
     let tan_radius = frame.sun_disk.x;
     var reach = max((r.depth - frame.shadow_depth.y) * frame.shadow_depth.x, 0.0) * tan_radius;
-    let map = map_texels(texels, r);
+    let map = map_texels(texels, r, counts_own);
     // A quarter of the taps, at least one (none of none).
     let scout = min(max(taps / 4u, 1u), taps);
     var dir = turn;
-    var found = Blockers(0.0, 0.0, 0.0);
+    var own = Blockers(0.0, 0.0, 0.0);
     // Of four or more scouts the first reads the centre; the others spread evenly over the
     // area.
     for (var i = 0u; i < scout; i++) {
         let radius = select(sqrt((f32(i) + 0.5) / f32(scout)), 0.0, i == 0u && scout >= 4u);
-        found = add_blocker(found, texels, map, dir, radius * reach);
+        own = add_blocker(own, texels, map, dir, radius * reach);
         dir = golden_turn(dir);
     }
     // Nothing at all above the receiver anywhere four or more scouts looked: lit open
-    // ground, which is most of a sunny frame, stops here.
+    // ground, which is most of a sunny frame, stops here, where every lane of the quad
+    // does; a lane alone in that still reads its share of the rest for the others.
+    let found = quad_blockers(own);
+    let alone_lit = own.highest <= 0.0 && scout >= 4u;
     if (found.highest <= 0.0 && scout >= 4u) {
         return 0.0;
     }
@@ -105,13 +116,35 @@ fn blocker_gap(texels: texture_2d<f32>, r: Receiver, taps: u32, turn: vec2<f32>)
     // After the scouts every fourth tap crowds toward the centre, for low blockers and
     // their narrow cones.
     let rest = taps - scout;
-    for (var k = 0u; k < rest; k++) {
-        let u = (f32(k) + 0.5) / f32(rest);
+    let rest_share = (rest + QUAD_LANES - 1u) / QUAD_LANES;
+    dir = spiral_start(shared_turn, lane);
+    var more = Blockers(0.0, 0.0, 0.0);
+    for (var j = 0u; j < rest_share; j++) {
+        let k = j * QUAD_LANES + lane;
+        let u = (f32(k) + 0.5) / f32(rest_share * QUAD_LANES);
         let radius = select(sqrt(u), u * u, k % 4u == 0u);
-        found = add_blocker(found, texels, map, dir, radius * reach);
+        more = add_blocker(more, texels, map, dir, radius * reach);
+        dir = turn_by(dir, QUAD_TURN);
+    }
+    more = quad_blockers(more);
+    let sum = found.sum + more.sum;
+    let count = found.count + more.count;
+    return select(0.0, sum / max(count, 1.0), count > 0.0 && !alone_lit);
+}
+
+// The spiral's direction for tap `lane`, the first of that lane's share: `turn` turned
+// `lane` golden angles.
+fn spiral_start(turn: vec2<f32>, lane: u32) -> vec2<f32> {
+    var dir = turn;
+    for (var i = 0u; i < lane; i++) {
         dir = golden_turn(dir);
     }
-    return select(0.0, found.sum / max(found.count, 1.0), found.count > 0.0);
+    return dir;
+}
+
+// `d` turned by the angle whose cos and sin are `by`.
+fn turn_by(d: vec2<f32>, by: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(d.x * by.x - d.y * by.y, d.x * by.y + d.y * by.x);
 }
 
 // What a blocker search has found so far: the highest gap read, and the sum and count of
@@ -125,8 +158,9 @@ struct Blockers {
 // `found` with the tap `distance` metres from the receiver along the unit `dir`.
 fn add_blocker(found: Blockers, texels: texture_2d<f32>, map: MapTexels, dir: vec2<f32>, distance: f32) -> Blockers {
     let gap = map_height(texels, map, dir * distance);
-    let counts = gap > 0.0 && distance <= gap * frame.sun_disk.x;
-    return Blockers(max(found.highest, gap), found.sum + select(0.0, gap, counts), found.count + select(0.0, 1.0, counts));
+    let counts = map.counts_own && gap > 0.0 && distance <= gap * frame.sun_disk.x;
+    let highest = select(found.highest, max(found.highest, gap), map.counts_own);
+    return Blockers(highest, found.sum + select(0.0, gap, counts), found.count + select(0.0, 1.0, counts));
 }
 
 // A receiver's place on the map in texels, and the map's texels per metre along its axes
@@ -136,12 +170,14 @@ struct MapTexels {
     centre: vec2<f32>,
     per_metre: vec2<f32>,
     size: vec2<i32>,
+    // Whether the receiver's finds count (a lane that only reads for its quad's others).
+    counts_own: bool,
 };
 
-fn map_texels(texels: texture_2d<f32>, r: Receiver) -> MapTexels {
+fn map_texels(texels: texture_2d<f32>, r: Receiver, counts_own: bool) -> MapTexels {
     let size = vec2<i32>(textureDimensions(texels));
     let s = vec2<f32>(size);
-    return MapTexels(r, r.uv * s, s * metres_to_uv(vec2<f32>(1.0)), size);
+    return MapTexels(r, r.uv * s, s * metres_to_uv(vec2<f32>(1.0)), size, counts_own);
 }
 
 // How far above the receiver's plane, along the light, the map's surface lies at
@@ -152,12 +188,32 @@ fn map_height(texels: texture_2d<f32>, map: MapTexels, o: vec2<f32>) -> f32 {
     return (r.depth + dot(r.slope, o) - textureLoad(texels, texel, 0).r) * frame.shadow_depth.x;
 }
 
+// A bilinear comparison averages about a texel of the map, so a disk image of area A
+// texels² is measured as well by about A·`DISK_TAPS_PER_TEXEL` taps as by more. Below
+// `MIN_DISK_TAPS` the per-pixel turn of the spiral shows as grain.
+const DISK_TAPS_PER_TEXEL: f32 = 1.0;
+const MIN_DISK_TAPS: u32 = 8u;
+
+// The taps a disk image `radius` metres wide needs on `map`, at most `taps`: under leaves
+// close above the ground the image is a texel or two wide and a handful of taps measure
+// it; a pinhole's wide image takes all of them.
+fn disk_taps(map: texture_depth_2d, radius: f32, taps: u32) -> u32 {
+    let texel = max(frame.shadow_x.w, frame.shadow_y.w) / f32(textureDimensions(map).x);
+    let r = radius / texel;
+    let wanted = u32(ceil(min(DISK_TAPS_PER_TEXEL * PI * r * r, f32(taps))));
+    return clamp(wanted, min(MIN_DISK_TAPS, taps), taps);
+}
+
 // Lit fraction of the visible disk for blockers `gap` metres above: `taps` bilinear
-// comparisons over the visible disk's image, at least `min_radius` metres wide.
+// comparisons over the visible disk's image, at least `min_radius` metres wide. Not
+// shared by a quad like the search: four receivers' taps together blur the image by the
+// quad's width and correlate its grain, which moves a centimetre pinhole's fleck by
+// more than the sunfleck tests allow.
 fn disk_filter(map: texture_depth_2d, cmp: sampler_comparison, r: Receiver, gap: f32, taps: u32, turn: vec2<f32>, min_radius: f32) -> f32 {
     let radius = max(gap * frame.sun_disk.x, min_radius);
-    // Enough candidates that about `taps` of them fall outside the moon.
-    let candidates = min(u32(ceil(f32(taps) / max(frame_branch.sun_disk.y, 0.25))), 4u * taps);
+    let used = disk_taps(map, radius, taps);
+    // Enough candidates that about `used` of them fall outside the moon.
+    let candidates = min(u32(ceil(f32(used) / max(frame_branch.sun_disk.y, 0.25))), 4u * used);
     var lit = 0.0;
     var seen = 0.0;
     // Vogel's spiral, uniform over the unit disk: point i of n at radius sqrt((i+½)/n),
@@ -180,10 +236,10 @@ fn disk_filter(map: texture_depth_2d, cmp: sampler_comparison, r: Receiver, gap:
 }
 
 // Lit fraction of the part of the sun's disk the moon leaves visible, seen from the
-// receiver: `blocker_taps` reads, then (if any blocker counts) `taps` comparisons.
-// Multiply by `frame.sun_disk.y` for the fraction of the whole disk.
+// receiver: `blocker_taps` reads, then (if any blocker counts) `taps` comparisons, by
+// one invocation alone. Multiply by `frame.sun_disk.y` for the fraction of the whole disk.
 fn sun_disk_lit(texels: texture_2d<f32>, map: texture_depth_2d, cmp: sampler_comparison, r: Receiver, blocker_taps: u32, taps: u32, turn: vec2<f32>, min_radius: f32) -> f32 {
-    let gap = blocker_gap(texels, r, blocker_taps, turn);
+    let gap = blocker_gap(texels, r, blocker_taps, turn, turn, 0u, true);
     if (gap <= 0.0) {
         return 1.0;
     }

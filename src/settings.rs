@@ -551,6 +551,11 @@ pub struct ShadowSettings {
     pub sun_disk_taps: u32,
     /// Shadow-map reads of the `sun_disk` blocker search. Range 4 to 128.
     pub blocker_taps: u32,
+    /// Share the `sun_disk` blocker search among the four pixels of each 2×2 quad: each
+    /// makes a quarter of `blocker_taps` reads and all four use the quad's mean blocker
+    /// depth (the filter stays per pixel). Needs subgroup operations
+    /// (`wgpu::Features::SUBGROUP`); without them, or false, each pixel searches alone.
+    pub shared_search: bool,
     /// Reuse the last frame's map while nothing it depends on changed (the sun, the
     /// scene, these settings, swaying leaves, a fit that moved by a texel), the
     /// shadowed spots' maps while their lights and the leaves stay, and the shaded
@@ -900,6 +905,7 @@ impl Default for ShadowSettings {
             softness: ShadowSoftness::SunDisk,
             sun_disk_taps: 32,
             blocker_taps: 24,
+            shared_search: true,
             cache: true,
             light_resolution: 1024,
         }

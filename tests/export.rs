@@ -45,6 +45,10 @@ fn every_shader_converts_to_every_language_and_the_tools_accept_it() {
             assert!(std::fs::metadata(&path).unwrap().len() > 0, "{} is empty", shader.file);
             assert!(["vertex", "fragment", "compute"].contains(&shader.stage.as_str()), "{}", shader.file);
             assert!(!shader.sources.is_empty());
+            // Only the quad-shared forward pass needs subgroups, and the index says so.
+            let quad = shader.module == "forward_quad";
+            assert_eq!(shader.requires == ["subgroups"], quad, "{}: requires {:?}", shader.file, shader.requires);
+            assert!(quad || shader.requires.is_empty(), "{}", shader.file);
             match lang {
                 ShaderLang::Glsl => {
                     let o = tool("glslangValidator", "glslang-tools", &[], &path);

@@ -476,3 +476,38 @@ fn soft_shafts_widen_by_l_alpha_and_keep_their_flux() {
     println!("hard: L {l} m: widened by {:.1} mm", diameter(var) * 1e3);
     assert!(diameter(var) < 0.5 * l * alpha, "the hard shaft widened by {}", diameter(var));
 }
+
+/// The default avenue's sun visibility with the blocker search shared by each 2×2 quad
+/// or searched by every pixel alone.
+fn avenue_visibility(shared: bool) -> Vec<f32> {
+    let setting = format!("shadow.shared_search={shared}");
+    let mut h = headless(&[&setting], 320, 180);
+    assert!(
+        h.ctx.device.features().contains(wgpu::Features::SUBGROUP),
+        "this test compares the quad-shared search with the per-pixel one, and needs an adapter with \
+         subgroup operations (lavapipe has them)"
+    );
+    h.render().unwrap();
+    h.read_sun_visibility().data
+}
+
+/// The search shared by a quad (quad_shared.wgsl) reads a quarter of its taps after the
+/// scouts per pixel: only if the four lanes' finds are added up does it see what each
+/// pixel's own full search sees. Per band of 30 rows the mean visibility stays, and
+/// pixel by pixel the two differ only where grain does: on lavapipe the bands agree
+/// within 0.0017 and 0.22% of the pixels differ by more than a quarter, where lanes that
+/// do not add up their finds (each pixel then searches with 11 taps, not 24) move a band
+/// by 0.004 and 0.45% of the pixels.
+#[test]
+fn the_quad_shared_blocker_search_shades_as_each_pixel_searching_alone() {
+    let (shared, alone) = (avenue_visibility(true), avenue_visibility(false));
+    let band = 320 * 30;
+    for (i, (s, a)) in shared.chunks(band).zip(alone.chunks(band)).enumerate() {
+        let (s, a) = (mean(s), mean(a));
+        println!("rows {}..{}: shared {s:.4}, alone {a:.4}", i * 30, i * 30 + 30);
+        assert!((s - a).abs() < 0.003, "rows {}..: shared search {s} against {a} alone", i * 30);
+    }
+    let differ = shared.iter().zip(&alone).filter(|(s, a)| (*s - *a).abs() > 0.25).count();
+    println!("{differ} of {} pixels differ by more than 0.25", shared.len());
+    assert!(differ * 1000 < shared.len() * 3, "{differ} pixels differ by more than 0.25");
+}

@@ -151,7 +151,9 @@ impl GpuContext {
             .map_err(|e| GpuError::NoAdapter { details: e.to_string() })?;
         let info = adapter.get_info();
         let wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
-        let features = adapter.features() & wanted;
+        // Subgroup operations let a 2×2 quad share the sun disk's blocker search
+        // (`shadow.shared_search`); without them each pixel searches alone.
+        let features = adapter.features() & (wanted | wgpu::Features::SUBGROUP);
         let limits = adapter.limits();
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {

@@ -56,11 +56,16 @@ pub struct SurfaceFeatures {
     pub medium: bool,
     /// A material clamps or mirrors ([`SceneGpu::wrap_modes`]).
     pub wrap_modes: bool,
+    /// `shadow.shared_search`: the sun disk's blocker search is shared by each 2×2 quad
+    /// (quad_shared.wgsl). [`ForwardPass::use_features`] clears it where the device has
+    /// no subgroup operations, and where `sun_disk` is off.
+    pub shared_search: bool,
 }
 
 impl SurfaceFeatures {
     /// The default frame's: the sun's disk, nothing else.
-    pub const DEFAULT: Self = SurfaceFeatures { sun_disk: true, lights: false, medium: false, wrap_modes: false };
+    pub const DEFAULT: Self =
+        SurfaceFeatures { sun_disk: true, lights: false, medium: false, wrap_modes: false, shared_search: true };
 
     fn constants(&self) -> [(&'static str, f64); 5] {
         let c = |b: bool| b as u32 as f64;
@@ -87,13 +92,15 @@ struct Variant {
 /// The forward pass's pipelines (depth pre-pass, opaque, foliage, sky) and its material
 /// and shadow bindings.
 pub struct ForwardPass {
-    /// Built on first use, one per feature set a frame asks for (at most 16): the
+    /// Built on first use, one per feature set a frame asks for (at most 24): the
     /// default frame's up front, the rest by [`ForwardPass::build_every_variant`] or
     /// when first asked for.
     variants: Vec<Variant>,
     /// The variant [`ForwardPass::record`] draws with.
     active: usize,
     module: wgpu::ShaderModule,
+    /// `forward_quad`, where the device has subgroup operations.
+    quad_module: Option<wgpu::ShaderModule>,
     pipeline_layout: wgpu::PipelineLayout,
     sky: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
@@ -122,6 +129,10 @@ impl ForwardPass {
         let sky_layout = pipeline_layout(device, "sky", &[&frame.layout]);
         let surfaces_layout = pipeline_layout(device, "forward", &[&frame.layout, &layout]);
         let module = crate::shaders::create(device, "forward");
+        let quad_module = device
+            .features()
+            .contains(wgpu::Features::SUBGROUP)
+            .then(|| crate::shaders::create(device, "forward_quad"));
         let sky_module = crate::shaders::create(device, "sky");
         let sky = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("sky"),
@@ -155,6 +166,7 @@ impl ForwardPass {
             variants: Vec::new(),
             active: 0,
             module,
+            quad_module,
             pipeline_layout: surfaces_layout,
             sky,
             layout,
@@ -169,11 +181,19 @@ impl ForwardPass {
     /// them the first time. Specialised, not branched: the sun disk's loops inside the
     /// hard shader's code cost it a quarter of its time on lavapipe even when never taken.
     pub fn use_features(&mut self, device: &wgpu::Device, features: SurfaceFeatures) {
+        let features = SurfaceFeatures {
+            shared_search: features.shared_search && features.sun_disk && self.quad_module.is_some(),
+            ..features
+        };
         if let Some(i) = self.variants.iter().position(|v| v.features == features) {
             self.active = i;
             return;
         }
         let constants = features.constants();
+        let module = match &self.quad_module {
+            Some(quad) if features.shared_search => quad,
+            _ => &self.module,
+        };
         // `depth`: the pre-pass (depth written, no colour) or the shading (depth equal).
         let surface = |label, fragment, cull, depth: bool| {
             let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
@@ -186,7 +206,7 @@ impl ForwardPass {
                 label: Some(label),
                 layout: Some(&self.pipeline_layout),
                 vertex: wgpu::VertexState {
-                    module: &self.module,
+                    module,
                     entry_point: Some("vs_main"),
                     buffers: &[Some(Vertex::layout())],
                     compilation_options: options.clone(),
@@ -195,7 +215,7 @@ impl ForwardPass {
                 depth_stencil: Some(test),
                 multisample: Default::default(),
                 fragment: Some(wgpu::FragmentState {
-                    module: &self.module,
+                    module,
                     entry_point: Some(fragment),
                     targets,
                     compilation_options: options,
@@ -217,19 +237,26 @@ impl ForwardPass {
     }
 
     /// Builds every feature set's pipelines now, leaving the active one as it was: what a
-    /// caller does who would rather pay for all sixteen once than for each on first use.
+    /// caller does who would rather pay for all of them (24 where the device has subgroup
+    /// operations, else 16) once than for each on first use.
     pub fn build_every_variant(&mut self, device: &wgpu::Device) {
         let active = self.variants[self.active].features;
-        for bits in 0..16u32 {
+        for bits in 0..32u32 {
             let on = |b: u32| bits & (1 << b) != 0;
-            let features = SurfaceFeatures { sun_disk: on(0), lights: on(1), medium: on(2), wrap_modes: on(3) };
+            let features = SurfaceFeatures {
+                sun_disk: on(0),
+                lights: on(1),
+                medium: on(2),
+                wrap_modes: on(3),
+                shared_search: on(4),
+            };
             self.use_features(device, features);
         }
         self.use_features(device, active);
     }
 
     /// The pipelines [`ForwardPass::use_features`] built beyond the default frame's,
-    /// four per feature set, all of one shader module (see
+    /// four per feature set, of the two shader modules built up front (see
     /// [`crate::render::Renderer::cached_pipelines`]).
     pub fn cached_pipelines(&self) -> usize {
         4 * (self.variants.len() - 1)

@@ -472,6 +472,7 @@ impl Renderer {
             lights: !self.settings.lights.is_empty(),
             medium: crate::atmosphere::medium_varies(&self.settings.atmosphere),
             wrap_modes: self.scene_gpu.wrap_modes,
+            shared_search: self.settings.shadow.shared_search,
         };
         let key = ForwardCache::new(uniforms, features, self.shadow_generation, self.target_generation);
         let maps_kept = self.settings.shadow.cache && self.shadow_cached && (spots == 0 || self.light_shadows_cached);
@@ -523,17 +524,17 @@ impl Renderer {
         }
     }
 
-    /// Builds the forward pass's pipelines for every feature set now (64 pipelines of
-    /// one shader module), instead of each the first time a frame asks for it. The chaos
-    /// soak does this before its first report: each pipeline holds about 2 MB of
-    /// lavapipe's compiled code, and sixteen feature sets built as the random events
+    /// Builds the forward pass's pipelines for every feature set now (up to 96 pipelines
+    /// of its two shader modules), instead of each the first time a frame asks for it. The
+    /// chaos soak does this before its first report: each pipeline holds about 2 MB of
+    /// lavapipe's compiled code, and the feature sets built as the random events
     /// first ask for them would grow the heap the soak judges, with no leak.
     pub fn build_every_surface_variant(&mut self, ctx: &GpuContext) {
         self.forward.build_every_variant(&ctx.device);
     }
 
     /// Pipelines built on first use and kept, and the shader modules built with them: the
-    /// forward pass's feature sets (four pipelines of one module each), the resolve's mode
+    /// forward pass's feature sets (four pipelines each, of modules built up front), the resolve's mode
     /// combinations and every technique's specialisations (a module each). Bounded caches
     /// that fill as settings first ask for a variant: the viewer's soak counts them apart
     /// from wgpu's live objects, so a cache filling up is not taken for a leak.

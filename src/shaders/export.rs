@@ -89,6 +89,9 @@ pub struct ExportedShader {
     pub bindings: Vec<BindingInfo>,
     /// The WGSL files the module concatenates.
     pub sources: Vec<String>,
+    /// What the device must have beyond the baseline: `subgroups` for the forward pass's
+    /// quad-shared variant (`forward_quad`); empty for every other shader.
+    pub requires: Vec<String>,
 }
 
 fn validate(module: &naga::Module) -> Result<naga::valid::ModuleInfo, String> {
@@ -145,7 +148,8 @@ fn export_entry_point(
     };
     let info = validate(&single).map_err(fail)?;
     let stage = single.entry_points[0].stage;
-    let (bytes, ext) = translate(lang, &single, &info, stage, entry_point).map_err(fail)?;
+    let subgroups = files.contains(&SUBGROUP_FILE);
+    let (bytes, ext) = translate(lang, &single, &info, stage, entry_point, subgroups).map_err(fail)?;
     let spec_part = if spec.name.is_empty() { String::new() } else { format!(".{}", spec.name) };
     let file = format!("{name}.{entry_point}{spec_part}.{ext}");
     let path = dir.join(&file);
@@ -160,8 +164,14 @@ fn export_entry_point(
         constants: spec.constants.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
         bindings: bindings(&single),
         sources: files.iter().map(|f| format!("shaders/{f}")).collect(),
+        requires: if subgroups { vec!["subgroups".into()] } else { Vec::new() },
     })
 }
+
+/// The file whose modules use quad operations: they need subgroup support, and the
+/// languages' versions that have it (SPIR-V 1.3, HLSL shader model 6.0, GLSL's
+/// `GL_KHR_shader_subgroup_quad`).
+const SUBGROUP_FILE: &str = "quad_shared.wgsl";
 
 fn stage_name(stage: naga::ShaderStage) -> &'static str {
     match stage {
@@ -178,6 +188,7 @@ fn translate(
     info: &naga::valid::ModuleInfo,
     stage: naga::ShaderStage,
     entry_point: &str,
+    subgroups: bool,
 ) -> Result<(Vec<u8>, &'static str), String> {
     let e = |e: &dyn std::fmt::Display| e.to_string();
     match lang {
@@ -198,7 +209,8 @@ fn translate(
             Ok((out.into_bytes(), ext))
         }
         ShaderLang::Hlsl => {
-            let options = hlsl::Options { shader_model: hlsl::ShaderModel::V5_1, ..Default::default() };
+            let shader_model = if subgroups { hlsl::ShaderModel::V6_0 } else { hlsl::ShaderModel::V5_1 };
+            let options = hlsl::Options { shader_model, ..Default::default() };
             let pipeline = hlsl::PipelineOptions { entry_point: Some((stage, entry_point.into())) };
             let mut out = String::new();
             hlsl::Writer::new(&mut out, &options, &pipeline).write(module, info, None).map_err(|x| e(&x))?;
@@ -213,7 +225,8 @@ fn translate(
             Ok((out.into_bytes(), "metal"))
         }
         ShaderLang::Spirv => {
-            let options = spv::Options { lang_version: (1, 0), ..Default::default() };
+            let lang_version = if subgroups { (1, 3) } else { (1, 0) };
+            let options = spv::Options { lang_version, ..Default::default() };
             let pipeline = spv::PipelineOptions { shader_stage: stage, entry_point: entry_point.into() };
             let words = spv::write_vec(module, info, &options, Some(&pipeline)).map_err(|x| e(&x))?;
             Ok((words.iter().flat_map(|w| w.to_le_bytes()).collect(), "spv"))

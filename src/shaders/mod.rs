@@ -11,6 +11,8 @@ macro_rules! wgsl {
 const FILES: &[(&str, &str)] = &[
     wgsl!("common.wgsl"),
     wgsl!("sun_disk.wgsl"),
+    wgsl!("quad_single.wgsl"),
+    wgsl!("quad_shared.wgsl"),
     wgsl!("fullscreen.wgsl"),
     wgsl!("sky_model.wgsl"),
     wgsl!("occlusion.wgsl"),
@@ -48,8 +50,10 @@ const FILES: &[(&str, &str)] = &[
 /// Each shader module: its name and the files it is made of, in order.
 pub const MODULES: &[(&str, &[&str])] = &[
     ("shadow", &["common.wgsl", "mesh.wgsl", "shadow.wgsl"]),
-    ("forward", &["common.wgsl", "mesh.wgsl", "sun_disk.wgsl", "forward.wgsl"]),
-    ("sky", &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "sun_disk.wgsl", "sky.wgsl"]),
+    ("forward", &["common.wgsl", "mesh.wgsl", "sun_disk.wgsl", "quad_single.wgsl", "forward.wgsl"]),
+    // The same, its sun-disk search shared by each 2×2 quad: needs `Features::SUBGROUP`.
+    ("forward_quad", &["quad_shared.wgsl", "common.wgsl", "mesh.wgsl", "sun_disk.wgsl", "forward.wgsl"]),
+    ("sky", &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "sun_disk.wgsl", "quad_single.wgsl", "sky.wgsl"]),
     ("resolve", &["common.wgsl", "fullscreen.wgsl", "resolve.wgsl"]),
     ("temporal", &["common.wgsl", "temporal.wgsl"]),
     ("froxel_inject", &["common.wgsl", "froxel_common.wgsl", "froxel_inject.wgsl"]),
@@ -64,18 +68,31 @@ pub const MODULES: &[(&str, &[&str])] = &[
     ("epipolar_split", &["common.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_split.wgsl"]),
     ("epipolar_minmax", &["common.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_minmax.wgsl"]),
     ("epipolar_compact", &["common.wgsl", "epipolar_common.wgsl", "epipolar_compact.wgsl"]),
-    ("epipolar_march", &["common.wgsl", "sun_disk.wgsl", "epipolar_common.wgsl", "epipolar_march.wgsl"]),
+    (
+        "epipolar_march",
+        &["common.wgsl", "sun_disk.wgsl", "quad_single.wgsl", "epipolar_common.wgsl", "epipolar_march.wgsl"],
+    ),
     ("epipolar_interpolate", &["common.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_interpolate.wgsl"]),
     (
         "epipolar_unwarp",
-        &["common.wgsl", "fullscreen.wgsl", "sun_disk.wgsl", "epipolar_common.wgsl", "epipolar_unwarp.wgsl"],
+        &[
+            "common.wgsl",
+            "fullscreen.wgsl",
+            "sun_disk.wgsl",
+            "quad_single.wgsl",
+            "epipolar_common.wgsl",
+            "epipolar_unwarp.wgsl",
+        ],
     ),
-    ("occlusion", &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "sun_disk.wgsl", "occlusion.wgsl"]),
+    (
+        "occlusion",
+        &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "sun_disk.wgsl", "quad_single.wgsl", "occlusion.wgsl"],
+    ),
     ("radial_blur", &["fullscreen.wgsl", "radial_blur.wgsl"]),
     ("radial_hierarchical", &["fullscreen.wgsl", "radial_hierarchical.wgsl"]),
     ("radial_lights", &["common.wgsl", "fullscreen.wgsl", "radial_lights.wgsl"]),
     ("gauss5", &["fullscreen.wgsl", "gauss5.wgsl"]),
-    ("volumetric", &["common.wgsl", "fullscreen.wgsl", "sun_disk.wgsl", "volumetric.wgsl"]),
+    ("volumetric", &["common.wgsl", "fullscreen.wgsl", "sun_disk.wgsl", "quad_single.wgsl", "volumetric.wgsl"]),
     ("bilateral", &["fullscreen.wgsl", "bilateral.wgsl"]),
 ];
 
@@ -104,6 +121,7 @@ pub const SPECIALIZATIONS: &[(&str, &[Specialization])] = &[
         ],
     ),
     ("forward", SHADOW_FILTERS),
+    ("forward_quad", SHADOW_FILTERS),
     ("volumetric", SOFT_MARCH),
     ("epipolar_march", SOFT_MARCH),
     ("epipolar_unwarp", SOFT_MARCH),
