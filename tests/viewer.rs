@@ -87,17 +87,51 @@ fn a_500_frame_chaos_soak_survives_with_flat_live_objects() {
     assert!(err.contains("komorebi-chaos: live objects unchanged from frame 200 on"), "{err}");
 }
 
+/// The first soak (seed, report frame) whose last 80 frames before the report end with
+/// the window minimized and at least five edits, a preset load among them, after it:
+/// found from the soak's own event stream, which every new setting reshuffles (a draw
+/// picks among the settings' keys).
+fn minimized_before_a_report() -> (u64, u64) {
+    use komorebi::viewer::chaos::{Chaos, Event, Step};
+    let settings = komorebi::Settings::default();
+    for seed in 1..=20u64 {
+        let mut chaos = Chaos::new(seed, 1000).unwrap();
+        let events: Vec<(u64, Event)> = (1..=10_000u64)
+            .filter_map(|frame| match chaos.step(frame, &settings) {
+                Step::Event(e) => Some((frame, e)),
+                _ => None,
+            })
+            .collect();
+        for report in (1000..=10_000u64).step_by(1000) {
+            let window: Vec<&Event> =
+                events.iter().filter(|(f, _)| (report - 80..report).contains(f)).map(|(_, e)| e).collect();
+            let Some(last) = window.iter().rposition(|e| matches!(e, Event::Resize(..))) else { continue };
+            let after = &window[last..];
+            let minimized = matches!(window[last], Event::Resize(0, _) | Event::Resize(_, 0));
+            let edits = after.iter().filter(|e| matches!(e, Event::Set(..) | Event::Preset(_))).count();
+            if minimized && edits >= 5 && after.iter().any(|e| matches!(e, Event::Preset(_))) {
+                return (seed, report);
+            }
+        }
+    }
+    panic!("no soak of seeds 1 to 20 minimizes the window before a report with edits after");
+}
+
 /// A defect the 10,000-frame soak found (#31): events that came while the window was
-/// minimized (seed 1 minimizes it at frame 8929, then loads a preset and edits settings)
-/// waited for the next drawn frame and landed over the soak's return to its start
-/// settings, so the report at frame 9000 held 4 more texture views than that state does.
-/// Replayed from frame 8920, that report's live objects must be those of the replay
-/// from 8990, which leaves no event in between.
+/// minimized (seed 1 minimized it at frame 8929, then loaded a preset and edited
+/// settings) waited for the next drawn frame and landed over the soak's return to its
+/// start settings, so the report at frame 9000 held 4 more texture views than that state
+/// does. Replayed from 80 frames before such a report, its live objects must be those of
+/// the replay from 10 frames before it, which leaves no event in between.
 #[test]
 fn events_queued_while_minimized_do_not_outlive_the_soaks_return_to_its_start() {
     let d = display();
-    let run = |from: &str| {
-        let args = ["--size", "320x180", "--frames", "9000", "--chaos", "1", "--chaos-from", from, "--trace-events"];
+    let (seed, report) = minimized_before_a_report();
+    let (seed, frames) = (seed.to_string(), report.to_string());
+    let run = |from: u64| {
+        let from = from.to_string();
+        let args =
+            ["--size", "320x180", "--frames", &frames, "--chaos", &seed, "--chaos-from", &from, "--trace-events"];
         let o = view(&d, &args);
         let err = String::from_utf8_lossy(&o.stderr).into_owned();
         assert!(o.status.success(), "the replay failed:\n{err}");
@@ -106,7 +140,8 @@ fn events_queued_while_minimized_do_not_outlive_the_soaks_return_to_its_start() 
     // The live objects at the report, less the texture count (it falls with every
     // presented frame) and the bytes of buffers (egui's grow with its longest text).
     let objects = |err: &str| -> Vec<String> {
-        let line = err.lines().find(|l| l.starts_with("komorebi-chaos: frame 9000 ")).expect("the report at 9000");
+        let head = format!("komorebi-chaos: frame {report} ");
+        let line = err.lines().find(|l| l.starts_with(&head)).expect("the report");
         let words: Vec<&str> = line.split_whitespace().collect();
         ["buffers", "views", "bind_groups", "texture_bytes"]
             .iter()
@@ -116,13 +151,13 @@ fn events_queued_while_minimized_do_not_outlive_the_soaks_return_to_its_start() 
             })
             .collect()
     };
-    let queued = run("8920");
+    let queued = run(report - 80);
     let events: Vec<&str> = queued.lines().filter_map(|l| l.strip_prefix("komorebi-event: chaos ")).collect();
     let minimize = events.iter().rposition(|e| e.starts_with("Resize(")).expect("a resize in the replay");
     assert!(events[minimize].contains("(0,") || events[minimize].contains(" 0)"), "{events:?}");
     let edits_after = events[minimize..].iter().filter(|e| e.starts_with("Set(") || e.starts_with("Preset(")).count();
     assert!(edits_after >= 5, "the window stays minimized through edits and a preset load: {events:?}");
-    assert_eq!(objects(&queued), objects(&run("8990")));
+    assert_eq!(objects(&queued), objects(&run(report - 10)));
 }
 
 /// The viewer on a glTF scene: the built-in window room exported as .glb, then opened
