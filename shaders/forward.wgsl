@@ -110,7 +110,7 @@ fn sun_visibility(world: vec3<f32>, n: vec3<f32>, pixel: vec2<f32>, needed: bool
         }
     }
     let r = Receiver(p.xy, p.z, receiver_slope(n));
-    let texel = max(frame.shadow_x.w, frame.shadow_y.w) / f32(textureDimensions(shadow_map).x);
+    let texel = texel_metres(shadow_map);
     let turn = turn_of(pixel_noise(pixel) * 6.2831853);
     let shared_turn = turn_of(pixel_noise(quad_pixel(pixel)) * 6.2831853);
     let gap = blocker_gap(shadow_texels, r, u32(frame_branch.shadow_soft.z), turn, shared_turn, quad_lane(pixel), counts_own);

@@ -7,7 +7,7 @@
 const QUAD_LANES: u32 = 1u;
 
 // The direction a lane's spiral steps by between its taps: one golden turn.
-const QUAD_TURN: vec2<f32> = vec2<f32>(-0.73736887, 0.67549029);
+const QUAD_TURN: vec2<f32> = GOLDEN_TURN;
 
 // This invocation's share of a search: the only one.
 fn quad_lane(pixel: vec2<f32>) -> u32 {

@@ -64,6 +64,11 @@ fn receiver_slope(n: vec3<f32>) -> vec2<f32> {
     return vec2<f32>(nx, ny) / nz_safe / frame.shadow_depth.x;
 }
 
+// The map's texel in metres, along its wider axis.
+fn texel_metres(map: texture_depth_2d) -> f32 {
+    return max(frame.shadow_x.w, frame.shadow_y.w) / f32(textureDimensions(map).x);
+}
+
 // Map uv offset of a lateral offset `o` in metres along the map's axes (v runs down).
 fn metres_to_uv(o: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(o.x / frame.shadow_x.w, -o.y / frame.shadow_y.w);
@@ -198,8 +203,7 @@ const MIN_DISK_TAPS: u32 = 8u;
 // close above the ground the image is a texel or two wide and a handful of taps measure
 // it; a pinhole's wide image takes all of them.
 fn disk_taps(map: texture_depth_2d, radius: f32, taps: u32) -> u32 {
-    let texel = max(frame.shadow_x.w, frame.shadow_y.w) / f32(textureDimensions(map).x);
-    let r = radius / texel;
+    let r = radius / texel_metres(map);
     let wanted = u32(ceil(min(DISK_TAPS_PER_TEXEL * PI * r * r, f32(taps))));
     return clamp(wanted, min(MIN_DISK_TAPS, taps), taps);
 }
@@ -255,7 +259,7 @@ fn march_sun_disk(texels: texture_2d<f32>, map: texture_depth_2d, cmp: sampler_c
         return 1.0;
     }
     let taps = u32(frame_branch.shadow_soft.w);
-    let texel = max(frame.shadow_x.w, frame.shadow_y.w) / f32(textureDimensions(map).x);
+    let texel = texel_metres(map);
     return sun_disk_lit(texels, map, cmp, Receiver(l.xy, depth, vec2<f32>(0.0)), taps, taps, turn_of(phi), texel);
 }
 
