@@ -211,6 +211,10 @@ struct BenchArgs {
     /// Frames a still view renders before it is scored (temporal techniques converge).
     #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u32).range(1..=10000))]
     steady_frames: u32,
+    /// Scenes the sweep runs its whole ladder on, each with its own Pareto front
+    /// (default: avenue and window, unless --scene or --set scene.kind names one).
+    #[arg(long, value_delimiter = ',', value_parser = ["avenue", "window", "open", "pinhole"], conflicts_with_all = ["single", "speedup", "from_json", "scene"])]
+    scenes: Option<Vec<String>>,
     /// Timed frames of the brute force in --speedup.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=1000))]
     brute_frames: u32,
@@ -346,24 +350,49 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Where the Pareto plot goes: `--plot`, else `<stem>-pareto.png` beside the report.
-fn plot_path(args: &BenchArgs) -> PathBuf {
+/// Where a scene's Pareto plot goes: `--plot`, else `<stem>-pareto.png` beside the report;
+/// `-<scene>` before the extension where the report holds several scenes.
+fn plot_path(args: &BenchArgs, scene: &str, scenes: usize) -> PathBuf {
     let report = args.from_json.as_ref().unwrap_or(&args.json);
-    args.plot.clone().unwrap_or_else(|| {
+    let one = args.plot.clone().unwrap_or_else(|| {
         let stem = report.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "bench".into());
         report.with_file_name(format!("{stem}-pareto.png"))
-    })
+    });
+    if scenes <= 1 {
+        return one;
+    }
+    let stem = one.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+    let ext = one.extension().map(|e| e.to_string_lossy().to_string()).unwrap_or_else(|| "png".into());
+    one.with_file_name(format!("{stem}-{scene}.{ext}"))
 }
 
-fn write_plot(report: &komorebi::bench::sweep::Report, path: &std::path::Path) -> anyhow::Result<()> {
-    let plot = komorebi::bench::sweep::pareto_plot(report);
-    komorebi::output::write_ldr(path, plot.width(), plot.height(), plot.as_raw())?;
-    Ok(())
+/// Writes each scene's Pareto plot; returns the paths written.
+fn write_plots(args: &BenchArgs, report: &komorebi::bench::sweep::Report) -> anyhow::Result<Vec<PathBuf>> {
+    let scenes = komorebi::bench::sweep::scenes(report);
+    let mut written = Vec::new();
+    for scene in &scenes {
+        let path = plot_path(args, scene, scenes.len());
+        let plot = komorebi::bench::sweep::pareto_plot(report, scene);
+        komorebi::output::write_ldr(&path, plot.width(), plot.height(), plot.as_raw())?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// The scenes a sweep runs on: `--scenes`, else the default pair where the settings
+/// leave `scene.kind` at its default, else the settings' own scene alone.
+fn sweep_scenes(args: &BenchArgs, settings: &komorebi::settings::Settings) -> Vec<String> {
+    match &args.scenes {
+        Some(list) => list.clone(),
+        None if settings.scene.kind == komorebi::settings::SceneKind::default() => {
+            komorebi::bench::sweep::DEFAULT_SCENES.iter().map(|s| s.to_string()).collect()
+        }
+        None => Vec::new(),
+    }
 }
 
 fn bench(args: &BenchArgs) -> anyhow::Result<()> {
-    let plot_path = plot_path(args);
-    komorebi::output::ImageKind::of_ldr(&plot_path)?;
+    komorebi::output::ImageKind::of_ldr(&plot_path(args, "", 1))?;
     let settings = args.view.settings()?;
     if let Some(baseline) = &args.baseline {
         return bench_against(args, baseline);
@@ -391,6 +420,7 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         frames: args.frames,
         quick: args.quick,
         resolutions,
+        scenes: sweep_scenes(args, &settings),
         stability: komorebi::bench::stability::StabilityOptions {
             warmup: args.stability_frames.div_ceil(2),
             frames: args.stability_frames,
@@ -400,11 +430,13 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     };
     if let Some(path) = &args.from_json {
         let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-        let report: komorebi::bench::sweep::Report =
+        let mut report: komorebi::bench::sweep::Report =
             serde_json::from_str(&text).with_context(|| format!("{} is not a bench report", path.display()))?;
+        komorebi::bench::sweep::mark_fronts(&mut report.results);
         print!("{}", komorebi::bench::sweep::table(&report));
-        write_plot(&report, &plot_path)?;
-        println!("wrote {}", plot_path.display());
+        for p in write_plots(args, &report)? {
+            println!("wrote {}", p.display());
+        }
         return Ok(());
     }
     let bar = progress_bar();
@@ -417,8 +449,10 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     print!("{}", komorebi::bench::sweep::table(&report));
     let json = serde_json::to_string_pretty(&report)?;
     komorebi::output::write_atomic(&args.json, |tmp| std::fs::write(tmp, &json).map_err(|e| e.to_string()))?;
-    write_plot(&report, &plot_path)?;
-    println!("wrote {} and {}", args.json.display(), plot_path.display());
+    println!("wrote {}", args.json.display());
+    for p in write_plots(args, &report)? {
+        println!("wrote {}", p.display());
+    }
     Ok(())
 }
 

@@ -78,6 +78,19 @@ pub enum SceneKind {
     Gltf,
 }
 
+impl SceneKind {
+    /// The name `scene.kind` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            SceneKind::Avenue => "avenue",
+            SceneKind::Window => "window",
+            SceneKind::Open => "open",
+            SceneKind::Pinhole => "pinhole",
+            SceneKind::Gltf => "gltf",
+        }
+    }
+}
+
 /// How the sun's shadow-map lookup filters.
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[serde(rename_all = "snake_case")]
@@ -1479,6 +1492,16 @@ pub fn numeric_keys() -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `SceneKind::name` is the value `scene.kind` reads back as that kind.
+    #[test]
+    fn scene_kind_names_read_back() {
+        for kind in [SceneKind::Avenue, SceneKind::Window, SceneKind::Open, SceneKind::Pinhole] {
+            assert_eq!(Settings::default().with_override("scene.kind", kind.name()).unwrap().scene.kind, kind);
+        }
+        let gltf = Settings::default().with_override("scene.path", "a.glb").unwrap();
+        assert_eq!(gltf.with_override("scene.kind", SceneKind::Gltf.name()).unwrap().scene.kind, SceneKind::Gltf);
+    }
 
     #[test]
     fn every_numeric_key_has_a_range_and_defaults_are_valid() {

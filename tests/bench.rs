@@ -48,9 +48,13 @@ fn quick_bench_fills_the_json_shape_and_plots() {
     assert!(["gpu-timestamps", "cpu-wall"].contains(&r["timing"].as_str().unwrap()));
     assert!(r["base_frame_ms"].as_f64().unwrap() > 0.0);
     let results = r["results"].as_array().unwrap();
-    for t in common::techniques() {
-        assert!(results.iter().any(|x| x["technique"] == t), "no {t} result");
+    // Unless told otherwise the sweep runs on the avenue and in the window room.
+    for scene in ["avenue", "window"] {
+        for t in common::techniques() {
+            assert!(results.iter().any(|x| x["technique"] == t && x["scene"] == scene), "no {t} result on {scene}");
+        }
     }
+    assert_fronts_marked(results);
     for x in results {
         assert!(x["label"].is_string() && x["settings"].is_object());
         assert!(x["gpu_ms"]["total"].as_f64().unwrap() > 0.0);
@@ -66,9 +70,16 @@ fn quick_bench_fills_the_json_shape_and_plots() {
     }
     // flicker is flicker_raw less the brute force's own, which every configuration with
     // the default shadow settings shares.
-    let brute_flicker: Vec<f64> =
-        results.iter().map(|x| x["flicker_raw"].as_f64().unwrap() - x["flicker"].as_f64().unwrap()).collect();
-    assert!(brute_flicker.iter().all(|b| (b - brute_flicker[0]).abs() < 1e-9 && *b > 0.0), "{brute_flicker:?}");
+    for scene in ["avenue", "window"] {
+        let brute_flicker: Vec<f64> = results
+            .iter()
+            .filter(|x| x["scene"] == scene)
+            .map(|x| x["flicker_raw"].as_f64().unwrap() - x["flicker"].as_f64().unwrap())
+            .collect();
+        assert!(brute_flicker.iter().all(|b| (b - brute_flicker[0]).abs() < 1e-9), "{scene}: {brute_flicker:?}");
+        // The avenue's leaves sway; nothing in the window room moves with the wind.
+        assert_eq!(brute_flicker[0] > 0.0, scene == "avenue", "{scene}: {brute_flicker:?}");
+    }
     // The physical reference is far from no shafts and near the march.
     let flip = |t: &str| results.iter().find(|x| x["technique"] == t).unwrap()["flip_mean"].as_f64().unwrap();
     assert!(flip("none") > 2.0 * flip("volumetric"), "none {} volumetric {}", flip("none"), flip("volumetric"));
@@ -88,12 +99,36 @@ fn quick_bench_fills_the_json_shape_and_plots() {
     let volumetric = results.iter().find(|x| x["technique"] == "volumetric").unwrap();
     assert!(volumetric["gpu_ms"]["march"].as_f64().unwrap() > 0.0, "per-pass times");
     assert!(volumetric["settings"]["volumetric.samples"].is_string());
-    // The plot draws every point where the layout puts it, in its technique's colour.
-    let plot = image::open(dir.join("report-pareto.png")).unwrap().to_rgb8();
+    // One plot a scene.
     let report: komorebi::bench::sweep::Report = serde_json::from_value(r.clone()).unwrap();
-    let points = komorebi::bench::sweep::pareto_points(&report);
+    for scene in ["avenue", "window"] {
+        let plot = image::open(dir.join(format!("report-pareto-{scene}.png"))).unwrap().to_rgb8();
+        check_plot(&plot, &komorebi::bench::sweep::pareto_points(&report, scene));
+    }
+}
+
+/// Each result's `on_front` against the definition, checked pair by pair: a result is on
+/// its scene's front unless another result of that scene is as fast and more accurate,
+/// or faster and as accurate (of two equal results, the first is on it).
+fn assert_fronts_marked(results: &[serde_json::Value]) {
+    let cost = |x: &serde_json::Value| (x["gpu_ms"]["total"].as_f64().unwrap(), x["flip_same_shadow"].as_f64().unwrap());
+    for (i, a) in results.iter().enumerate() {
+        let (ta, ea) = cost(a);
+        let beaten = results.iter().enumerate().any(|(j, b)| {
+            let (tb, eb) = cost(b);
+            j != i && b["scene"] == a["scene"] && tb <= ta && eb <= ea && (tb < ta || eb < ea || j < i)
+        });
+        assert_eq!(a["on_front"].as_bool().unwrap(), !beaten, "{a}");
+    }
+    for scene in ["avenue", "window"] {
+        assert!(results.iter().any(|x| x["scene"] == scene && x["on_front"] == true), "{scene} has a front");
+    }
+}
+
+/// The plot draws every point where the layout puts it, in its technique's colour.
+fn check_plot(plot: &image::RgbImage, points: &[komorebi::figures::plot::Point]) {
     let legend: Vec<&str> = common::techniques();
-    let layout = komorebi::figures::plot::layout(&points, &legend);
+    let layout = komorebi::figures::plot::layout(points, &legend);
     assert_eq!(plot.dimensions(), (layout.width, layout.height));
     for (i, (p, m)) in points.iter().zip(&layout.markers).enumerate() {
         let m = m.expect("every point has a time and an error");

@@ -108,9 +108,28 @@ impl DeviceInfo {
     }
 }
 
+/// The scenes a sweep runs on unless told otherwise: the avenue's leaf-scale shafts under
+/// a canopy, and the window room's one broad shaft. A technique's ranking differs
+/// between the two: a march's few jittered samples resolve a broad shaft well, and
+/// epipolar sampling has few depth edges there to refine.
+pub const DEFAULT_SCENES: &[&str] = &["avenue", "window"];
+
+/// The scene reports written before sweeps ran on several: the avenue.
+fn default_scene() -> String {
+    "avenue".to_string()
+}
+
 /// One configuration's measurements.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct BenchResult {
+    /// The `scene.kind` it ran on.
+    #[serde(default = "default_scene")]
+    pub scene: String,
+    /// Whether it is on its scene's Pareto front of frame time against same-shadow FLIP:
+    /// no other configuration on that scene is as fast and more accurate, or faster and
+    /// as accurate ([`mark_fronts`]).
+    #[serde(default)]
+    pub on_front: bool,
     /// The technique's name.
     pub technique: String,
     /// The rung's settings in short.
@@ -197,8 +216,11 @@ pub struct SweepOptions {
     pub frames: u32,
     /// A few rungs per technique only.
     pub quick: bool,
-    /// Sizes of the resolution sweep.
+    /// Sizes of the resolution sweep (on the first scene).
     pub resolutions: Vec<(u32, u32)>,
+    /// The `scene.kind` values to sweep, each with the whole ladder; none: the base
+    /// settings' own scene (a glTF file, say).
+    pub scenes: Vec<String>,
     /// Frame counts of the steady-state, flicker and ghosting measurements.
     pub stability: StabilityOptions,
 }
@@ -247,6 +269,8 @@ pub fn score(
     let flicker_raw = stability::flicker(&ldr, &brute.mask);
     let ghosting = stability::ghosting(h, settings, so)?;
     let result = BenchResult {
+        scene: settings.scene.kind.name().to_string(),
+        on_front: false,
         flip_same_shadow: metrics::flip_mean(&brute.image, &image),
         flicker: flicker_raw - brute.flicker,
         flicker_raw,
@@ -261,34 +285,50 @@ pub fn score(
     Ok((result, t.source))
 }
 
+/// `base` on each of `scenes` (`scene.kind` values); `base` itself for none.
+pub fn scene_settings(base: &Settings, scenes: &[String]) -> Result<Vec<Settings>, SettingsError> {
+    if scenes.is_empty() {
+        return Ok(vec![base.clone()]);
+    }
+    scenes.iter().map(|k| base.with_override("scene.kind", k)).collect()
+}
+
 /// Runs the sweep; `progress` is called after each step with (done, total, label).
 pub fn run(base: &Settings, o: &SweepOptions, mut progress: impl FnMut(usize, usize, &str)) -> anyhow::Result<Report> {
     let configs = configs(o.quick);
     let techniques: Vec<&str> = registry::names().collect();
-    let total = configs.len() + 1 + o.resolutions.len() * techniques.len();
-    let mut h = Headless::new(base, o.width, o.height)?;
-    let reference = reference_image(&mut h, base)?;
-    progress(1, total, "reference");
+    let scenes = scene_settings(base, &o.scenes)?;
+    let total = scenes.len() * (configs.len() + 1) + o.resolutions.len() * techniques.len();
     let mut results = Vec::new();
     let mut timing = "gpu-timestamps";
-    let mut brute: BTreeMap<String, SameShadow> = BTreeMap::new();
-    for (i, c) in configs.iter().enumerate() {
-        let settings = apply(base, &c.overrides)?;
-        let shadow_key = format!("{:?}", settings.shadow);
-        if !brute.contains_key(&shadow_key) {
-            brute.insert(shadow_key.clone(), same_shadow(&mut h, &settings, &o.stability)?);
+    let mut device = None;
+    for scene in &scenes {
+        let mut h = Headless::new(scene, o.width, o.height)?;
+        device.get_or_insert_with(|| DeviceInfo::of(&h.ctx));
+        let name = scene.scene.kind.name();
+        let reference = reference_image(&mut h, scene)?;
+        progress(results.len() + 1, total, &format!("{name}: reference"));
+        let mut brute: BTreeMap<String, SameShadow> = BTreeMap::new();
+        for c in &configs {
+            let settings = apply(scene, &c.overrides)?;
+            let shadow_key = format!("{:?}", settings.shadow);
+            if !brute.contains_key(&shadow_key) {
+                brute.insert(shadow_key.clone(), same_shadow(&mut h, &settings, &o.stability)?);
+            }
+            let (result, source) = score(&mut h, c, &settings, &reference, &brute[&shadow_key], o.frames, &o.stability)?;
+            timing = source;
+            results.push(result);
+            progress(results.len() + 1, total, &format!("{name}: {}", c.label));
         }
-        let (result, source) = score(&mut h, c, &settings, &reference, &brute[&shadow_key], o.frames, &o.stability)?;
-        timing = source;
-        results.push(result);
-        progress(i + 2, total, &c.label);
     }
+    mark_fronts(&mut results);
     let base_frame_ms = results.iter().find(|r| r.technique == "none").map_or(f64::NAN, |r| r.gpu_ms["total"]);
     let mut resolution_sweep = Vec::new();
+    let done = results.len() + scenes.len();
     for (k, &(w, ht)) in o.resolutions.iter().enumerate() {
-        let mut hr = Headless::new(base, w, ht)?;
+        let mut hr = Headless::new(&scenes[0], w, ht)?;
         for (j, t) in techniques.iter().enumerate() {
-            hr.set_settings(&apply(base, &[("technique", *t)])?)?;
+            hr.set_settings(&apply(&scenes[0], &[("technique", *t)])?)?;
             let tm = time_frames(&mut hr, 2, o.frames.min(5))?;
             resolution_sweep.push(ResolutionPoint {
                 technique: t.to_string(),
@@ -296,11 +336,11 @@ pub fn run(base: &Settings, o: &SweepOptions, mut progress: impl FnMut(usize, us
                 height: ht,
                 total_ms: tm.total_ms,
             });
-            progress(configs.len() + 2 + k * techniques.len() + j, total, &format!("{t} at {w}x{ht}"));
+            progress(done + 1 + k * techniques.len() + j, total, &format!("{t} at {w}x{ht}"));
         }
     }
     Ok(Report {
-        device: DeviceInfo::of(&h.ctx),
+        device: device.expect("at least one scene"),
         width: o.width,
         height: o.height,
         frames: o.frames,
@@ -311,34 +351,62 @@ pub fn run(base: &Settings, o: &SweepOptions, mut progress: impl FnMut(usize, us
     })
 }
 
-/// The table printed on stdout.
+/// The scenes of a report's results, in the order they ran.
+pub fn scenes(r: &Report) -> Vec<&str> {
+    let mut out: Vec<&str> = Vec::new();
+    for x in &r.results {
+        if !out.contains(&x.scene.as_str()) {
+            out.push(&x.scene);
+        }
+    }
+    out
+}
+
+/// Sets each result's `on_front`: the Pareto front of frame time against same-shadow
+/// FLIP among the results of its own scene, the front [`pareto_plot`] draws.
+pub fn mark_fronts(results: &mut [BenchResult]) {
+    let names: Vec<String> = results.iter().map(|x| x.scene.clone()).collect();
+    for scene in &names {
+        let members: Vec<usize> = (0..results.len()).filter(|&i| &results[i].scene == scene).collect();
+        let points: Vec<_> = members.iter().map(|&i| point(&results[i])).collect();
+        let front = crate::figures::plot::pareto_front(&points);
+        for (k, &i) in members.iter().enumerate() {
+            results[i].on_front = front.contains(&k);
+        }
+    }
+}
+
+/// The table printed on stdout: per scene, every configuration, its front marked.
 pub fn table(r: &Report) -> String {
     let mut s = format!(
         "{} ({}, {}), {}x{}, {} frames, medians, {}\n",
         r.device.adapter, r.device.backend, r.device.device_type, r.width, r.height, r.frames, r.timing
     );
-    s += &format!(
-        "{:>3} {:<12} {:<36} {:>9} {:>9} {:>8} {:>8} {:>8} {:>9} {:>8}\n",
-        "#", "technique", "settings", "total ms", "shafts ms", "FLIP", "FLIP ss", "PSNR dB", "flicker+", "ghosting"
-    );
-    for (i, x) in r.results.iter().enumerate() {
-        let shafts = own_passes_ms(&x.gpu_ms);
+    for scene in scenes(r) {
         s += &format!(
-            "{:>3} {:<12} {:<36} {:>9.2} {:>9.2} {:>8.4} {:>8.4} {:>8.2} {:>9.5} {:>8.4}\n",
-            i + 1,
-            x.technique,
-            x.label,
-            x.gpu_ms["total"],
-            shafts,
-            x.flip_mean,
-            x.flip_same_shadow,
-            x.psnr_db,
-            x.flicker,
-            x.ghosting
+            "\nscene {scene}\n{:>3} {:<12} {:<36} {:>9} {:>9} {:>8} {:>8} {:>8} {:>9} {:>8} {:>5}\n",
+            "#", "technique", "settings", "total ms", "shafts ms", "FLIP", "FLIP ss", "PSNR dB", "flicker+", "ghosting", "front"
         );
+        for (i, x) in r.results.iter().filter(|x| x.scene == scene).enumerate() {
+            let shafts = own_passes_ms(&x.gpu_ms);
+            s += &format!(
+                "{:>3} {:<12} {:<36} {:>9.2} {:>9.2} {:>8.4} {:>8.4} {:>8.2} {:>9.5} {:>8.4} {:>5}\n",
+                i + 1,
+                x.technique,
+                x.label,
+                x.gpu_ms["total"],
+                shafts,
+                x.flip_mean,
+                x.flip_same_shadow,
+                x.psnr_db,
+                x.flicker,
+                x.ghosting,
+                if x.on_front { "*" } else { "" }
+            );
+        }
     }
-    s += "#: the point's number in the Pareto plot; FLIP ss: against the brute force with the same shadow map; \
-          flicker+: in excess of the brute force's under wind\n";
+    s += "#: the point's number in the scene's Pareto plot; FLIP ss: against the brute force with the same shadow map; \
+          flicker+: in excess of the brute force's under wind; front: on the scene's Pareto front of total ms against FLIP ss\n";
     if !r.resolution_sweep.is_empty() {
         s += "\nresolution sweep (total ms per frame, default settings)\n";
         for p in &r.resolution_sweep {
@@ -348,18 +416,20 @@ pub fn table(r: &Report) -> String {
     s
 }
 
-/// The chart's points: each result's frame time and FLIP, its settings in short.
-pub fn pareto_points(r: &Report) -> Vec<crate::figures::plot::Point> {
-    let series = |t: &str| registry::index_of(t).unwrap_or(0);
-    r.results
-        .iter()
-        .map(|x| crate::figures::plot::Point {
-            x_ms: x.gpu_ms["total"],
-            y_error: x.flip_mean,
-            label: short_label(&x.label),
-            series: series(&x.technique),
-        })
-        .collect()
+/// A result as a point of its scene's chart: frame time, same-shadow FLIP (the shafts'
+/// own error, which a technique can change), settings in short.
+fn point(x: &BenchResult) -> crate::figures::plot::Point {
+    crate::figures::plot::Point {
+        x_ms: x.gpu_ms["total"],
+        y_error: x.flip_same_shadow,
+        label: short_label(&x.label),
+        series: registry::index_of(&x.technique).unwrap_or(0),
+    }
+}
+
+/// The chart's points for `scene`, in the report's order.
+pub fn pareto_points(r: &Report, scene: &str) -> Vec<crate::figures::plot::Point> {
+    r.results.iter().filter(|x| x.scene == scene).map(point).collect()
 }
 
 /// A rung's label for the chart: the longest keys abbreviated.
@@ -369,16 +439,16 @@ fn short_label(label: &str) -> String {
         .fold(label.to_string(), |s, (long, short)| s.replace(long, short))
 }
 
-/// The Pareto chart: FLIP against total frame milliseconds.
-pub fn pareto_plot(r: &Report) -> image::RgbaImage {
-    let title = format!("Error against frame time, {}x{}, {}", r.width, r.height, r.device.adapter);
+/// The Pareto chart of `scene`: same-shadow FLIP against total frame milliseconds.
+pub fn pareto_plot(r: &Report, scene: &str) -> image::RgbaImage {
+    let title = format!("Error against frame time, {scene}, {}x{}, {}", r.width, r.height, r.device.adapter);
     let legend: Vec<&str> = registry::names().collect();
     crate::figures::plot::scatter(
         &title,
         "frame time, ms (log)",
-        "mean FLIP vs reference (log)",
+        "mean FLIP vs the same-shadow brute force (log)",
         &legend,
-        &pareto_points(r),
+        &pareto_points(r, scene),
     )
 }
 
@@ -393,7 +463,7 @@ mod tests {
             let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{file}: {e}"));
             let report: super::Report = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{file}: {e}"));
             let legend: Vec<&str> = super::registry::names().collect();
-            let points = super::pareto_points(&report);
+            let points = super::pareto_points(&report, "avenue");
             assert!(points.len() >= 30, "{file}: {} points", points.len());
             crate::figures::plot::tests::check(&points, &legend);
         }

@@ -156,10 +156,11 @@ fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     out
 }
 
-/// Points on the lower-left hull: no other point is both faster and more accurate.
+/// Points on the lower-left hull, fastest first: no other point is as fast or faster and
+/// more accurate, or faster and as accurate (of two equal points, the first listed).
 pub fn pareto_front(points: &[Point]) -> Vec<usize> {
     let mut idx: Vec<usize> = (0..points.len()).filter(|&i| points[i].drawable()).collect();
-    idx.sort_by(|&a, &b| points[a].x_ms.total_cmp(&points[b].x_ms));
+    idx.sort_by(|&a, &b| points[a].x_ms.total_cmp(&points[b].x_ms).then(points[a].y_error.total_cmp(&points[b].y_error)));
     let mut best = f64::INFINITY;
     idx.into_iter()
         .filter(|&i| {
@@ -381,6 +382,9 @@ pub(crate) mod tests {
         let p = |x, y| Point { x_ms: x, y_error: y, label: String::new(), series: 0 };
         let pts = [p(1.0, 0.5), p(2.0, 0.6), p(3.0, 0.2), p(4.0, 0.3), p(5.0, 0.1), p(f64::NAN, 0.01)];
         assert_eq!(pareto_front(&pts), vec![0, 2, 4]);
+        // Equal times: the more accurate one; equal points: the first.
+        let pts = [p(2.0, 0.4), p(1.0, 0.5), p(1.0, 0.3), p(3.0, 0.1), p(3.0, 0.1)];
+        assert_eq!(pareto_front(&pts), vec![2, 3]);
     }
 
     #[test]
