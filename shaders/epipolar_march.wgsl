@@ -24,6 +24,27 @@
 // The shadow map read as depths, for `volumetric.soft_shadows`' blocker search.
 @group(1) @binding(9) var shadow_texels: texture_2d<f32>;
 
+// The frame's shadow lookups, counted for `bench`'s work counts (src/passes/work.rs): a
+// 64-bit sum in two words, each invocation adding its own count once, so the atomics
+// cost one add per ray against the ray's hundreds of taps. A word that wraps carries.
+struct WorkCounts {
+    taps_low: atomic<u32>,
+    taps_high: atomic<u32>,
+    rays: atomic<u32>,
+};
+@group(1) @binding(10) var<storage, read_write> work: WorkCounts;
+
+// This invocation's shadow lookups so far.
+var<private> lookups: u32;
+
+fn count_lookups() {
+    let before = atomicAdd(&work.taps_low, lookups);
+    if (before + lookups < before) {
+        atomicAdd(&work.taps_high, 1u);
+    }
+    atomicAdd(&work.rays, 1u);
+}
+
 // `volumetric.soft_shadows`: a pipeline constant, so the hard march carries none of the
 // disk's loops.
 override SOFT_SHADOWS: bool = false;
@@ -34,6 +55,7 @@ var<private> march_phi: f32;
 
 // One comparison, or with `volumetric.soft_shadows` the lit fraction of the sun's disk.
 fn shadow_tap(l: vec3<f32>, bias: f32) -> f32 {
+    lookups += 1u;
     if (SOFT_SHADOWS) {
         march_phi += GOLDEN_ANGLE;
         return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, l, l.z + bias, march_phi);
@@ -177,6 +199,7 @@ fn leaves(q: Sections, beta: vec3<f32>, lo: u32, hi: u32, t_lo: vec3<f32>, hop: 
     let contrast = params.values.z;
     for (; k < end; k++) {
         let l = midpoint(q, k);
+        lookups += 1u;
         let v = textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, l.z + bias);
         sum += (v - contrast * (1.0 - v)) * (t * unit);
         t *= hop;
@@ -307,4 +330,5 @@ fn cs_march(@builtin(global_invocation_id) id: vec3<u32>) {
     let sum = march(r, line, i);
     let l_in = max(scattering(params, r.xyz) * frame.sun_color.rgb * sum, vec3<f32>(0.0));
     textureStore(marched, vec2<u32>(j, i), vec4<f32>(l_in, c.z));
+    count_lookups();
 }

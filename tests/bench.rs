@@ -111,7 +111,8 @@ fn quick_bench_fills_the_json_shape_and_plots() {
 /// its scene's front unless another result of that scene is as fast and more accurate,
 /// or faster and as accurate (of two equal results, the first is on it).
 fn assert_fronts_marked(results: &[serde_json::Value]) {
-    let cost = |x: &serde_json::Value| (x["gpu_ms"]["total"].as_f64().unwrap(), x["flip_same_shadow"].as_f64().unwrap());
+    let cost =
+        |x: &serde_json::Value| (x["gpu_ms"]["total"].as_f64().unwrap(), x["flip_same_shadow"].as_f64().unwrap());
     for (i, a) in results.iter().enumerate() {
         let (ta, ea) = cost(a);
         let beaten = results.iter().enumerate().any(|(j, b)| {
@@ -357,4 +358,93 @@ fn same_shadow_flip_and_flicker_excess_measure_the_techniques_own_error() {
         smooth.flip_same_shadow
     );
     assert!(noisy.flicker > smooth.flicker, "the noisy setting's excess {} against {}", noisy.flicker, smooth.flicker);
+}
+
+/// The frame's work per pass, by name.
+fn work_of(h: &komorebi::headless::Headless) -> Vec<komorebi::passes::work::PassWork> {
+    h.renderer.work(&h.ctx)
+}
+
+fn pass<'a>(work: &'a [komorebi::passes::work::PassWork], name: &str) -> &'a komorebi::passes::work::PassWork {
+    work.iter().find(|w| w.pass == name).unwrap_or_else(|| panic!("no {name} in {work:?}"))
+}
+
+/// Work counts against their closed forms: the march's pixels × samples, the froxel
+/// injection's cells × taps, the blur's taps, the shadow map's texels; every pass the
+/// profiler times has a count, and a still view that keeps its maps counts none for them.
+#[test]
+fn work_counts_equal_their_closed_forms() {
+    let base = ["scene.leaves_per_tree=300", "shadow.resolution=512", "shadow.softness=hard"];
+    let march =
+        [&base[..], &["technique=volumetric", "volumetric.samples=12", "volumetric.resolution_scale=0.5"]].concat();
+    let mut h = headless(&[&march[..], &["volumetric.temporal=false", "volumetric.blur_radius=2"]].concat(), 96, 54);
+    h.render().unwrap();
+    let w = work_of(&h);
+    let m = pass(&w, "march");
+    let pixels = 48 * 27;
+    assert_eq!((m.invocations, m.samples, m.shadow_taps, m.bound), (Some(pixels), pixels * 12, pixels * 12, false));
+    assert_eq!(pass(&w, "blur h").reads, pixels * (2 * 2 + 2), "the centre and 2r + 1 taps");
+    assert_eq!(pass(&w, "shadow").writes, 512 * 512);
+    assert_eq!(pass(&w, "forward").shadow_taps, 96 * 54 * 4, "the hard tent's (2r)² taps a pixel, r = 1");
+    // Soft shadows: up to a blocker search and a filter of `soft_shadow_taps` each.
+    h.set_settings(&settings(
+        &[&march[..], &["volumetric.soft_shadows=true", "volumetric.soft_shadow_taps=6"]].concat(),
+    ))
+    .unwrap();
+    h.render().unwrap();
+    let m = pass(&work_of(&h), "march").clone();
+    assert_eq!((m.shadow_taps, m.bound), (pixels * 12 * 12, true));
+    // Froxels: a thread per cell in workgroups of 4³, `shadow_taps` a cell.
+    let froxel = [&base[..], &["technique=froxel", "froxel.grid=[10, 9, 6]", "froxel.shadow_taps=5"]].concat();
+    h.set_settings(&settings(&froxel)).unwrap();
+    h.render().unwrap();
+    let w = work_of(&h);
+    let inject = pass(&w, "injection");
+    let cells = 10 * 9 * 6;
+    assert_eq!((inject.invocations, inject.cells, inject.shadow_taps), (Some(12 * 12 * 8), cells, cells * 5));
+    assert_eq!(pass(&w, "integration").invocations, Some(16 * 16), "a thread a column, in 8 × 8 groups");
+    assert_eq!(pass(&w, "apply").invocations, Some(96 * 54));
+    // Every timed pass of a frame has a count, and every count a timed pass.
+    let names = |h: &mut komorebi::headless::Headless| {
+        h.render().unwrap();
+        let timed: std::collections::BTreeSet<String> =
+            h.renderer.profiler.read(&h.ctx.device).iter().map(|(n, _)| n.to_string()).collect();
+        let counted: std::collections::BTreeSet<String> = work_of(h).into_iter().map(|w| w.pass).collect();
+        (timed, counted)
+    };
+    for t in techniques() {
+        h.set_settings(&settings(&[&base[..], &[&format!("technique={t}")]].concat())).unwrap();
+        let (timed, counted) = names(&mut h);
+        assert_eq!(timed, counted, "{t}");
+    }
+    // A still view keeps the shadow map and the shaded surfaces: neither pass runs.
+    h.set_settings(&settings(&[&base[..], &["technique=volumetric", "shadow.cache=true"]].concat())).unwrap();
+    h.render().unwrap();
+    let (timed, counted) = names(&mut h);
+    assert!(!counted.contains("shadow") && !counted.contains("forward"), "{counted:?}");
+    assert_eq!(timed, counted);
+}
+
+/// The epipolar march counts its rays and lookups on the GPU: its rays are the samples the
+/// sources texture marks as marched (read back and counted on the CPU), each ray looks
+/// up at least its first and last sections, and the min/max tree skips lookups.
+#[test]
+fn the_epipolar_march_counts_its_own_rays_and_lookups() {
+    let base = ["scene.leaves_per_tree=300", "shadow.resolution=512", "technique=epipolar"];
+    let sizes = ["epipolar.slices=64", "epipolar.samples_per_slice=32"];
+    let run = |min_max: &str| {
+        let mut h = headless(&[&base[..], &sizes[..], &[min_max]].concat(), 96, 54);
+        h.render().unwrap();
+        let report = h.renderer.technique().unwrap().report(&h.ctx.device, &h.ctx.queue, &h.renderer.settings);
+        let marched = report["epipolar"]["marched_fraction"].as_f64().unwrap() * 64.0 * 32.0;
+        (pass(&work_of(&h), "epi march").clone(), marched.round() as u64)
+    };
+    let (exact, marched) = run("epipolar.min_max=false");
+    assert_eq!(exact.invocations, Some(marched), "{exact:?}");
+    assert!(marched > 64, "{marched} marched samples");
+    assert!(exact.shadow_taps >= 2 * marched && exact.shadow_taps <= marched * (512 + 1), "{exact:?}");
+    assert_eq!(exact.samples, exact.shadow_taps, "the exact march takes a lookup a section");
+    let (tree, _) = run("epipolar.min_max=true");
+    assert_eq!(tree.invocations, exact.invocations);
+    assert!(tree.shadow_taps < exact.shadow_taps, "the tree skips decided nodes: {tree:?} against {exact:?}");
 }

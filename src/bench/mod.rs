@@ -48,6 +48,20 @@ pub fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
+/// One frame's milliseconds per pass name, in the order each name first ran: a name that
+/// runs several times in a frame (the epipolar refinement's rounds, its compaction and
+/// march per round) is their sum, so that the pass's median is a frame's cost of it.
+pub fn frame_passes(times: &[(&'static str, f64)]) -> Vec<(&'static str, f64)> {
+    let mut out: Vec<(&'static str, f64)> = Vec::new();
+    for &(name, ms) in times {
+        match out.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, sum)) => *sum += ms,
+            None => out.push((name, ms)),
+        }
+    }
+    out
+}
+
 /// Renders `warmup` frames untimed, then `frames` timed ones.
 pub fn time_frames(h: &mut Headless, warmup: u32, frames: u32) -> Result<Timings, crate::GpuError> {
     // Time what an application pays: no debug-only buffers.
@@ -69,7 +83,7 @@ pub fn time_frames(h: &mut Headless, warmup: u32, frames: u32) -> Result<Timings
             continue;
         }
         totals.push(times.iter().map(|(_, ms)| ms).sum());
-        for (name, ms) in times {
+        for (name, ms) in frame_passes(&times) {
             match per_pass.iter_mut().find(|(n, _)| *n == name) {
                 Some((_, v)) => v.push(ms),
                 None => per_pass.push((name, vec![ms])),
@@ -86,6 +100,13 @@ pub fn time_frames(h: &mut Headless, warmup: u32, frames: u32) -> Result<Timings
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_pass_that_runs_several_times_in_a_frame_costs_their_sum() {
+        let times =
+            [("epi refine", 1.0), ("epi march", 4.0), ("epi refine", 0.5), ("epi march", 2.0), ("resolve", 3.0)];
+        assert_eq!(super::frame_passes(&times), vec![("epi refine", 1.5), ("epi march", 6.0), ("resolve", 3.0)]);
+    }
+
     #[test]
     fn median_of_odd_and_even() {
         assert_eq!(super::median(vec![3.0, 1.0, 2.0]), 2.0);

@@ -121,6 +121,8 @@ pub struct SingleRun {
     pub base: Rounds,
     /// The frame with the settings as given.
     pub frame: Rounds,
+    /// What the frame's passes did in its last round ([`crate::passes::work`]).
+    pub work: Vec<crate::passes::work::PassWork>,
 }
 
 impl SingleRun {
@@ -140,7 +142,7 @@ pub fn run(h: &mut Headless, settings: &Settings, frames: u32, rounds: u32) -> R
     let with_base = settings.technique != base.technique;
     let mut out = Vec::new();
     for motion in [Motion::Moving, Motion::Static] {
-        let mut run = SingleRun { motion, base: Rounds::default(), frame: Rounds::default() };
+        let mut run = SingleRun { motion, base: Rounds::default(), frame: Rounds::default(), work: Vec::new() };
         for _ in 0..rounds.max(1) {
             if with_base {
                 h.set_settings(&motion.apply(&base))?;
@@ -149,6 +151,7 @@ pub fn run(h: &mut Headless, settings: &Settings, frames: u32, rounds: u32) -> R
             h.set_settings(&motion.apply(settings))?;
             run.frame.rounds.push(time_frames(h, 3, frames)?);
         }
+        run.work = h.renderer.work(&h.ctx);
         out.push(run);
     }
     Ok(out)
@@ -160,6 +163,31 @@ pub fn table(heading: &str, source: &str, rows: &[(String, Spread)]) -> String {
     let mut s = format!("{heading}  ({source})\n");
     for (name, spread) in rows {
         s += &format!("  {name:<14} {spread}\n");
+    }
+    s
+}
+
+/// The frame's work per pass ([`crate::passes::work`]): counts, no milliseconds, so
+/// [`parse_tables`] reads past it.
+pub fn work_table(work: &[crate::passes::work::PassWork]) -> String {
+    use crate::passes::work::short_count;
+    let mut s = format!(
+        "work per frame{:<2}{:>12} {:>11} {:>11} {:>9} {:>11} {:>11}\n",
+        "", "invocations", "shadow taps", "samples", "cells", "reads", "writes"
+    );
+    for w in work {
+        let invocations = w.invocations.map_or("geometry".to_string(), short_count);
+        s += &format!(
+            "  {:<14}{:>12} {:>11} {:>11} {:>9} {:>11} {:>11}{}\n",
+            w.pass,
+            invocations,
+            short_count(w.shadow_taps),
+            short_count(w.samples),
+            short_count(w.cells),
+            short_count(w.reads),
+            short_count(w.writes),
+            if w.bound { "  (at most)" } else { "" }
+        );
     }
     s
 }
@@ -188,6 +216,7 @@ pub fn report(runs: &[SingleRun], technique: &str, size: &str) -> String {
                 base_total.median
             );
         }
+        s += &work_table(&run.work);
         s += "\n";
     }
     s
@@ -345,6 +374,8 @@ mod tests {
             motion: Motion::Static,
             base: Rounds { rounds: vec![timings(&[("forward", 2.0), ("resolve", 1.0)])] },
             frame: Rounds { rounds: vec![timings(&[("forward", 2.0), ("march", total), ("resolve", 1.5)])] },
+            // The work table between the frame's table and the next holds no milliseconds.
+            work: vec![crate::passes::work::PassWork::threads("march", 2304).samples(27_648)],
         };
         let ours = report(&[run(4.0)], "volumetric", "64x36, 1 frames × 1 rounds");
         let t = parse_tables(&ours);

@@ -5,6 +5,7 @@ use super::stability::{self, StabilityOptions};
 use super::{metrics, time_frames, Timings};
 use crate::gpu::GpuContext;
 use crate::headless::Headless;
+use crate::passes::work::{short_count, PassWork};
 use crate::settings::{Settings, SettingsError};
 use crate::shafts::registry::{self, REGISTRY};
 use serde::{Deserialize, Serialize};
@@ -156,6 +157,19 @@ pub struct BenchResult {
     /// FLIP of the last frame of a sideways pan against the converged render of its view.
     #[serde(default)]
     pub ghosting: f64,
+    /// What each pass of its still frame did ([`crate::passes::work`]): counts that do
+    /// not depend on the device.
+    #[serde(default)]
+    pub work: Vec<PassWork>,
+}
+
+impl BenchResult {
+    /// The technique's own passes' work summed: everything but the base frame's passes.
+    pub fn technique_work(&self) -> PassWork {
+        let own: Vec<PassWork> =
+            self.work.iter().filter(|w| !super::single::BASE_PASSES.contains(&w.pass.as_str())).cloned().collect();
+        crate::passes::work::total(&self.technique, &own)
+    }
 }
 
 /// One technique's frame time at one size.
@@ -265,6 +279,7 @@ pub fn score(
     h.renderer.capture_buffers = true;
     // Temporal techniques are scored at steady state; the others' frames are all alike.
     let image = stability::steady_image(h, so)?;
+    let work = h.renderer.work(&h.ctx);
     let (ldr, _) = stability::wind_animation(h, so)?;
     let flicker_raw = stability::flicker(&ldr, &brute.mask);
     let ghosting = stability::ghosting(h, settings, so)?;
@@ -281,6 +296,7 @@ pub fn score(
         gpu_ms: gpu_ms(&t),
         flip_mean: metrics::flip_mean(reference, &image),
         psnr_db: metrics::psnr_db(reference, &image),
+        work,
     };
     Ok((result, t.source))
 }
@@ -315,7 +331,8 @@ pub fn run(base: &Settings, o: &SweepOptions, mut progress: impl FnMut(usize, us
             if !brute.contains_key(&shadow_key) {
                 brute.insert(shadow_key.clone(), same_shadow(&mut h, &settings, &o.stability)?);
             }
-            let (result, source) = score(&mut h, c, &settings, &reference, &brute[&shadow_key], o.frames, &o.stability)?;
+            let (result, source) =
+                score(&mut h, c, &settings, &reference, &brute[&shadow_key], o.frames, &o.stability)?;
             timing = source;
             results.push(result);
             progress(results.len() + 1, total, &format!("{name}: {}", c.label));
@@ -384,18 +401,34 @@ pub fn table(r: &Report) -> String {
     );
     for scene in scenes(r) {
         s += &format!(
-            "\nscene {scene}\n{:>3} {:<12} {:<36} {:>9} {:>9} {:>8} {:>8} {:>8} {:>9} {:>8} {:>5}\n",
-            "#", "technique", "settings", "total ms", "shafts ms", "FLIP", "FLIP ss", "PSNR dB", "flicker+", "ghosting", "front"
+            "\nscene {scene}\n{:>3} {:<12} {:<36} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>9} {:>8} {:>5}\n",
+            "#",
+            "technique",
+            "settings",
+            "total ms",
+            "shafts ms",
+            "taps",
+            "samples",
+            "FLIP",
+            "FLIP ss",
+            "PSNR dB",
+            "flicker+",
+            "ghosting",
+            "front"
         );
         for (i, x) in r.results.iter().filter(|x| x.scene == scene).enumerate() {
             let shafts = own_passes_ms(&x.gpu_ms);
+            let work = x.technique_work();
+            let bound = if work.bound { "≤" } else { "" };
             s += &format!(
-                "{:>3} {:<12} {:<36} {:>9.2} {:>9.2} {:>8.4} {:>8.4} {:>8.2} {:>9.5} {:>8.4} {:>5}\n",
+                "{:>3} {:<12} {:<36} {:>9.2} {:>9.2} {:>9} {:>9} {:>8.4} {:>8.4} {:>8.2} {:>9.5} {:>8.4} {:>5}\n",
                 i + 1,
                 x.technique,
                 x.label,
                 x.gpu_ms["total"],
                 shafts,
+                format!("{bound}{}", short_count(work.shadow_taps)),
+                format!("{bound}{}", short_count(work.samples + work.cells)),
                 x.flip_mean,
                 x.flip_same_shadow,
                 x.psnr_db,
@@ -406,7 +439,9 @@ pub fn table(r: &Report) -> String {
         }
     }
     s += "#: the point's number in the scene's Pareto plot; FLIP ss: against the brute force with the same shadow map; \
-          flicker+: in excess of the brute force's under wind; front: on the scene's Pareto front of total ms against FLIP ss\n";
+          flicker+: in excess of the brute force's under wind; front: on the scene's Pareto front of total ms against FLIP ss;\n\
+          taps, samples: the technique's own passes' shadow-map taps and marched samples (froxels: cells) per frame, \
+          ≤ where a loop that depends on the scene is counted at its limit (per pass in the JSON's `work`)\n";
     if !r.resolution_sweep.is_empty() {
         s += "\nresolution sweep (total ms per frame, default settings)\n";
         for p in &r.resolution_sweep {

@@ -160,7 +160,9 @@ fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
 /// more accurate, or faster and as accurate (of two equal points, the first listed).
 pub fn pareto_front(points: &[Point]) -> Vec<usize> {
     let mut idx: Vec<usize> = (0..points.len()).filter(|&i| points[i].drawable()).collect();
-    idx.sort_by(|&a, &b| points[a].x_ms.total_cmp(&points[b].x_ms).then(points[a].y_error.total_cmp(&points[b].y_error)));
+    idx.sort_by(|&a, &b| {
+        points[a].x_ms.total_cmp(&points[b].x_ms).then(points[a].y_error.total_cmp(&points[b].y_error))
+    });
     let mut best = f64::INFINITY;
     idx.into_iter()
         .filter(|&i| {

@@ -105,6 +105,26 @@ pub fn read_rgba8(device: &wgpu::Device, queue: &wgpu::Queue, texture: &wgpu::Te
     Ok(out)
 }
 
+/// The u32 words of a small buffer (`COPY_SRC`): counters a pass accumulates on the GPU.
+pub fn read_words(device: &wgpu::Device, queue: &wgpu::Queue, source: &wgpu::Buffer) -> Result<Vec<u32>, GpuError> {
+    let lost = |message: String| GpuError::Device { what: "a readback".into(), message };
+    let size = source.size();
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback words"),
+        size,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut enc = device.create_command_encoder(&Default::default());
+    enc.copy_buffer_to_buffer(source, 0, &buffer, 0, size);
+    queue.submit([enc.finish()]);
+    let slice = buffer.slice(..);
+    slice.map_async(wgpu::MapMode::Read, |_| {});
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| lost(e.to_string()))?;
+    let words = bytemuck::cast_slice(&slice.get_mapped_range().map_err(|e| lost(e.to_string()))?).to_vec();
+    Ok(words)
+}
+
 /// Copies the texture to the CPU in bands of whole rows, each band at most
 /// `max_buffer_bytes` (wgpu refuses larger buffers: 256 MiB by default, less than a
 /// 12000×6000 frame), and hands each unpadded row to `row`, top to bottom.

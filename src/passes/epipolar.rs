@@ -174,6 +174,7 @@ impl EpipolarPasses {
                     compare(7),
                     entry::storage_texture(8, RAYS),
                     float(9),
+                    entry::storage(10, false),
                 ],
             )
             .with_variant(device, &[("SOFT_SHADOWS", 1.0)]),

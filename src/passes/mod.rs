@@ -20,6 +20,7 @@ pub mod shadow;
 pub mod targets;
 pub mod temporal;
 pub mod volumetric;
+pub mod work;
 
 /// Bind group 0, shared by every pass: the frame uniforms, bound twice (below), the
 /// haze's tiling noise volume

@@ -13,6 +13,7 @@ use crate::frame::{FrameHistory, FrameInfo};
 use crate::gpu::{GpuContext, GpuError, GpuProfiler};
 use crate::passes::resolve::{CaptureTargets, ResolveBinding, ResolvePass, ResolveTarget, CAPTURE_FORMAT};
 use crate::passes::targets::ColorTarget;
+use crate::passes::work::{pixels, PassWork};
 use crate::passes::{forward, light_shadow::LightShadowPass, shadow::ShadowPass, FrameBindings};
 use crate::scene::gpu::{self as scene_gpu, SceneGpu};
 use crate::scene::Scene;
@@ -544,6 +545,33 @@ impl Renderer {
         CachedPipelines { pipelines: self.forward.cached_pipelines() + own, shader_modules: own }
     }
 
+    /// What the last frame's passes did ([`crate::passes::work`]), in the order they ran:
+    /// the maps it redrew, the forward pass unless a still view kept it, each technique's
+    /// passes, and the resolve.
+    pub fn work(&self, ctx: &GpuContext) -> Vec<PassWork> {
+        let full = pixels(self.targets.size());
+        let shadow = &self.settings.shadow;
+        let mut out = Vec::new();
+        if !self.shadow_cached {
+            out.push(PassWork::geometry("shadow", (shadow.resolution as u64).pow(2)));
+        }
+        let spots = shadowed_lights(&self.settings) as u64;
+        if spots > 0 && !self.light_shadows_cached {
+            out.push(PassWork::geometry("light shadows", spots * (shadow.light_resolution as u64).pow(2)));
+        }
+        if !self.forward_cached {
+            out.push(forward_work(&self.settings, full));
+        }
+        for &t in &self.last_ran {
+            if let Some(technique) = &self.techniques[t] {
+                out.extend(technique.work(&ctx.device, &ctx.queue, &self.settings));
+            }
+        }
+        let upsample = self.technique().and_then(|t| t.output()).map(|o| o.upsample);
+        out.push(resolve_work(upsample, full));
+        out
+    }
+
     /// The technique that ran on the left (or alone) in the last frame.
     pub fn technique(&self) -> Option<&dyn ShaftTechnique> {
         self.last_ran.first().and_then(|&t| self.techniques[t].as_deref())
@@ -588,6 +616,30 @@ fn warn_about(file: Option<&crate::scene::gltf_file::FileInfo>) {
 fn file_limits(ctx: &GpuContext) -> crate::scene::gltf_file::FileLimits {
     let l = ctx.device.limits();
     crate::scene::gltf_file::FileLimits { max_buffer_bytes: l.max_buffer_size, max_layers: l.max_texture_array_layers }
+}
+
+/// The forward pass's work over `full` pixels: geometry (its fragments not counted), at
+/// most one shading per pixel after the depth pre-pass, and per shading at most the sun
+/// filter's taps (the hard tent's (2r)², or the disk's blocker reads and comparisons).
+fn forward_work(settings: &Settings, full: u64) -> PassWork {
+    let s = &settings.shadow;
+    let per_pixel = match s.softness {
+        crate::settings::ShadowSoftness::Hard => (2 * s.pcf_radius as u64).max(1).pow(2),
+        crate::settings::ShadowSoftness::SunDisk => (s.blocker_taps + s.sun_disk_taps) as u64,
+    };
+    // The shaded colour and the linear depth, and the depth buffer.
+    PassWork::geometry("forward", 3 * full).taps(full * per_pixel).bounded()
+}
+
+/// The resolve's work over `full` pixels: each pixel's surface colour and depth, the
+/// technique's in-scatter as it upsamples it, and one written colour.
+fn resolve_work(upsample: Option<crate::shafts::Upsample>, full: u64) -> PassWork {
+    let inscatter = match upsample {
+        None => 0,
+        Some(crate::shafts::Upsample::DepthAware { .. }) => 4,
+        Some(crate::shafts::Upsample::Bilinear | crate::shafts::Upsample::Full) => 1,
+    };
+    PassWork::threads("resolve", full).reads(full * (2 + inscatter)).writes(full)
 }
 
 /// A glTF scene with the built-in default camera gets the file's first camera, or a

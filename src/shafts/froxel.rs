@@ -23,6 +23,7 @@ use crate::passes::compute::ComputePass;
 use crate::passes::entry;
 use crate::passes::fullscreen::{FullscreenDesc, FullscreenPass};
 use crate::passes::targets::{linear_clamp_sampler, params_entry, uniform_params_entry, ColorTarget, Params};
+use crate::passes::work::{pixels, PassWork};
 use crate::settings::{FroxelIntegration, Settings};
 use glam::DVec3;
 
@@ -535,6 +536,34 @@ impl ShaftTechnique for FroxelShafts {
             multiview_mask: None,
         });
         self.apply.draw(&mut p, Some(frame));
+    }
+
+    fn work(&self, _: &wgpu::Device, _: &wgpu::Queue, settings: &Settings) -> Vec<PassWork> {
+        let (Some(v), Some(a)) = (&self.volumes, &self.applied) else {
+            return Vec::new();
+        };
+        let [gx, gy, gz] = v.grid.map(|n| n as u64);
+        let cells = gx * gy * gz;
+        let f = &settings.froxel;
+        let taps = f.shadow_taps.max(1) as u64;
+        // The dispatches' threads, the grid's cells rounded up to whole workgroups.
+        let up = |n: u64, k: u64| n.div_ceil(k) * k;
+        // With history each cell reads it trilinearly where it was (two bilinear layers),
+        // and the volume is copied to the history.
+        let history = f.temporal as u64;
+        let inject = PassWork::threads("injection", up(gx, 4) * up(gy, 4) * up(gz, 4))
+            .cells(cells)
+            .taps(cells * taps)
+            .reads(cells * 2 * history + cells * history)
+            .writes(cells + cells * history);
+        // One thread a column, front to back: each cell's source read, its in-scatter and
+        // transmittance written.
+        let integrate = PassWork::threads("integration", up(gx, 8) * up(gy, 8)).reads(cells).writes(2 * cells);
+        // Each pixel: its depth, both volumes trilinearly (two bilinear layers each); both
+        // images written.
+        let px = pixels((a.inscatter.texture.width(), a.inscatter.texture.height()));
+        let apply = PassWork::threads("apply", px).reads(px * 5).writes(px * 2);
+        vec![inject, integrate, apply]
     }
 
     fn output(&self) -> Option<ShaftOutput<'_>> {

@@ -198,6 +198,18 @@ pub trait ShaftTechnique {
     );
     /// What the technique adds; `None` for the plain frame.
     fn output(&self) -> Option<ShaftOutput<'_>>;
+    /// What its passes did in the last frame, recorded with `settings`, one entry per
+    /// profiled pass name in the order [`record`] first records it
+    /// ([`crate::passes::work`]); a pass whose work depends on the scene may read its
+    /// counters back.
+    ///
+    /// [`record`]: ShaftTechnique::record
+    fn work(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        settings: &Settings,
+    ) -> Vec<crate::passes::work::PassWork>;
     /// Its own buffers, named as `--dump-buffers` writes them.
     fn buffers(&self) -> Vec<NamedBuffer<'_>>;
     /// Its top-level entries in `frame.json` (usually one, under its settings' key),

@@ -31,6 +31,9 @@ impl ShaftTechnique for NoShafts {
     fn output(&self) -> Option<ShaftOutput<'_>> {
         None
     }
+    fn work(&self, _: &wgpu::Device, _: &wgpu::Queue, _: &Settings) -> Vec<crate::passes::work::PassWork> {
+        Vec::new()
+    }
     fn buffers(&self) -> Vec<NamedBuffer<'_>> {
         Vec::new()
     }

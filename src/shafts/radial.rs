@@ -17,6 +17,7 @@ use crate::passes::occlusion::{OcclusionParams, OcclusionPass};
 use crate::passes::radial_blur::{HierarchicalPass, RadialBlurPass, RadialParams, HIERARCHICAL_PASSES};
 use crate::passes::radial_lights::{LightGlow, RadialLightsParams, RadialLightsPass};
 use crate::passes::targets::{color_pass, linear_clamp_sampler, ColorTarget};
+use crate::passes::work::{pixels, PassWork};
 use crate::settings::{RadialMode, Settings};
 use glam::Vec2;
 
@@ -69,6 +70,9 @@ pub struct RadialShafts {
     last: Option<RadialFrame>,
     /// Local lights streaking this frame.
     light_count: u32,
+    /// Full-resolution depth taps per axis of an occlusion texel's footprint: the
+    /// upsampling ratio, 1 to 4.
+    occlusion_taps: u32,
 }
 
 /// Parameters derived for one frame, reported in `frame.json`.
@@ -197,6 +201,7 @@ impl RadialShafts {
             gauss: true,
             last: None,
             light_count: 0,
+            occlusion_taps: 1,
         }
     }
 }
@@ -214,6 +219,7 @@ impl ShaftTechnique for RadialShafts {
             return;
         }
         let low = scaled_size(inputs.size.0, inputs.size.1, s.resolution_scale);
+        self.occlusion_taps = (inputs.size.0 as f32 / low.0 as f32).ceil().clamp(1.0, 4.0) as u32;
         self.occlusion = ColorTarget::new(device, "occlusion", low.0, low.1, FORMAT);
         self.radial = ColorTarget::new(device, "radial blur", low.0, low.1, FORMAT);
         self.blurred = ColorTarget::new(device, "radial gauss", low.0, low.1, FORMAT);
@@ -232,7 +238,6 @@ impl ShaftTechnique for RadialShafts {
         let s = &settings.radial;
         let fade = view_fade(info, s);
         let sun_uv = loop_sun_uv(info);
-        let full_w = self.key.map_or(1, |k| k.0 .0);
         let (low_w, low_h) = self.occlusion.size();
         let radius = (info.sun.angular_diameter_deg * 0.5 * s.sun_scale).min(89.0).to_radians();
         self.occlusion_pass.params.write(
@@ -242,7 +247,7 @@ impl ShaftTechnique for RadialShafts {
                 texel_angle: info.camera.fov_y_rad / low_h as f32,
                 disk_brightness: s.sun_brightness * disk_screen_fade(info.sun_uv, s.disk_fade),
                 edge_fade: s.edge_fade,
-                taps: (full_w as f32 / low_w as f32).ceil().clamp(1.0, 4.0) as u32,
+                taps: self.occlusion_taps,
                 _pad: 0,
                 target: [low_w, low_h],
             },
@@ -318,6 +323,37 @@ impl ShaftTechnique for RadialShafts {
             let mut p = color_pass(enc, "gauss 5x5", &self.blurred.view, clear, profiler.render_pass("gauss 5x5"));
             self.gauss_pass.draw(&mut p);
         }
+    }
+
+    fn work(&self, _: &wgpu::Device, _: &wgpu::Queue, settings: &Settings) -> Vec<PassWork> {
+        let s = &settings.radial;
+        let low = pixels((self.radial.texture.width(), self.radial.texture.height()));
+        // Each occlusion texel tests n² full-resolution depths for sky (n the upsampling
+        // ratio, 1 to 4), as `prepare` uploads it.
+        let n = (self.occlusion_taps as u64).pow(2);
+        let mut out = vec![PassWork::threads("occlusion", low).reads(low * n).writes(low)];
+        match s.mode {
+            RadialMode::Mitchell => {
+                out.push(PassWork::threads("radial blur", low).reads(low * s.samples.max(1) as u64).writes(low))
+            }
+            RadialMode::Hierarchical => {
+                let m = crate::passes::radial_kernel::hierarchical_taps(s.samples) as u64;
+                for (i, name) in ["radial pass 1", "radial pass 2", "radial pass 3"].into_iter().enumerate() {
+                    // The last pass adds the centre's own occlusion.
+                    let reads = low * (m + (i == 2) as u64);
+                    out.push(PassWork::threads(name, low).reads(reads).writes(low));
+                }
+            }
+        }
+        if self.light_count > 0 {
+            // Per light, only the samples that can land on its glow: at most all of them.
+            let reads = low * (1 + self.light_count as u64 * s.samples.max(1) as u64);
+            out.push(PassWork::threads("radial lights", low).reads(reads).writes(low).bounded());
+        }
+        if s.gauss {
+            out.push(PassWork::threads("gauss 5x5", low).reads(low * 9).writes(low));
+        }
+        out
     }
 
     fn output(&self) -> Option<ShaftOutput<'_>> {

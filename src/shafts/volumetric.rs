@@ -15,6 +15,7 @@ use crate::passes::bilateral::{BlurAxisPass, BlurParams};
 use crate::passes::targets::{color_pass, ColorTarget};
 use crate::passes::temporal::{TemporalBindings, TemporalParams, TemporalPass};
 use crate::passes::volumetric::{MarchPass, VolumetricParams};
+use crate::passes::work::{pixels, PassWork};
 use crate::settings::{Blur, Jitter, Settings};
 
 /// The format of every march buffer (rgb L_in, alpha linear depth).
@@ -294,6 +295,34 @@ impl ShaftTechnique for VolumetricShafts {
             added_name: "inscatter",
             generation: self.generation * 2 + (self.blur == Blur::None) as u64,
         })
+    }
+
+    fn work(&self, _: &wgpu::Device, _: &wgpu::Queue, settings: &Settings) -> Vec<PassWork> {
+        let v = &settings.volumetric;
+        let low = pixels((self.raw.texture.width(), self.raw.texture.height()));
+        let samples = low * v.samples.max(1) as u64;
+        // With soft shadows each sample's disk takes up to as many blocker reads as
+        // comparisons; the search stops where its scouts find nothing above the sample.
+        let per_sample = if v.soft_shadows { 2 * v.soft_shadow_taps as u64 } else { 1 };
+        let jitter = (v.jitter != Jitter::None) as u64;
+        let march = PassWork::threads("march", low).samples(samples).taps(samples * per_sample);
+        let mut out = vec![march.reads(low * (1 + jitter)).writes(low)];
+        if v.soft_shadows {
+            out[0] = out[0].clone().bounded();
+        }
+        if v.temporal {
+            // The texel, its 3×3 neighbourhood for the clamp (left out in a still view,
+            // hence a bound), its depth, four history taps; the accumulation and the
+            // image written, then the accumulation copied to the history.
+            let reads = low * (1 + 9 + 1 + 4) + low;
+            out.push(PassWork::threads("reprojection", low).reads(reads).writes(3 * low).bounded());
+        }
+        if v.blur != Blur::None {
+            let taps = 2 * v.blur_radius as u64 + 2;
+            out.push(PassWork::threads("blur h", low).reads(low * taps).writes(low));
+            out.push(PassWork::threads("blur v", low).reads(low * taps).writes(low));
+        }
+        out
     }
 
     fn buffers(&self) -> Vec<NamedBuffer<'_>> {

@@ -25,6 +25,7 @@ use crate::gpu::readback::{read_texture, Image};
 use crate::gpu::GpuProfiler;
 use crate::passes::epipolar::{formats, march_grid, EpipolarParams, EpipolarPasses};
 use crate::passes::targets::Params;
+use crate::passes::work::PassWork;
 use crate::settings::Settings;
 
 /// The registry's entry.
@@ -117,6 +118,8 @@ struct Buffers {
     list: wgpu::Buffer,
     /// The march's indirect dispatch size.
     dispatch: wgpu::Buffer,
+    /// The march's shadow lookups (a 64-bit count in two words) and rays this frame.
+    work_counts: wgpu::Buffer,
     /// One bind group per pass, in frame order; the tree levels' after.
     groups: Groups,
 }
@@ -279,6 +282,8 @@ impl EpipolarShafts {
         );
         let dispatch =
             buffer("epipolar march dispatch", 12, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT);
+        let counts = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC;
+        let work_counts = buffer("epipolar march work", 16, counts);
         let interpolated = t("epipolar inscatter", grid, LIGHT);
         let unwarped = t("epipolar unwarped", inputs.size, LIGHT);
         let info = t("epipolar unwarp info", inputs.size, LIGHT);
@@ -328,6 +333,7 @@ impl EpipolarShafts {
                     Sampler(sampler),
                     V(&marched.view),
                     V(inputs.shadow_map),
+                    work_counts.as_entire_binding(),
                 ],
             ),
             interpolate: p.interpolate.make_group(
@@ -362,6 +368,7 @@ impl EpipolarShafts {
             info,
             list,
             dispatch,
+            work_counts,
             groups,
         }
     }
@@ -485,6 +492,7 @@ impl ShaftTechnique for EpipolarShafts {
         let Some(b) = &self.buffers else { return };
         let p = &self.passes;
         let g = &b.groups;
+        enc.clear_buffer(&b.work_counts, 0, None);
         {
             let mut r =
                 pass(enc, "epi endpoints", &[&b.ends.view, &b.slice_uv.view], profiler.render_pass("epi endpoints"));
@@ -549,6 +557,62 @@ impl ShaftTechnique for EpipolarShafts {
             added_name: "inscatter",
             generation: self.generation,
         })
+    }
+
+    fn work(&self, device: &wgpu::Device, queue: &wgpu::Queue, settings: &Settings) -> Vec<PassWork> {
+        let (Some(b), Some(key)) = (&self.buffers, self.key) else {
+            return Vec::new();
+        };
+        let e = &settings.epipolar;
+        let grid = key.slices as u64 * key.samples as u64;
+        let n = key.slices as u64;
+        let rounds = key.rounds as u64;
+        // The march counts its own lookups and rays on the GPU; the rest follows from
+        // the sizes the passes draw and dispatch.
+        let words = crate::gpu::readback::read_words(device, queue, &b.work_counts).unwrap_or_default();
+        let word = |i: usize| words.get(i).copied().unwrap_or(0) as u64;
+        let (lookups, rays) = (word(0) | word(1) << 32, word(2));
+        let soft = settings.volumetric.soft_shadows;
+        // A soft lookup is a blocker search and a filter of up to `soft_shadow_taps` each.
+        let per_lookup = if soft { 2 * settings.volumetric.soft_shadow_taps as u64 } else { 1 };
+        let mut march = PassWork::threads("epi march", rays).samples(lookups).taps(lookups * per_lookup);
+        march = march.reads(rays * 4).writes(rays);
+        if soft {
+            march = march.bounded();
+        }
+        let mut out = vec![
+            PassWork::threads("epi endpoints", n).writes(2 * n),
+            PassWork::threads("epi coords", grid).reads(2 * grid).writes(grid),
+            PassWork::threads("epi coarse", grid).reads(grid).writes(grid),
+            // The first refinement's scan runs up to the initial step's two coarse loads a
+            // sample; each split round reads a sample's run ends.
+            PassWork::threads("epi refine", grid * (1 + rounds))
+                .reads(grid * (3 + 2 * e.initial_step.max(1) as u64) + rounds * grid * 6)
+                .writes(grid * (1 + rounds))
+                .bounded(),
+        ];
+        if e.min_max {
+            let [fine, coarse] = level_widths(key.shadow_resolution, key.levels).map(|w| w as u64 * n);
+            // Each fine node gathers the 2 × 2 texels around each of its sections' midpoints.
+            let gathers = fine << FINE_LEVEL.min(key.levels);
+            let coarse_reads = fine;
+            out.push(
+                PassWork::threads("epi tree", fine + coarse)
+                    .taps(gathers)
+                    .reads(coarse_reads + fine)
+                    .writes(fine + coarse),
+            );
+        }
+        let (x, y) = march_grid(key.slices * key.samples);
+        let compact = 64 * x as u64 * y as u64 * (1 + rounds);
+        out.push(PassWork::threads("epi compact", compact).reads(2 * grid * (1 + rounds)).writes(rays));
+        out.push(march);
+        out.push(PassWork::threads("epi interpolate", grid).reads(grid * 6).writes(grid).bounded());
+        let px = crate::passes::work::pixels(key.size);
+        // A pixel whose slices give it no weight marches `fallback_samples` itself.
+        let fallback = px * e.fallback_samples.max(1) as u64 * per_lookup;
+        out.push(PassWork::threads("epi unwarp", px).taps(fallback).reads(px * 7).writes(px).bounded());
+        out
     }
 
     fn buffers(&self) -> Vec<NamedBuffer<'_>> {
