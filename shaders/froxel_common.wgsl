@@ -26,7 +26,11 @@ struct FroxelParams {
     modes: vec4<u32>,
 };
 
-@group(1) @binding(0) var<storage, read> params: FroxelParams;
+// Values from the uniform view: lavapipe loads a uniform once per dispatch or draw, a
+// storage buffer once per lane. The injection and the integration read their branches
+// and loop bounds from a storage view of the same buffer (`params_branch`, in their own
+// files), as the frame block does (common.wgsl's `frame_branch`).
+@group(1) @binding(0) var<uniform> params: FroxelParams;
 
 // View depth of slice boundary b.
 fn slice_depth(b: f32) -> f32 {

@@ -24,6 +24,8 @@ struct TapPoints {
     points: array<vec4<f32>, 64>,
 };
 @group(1) @binding(6) var<uniform> taps_table: TapPoints;
+// The parameters again, for branches and loop bounds (froxel_common.wgsl).
+@group(1) @binding(7) var<storage, read> params_branch: FroxelParams;
 
 // A world point (w = 1) or direction (w = 0) in shadow-map space: uv with y down, and
 // stored depth. The sun's projection is orthographic, so the map is affine in p.
@@ -61,13 +63,16 @@ fn reprojected(centre: vec3<f32>) -> vec2<f32> {
     return vec2<f32>(sample_volume(history, linear_clamp, uv, w).a, 1.0);
 }
 
-@compute @workgroup_size(4, 4, 4)
+// A workgroup is 8 × 8 cells of one slice: neighbouring lanes then tap neighbouring
+// texels of the shadow map, where a 4 × 4 × 4 block spread its lanes over four slices'
+// depths and their taps over the map (on lavapipe 170 → 95 ms for the default grid).
+@compute @workgroup_size(8, 8, 1)
 fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (any(id >= params.size.xyz)) {
+    if (any(id >= params_branch.size.xyz)) {
         return;
     }
     let cell = vec3<f32>(id);
-    let taps = max(params.size.w, 1u);
+    let taps = max(params_branch.size.w, 1u);
     // A point of the cell at fractions o is eye + ray(o.xy)·depth(o.z), and the ray at
     // unit view depth is affine across the cell: each tap costs a few multiply-adds, an
     // exp2 and its comparison.
@@ -92,7 +97,7 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     v /= f32(taps);
     let centre = frame.camera_pos.xyz + (ray0 + 0.5 * (ray_x + ray_y)) * slice_depth(cell.z + 0.5);
-    if (params.mapping.z > 0.0) {
+    if (params_branch.mapping.z > 0.0) {
         let h = reprojected(centre);
         if (h.y > 0.0) {
             // Clamped to what this frame's taps saw, so a moved shadow cannot linger.

@@ -8,6 +8,8 @@
 @group(1) @binding(1) var injected: texture_2d_array<f32>;
 @group(1) @binding(2) var inscatter_volume: texture_storage_2d_array<rgba16float, write>;
 @group(1) @binding(3) var transmittance_volume: texture_storage_2d_array<rgba16float, write>;
+// The parameters again, for branches and loop bounds (froxel_common.wgsl).
+@group(1) @binding(4) var<storage, read> params_branch: FroxelParams;
 
 // A pipeline constant, as in the injection: the varying medium's path only where the
 // settings ask for it (lavapipe pays for code that a branch skips).
@@ -15,7 +17,7 @@ override MEDIUM_VARIES: bool = false;
 
 @compute @workgroup_size(8, 8, 1)
 fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (any(id.xy >= params.size.xy)) {
+    if (any(id.xy >= params_branch.size.xy)) {
         return;
     }
     let uv = (vec2<f32>(id.xy) + 0.5) / vec2<f32>(params.size.xy);
@@ -29,7 +31,7 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     var accum = vec3<f32>(0.0);
     var t_acc = vec3<f32>(1.0);
     var s0 = 0.0;
-    for (var k = 0u; k < params.size.z; k++) {
+    for (var k = 0u; k < params_branch.size.z; k++) {
         let s1 = min(slice_depth(f32(k + 1u)) * ray_scale, reach);
         let d = max(s1 - s0, 0.0);
         // Height fog: the slice's own haze, from the exact optical depth across it; fog

@@ -394,14 +394,14 @@ fn work_counts_equal_their_closed_forms() {
     h.render().unwrap();
     let m = pass(&work_of(&h), "march").clone();
     assert_eq!((m.shadow_taps, m.bound), (pixels * 12 * 12, true));
-    // Froxels: a thread per cell in workgroups of 4³, `shadow_taps` a cell.
+    // Froxels: a thread per cell in workgroups of 8 × 8 cells of a slice, `shadow_taps` a cell.
     let froxel = [&base[..], &["technique=froxel", "froxel.grid=[10, 9, 6]", "froxel.shadow_taps=5"]].concat();
     h.set_settings(&settings(&froxel)).unwrap();
     h.render().unwrap();
     let w = work_of(&h);
     let inject = pass(&w, "injection");
     let cells = 10 * 9 * 6;
-    assert_eq!((inject.invocations, inject.cells, inject.shadow_taps), (Some(12 * 12 * 8), cells, cells * 5));
+    assert_eq!((inject.invocations, inject.cells, inject.shadow_taps), (Some(16 * 16 * 6), cells, cells * 5));
     assert_eq!(pass(&w, "integration").invocations, Some(16 * 16), "a thread a column, in 8 × 8 groups");
     assert_eq!(pass(&w, "apply").invocations, Some(96 * 54));
     // Every timed pass of a frame has a count, and every count a timed pass.
@@ -412,10 +412,15 @@ fn work_counts_equal_their_closed_forms() {
         let counted: std::collections::BTreeSet<String> = work_of(h).into_iter().map(|w| w.pass).collect();
         (timed, counted)
     };
-    for t in techniques() {
-        h.set_settings(&settings(&[&base[..], &[&format!("technique={t}")]].concat())).unwrap();
+    // Eight split rounds: 34 timed epipolar passes beside the base frame's.
+    let largest_epipolar =
+        ["technique=epipolar", "epipolar.initial_step=256", "epipolar.slices=32", "epipolar.samples_per_slice=256"];
+    let each = techniques().into_iter().map(|t| vec![format!("technique={t}")]);
+    for t in each.chain([largest_epipolar.map(String::from).to_vec()]) {
+        let t: Vec<&str> = t.iter().map(String::as_str).collect();
+        h.set_settings(&settings(&[&base[..], &t[..]].concat())).unwrap();
         let (timed, counted) = names(&mut h);
-        assert_eq!(timed, counted, "{t}");
+        assert_eq!(timed, counted, "{t:?}");
     }
     // A still view keeps the shadow map and the shaded surfaces: neither pass runs.
     h.set_settings(&settings(&[&base[..], &["technique=volumetric", "shadow.cache=true"]].concat())).unwrap();

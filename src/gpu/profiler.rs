@@ -22,13 +22,16 @@ use std::ops::Range;
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Arc;
 
-const MAX_PASSES: u32 = 32;
+/// Timed passes a frame may hold: the epipolar technique at its largest initial step
+/// (256: eight split rounds) records 34, and a split view runs two techniques beside the
+/// base frame's four; beyond this a pass would go untimed.
+const MAX_PASSES: u32 = 96;
 
 /// Frames whose timestamps may be in flight at once: the frame latency the viewer's
 /// surface allows (2), and one being read.
 pub const READBACK_SLOTS: usize = 3;
 
-/// Timestamp queries for up to 32 passes a frame, and the buffers that read them back.
+/// Timestamp queries for up to [`MAX_PASSES`] passes a frame, and the buffers that read them back.
 pub struct GpuProfiler {
     queries: Option<wgpu::QuerySet>,
     resolve: Option<wgpu::Buffer>,
@@ -100,7 +103,7 @@ impl GpuProfiler {
         Some(i..i + 2)
     }
 
-    /// Timestamp writes for a render pass named `name`; `None` when disabled or once 32 passes
+    /// Timestamp writes for a render pass named `name`; `None` when disabled or once [`MAX_PASSES`]
     /// have asked this frame.
     pub fn render_pass(&mut self, name: &'static str) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
         let r = self.next_pair(name)?;
@@ -112,7 +115,7 @@ impl GpuProfiler {
     }
 
     /// Timestamp writes for a compute pass named `name`, which the caller must begin next
-    /// in `enc`; `None` when disabled or once 32 passes have asked this frame. On a CPU
+    /// in `enc`; `None` when disabled or once [`MAX_PASSES`] have asked this frame. On a CPU
     /// device the opening timestamp is written here, by an empty render pass (see the
     /// module's note).
     pub fn compute_pass(

@@ -278,13 +278,14 @@ impl FroxelShafts {
             "cs_main",
             frame_layout,
             &[
-                params_entry(0),
+                uniform_params_entry(0),
                 entry::texture(1, depth, wgpu::TextureViewDimension::D2),
                 entry::sampler(2, wgpu::SamplerBindingType::Comparison),
                 volume_entry(3, true),
                 entry::sampler(4, wgpu::SamplerBindingType::Filtering),
                 storage_3d(5),
                 uniform_params_entry(6),
+                params_entry(7),
             ],
         )
         // Variant 1 | MEDIUM_VARIES, 2 | LIGHTS (see `prepare`).
@@ -297,7 +298,7 @@ impl FroxelShafts {
             "froxel_integrate",
             "cs_main",
             frame_layout,
-            &[params_entry(0), volume_entry(1, false), storage_3d(2), storage_3d(3)],
+            &[uniform_params_entry(0), volume_entry(1, false), storage_3d(2), storage_3d(3), params_entry(4)],
         )
         .with_variant(device, &[("MEDIUM_VARIES", 1.0)]);
         let apply = FullscreenPass::new(
@@ -306,7 +307,7 @@ impl FroxelShafts {
                 label: "froxel apply",
                 module: "froxel_apply",
                 entries: &[
-                    params_entry(0),
+                    uniform_params_entry(0),
                     entry::linear_depth(1),
                     volume_entry(2, true),
                     volume_entry(3, true),
@@ -358,11 +359,12 @@ impl FroxelShafts {
                 wgpu::BindingResource::Sampler(&self.linear),
                 tv(&v.injected.view),
                 self.tap_points.as_entire_binding(),
+                params.clone(),
             ],
         );
         let integrate = self.integrate.make_group(
             device,
-            &[params.clone(), tv(&v.injected.view), tv(&v.inscatter.view), tv(&v.transmittance.view)],
+            &[params.clone(), tv(&v.injected.view), tv(&v.inscatter.view), tv(&v.transmittance.view), params.clone()],
         );
         self.apply.bind(
             device,
@@ -497,7 +499,7 @@ impl ShaftTechnique for FroxelShafts {
                 timestamp_writes: ts,
             });
             self.inject.bind(&mut p, frame, inject);
-            p.dispatch_workgroups(gx.div_ceil(4), gy.div_ceil(4), gz.div_ceil(4));
+            p.dispatch_workgroups(gx.div_ceil(8), gy.div_ceil(8), gz);
         }
         if settings.froxel.temporal {
             enc.copy_texture_to_texture(
@@ -546,12 +548,13 @@ impl ShaftTechnique for FroxelShafts {
         let cells = gx * gy * gz;
         let f = &settings.froxel;
         let taps = f.shadow_taps.max(1) as u64;
-        // The dispatches' threads, the grid's cells rounded up to whole workgroups.
+        // The dispatches' threads, the grid's cells rounded up to whole workgroups (8 × 8 cells
+        // of one slice, and 8 × 8 columns).
         let up = |n: u64, k: u64| n.div_ceil(k) * k;
         // With history each cell reads it trilinearly where it was (two bilinear layers),
         // and the volume is copied to the history.
         let history = f.temporal as u64;
-        let inject = PassWork::threads("injection", up(gx, 4) * up(gy, 4) * up(gz, 4))
+        let inject = PassWork::threads("injection", up(gx, 8) * up(gy, 8) * gz)
             .cells(cells)
             .taps(cells * taps)
             .reads(cells * 2 * history + cells * history)
