@@ -164,11 +164,20 @@ pub struct BenchResult {
 }
 
 impl BenchResult {
-    /// The technique's own passes' work summed: everything but the base frame's passes.
-    pub fn technique_work(&self) -> PassWork {
-        let own: Vec<PassWork> =
-            self.work.iter().filter(|w| !super::single::BASE_PASSES.contains(&w.pass.as_str())).cloned().collect();
-        crate::passes::work::total(&self.technique, &own)
+    /// The technique's own passes' work: everything but the base frame's passes.
+    fn own_work(&self) -> impl Iterator<Item = &PassWork> {
+        self.work.iter().filter(|w| !super::single::BASE_PASSES.contains(&w.pass.as_str()))
+    }
+
+    /// The technique's shadow taps and its samples (froxels: cells) per frame, each with
+    /// "≤" where a pass that contributes to it is counted at a limit.
+    pub fn taps_and_samples(&self) -> [String; 2] {
+        let column = |count: fn(&PassWork) -> u64| {
+            let bound = self.own_work().any(|w| w.bound && count(w) > 0);
+            let n: u64 = self.own_work().map(count).sum();
+            format!("{}{}", if bound { "≤" } else { "" }, short_count(n))
+        };
+        [column(|w| w.shadow_taps), column(|w| w.samples + w.cells)]
     }
 }
 
@@ -418,8 +427,7 @@ pub fn table(r: &Report) -> String {
         );
         for (i, x) in r.results.iter().filter(|x| x.scene == scene).enumerate() {
             let shafts = own_passes_ms(&x.gpu_ms);
-            let work = x.technique_work();
-            let bound = if work.bound { "≤" } else { "" };
+            let [taps, samples] = x.taps_and_samples();
             s += &format!(
                 "{:>3} {:<12} {:<36} {:>9.2} {:>9.2} {:>9} {:>9} {:>8.4} {:>8.4} {:>8.2} {:>9.5} {:>8.4} {:>5}\n",
                 i + 1,
@@ -427,8 +435,8 @@ pub fn table(r: &Report) -> String {
                 x.label,
                 x.gpu_ms["total"],
                 shafts,
-                format!("{bound}{}", short_count(work.shadow_taps)),
-                format!("{bound}{}", short_count(work.samples + work.cells)),
+                taps,
+                samples,
                 x.flip_mean,
                 x.flip_same_shadow,
                 x.psnr_db,
