@@ -501,14 +501,16 @@ mod tests {
     /// label on another or on a point.
     #[test]
     fn the_committed_sweeps_plot_without_overlaps() {
-        for file in ["docs/bench.json", "docs/bench-640x360.json"] {
+        for file in ["docs/bench.json", "docs/bench-640x360.json", "docs/bench-320x180.json"] {
             let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
             let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{file}: {e}"));
             let report: super::Report = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{file}: {e}"));
             let legend: Vec<&str> = super::registry::names().collect();
-            let points = super::pareto_points(&report, "avenue");
-            assert!(points.len() >= 30, "{file}: {} points", points.len());
-            crate::figures::plot::tests::check(&points, &legend);
+            for scene in super::scenes(&report) {
+                let points = super::pareto_points(&report, scene);
+                assert!(points.len() >= 30, "{file}, {scene}: {} points", points.len());
+                crate::figures::plot::tests::check(&points, &legend);
+            }
         }
     }
 }
