@@ -25,7 +25,7 @@ use std::sync::Arc;
 /// Timed passes a frame may hold: the epipolar technique at its largest initial step
 /// (256: eight split rounds) records 34, and a split view runs two techniques beside the
 /// base frame's four; beyond this a pass would go untimed.
-const MAX_PASSES: u32 = 96;
+pub const MAX_PASSES: u32 = 96;
 
 /// Frames whose timestamps may be in flight at once: the frame latency the viewer's
 /// surface allows (2), and one being read.
