@@ -63,40 +63,78 @@ fn reprojected(centre: vec3<f32>) -> vec2<f32> {
     return vec2<f32>(sample_volume(history, linear_clamp, uv, w).a, 1.0);
 }
 
-// A workgroup is 8 × 8 cells of one slice: neighbouring lanes then tap neighbouring
-// texels of the shadow map, where a 4 × 4 × 4 block spread its lanes over four slices'
-// depths and their taps over the map (on lavapipe 170 → 95 ms for the default grid).
+// What every cell of a column shares: its ray at unit view depth and the ray's steps
+// across the cell, in world and shadow-map space, and the in-scattering phase toward the
+// eye along the column's centre.
+struct Column {
+    ray0: vec3<f32>,
+    ray_x: vec3<f32>,
+    ray_y: vec3<f32>,
+    l_eye: vec3<f32>,
+    l_ray: vec3<f32>,
+    l_x: vec3<f32>,
+    l_y: vec3<f32>,
+    dir: vec3<f32>,
+    cos_theta: f32,
+    phase: vec3<f32>,
+};
+
+fn column_at(xy: vec2<f32>) -> Column {
+    let size = vec2<f32>(params.size.xy);
+    let ray0 = view_ray(xy / size);
+    let ray_x = view_ray((xy + vec2<f32>(1.0, 0.0)) / size) - ray0;
+    let ray_y = view_ray((xy + vec2<f32>(0.0, 1.0)) / size) - ray0;
+    let dir = normalize(ray0 + 0.5 * (ray_x + ray_y));
+    let cos_theta = dot(dir, frame.sun_dir.xyz);
+    return Column(
+        ray0,
+        ray_x,
+        ray_y,
+        shadow_space(vec4<f32>(frame.camera_pos.xyz, 1.0)),
+        shadow_space(vec4<f32>(ray0, 0.0)),
+        shadow_space(vec4<f32>(ray_x, 0.0)),
+        shadow_space(vec4<f32>(ray_y, 0.0)),
+        dir,
+        cos_theta,
+        scattering(cos_theta),
+    );
+}
+
+// One thread per column of cells, front to back through its slices: the column's rays,
+// shadow-space steps and phase are worked out once instead of once a cell (on lavapipe
+// they cost more than a tap). A workgroup is 8 × 8 columns, so neighbouring lanes tap
+// neighbouring texels of the shadow map, where a 4 × 4 × 4 block of cells spread its lanes
+// over four slices' depths and their taps over the map.
 @compute @workgroup_size(8, 8, 1)
 fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (any(id >= params_branch.size.xyz)) {
+    if (any(id.xy >= params_branch.size.xy)) {
         return;
     }
+    let column = column_at(vec2<f32>(id.xy));
+    for (var z = 0u; z < params_branch.size.z; z++) {
+        inject_cell(column, vec3<u32>(id.xy, z));
+    }
+}
+
+// A point of the cell at fractions o is eye + ray(o.xy)·depth(o.z), and the ray at unit
+// view depth is affine across the cell: each tap costs a few multiply-adds, an exp2 and
+// its comparison.
+fn inject_cell(c: Column, id: vec3<u32>) {
     let cell = vec3<f32>(id);
     let taps = max(params_branch.size.w, 1u);
-    // A point of the cell at fractions o is eye + ray(o.xy)·depth(o.z), and the ray at
-    // unit view depth is affine across the cell: each tap costs a few multiply-adds, an
-    // exp2 and its comparison.
-    let size = vec2<f32>(params.size.xy);
-    let ray0 = view_ray(cell.xy / size);
-    let ray_x = view_ray((cell.xy + vec2<f32>(1.0, 0.0)) / size) - ray0;
-    let ray_y = view_ray((cell.xy + vec2<f32>(0.0, 1.0)) / size) - ray0;
-    let l_eye = shadow_space(vec4<f32>(frame.camera_pos.xyz, 1.0));
-    let l_ray = shadow_space(vec4<f32>(ray0, 0.0));
-    let l_x = shadow_space(vec4<f32>(ray_x, 0.0));
-    let l_y = shadow_space(vec4<f32>(ray_y, 0.0));
     var v = 0.0;
     var lo = 1.0;
     var hi = 0.0;
     for (var t = 0u; t < taps; t++) {
         // Taps at Halton points of the cell, the whole set shifted by this frame's jitter.
         let o = fract(taps_table.points[min(t, 63u)].xyz + 0.5 + params.jitter.xyz);
-        let s = sun_visible(l_eye + (l_ray + o.x * l_x + o.y * l_y) * slice_depth(cell.z + o.z));
+        let s = sun_visible(c.l_eye + (c.l_ray + o.x * c.l_x + o.y * c.l_y) * slice_depth(cell.z + o.z));
         v += s;
         lo = min(lo, s);
         hi = max(hi, s);
     }
     v /= f32(taps);
-    let centre = frame.camera_pos.xyz + (ray0 + 0.5 * (ray_x + ray_y)) * slice_depth(cell.z + 0.5);
+    let centre = frame.camera_pos.xyz + (c.ray0 + 0.5 * (c.ray_x + c.ray_y)) * slice_depth(cell.z + 0.5);
     if (params_branch.mapping.z > 0.0) {
         let h = reprojected(centre);
         if (h.y > 0.0) {
@@ -105,9 +143,7 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
             v = mix(v, past, params.mapping.z);
         }
     }
-    let dir = normalize(centre - frame.camera_pos.xyz);
     let contrast = params.grid.w;
-    let cos_theta = dot(dir, frame.sun_dir.xyz);
     // Height fog and fog volumes: the haze's own scattering at the cell, and the sunlight
     // they leave there.
     var density = 0.0;
@@ -117,10 +153,10 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
         density = (haze_density(centre.y) + volumes.x) * haze_noise_factor(centre);
         sun *= haze_sun_transmittance(centre.y) * exp(-volumes.y);
     }
-    let haze = density * hg_phase(cos_theta, params.beta_mie.w);
-    var s = (scattering(cos_theta) + haze) * sun * (v - contrast * (1.0 - v));
+    let haze = density * hg_phase(c.cos_theta, params.beta_mie.w);
+    var s = (c.phase + haze) * sun * (v - contrast * (1.0 - v));
     if (LIGHTS && lights_on()) {
-        s += lights_source(centre, dir, density, cell_radius2(cell));
+        s += lights_source(centre, c.dir, density, cell_radius2(cell));
     }
     textureStore(injected, id.xy, id.z, vec4<f32>(s, v));
 }

@@ -394,14 +394,14 @@ fn work_counts_equal_their_closed_forms() {
     h.render().unwrap();
     let m = pass(&work_of(&h), "march").clone();
     assert_eq!((m.shadow_taps, m.bound), (pixels * 12 * 12, true));
-    // Froxels: a thread per cell in workgroups of 8 × 8 cells of a slice, `shadow_taps` a cell.
+    // Froxels: a thread per column of cells in workgroups of 8 × 8, `shadow_taps` a cell.
     let froxel = [&base[..], &["technique=froxel", "froxel.grid=[10, 9, 6]", "froxel.shadow_taps=5"]].concat();
     h.set_settings(&settings(&froxel)).unwrap();
     h.render().unwrap();
     let w = work_of(&h);
     let inject = pass(&w, "injection");
     let cells = 10 * 9 * 6;
-    assert_eq!((inject.invocations, inject.cells, inject.shadow_taps), (Some(16 * 16 * 6), cells, cells * 5));
+    assert_eq!((inject.invocations, inject.cells, inject.shadow_taps), (Some(16 * 16), cells, cells * 5));
     assert_eq!(pass(&w, "integration").invocations, Some(16 * 16), "a thread a column, in 8 × 8 groups");
     assert_eq!(pass(&w, "apply").invocations, Some(96 * 54));
     // Every timed pass of a frame has a count, and every count a timed pass.

@@ -1,9 +1,10 @@
 //! Froxel volumetric fog (Wronski 2014, Hillaire 2015), as engines ship it: a
 //! view-aligned grid of cells (`froxel.grid`) over `froxel.max_distance`, with Unreal's
 //! exponential depth slices. Three passes:
-//! 1. **injection** (compute, one thread per cell): the sun's visibility averaged over
-//!    `froxel.shadow_taps` comparisons spread through the cell, blended with the cell's
-//!    reprojected history, and the in-scattering source S = β(θ)·E_sun·V;
+//! 1. **injection** (compute, one thread per column of cells, front to back): in each cell
+//!    the sun's visibility averaged over `froxel.shadow_taps` comparisons spread through
+//!    it, blended with the cell's reprojected history, and the in-scattering source
+//!    S = β(θ)·E_sun·V;
 //! 2. **integration** (compute, one thread per column): front to back with Hillaire's
 //!    analytic step, writing in-scatter and transmittance at every slice boundary;
 //! 3. **apply** (full screen): each pixel reads both volumes at its own depth,
@@ -491,7 +492,7 @@ impl ShaftTechnique for FroxelShafts {
         let (Some(v), Some(a), Some([inject, integrate])) = (&self.volumes, &self.applied, &self.groups) else {
             return;
         };
-        let [gx, gy, gz] = v.grid;
+        let [gx, gy, _] = v.grid;
         {
             let ts = profiler.compute_pass(enc, "injection");
             let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -499,7 +500,7 @@ impl ShaftTechnique for FroxelShafts {
                 timestamp_writes: ts,
             });
             self.inject.bind(&mut p, frame, inject);
-            p.dispatch_workgroups(gx.div_ceil(8), gy.div_ceil(8), gz);
+            p.dispatch_workgroups(gx.div_ceil(8), gy.div_ceil(8), 1);
         }
         if settings.froxel.temporal {
             enc.copy_texture_to_texture(
@@ -548,13 +549,12 @@ impl ShaftTechnique for FroxelShafts {
         let cells = gx * gy * gz;
         let f = &settings.froxel;
         let taps = f.shadow_taps.max(1) as u64;
-        // The dispatches' threads, the grid's cells rounded up to whole workgroups (8 × 8 cells
-        // of one slice, and 8 × 8 columns).
+        // The dispatches' threads: a thread a column, in workgroups of 8 × 8 columns.
         let up = |n: u64, k: u64| n.div_ceil(k) * k;
         // With history each cell reads it trilinearly where it was (two bilinear layers),
         // and the volume is copied to the history.
         let history = f.temporal as u64;
-        let inject = PassWork::threads("injection", up(gx, 8) * up(gy, 8) * gz)
+        let inject = PassWork::threads("injection", up(gx, 8) * up(gy, 8))
             .cells(cells)
             .taps(cells * taps)
             .reads(cells * 2 * history + cells * history)
