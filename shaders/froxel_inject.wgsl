@@ -63,13 +63,11 @@ fn reprojected(centre: vec3<f32>) -> vec2<f32> {
     return vec2<f32>(sample_volume(history, linear_clamp, uv, w).a, 1.0);
 }
 
-// What every cell of a column shares: its ray at unit view depth and the ray's steps
-// across the cell, in world and shadow-map space, and the in-scattering phase toward the
-// eye along the column's centre.
+// What every cell of a column shares: the ray through its centre at unit view depth; in
+// shadow-map space the eye, the ray through its corner and the ray's steps across the
+// cell; and the view direction and in-scattering phase along its centre.
 struct Column {
-    ray0: vec3<f32>,
-    ray_x: vec3<f32>,
-    ray_y: vec3<f32>,
+    centre_ray: vec3<f32>,
     l_eye: vec3<f32>,
     l_ray: vec3<f32>,
     l_x: vec3<f32>,
@@ -84,12 +82,11 @@ fn column_at(xy: vec2<f32>) -> Column {
     let ray0 = view_ray(xy / size);
     let ray_x = view_ray((xy + vec2<f32>(1.0, 0.0)) / size) - ray0;
     let ray_y = view_ray((xy + vec2<f32>(0.0, 1.0)) / size) - ray0;
-    let dir = normalize(ray0 + 0.5 * (ray_x + ray_y));
+    let centre_ray = ray0 + 0.5 * (ray_x + ray_y);
+    let dir = normalize(centre_ray);
     let cos_theta = dot(dir, frame.sun_dir.xyz);
     return Column(
-        ray0,
-        ray_x,
-        ray_y,
+        centre_ray,
         shadow_space(vec4<f32>(frame.camera_pos.xyz, 1.0)),
         shadow_space(vec4<f32>(ray0, 0.0)),
         shadow_space(vec4<f32>(ray_x, 0.0)),
@@ -134,7 +131,7 @@ fn inject_cell(c: Column, id: vec3<u32>) {
         hi = max(hi, s);
     }
     v /= f32(taps);
-    let centre = frame.camera_pos.xyz + (c.ray0 + 0.5 * (c.ray_x + c.ray_y)) * slice_depth(cell.z + 0.5);
+    let centre = frame.camera_pos.xyz + c.centre_ray * slice_depth(cell.z + 0.5);
     if (params_branch.mapping.z > 0.0) {
         let h = reprojected(centre);
         if (h.y > 0.0) {

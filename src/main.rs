@@ -213,7 +213,8 @@ struct BenchArgs {
     steady_frames: u32,
     /// Scenes the sweep runs its whole ladder on, each with its own Pareto front
     /// (default: avenue and window, unless --scene or --set scene.kind names one).
-    #[arg(long, value_delimiter = ',', value_parser = ["avenue", "window", "open", "pinhole"], conflicts_with_all = ["single", "speedup", "from_json", "scene"])]
+    /// The names are `scene.kind`'s, checked as that key is.
+    #[arg(long, value_delimiter = ',', conflicts_with_all = ["single", "speedup", "from_json", "scene"])]
     scenes: Option<Vec<String>>,
     /// Timed frames of the brute force in --speedup.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=1000))]

@@ -379,8 +379,12 @@ pub fn run(base: &Settings, o: &SweepOptions, mut progress: impl FnMut(usize, us
 
 /// The scenes of a report's results, in the order they ran.
 pub fn scenes(r: &Report) -> Vec<&str> {
+    scenes_of(&r.results)
+}
+
+fn scenes_of(results: &[BenchResult]) -> Vec<&str> {
     let mut out: Vec<&str> = Vec::new();
-    for x in &r.results {
+    for x in results {
         if !out.contains(&x.scene.as_str()) {
             out.push(&x.scene);
         }
@@ -391,7 +395,7 @@ pub fn scenes(r: &Report) -> Vec<&str> {
 /// Sets each result's `on_front`: the Pareto front of frame time against same-shadow
 /// FLIP among the results of its own scene, the front [`pareto_plot`] draws.
 pub fn mark_fronts(results: &mut [BenchResult]) {
-    let names: Vec<String> = results.iter().map(|x| x.scene.clone()).collect();
+    let names: Vec<String> = scenes_of(results).into_iter().map(String::from).collect();
     for scene in &names {
         let members: Vec<usize> = (0..results.len()).filter(|&i| &results[i].scene == scene).collect();
         let points: Vec<_> = members.iter().map(|&i| point(&results[i])).collect();

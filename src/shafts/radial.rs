@@ -24,6 +24,9 @@ use glam::Vec2;
 /// The format of every radial-blur buffer.
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
+/// The hierarchical blur's passes, as the profiler and the work counts name them.
+const PASS_NAMES: [&str; HIERARCHICAL_PASSES] = ["radial pass 1", "radial pass 2", "radial pass 3"];
+
 /// The registry's entry.
 pub const ENTRY: TechniqueEntry = TechniqueEntry {
     name: "radial-blur",
@@ -305,10 +308,9 @@ impl ShaftTechnique for RadialShafts {
                 self.blur_pass.draw(&mut p);
             }
             RadialMode::Hierarchical => {
-                const NAMES: [&str; HIERARCHICAL_PASSES] = ["radial pass 1", "radial pass 2", "radial pass 3"];
                 let targets = [&self.passes[0].view, &self.passes[1].view, &self.radial.view];
                 for (i, target) in targets.into_iter().enumerate() {
-                    let mut p = color_pass(enc, NAMES[i], target, clear, profiler.render_pass(NAMES[i]));
+                    let mut p = color_pass(enc, PASS_NAMES[i], target, clear, profiler.render_pass(PASS_NAMES[i]));
                     self.hierarchical.draw(&mut p, i);
                 }
             }
@@ -338,7 +340,7 @@ impl ShaftTechnique for RadialShafts {
             }
             RadialMode::Hierarchical => {
                 let m = crate::passes::radial_kernel::hierarchical_taps(s.samples) as u64;
-                for (i, name) in ["radial pass 1", "radial pass 2", "radial pass 3"].into_iter().enumerate() {
+                for (i, name) in PASS_NAMES.into_iter().enumerate() {
                     // The last pass adds the centre's own occlusion.
                     let reads = low * (m + (i == 2) as u64);
                     out.push(PassWork::threads(name, low).reads(reads).writes(low));
