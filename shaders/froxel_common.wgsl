@@ -24,6 +24,9 @@ struct FroxelParams {
     size: vec4<u32>,
     // x: 0 analytic (Hillaire) slice integration, 1 naive S·d.
     modes: vec4<u32>,
+    // The prefiltered shadow map (src/passes/shadow_moments.rs): stored depth d lies
+    // z = x·d + y metres along the sun's rays; z: the warp's k (1/m); w: least variance.
+    moments: vec4<f32>,
 };
 
 // Values from the uniform view: lavapipe loads a uniform once per dispatch or draw, a

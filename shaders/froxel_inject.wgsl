@@ -1,6 +1,6 @@
 // Froxel injection: for each cell, the sun's visibility V averaged over `taps` shadow
 // comparisons spread through the cell (so leaf-scale shadows average instead of
-// aliasing), blended with the cell's reprojected history, and the in-scattering source
+// aliasing), or with PREFILTERED read once from the prefiltered moments map, blended with the cell's reprojected history, and the in-scattering source
 //   S = β(θ)·E_sun·(V − c·(1 − V))   (per metre; c the volumetric shadow contrast)
 // at the cell's centre direction. Stores rgb = S, a = V; the history is this texture's
 // previous frame, read trilinearly where the cell's centre was in the previous view.
@@ -16,6 +16,8 @@
 // LIGHTS: local lights in the medium.
 override MEDIUM_VARIES: bool = false;
 override LIGHTS: bool = false;
+// `froxel.shadow = prefiltered`: one lookup of the moments map instead of the taps.
+override PREFILTERED: bool = false;
 
 // The taps' Halton points (bases 2, 3, 5), 0..1 per axis, from the CPU
 // (`froxel::tap_points`): the radical inverse's integer divisions cost more per tap
@@ -26,6 +28,59 @@ struct TapPoints {
 @group(1) @binding(6) var<uniform> taps_table: TapPoints;
 // The parameters again, for branches and loop bounds (froxel_common.wgsl).
 @group(1) @binding(7) var<storage, read> params_branch: FroxelParams;
+// The prefiltered map: per texel (z0, m1, m2), shaders/shadow_moments.wgsl.
+@group(1) @binding(8) var shadow_moments: texture_2d<f32>;
+
+// Chebyshev's upper bound on the lit fraction of warped depths X = −exp(−k·(z − z0))
+// with mean −m1 and second moment m2, for a receiver at t (src/passes/shadow_moments.rs,
+// `chebyshev`).
+fn chebyshev(m1: f32, m2: f32, t: f32) -> f32 {
+    let mean = -m1;
+    if (t <= mean) {
+        return 1.0;
+    }
+    let variance = max(m2 - m1 * m1, params.moments.w);
+    let d = t - mean;
+    return variance / (variance + d * d);
+}
+
+// One moments texel's lit fraction at depth z (metres): 1 in front of its nearest depth,
+// 0 behind its farthest, Chebyshev's bound between (`texel_lit_fraction` on the CPU).
+fn texel_lit(m: vec4<f32>, z: f32) -> f32 {
+    if (z <= m.x) {
+        return 1.0;
+    }
+    if (z > m.w) {
+        return 0.0;
+    }
+    return chebyshev(m.y, m.z, -exp(-params.moments.z * (z - m.x)));
+}
+
+// The lit fraction at a shadow-space point from the moments map: its four nearest
+// texels' lit fractions, filtered bilinearly (`lit_fraction` on the CPU); with the least
+// and greatest of the four, to clamp the history by.
+fn prefiltered_visible(l: vec3<f32>) -> vec3<f32> {
+    if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
+        return vec3<f32>(1.0);
+    }
+    let size = vec2<i32>(textureDimensions(shadow_moments));
+    let p = l.xy * vec2<f32>(size) - 0.5;
+    let base = floor(p);
+    let w = p - base;
+    let i0 = clamp(vec2<i32>(base), vec2<i32>(0), size - 1);
+    let i1 = clamp(vec2<i32>(base) + 1, vec2<i32>(0), size - 1);
+    let z = params.moments.x * (l.z + params.mapping.w) + params.moments.y;
+    let v = vec4<f32>(
+        texel_lit(textureLoad(shadow_moments, i0, 0), z),
+        texel_lit(textureLoad(shadow_moments, vec2<i32>(i1.x, i0.y), 0), z),
+        texel_lit(textureLoad(shadow_moments, vec2<i32>(i0.x, i1.y), 0), z),
+        texel_lit(textureLoad(shadow_moments, i1, 0), z),
+    );
+    let weights = vec4<f32>((1.0 - w.x) * (1.0 - w.y), w.x * (1.0 - w.y), (1.0 - w.x) * w.y, w.x * w.y);
+    let lo = min(min(v.x, v.y), min(v.z, v.w));
+    let hi = max(max(v.x, v.y), max(v.z, v.w));
+    return vec3<f32>(dot(weights, v), lo, hi);
+}
 
 // A world point (w = 1) or direction (w = 0) in shadow-map space: uv with y down, and
 // stored depth. The sun's projection is orthographic, so the map is affine in p.
@@ -118,19 +173,28 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
 // its comparison.
 fn inject_cell(c: Column, id: vec3<u32>) {
     let cell = vec3<f32>(id);
-    let taps = max(params_branch.size.w, 1u);
     var v = 0.0;
     var lo = 1.0;
     var hi = 0.0;
-    for (var t = 0u; t < taps; t++) {
-        // Taps at Halton points of the cell, the whole set shifted by this frame's jitter.
-        let o = fract(taps_table.points[min(t, 63u)].xyz + 0.5 + params.jitter.xyz);
-        let s = sun_visible(c.l_eye + (c.l_ray + o.x * c.l_x + o.y * c.l_y) * slice_depth(cell.z + o.z));
-        v += s;
-        lo = min(lo, s);
-        hi = max(hi, s);
+    if (PREFILTERED) {
+        // One lookup at the first tap's point, this frame's jitter from the centre.
+        let o = fract(vec3<f32>(0.5) + params.jitter.xyz);
+        let f = prefiltered_visible(c.l_eye + (c.l_ray + o.x * c.l_x + o.y * c.l_y) * slice_depth(cell.z + o.z));
+        v = f.x;
+        lo = f.y;
+        hi = f.z;
+    } else {
+        let taps = max(params_branch.size.w, 1u);
+        for (var t = 0u; t < taps; t++) {
+            // Taps at Halton points of the cell, the whole set shifted by this frame's jitter.
+            let o = fract(taps_table.points[min(t, 63u)].xyz + 0.5 + params.jitter.xyz);
+            let s = sun_visible(c.l_eye + (c.l_ray + o.x * c.l_x + o.y * c.l_y) * slice_depth(cell.z + o.z));
+            v += s;
+            lo = min(lo, s);
+            hi = max(hi, s);
+        }
+        v /= f32(taps);
     }
-    v /= f32(taps);
     let centre = frame.camera_pos.xyz + c.centre_ray * slice_depth(cell.z + 0.5);
     if (params_branch.mapping.z > 0.0) {
         let h = reprojected(centre);

@@ -372,6 +372,11 @@ pub struct FrameInfo {
     pub medium: Coefficients,
     /// What temporal techniques may reuse from earlier frames.
     pub history: FrameHistory,
+    /// How many times the renderer has drawn the sun's shadow map, this frame's draw
+    /// included: it changes exactly when the map's content does, so a technique may
+    /// cache what it derives from the map under it. `None` where the map's age is not
+    /// known (an application's own map), and what is derived from it is redone.
+    pub shadow_version: Option<u64>,
 }
 
 impl FrameInfo {
@@ -415,6 +420,7 @@ impl FrameInfo {
             shadow,
             medium,
             history: FrameHistory::NONE,
+            shadow_version: None,
         }
     }
 

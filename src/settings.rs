@@ -299,6 +299,21 @@ pub enum FroxelIntegration {
     Naive,
 }
 
+/// How froxel cells see the sun.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum FroxelShadow {
+    /// `froxel.shadow_taps` bilinear comparisons of the sun's map spread through each
+    /// cell.
+    #[default]
+    Taps,
+    /// One lookup per cell of a downsampled copy of the sun's map holding exponentially
+    /// warped depth moments, made when the map is redrawn: Chebyshev's bound on the
+    /// moments gives the lit fraction of the texels the lookup covers
+    /// ([`crate::passes::shadow_moments`]).
+    Prefiltered,
+}
+
 /// Froxel volumetric fog (Wronski 2014, Hillaire 2015): the sun's in-scattering is
 /// injected into a view-aligned grid of cells, integrated front to back per column, and
 /// read by each pixel at its own depth. It uses the volumetric march's coefficients,
@@ -320,6 +335,19 @@ pub struct FroxelSettings {
     /// Shadow-map comparisons per cell, spread over the cell's extent, so that leaf-scale
     /// shadow detail is averaged instead of aliasing into flicker. Range 1 to 64.
     pub shadow_taps: u32,
+    /// How a cell sees the sun: `taps` comparisons of the sun's map, or one lookup of a
+    /// prefiltered copy (`prefiltered`).
+    pub shadow: FroxelShadow,
+    /// `prefiltered`: the sun's map texels per side averaged into one texel of the
+    /// volume's map (a 2048² map and 2 give 1024²). Under a canopy a larger footprint
+    /// mixes more leaf layers, whose moments' bound then overstates the light. Range 1
+    /// to 16.
+    pub shadow_downsample: u32,
+    /// `prefiltered`: the exponential warp's rate k, per metre along the sun's rays.
+    /// Visibility falls by e^(−k·d) in its moments d metres behind an occluder, so
+    /// larger values leak less light just behind leaves and walls, and smaller ones keep
+    /// more of the filtering's smoothness. Range 0.1 to 100.
+    pub shadow_exponent: f32,
     /// Slice integration: analytic or naive.
     pub integration: FroxelIntegration,
     /// Jitter the sample inside each cell every frame and blend the reprojected history.
@@ -335,6 +363,9 @@ impl Default for FroxelSettings {
             max_distance: 0.0,
             depth_distribution: 32.0,
             shadow_taps: 8,
+            shadow: FroxelShadow::Taps,
+            shadow_downsample: 2,
+            shadow_exponent: 4.0,
             integration: FroxelIntegration::Analytic,
             temporal: true,
             history_weight: 0.9,
@@ -1019,6 +1050,8 @@ pub const RANGES: &[KeyRange] = &[
     r("froxel.depth_distribution", 1.0, 1024.0, ""),
     r("froxel.shadow_taps", 1.0, 64.0, "taps"),
     r("froxel.history_weight", 0.0, 0.99, ""),
+    r("froxel.shadow_downsample", 1.0, 16.0, "texels"),
+    r("froxel.shadow_exponent", 0.1, 100.0, "1/m"),
     r("animation.time_s", 0.0, 1e6, "seconds"),
     r("animation.wind", 0.0, 4.0, ""),
     r("animation.frame_rate", 1.0, 1000.0, "frames/s"),
@@ -1054,6 +1087,7 @@ pub const CHOICES: &[(&str, &[&str])] = &[
     ("volumetric.jitter", &["none", "white", "blue", "interleaved"]),
     ("volumetric.blur", &["none", "gauss", "bilateral"]),
     ("froxel.integration", &["analytic", "naive"]),
+    ("froxel.shadow", &["taps", "prefiltered"]),
     ("radial.mode", &["mitchell", "hierarchical"]),
 ];
 

@@ -404,6 +404,19 @@ fn work_counts_equal_their_closed_forms() {
     assert_eq!((inject.invocations, inject.cells, inject.shadow_taps), (Some(16 * 16), cells, cells * 5));
     assert_eq!(pass(&w, "integration").invocations, Some(16 * 16), "a thread a column, in 8 × 8 groups");
     assert_eq!(pass(&w, "apply").invocations, Some(96 * 54));
+    // Prefiltered: no comparison in the cells but one lookup of four moments texels each,
+    // beside the history's three reads; the moments pass loads each texel's 3 × 3
+    // footprint twice, in four steps of 2 × 2 map texels, for ⌈512 / 3⌉² texels.
+    let prefiltered = ["froxel.shadow=prefiltered", "froxel.shadow_downsample=3"];
+    h.set_settings(&settings(&[&froxel[..], &prefiltered[..]].concat())).unwrap();
+    h.render().unwrap();
+    let w = work_of(&h);
+    let inject = pass(&w, "injection");
+    assert_eq!((inject.cells, inject.shadow_taps, inject.reads), (cells, 0, cells * (3 + 4)));
+    let moments = pass(&w, "shadow moments");
+    let side = 512u64.div_ceil(3);
+    assert_eq!(moments.invocations, Some(side.div_ceil(8).pow(2) * 64));
+    assert_eq!((moments.shadow_taps, moments.writes), (side * side * 2 * 4 * 4, side * side));
     // Every timed pass of a frame has a count, and every count a timed pass.
     let names = |h: &mut komorebi::headless::Headless| {
         h.render().unwrap();
@@ -416,7 +429,8 @@ fn work_counts_equal_their_closed_forms() {
     let largest_epipolar =
         ["technique=epipolar", "epipolar.initial_step=256", "epipolar.slices=32", "epipolar.samples_per_slice=256"];
     let each = techniques().into_iter().map(|t| vec![format!("technique={t}")]);
-    for t in each.chain([largest_epipolar.map(String::from).to_vec()]) {
+    let prefiltered = ["technique=froxel", "froxel.shadow=prefiltered"].map(String::from).to_vec();
+    for t in each.chain([largest_epipolar.map(String::from).to_vec(), prefiltered]) {
         let t: Vec<&str> = t.iter().map(String::as_str).collect();
         h.set_settings(&settings(&[&base[..], &t[..]].concat())).unwrap();
         let (timed, counted) = names(&mut h);
@@ -427,6 +441,15 @@ fn work_counts_equal_their_closed_forms() {
     h.render().unwrap();
     let (timed, counted) = names(&mut h);
     assert!(!counted.contains("shadow") && !counted.contains("forward"), "{counted:?}");
+    assert_eq!(timed, counted);
+    // Nor does the prefiltered map made from the shadow map.
+    h.set_settings(&settings(
+        &[&base[..], &["technique=froxel", "froxel.shadow=prefiltered", "shadow.cache=true"]].concat(),
+    ))
+    .unwrap();
+    h.render().unwrap();
+    let (timed, counted) = names(&mut h);
+    assert!(!counted.contains("shadow moments"), "{counted:?}");
     assert_eq!(timed, counted);
 }
 

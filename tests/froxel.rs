@@ -154,3 +154,127 @@ fn dumps_tile_the_volumes_and_stay_finite() {
     assert!(at(&t, 15, 1) < at(&t, 0, 1) && at(&l, 15, 1) > at(&l, 0, 1));
     assert!(all_finite(&buffer(&h, "inscatter")) && all_finite(&buffer(&h, "transmittance")));
 }
+
+/// The froxel image on the window room with `froxel.shadow` = `shadow`, after 8 still
+/// frames: the sun due north and 25° up, so one shaft enters through the window.
+fn window_room(extra: &[&str]) -> Headless {
+    let mut o = vec![
+        "scene.kind=window",
+        "technique=froxel",
+        "volumetric.shadow_contrast=0",
+        "sun.azimuth_deg=0",
+        "sun.elevation_deg=25",
+        "atmosphere.haze=0.02",
+        "froxel.max_distance=40",
+    ];
+    o.extend_from_slice(extra);
+    let mut h = headless(&o, W, H);
+    h.render_frames(8).unwrap();
+    h
+}
+
+/// The share of the in-scatter on rays the sun reaches nowhere, not even within 0.4 m of
+/// them: every point lies behind the room's walls (0.3 m thick) or roof, as the CPU's ray
+/// test finds, and far enough from the shaft that no cell or filter straddles its edge.
+/// What the froxels put there has leaked through the wall.
+fn wall_leak(h: &Headless) -> f64 {
+    let added = buffer(h, "inscatter");
+    let depth = h.read_linear_depth();
+    let info = h.last.clone().unwrap();
+    let reach = h.renderer.settings.froxel.max_distance;
+    let (mut dark, mut total) = (0.0, 0.0);
+    for y in 0..H {
+        for x in 0..W {
+            let uv = glam::Vec2::new((x as f32 + 0.5) / W as f32, (y as f32 + 0.5) / H as f32);
+            let ray = info.camera.ray_dir(uv);
+            let s = (depth.at(x, y)[0] * ray.length()).min(reach);
+            let dir = ray.normalize();
+            let steps = 400;
+            let near =
+                [glam::Vec3::ZERO, glam::Vec3::X, -glam::Vec3::X, glam::Vec3::Y, -glam::Vec3::Y].map(|d| d * 0.4);
+            let lit = (0..steps).any(|i| {
+                let p = info.camera.position + dir * (s * (i as f32 + 0.5) / steps as f32);
+                near.iter().any(|d| lit_in_room(p + *d, info.sun_direction))
+            });
+            let l = added.at(x, y)[1] as f64;
+            total += l;
+            if !lit {
+                dark += l;
+            }
+        }
+    }
+    dark / total
+}
+
+/// The prefiltered map adds no leak: it lets no more light through the wall than the
+/// same one point a cell of the full map does. The default 8 taps spread through each cell
+/// leak a little less than either, because a cell that straddles the wall is sampled at
+/// more depths each frame; the prefiltered cell must stay within a quarter of that.
+#[test]
+fn prefiltered_shadows_leak_no_more_light_through_the_wall_than_taps() {
+    let taps = wall_leak(&window_room(&["froxel.shadow=taps"]));
+    let one_tap = wall_leak(&window_room(&["froxel.shadow=taps", "froxel.shadow_taps=1"]));
+    let prefiltered = wall_leak(&window_room(&["froxel.shadow=prefiltered"]));
+    println!(
+        "in-scatter on rays the sun never reaches: 8 taps {taps:.4}, 1 tap {one_tap:.4}, prefiltered {prefiltered:.4}"
+    );
+    assert!(taps < 0.02, "the taps' own leak {taps}");
+    assert!(prefiltered <= one_tap * 1.05, "prefiltered {prefiltered} against one tap's {one_tap}");
+    assert!(prefiltered <= taps * 1.25, "prefiltered {prefiltered} against 8 taps' {taps}");
+}
+
+#[test]
+fn the_prefiltered_map_matches_its_cpu_reference() {
+    use komorebi::passes::shadow_moments::prefilter;
+    for factor in [4u32, 3] {
+        let f = format!("froxel.shadow_downsample={factor}");
+        let o = ["froxel.shadow=prefiltered", "shadow.resolution=256", "froxel.shadow_exponent=4", &f];
+        let h = window_room(&o);
+        let range = h.last.as_ref().unwrap().shadow.depth_range as f64;
+        let depths: Vec<f64> = h.read_shadow_map().texels().map(|t| t[0] as f64 * range).collect();
+        let cpu = prefilter(&depths, 256, factor, 4.0);
+        let gpu = komorebi::shafts::epipolar::derived_image(&h, "froxel_shadow_moments").expect("the moments map");
+        assert_eq!((gpu.width, gpu.height), (256u32.div_ceil(factor), 256u32.div_ceil(factor)));
+        let mut worst = [0.0f64; 3];
+        for (g, c) in gpu.texels().zip(&cpu) {
+            for (w, d) in worst.iter_mut().zip([g[0] as f64 - c.z0, g[1] as f64 - c.m1, g[2] as f64 - c.m2]) {
+                *w = w.max(d.abs());
+            }
+        }
+        println!(
+            "downsample {factor}: worst |GPU - CPU| z0 {:.2e} m, m1 {:.2e}, m2 {:.2e}",
+            worst[0], worst[1], worst[2]
+        );
+        // z0 to f32's precision over the map's depth range; the moments to the exp's.
+        assert!(worst[0] < 1e-5 * range && worst[1] < 2e-4 && worst[2] < 2e-4, "{worst:?}");
+        // The room's walls and the ground beyond the window: real mixtures, not one depth.
+        assert!(cpu.iter().any(|m| m.m1 < 0.9), "no texel mixes depths");
+    }
+}
+
+#[test]
+fn the_prefiltered_map_is_remade_exactly_when_the_sun_map_is_redrawn() {
+    let remade = |h: &Headless| h.frame_json()["froxel"]["shadow_moments_remade"].as_bool().unwrap();
+    let mut h = window_room(&["froxel.shadow=prefiltered"]);
+    // 8 still frames: the map drawn once, then reused, and the moments with it.
+    assert!(h.renderer.shadow_cached && !remade(&h));
+    let first = komorebi::shafts::epipolar::derived_image(&h, "froxel_shadow_moments").unwrap();
+    let mut s = h.renderer.settings.clone();
+    s.sun.azimuth_deg = 10.0;
+    h.set_settings(&s).unwrap();
+    h.render().unwrap();
+    assert!(!h.renderer.shadow_cached && remade(&h), "a new sun redraws both");
+    let moved = komorebi::shafts::epipolar::derived_image(&h, "froxel_shadow_moments").unwrap();
+    assert!(first.data != moved.data, "the moments follow the new map");
+    // Away to another technique while the sun moves back, then back: remade again.
+    s.technique = "none".into();
+    s.sun.azimuth_deg = 0.0;
+    h.set_settings(&s).unwrap();
+    h.render().unwrap();
+    s.technique = "froxel".into();
+    h.set_settings(&s).unwrap();
+    h.render().unwrap();
+    assert!(remade(&h), "a map drawn while froxel was not running is not taken for the old one");
+    let back = komorebi::shafts::epipolar::derived_image(&h, "froxel_shadow_moments").unwrap();
+    assert!(back.data == first.data, "the same sun gives the same moments");
+}

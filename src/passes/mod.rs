@@ -17,6 +17,7 @@ pub mod radial_kernel;
 pub mod radial_lights;
 pub mod resolve;
 pub mod shadow;
+pub mod shadow_moments;
 pub mod targets;
 pub mod temporal;
 pub mod volumetric;

@@ -156,6 +156,8 @@ pub struct Renderer {
     shadow_cache: Option<ShadowCache>,
     /// Whether the last frame reused the shadow map instead of redrawing it.
     pub shadow_cached: bool,
+    /// Shadow-map draws so far ([`FrameInfo::shadow_version`]).
+    shadow_draws: u64,
     /// Whether the last frame reused the shadowed spots' maps (same as `shadow_cached`,
     /// for [`LightShadowPass`]).
     pub light_shadows_cached: bool,
@@ -235,6 +237,7 @@ impl Renderer {
             history: FrameHistory::NONE,
             shadow_cache: None,
             shadow_cached: false,
+            shadow_draws: 0,
             light_shadows_cached: false,
             forward_cache: None,
             forward_cached: false,
@@ -409,6 +412,8 @@ impl Renderer {
             info.shadow = frustum;
         }
         self.shadow_cached = reuse.is_some();
+        self.shadow_draws += !self.shadow_cached as u64;
+        info.shadow_version = Some(self.shadow_draws);
         // Forward aerial perspective starts where the volumetric march stops, whichever
         // technique runs, so both halves of a split agree on the shading.
         let aerial_start = self.settings.volumetric.max_distance;

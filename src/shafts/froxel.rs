@@ -2,9 +2,10 @@
 //! view-aligned grid of cells (`froxel.grid`) over `froxel.max_distance`, with Unreal's
 //! exponential depth slices. Three passes:
 //! 1. **injection** (compute, one thread per column of cells, front to back): in each cell
-//!    the sun's visibility averaged over `froxel.shadow_taps` comparisons spread through
-//!    it, blended with the cell's reprojected history, and the in-scattering source
-//!    S = β(θ)·E_sun·V;
+//!    the sun's visibility, averaged over `froxel.shadow_taps` comparisons spread through
+//!    it or read once from the prefiltered map ([`crate::passes::shadow_moments`], remade
+//!    only when the sun's map is redrawn), blended with the cell's reprojected history,
+//!    and the in-scattering source S = β(θ)·E_sun·V;
 //! 2. **integration** (compute, one thread per column): front to back with Hillaire's
 //!    analytic step, writing in-scatter and transmittance at every slice boundary;
 //! 3. **apply** (full screen): each pixel reads both volumes at its own depth,
@@ -23,9 +24,10 @@ use crate::gpu::GpuProfiler;
 use crate::passes::compute::ComputePass;
 use crate::passes::entry;
 use crate::passes::fullscreen::{FullscreenDesc, FullscreenPass};
+use crate::passes::shadow_moments::{self, DepthToMetres, MomentsKey, ShadowMomentsPass};
 use crate::passes::targets::{linear_clamp_sampler, params_entry, uniform_params_entry, ColorTarget, Params};
 use crate::passes::work::{pixels, PassWork};
-use crate::settings::{FroxelIntegration, Settings};
+use crate::settings::{FroxelIntegration, FroxelShadow, Settings};
 use glam::DVec3;
 
 /// The format of every froxel volume and output image.
@@ -39,7 +41,11 @@ pub const ENTRY: TechniqueEntry = TechniqueEntry {
     ladder: |quick| {
         let grids: &[&str] =
             if quick { &["[160, 90, 64]", "[160, 90, 128]"] } else { &["[80, 45, 32]", "[160, 90, 64]", "[160, 90, 128]", "[320, 180, 128]"] };
-        grids.iter().map(|g| vec![("froxel.grid", g.to_string())]).collect()
+        let shadows = ["taps", "prefiltered"];
+        grids
+            .iter()
+            .flat_map(|g| shadows.map(|s| vec![("froxel.grid", g.to_string()), ("froxel.shadow", s.to_string())]))
+            .collect()
     },
     library: true,
     brute_force: None,
@@ -69,6 +75,9 @@ pub struct FroxelParams {
     pub size: [u32; 4],
     /// x: integration (0 analytic, 1 naive).
     pub modes: [u32; 4],
+    /// The prefiltered map's depth mapping z = x·d + y metres, its exponent k (1/m) and
+    /// the moments' least variance.
+    pub moments: [f32; 4],
 }
 
 /// Most shadow taps per cell (`froxel.shadow_taps`' range).
@@ -237,6 +246,8 @@ struct BindKey {
     shadow_generation: u64,
     target_generation: u64,
     shadow_compare: wgpu::CompareFunction,
+    /// The prefiltered map's side (1 with `froxel.shadow = taps`).
+    moments_side: u32,
 }
 
 /// What the last frame used, for `frame.json`.
@@ -251,6 +262,7 @@ struct LastFrame {
 /// The froxel technique's passes and volumes.
 pub struct FroxelShafts {
     inject: ComputePass,
+    moments: ShadowMomentsPass,
     integrate: ComputePass,
     apply: FullscreenPass,
     params: Params<FroxelParams>,
@@ -264,6 +276,10 @@ pub struct FroxelShafts {
     key: Option<BindKey>,
     generation: u64,
     toward_sun: f32,
+    /// The sun map's depth in metres, for the prefiltered map and its lookups.
+    depth_to_metres: DepthToMetres,
+    /// The sun map's side in texels.
+    shadow_resolution: u32,
     history_index: Option<u32>,
     last: Option<LastFrame>,
 }
@@ -287,12 +303,18 @@ impl FroxelShafts {
                 storage_3d(5),
                 uniform_params_entry(6),
                 params_entry(7),
+                entry::texture(8, wgpu::TextureSampleType::Float { filterable: false }, wgpu::TextureViewDimension::D2),
             ],
-        )
-        // Variant 1 | MEDIUM_VARIES, 2 | LIGHTS (see `prepare`).
-        .with_variant(device, &[("MEDIUM_VARIES", 1.0)])
-        .with_variant(device, &[("LIGHTS", 1.0)])
-        .with_variant(device, &[("MEDIUM_VARIES", 1.0), ("LIGHTS", 1.0)]);
+        );
+        // Variant bits 1 MEDIUM_VARIES, 2 LIGHTS, 4 PREFILTERED (see `prepare`).
+        let inject = (1..8).fold(inject, |pass, bits: u32| {
+            let constants: Vec<(&str, f64)> = [("MEDIUM_VARIES", 1), ("LIGHTS", 2), ("PREFILTERED", 4)]
+                .into_iter()
+                .filter(|(_, bit)| bits & bit != 0)
+                .map(|(name, _)| (name, 1.0))
+                .collect();
+            pass.with_variant(device, &constants)
+        });
         let integrate = ComputePass::new(
             device,
             "froxel integration",
@@ -321,6 +343,7 @@ impl FroxelShafts {
         );
         FroxelShafts {
             inject,
+            moments: ShadowMomentsPass::new(device, frame_layout),
             integrate,
             apply,
             params: Params::new(device, "froxel params"),
@@ -340,6 +363,8 @@ impl FroxelShafts {
             key: None,
             generation: 0,
             toward_sun: -1.0,
+            depth_to_metres: DepthToMetres::new(1.0, -1.0),
+            shadow_resolution: 1,
             history_index: None,
             last: None,
         }
@@ -361,6 +386,7 @@ impl FroxelShafts {
                 tv(&v.injected.view),
                 self.tap_points.as_entire_binding(),
                 params.clone(),
+                tv(self.moments.view.as_ref().expect("configured before binding")),
             ],
         );
         let integrate = self.integrate.make_group(
@@ -418,6 +444,12 @@ impl FroxelShafts {
                 previous_fwd: previous.forward().extend(0.0).to_array(),
                 size: [f.grid[0], f.grid[1], f.grid[2], f.shadow_taps],
                 modes: [integration, 0, 0, 0],
+                moments: [
+                    self.depth_to_metres.scale,
+                    self.depth_to_metres.offset,
+                    f.shadow_exponent,
+                    shadow_moments::MIN_VARIANCE as f32,
+                ],
             },
         );
         LastFrame { mapping, reach, history_weight, index }
@@ -438,12 +470,19 @@ fn radical_inverse(mut i: u32, b: u32) -> f32 {
 impl ShaftTechnique for FroxelShafts {
     fn configure(&mut self, device: &wgpu::Device, settings: &Settings, inputs: &FrameInputs) {
         self.toward_sun = inputs.shadow_depth.toward_sun();
+        let f = &settings.froxel;
+        let resolution = inputs.shadow_map.texture().width();
+        self.shadow_resolution = resolution;
         let key = BindKey {
             size: inputs.size,
-            grid: settings.froxel.grid,
+            grid: f.grid,
             shadow_generation: inputs.shadow_generation,
             target_generation: inputs.target_generation,
             shadow_compare: inputs.shadow_depth.lit_compare(),
+            moments_side: match f.shadow {
+                FroxelShadow::Taps => 1,
+                FroxelShadow::Prefiltered => ShadowMomentsPass::side(resolution, f.shadow_downsample),
+            },
         };
         if self.key == Some(key) {
             return;
@@ -466,6 +505,9 @@ impl ShaftTechnique for FroxelShafts {
                 transmittance: ColorTarget::new(device, "froxel applied T", w, h, FORMAT),
             });
         }
+        // The moments' map, sized for the sun's map (1² when unused, so the layout binds).
+        let factor = if key.moments_side == 1 { resolution.max(1) } else { f.shadow_downsample };
+        self.moments.configure(device, inputs.shadow_map, resolution, factor);
         self.bind(device, inputs, key.shadow_compare);
         self.key = Some(key);
         self.generation += 1;
@@ -477,7 +519,21 @@ impl ShaftTechnique for FroxelShafts {
         let use_history = f.temporal && index > 0 && self.history_index == Some(index - 1);
         let weight = if use_history { info.history.blend_weight(f.history_weight) } else { 0.0 };
         let varies = crate::atmosphere::medium_varies(&settings.atmosphere);
-        self.inject.variant = varies as usize | (!settings.lights.is_empty() as usize) << 1;
+        let prefiltered = f.shadow == FroxelShadow::Prefiltered;
+        self.inject.variant =
+            varies as usize | (!settings.lights.is_empty() as usize) << 1 | (prefiltered as usize) << 2;
+        self.depth_to_metres = DepthToMetres::new(info.shadow.depth_range, self.toward_sun);
+        if prefiltered {
+            let m = self.depth_to_metres;
+            let key = MomentsKey {
+                shadow_version: info.shadow_version,
+                shadow_generation: self.key.map_or(0, |k| k.shadow_generation),
+                factor: f.shadow_downsample,
+                exponent_bits: f.shadow_exponent.to_bits(),
+                mapping_bits: [m.scale.to_bits(), m.offset.to_bits()],
+            };
+            self.moments.prepare(queue, key, m, f.shadow_exponent);
+        }
         self.integrate.variant = varies as usize;
         self.last = Some(self.write_params(queue, settings, info, weight));
     }
@@ -493,6 +549,7 @@ impl ShaftTechnique for FroxelShafts {
             return;
         };
         let [gx, gy, _] = v.grid;
+        self.moments.record(enc, frame, profiler);
         {
             let ts = profiler.compute_pass(enc, "injection");
             let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -548,7 +605,9 @@ impl ShaftTechnique for FroxelShafts {
         let [gx, gy, gz] = v.grid.map(|n| n as u64);
         let cells = gx * gy * gz;
         let f = &settings.froxel;
-        let taps = f.shadow_taps.max(1) as u64;
+        let prefiltered = f.shadow == FroxelShadow::Prefiltered;
+        // A prefiltered cell reads the moments map once (four texels, filtered by hand).
+        let (taps, moment_reads) = if prefiltered { (0, 4) } else { (f.shadow_taps.max(1) as u64, 0) };
         // The dispatches' threads: a thread a column, in workgroups of 8 × 8 columns.
         let up = |n: u64, k: u64| n.div_ceil(k) * k;
         // With history each cell reads it trilinearly where it was (two bilinear layers),
@@ -557,7 +616,7 @@ impl ShaftTechnique for FroxelShafts {
         let inject = PassWork::threads("injection", up(gx, 8) * up(gy, 8))
             .cells(cells)
             .taps(cells * taps)
-            .reads(cells * 2 * history + cells * history)
+            .reads(cells * 2 * history + cells * history + cells * moment_reads)
             .writes(cells + cells * history);
         // One thread a column, front to back: each cell's source read, its in-scatter and
         // transmittance written.
@@ -566,7 +625,12 @@ impl ShaftTechnique for FroxelShafts {
         // images written.
         let px = pixels((a.inscatter.texture.width(), a.inscatter.texture.height()));
         let apply = PassWork::threads("apply", px).reads(px * 5).writes(px * 2);
-        vec![inject, integrate, apply]
+        let mut passes = vec![inject, integrate, apply];
+        if prefiltered && self.moments.remade {
+            // Counted in the frames that remade it: those that redrew the sun's map.
+            passes.insert(0, ShadowMomentsPass::work(self.shadow_resolution, f.shadow_downsample));
+        }
+        passes
     }
 
     fn output(&self) -> Option<ShaftOutput<'_>> {
@@ -601,6 +665,8 @@ impl ShaftTechnique for FroxelShafts {
             "depth_distribution": f.depth_distribution,
             "slice_boundaries_m": boundaries,
             "shadow_taps": f.shadow_taps,
+            "shadow": f.shadow,
+            "shadow_moments_remade": self.moments.remade,
             "integration": f.integration,
             "temporal": f.temporal,
             "history_weight_used": l.history_weight,
@@ -616,6 +682,10 @@ impl ShaftTechnique for FroxelShafts {
             if let Some(image) = volume.tiled(device, queue) {
                 out.push(DerivedBuffer { name, image, png_only: false });
             }
+        }
+        let moments = self.moments.texture().filter(|t| t.width() > 1);
+        if let Some(image) = moments.and_then(|t| crate::gpu::readback::try_read_texture(device, queue, t).ok()) {
+            out.push(DerivedBuffer { name: "froxel_shadow_moments", image, png_only: false });
         }
         out
     }

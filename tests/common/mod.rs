@@ -89,3 +89,17 @@ pub fn buffer(h: &Headless, name: &str) -> Image {
 pub fn techniques() -> Vec<&'static str> {
     komorebi::shafts::registry::names().collect()
 }
+
+/// Whether the sun reaches `p` inside the window room: the ray toward the sun must
+/// leave through the window opening in the north wall (the door faces east, and with
+/// the sun due north no light enters there).
+pub fn lit_in_room(p: glam::Vec3, to_sun: glam::Vec3) -> bool {
+    use komorebi::scene::window_room::{ROOM_MAX, ROOM_MIN, WINDOW_X, WINDOW_Y};
+    let inside = p.cmpgt(ROOM_MIN).all() && p.cmplt(ROOM_MAX).all();
+    if !inside {
+        return true; // outside the room the air is lit (nothing else casts a shadow)
+    }
+    let t = (ROOM_MIN.z - p.z) / to_sun.z; // to the wall's inner face
+    let q = p + to_sun * t;
+    t > 0.0 && (WINDOW_X.0..WINDOW_X.1).contains(&q.x) && (WINDOW_Y.0..WINDOW_Y.1).contains(&q.y)
+}

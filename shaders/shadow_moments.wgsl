@@ -1,0 +1,71 @@
+// The sun's shadow map prefiltered for the froxel volume (src/passes/shadow_moments.rs,
+// whose `prefilter` is the CPU reference): one thread per output texel, over its
+// footprint of `size.x`² map texels, stores (z0, m1, m2, z1): z0 and z1 the depths
+// nearest and farthest from the sun (metres along its rays), mj = mean(exp(−j·k·(z − z0))).
+
+struct MomentsParams {
+    // z = x·d + y metres for stored depth d; z: k (1/m).
+    affine: vec4<f32>,
+    // x: footprint side; y, z: the output's size.
+    size: vec4<u32>,
+};
+
+// A storage view: its values bound the loops (lavapipe inlines uniform-only bounds).
+@group(1) @binding(0) var<storage, read> mp: MomentsParams;
+// The sun's map read as floats (a depth texture may be bound so; GLSL cannot load from
+// one bound as depth).
+@group(1) @binding(1) var shadow_map: texture_2d<f32>;
+@group(1) @binding(2) var moments: texture_storage_2d<rgba32float, write>;
+// Metres along the sun's rays of the 2×2 texels at p + (0, 1), (1, 1), (1, 0), (0, 0), each
+// clamped to the map's edge. Texels beyond the footprint's `f`×`f` come back as OUTSIDE,
+// so they set no minimum and the sums leave them out.
+fn quad(p: vec2<u32>, origin: vec2<u32>, f: u32) -> vec4<f32> {
+    let last = textureDimensions(shadow_map) - vec2<u32>(1u);
+    let d = vec4<f32>(
+        textureLoad(shadow_map, min(p + vec2<u32>(0u, 1u), last), 0).x,
+        textureLoad(shadow_map, min(p + vec2<u32>(1u, 1u), last), 0).x,
+        textureLoad(shadow_map, min(p + vec2<u32>(1u, 0u), last), 0).x,
+        textureLoad(shadow_map, min(p, last), 0).x,
+    );
+    let z = mp.affine.x * d + mp.affine.y;
+    let inside_x = p.x + 1u < origin.x + f;
+    let inside_y = p.y + 1u < origin.y + f;
+    let keep = vec4<bool>(inside_y, inside_x && inside_y, inside_x, true);
+    return select(vec4<f32>(OUTSIDE), z, keep);
+}
+
+const OUTSIDE: f32 = 3.4e38;
+
+// Two sweeps over the footprint, 2×2 texels a step: its nearest depth, then
+// the moments about it, so no sum is ever rescaled.
+@compute @workgroup_size(8, 8, 1)
+fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if (any(id.xy >= mp.size.yz)) {
+        return;
+    }
+    let f = max(mp.size.x, 1u);
+    let k = mp.affine.z;
+    let origin = id.xy * f;
+    var z0 = OUTSIDE;
+    var z1 = -OUTSIDE;
+    for (var y = 0u; y < f; y += 2u) {
+        for (var x = 0u; x < f; x += 2u) {
+            let z = quad(origin + vec2<u32>(x, y), origin, f);
+            z0 = min(z0, min(min(z.x, z.y), min(z.z, z.w)));
+            let kept = select(vec4<f32>(-OUTSIDE), z, z < vec4<f32>(OUTSIDE));
+            z1 = max(z1, max(max(kept.x, kept.y), max(kept.z, kept.w)));
+        }
+    }
+    var m1 = 0.0;
+    var m2 = 0.0;
+    for (var y = 0u; y < f; y += 2u) {
+        for (var x = 0u; x < f; x += 2u) {
+            let z = quad(origin + vec2<u32>(x, y), origin, f);
+            let e = select(vec4<f32>(0.0), exp(-k * (z - z0)), z < vec4<f32>(OUTSIDE));
+            m1 += dot(e, vec4<f32>(1.0));
+            m2 += dot(e, e);
+        }
+    }
+    let n = f32(f * f);
+    textureStore(moments, id.xy, vec4<f32>(z0, m1 / n, m2 / n, z1));
+}
