@@ -19,8 +19,12 @@ struct EpipolarParams {
     beta_rayleigh: vec4<f32>,
     // rgb: Mie β (1/m).
     beta_mie: vec4<f32>,
-    // xy: screen size in pixels.
+    // xy: screen size in pixels; z: the stochastic march's jitter offset this frame
+    // (mod 1; 0 on a frame with no history).
     screen: vec4<f32>,
+    // The stochastic march: x: samples per ray; y: jitter mode (0 none, 1 white,
+    // 2 blue, 3 interleaved); z: 1 to keep the sun's in-scatter signed (accumulated).
+    stochastic: vec4<u32>,
 };
 
 // The ray-marched samples: `count` of them, each j | i << 16.

@@ -11,6 +11,11 @@
 // said, so the result is the same with it off. One step per texel the ray crosses
 // (`max_samples_on_ray` 0); rays with fewer than 10 texel steps, or more than a set
 // `max_samples_on_ray`, march in even steps in t instead, without the tree.
+//
+// `epipolar.march = stochastic` (the STOCHASTIC pipeline constant): every ray takes
+// `epipolar.samples` lookups in even steps over its part inside the shadow map, each at
+// the same jittered offset in its step, as the volumetric march's samples are; the
+// temporal pass accumulates the unwarped image over frames.
 
 @group(1) @binding(0) var<storage, read> params: EpipolarParams;
 @group(1) @binding(1) var coords: texture_2d<u32>;
@@ -45,9 +50,33 @@ fn count_lookups() {
     atomicAdd(&work.rays, 1u);
 }
 
+// The volumetric march's jitter noise (white, blue, interleaved layers), for the
+// stochastic march.
+@group(1) @binding(11) var noise: texture_2d_array<f32>;
+
 // `volumetric.soft_shadows`: a pipeline constant, so the hard march carries none of the
 // disk's loops.
 override SOFT_SHADOWS: bool = false;
+// `epipolar.march = stochastic`: a pipeline constant, so neither march pays for the
+// other's code.
+override STOCHASTIC: bool = false;
+
+// This invocation's jitter: the offset of the stochastic march's lookups in their steps.
+var<private> march_jitter: f32;
+
+// The volumetric march's start offset (`start_offset` in volumetric.wgsl) for sample j
+// of slice i: the step midpoint without jitter, else the noise at (j, i), advanced by
+// this frame's golden-ratio offset; frame 0 samples as a march with no history does.
+fn jitter_at(j: u32, i: u32) -> f32 {
+    let mode = params.stochastic.y;
+    var x = 0.5;
+    if (mode != 0u) {
+        let size = textureDimensions(noise).xy;
+        x = textureLoad(noise, vec2<u32>(j, i) % size, mode - 1u, 0).r;
+    }
+    let offset = params.screen.z;
+    return select(x, fract(x + offset), offset != 0.0);
+}
 
 // The kernel's rotation for this invocation's sample, advanced by the golden angle at
 // every soft lookup (`volumetric.soft_shadows`), so successive samples differ.
@@ -247,6 +276,28 @@ fn march_tree(q: Sections, beta: vec3<f32>) -> vec3<f32> {
     return sum;
 }
 
+// The stochastic march over the ray's part in the map, t in `clip` (0 <= clip.x < clip.y
+// <= reach): `epipolar.samples` even steps, each looked up at the invocation's jitter
+// in it and weighted by its exact ∫exp(−β t) dt, advanced by constant factors.
+fn march_stochastic(l0: vec3<f32>, l1: vec3<f32>, reach: f32, clip: vec2<f32>, beta: vec3<f32>) -> vec3<f32> {
+    let n = max(params.stochastic.x, 1u);
+    let dt = (clip.y - clip.x) / f32(n);
+    let hop = exp(-beta * dt);
+    let unit = span_integral(beta, dt);
+    var t = exp(-beta * clip.x);
+    let step = (l1 - l0) * (dt / reach);
+    var l = mix(l0, l1, clip.x / reach) + step * march_jitter;
+    let contrast = params.values.z;
+    var sum = vec3<f32>(0.0);
+    for (var k = 0u; k < n; k++) {
+        let v = visible(l);
+        sum += (v - contrast * (1.0 - v)) * (t * unit);
+        t *= hop;
+        l += step;
+    }
+    return sum;
+}
+
 // Where the segment a + d·t, t in [0, 1], lies inside the unit box [0, 1]³.
 fn clip_unit_box(a: vec3<f32>, d: vec3<f32>) -> vec2<f32> {
     var t0 = 0.0;
@@ -278,6 +329,9 @@ fn march(r: vec4<f32>, line: vec4<f32>, row: u32) -> vec3<f32> {
         return transmittance_integral(beta, 0.0, r.w);
     }
     let outside = transmittance_integral(beta, 0.0, clip.x) + transmittance_integral(beta, clip.y, r.w);
+    if (STOCHASTIC) {
+        return outside + march_stochastic(l0, l1, r.w, clip, beta);
+    }
     // Index along the slice's line: idx(t) = a + b·t.
     let dd = dot(line.zw, line.zw);
     let a = dot(l0.xy - line.xy, line.zw) / dd;
@@ -326,9 +380,17 @@ fn cs_march(@builtin(global_invocation_id) id: vec3<u32>) {
     let c = unpack4(textureLoad(coords, vec2<u32>(j, i), 0));
     let r = camera_ray(params, c.xy, c.z);
     march_phi = pixel_noise(vec2<f32>(f32(j), f32(i))) * 6.2831853;
+    if (STOCHASTIC) {
+        march_jitter = jitter_at(j, i);
+        // The soft kernel turns per frame too, as the volumetric march's does.
+        march_phi += params.screen.z * 6.2831853;
+    }
     let line = unpack4(textureLoad(slice_uv, vec2<u32>(i, 0u), 0));
     let sum = march(r, line, i);
-    let l_in = max(scattering(params, r.xyz) * frame.sun_color.rgb * sum, vec3<f32>(0.0));
+    // The accumulation keeps the sign that `shadow_contrast` can give the sum and
+    // clamps the mean (temporal.wgsl), as the volumetric march's does.
+    let signed = scattering(params, r.xyz) * frame.sun_color.rgb * sum;
+    let l_in = select(max(signed, vec3<f32>(0.0)), signed, STOCHASTIC && params.stochastic.z != 0u);
     textureStore(marched, vec2<u32>(j, i), vec4<f32>(l_in, c.z));
     count_lookups();
 }

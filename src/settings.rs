@@ -402,6 +402,29 @@ pub struct EpipolarSettings {
     /// Steps of the per-pixel march for pixels no slice sample matches in depth.
     /// Range 1 to 1024.
     pub fallback_samples: u32,
+    /// The march at each ray-marched epipolar sample: `exact` (one lookup per shadow-map
+    /// texel the ray crosses, with the min/max trees) or `stochastic` (`samples` jittered
+    /// lookups, accumulated over frames per screen pixel).
+    pub march: EpipolarMarch,
+    /// Jittered shadow lookups per ray-marched epipolar sample of the `stochastic` march,
+    /// spread evenly over the part of the ray inside the shadow map. Range 1 to 4096
+    /// samples.
+    pub samples: u32,
+}
+
+/// How the epipolar technique marches a ray-marched sample.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum EpipolarMarch {
+    /// One comparison per shadow-map texel the ray crosses (its resolution along the
+    /// ray), whole lit or shadowed runs skipped with the min/max trees: texel-exact.
+    #[default]
+    Exact,
+    /// `epipolar.samples` lookups in even steps, offset by the volumetric march's jitter
+    /// (`volumetric.jitter`, advanced every frame by the golden ratio), and the unwarped
+    /// image accumulated over frames by the volumetric march's temporal pass
+    /// (`volumetric.history_weight`, `volumetric.disocclusion_tolerance`).
+    Stochastic,
 }
 
 impl Default for EpipolarSettings {
@@ -415,6 +438,8 @@ impl Default for EpipolarSettings {
             max_tree_step: 256,
             max_samples_on_ray: 0,
             fallback_samples: 32,
+            march: EpipolarMarch::Exact,
+            samples: 16,
         }
     }
 }
@@ -1029,6 +1054,7 @@ pub const RANGES: &[KeyRange] = &[
     r("epipolar.max_tree_step", 2.0, 1024.0, "texels"),
     r("epipolar.max_samples_on_ray", 0.0, 16384.0, "steps"),
     r("epipolar.fallback_samples", 1.0, 1024.0, "samples"),
+    r("epipolar.samples", 1.0, 4096.0, "samples"),
     r("radial.resolution_scale", 0.1, 1.0, ""),
     r("radial.sun_scale", 1.0, 50.0, "sun diameters"),
     r("radial.sun_brightness", 0.0, 1000.0, "HDR units"),
@@ -1055,6 +1081,7 @@ pub const CHOICES: &[(&str, &[&str])] = &[
     ("volumetric.blur", &["none", "gauss", "bilateral"]),
     ("froxel.integration", &["analytic", "naive"]),
     ("radial.mode", &["mitchell", "hierarchical"]),
+    ("epipolar.march", &["exact", "stochastic"]),
 ];
 
 /// The names a key that holds a name accepts (empty for other keys).

@@ -62,7 +62,8 @@ fn quick_bench_fills_the_json_shape_and_plots() {
         assert!((0.0..=1.0).contains(&flip));
         assert!(x["psnr_db"].as_f64().unwrap() > 0.0);
         // Techniques without history leave nothing behind a pan.
-        if !["froxel", "volumetric"].contains(&x["technique"].as_str().unwrap())
+        let stochastic = x["settings"]["epipolar.march"] == "stochastic";
+        if !["froxel", "volumetric"].contains(&x["technique"].as_str().unwrap()) && !stochastic
             || x["settings"]["volumetric.temporal"] == "false"
         {
             assert_eq!(x["ghosting"].as_f64().unwrap(), 0.0, "{x}");
@@ -96,6 +97,8 @@ fn quick_bench_fills_the_json_shape_and_plots() {
     let temporal = |on: &str| results.iter().any(|x| x["settings"]["volumetric.temporal"] == on);
     assert!(temporal("true") && temporal("false"), "the volumetric ladder has temporal on and off");
     assert!(results.iter().filter(|x| x["technique"] == "froxel").any(|x| x["settings"]["froxel.grid"].is_string()));
+    let stochastic = |x: &&serde_json::Value| x["settings"]["epipolar.march"] == "stochastic";
+    assert!(results.iter().filter(stochastic).all(|x| x["ghosting"].as_f64().unwrap() > 0.0), "its history trails");
     let volumetric = results.iter().find(|x| x["technique"] == "volumetric").unwrap();
     assert!(volumetric["gpu_ms"]["march"].as_f64().unwrap() > 0.0, "per-pass times");
     assert!(volumetric["settings"]["volumetric.samples"].is_string());
@@ -415,8 +418,11 @@ fn work_counts_equal_their_closed_forms() {
     // Eight split rounds: 34 timed epipolar passes beside the base frame's.
     let largest_epipolar =
         ["technique=epipolar", "epipolar.initial_step=256", "epipolar.slices=32", "epipolar.samples_per_slice=256"];
+    // The stochastic march: no trees, and the accumulation's reprojection.
+    let stochastic = ["technique=epipolar", "epipolar.march=stochastic"];
     let each = techniques().into_iter().map(|t| vec![format!("technique={t}")]);
-    for t in each.chain([largest_epipolar.map(String::from).to_vec()]) {
+    let epipolar = [largest_epipolar.map(String::from).to_vec(), stochastic.map(String::from).to_vec()];
+    for t in each.chain(epipolar) {
         let t: Vec<&str> = t.iter().map(String::as_str).collect();
         h.set_settings(&settings(&[&base[..], &t[..]].concat())).unwrap();
         let (timed, counted) = names(&mut h);
@@ -452,4 +458,26 @@ fn the_epipolar_march_counts_its_own_rays_and_lookups() {
     let (tree, _) = run("epipolar.min_max=true");
     assert_eq!(tree.invocations, exact.invocations);
     assert!(tree.shadow_taps < exact.shadow_taps, "the tree skips decided nodes: {tree:?} against {exact:?}");
+    // The stochastic march: its closed form is rays × `epipolar.samples`; the GPU counts
+    // the lookups it took, which a step just outside the shadow map's box skips, and
+    // which a ray wholly outside it takes none of.
+    for n in [5u64, 24] {
+        let mut h = headless(
+            &[&base[..], &sizes[..], &["epipolar.march=stochastic", &format!("epipolar.samples={n}")]].concat(),
+            96,
+            54,
+        );
+        h.render().unwrap();
+        let report = h.renderer.technique().unwrap().report(&h.ctx.device, &h.ctx.queue, &h.renderer.settings);
+        let marched = (report["epipolar"]["marched_fraction"].as_f64().unwrap() * 64.0 * 32.0).round() as u64;
+        let work = work_of(&h);
+        let m = pass(&work, "epi march");
+        assert_eq!(m.invocations, Some(marched), "{m:?}");
+        assert!(marched > 64, "{marched} marched samples");
+        assert_eq!(m.samples, marched * n, "{n} samples a marched ray: {m:?}");
+        assert!(m.shadow_taps <= m.samples && m.shadow_taps >= m.samples / 2, "{n} samples a ray: {m:?}");
+        assert!(work.iter().all(|w| w.pass != "epi tree"), "the stochastic march builds no trees");
+        let reprojection = pass(&work, "epi reprojection");
+        assert_eq!(reprojection.invocations, Some(96 * 54), "a thread a pixel");
+    }
 }

@@ -389,3 +389,158 @@ fn the_largest_slice_and_sample_counts_render_like_the_defaults() {
     let (defaults, largest) = (mean_hdr(&[]), mean_hdr(&["epipolar.slices=4096", "epipolar.samples_per_slice=4096"]));
     assert!((largest / defaults - 1.0).abs() < 0.1, "mean luminance {largest} against {defaults} at the defaults");
 }
+
+/// The stochastic march (`epipolar.march = stochastic`) at `samples` lookups a ray.
+fn stochastic(base: &[&str], samples: u32) -> Vec<String> {
+    let n = format!("epipolar.samples={samples}");
+    with(base, &["epipolar.march=stochastic", &n])
+}
+
+/// Mean |a − b| over mean |b|, over the RGB channels.
+fn relative_difference(a: &Image, b: &Image) -> f64 {
+    let rgb = |i: &usize| i % 4 != 3;
+    let num: f64 = (0..a.data.len()).filter(rgb).map(|i| (a.data[i] as f64 - b.data[i] as f64).abs()).sum();
+    let den: f64 = (0..b.data.len()).filter(rgb).map(|i| (b.data[i] as f64).abs()).sum();
+    num / den.max(1e-30)
+}
+
+/// With no jitter and more lookups than the ray crosses texels, the stochastic march's
+/// even steps sample what the exact march's texel steps do: the two agree at every
+/// sample both marched, on the same frame (the first: no history).
+#[test]
+fn the_stochastic_march_with_many_unjittered_samples_matches_the_exact_march() {
+    let base = with(EXACT, &["technique=epipolar", "shadow.resolution=512", "scene.leaves_per_tree=600"]);
+    let base: Vec<&str> = base.iter().map(String::as_str).collect();
+    let (w, ht) = (128, 72);
+    let exact = run(&with(&base, &["epipolar.min_max=true"]), w, ht);
+    let many = run(&stochastic(&base, 2048), w, ht);
+    let pairs = marched(&many, &exact);
+    assert!(pairs.len() > 3000, "{} marched channels", pairs.len());
+    // Relative to the mean marched value: a ray deep in shadow holds almost nothing,
+    // and a fraction of a texel's shadow edge is most of it.
+    let scale = pairs.iter().map(|(_, b)| b.abs()).sum::<f64>() / pairs.len() as f64;
+    let errors: Vec<f64> = pairs.iter().map(|(a, b)| (a - b).abs() / scale).collect();
+    let mean_error = errors.iter().sum::<f64>() / errors.len() as f64;
+    let (median, p99) = (percentile(errors.clone(), 0.5), percentile(errors, 0.99));
+    let image = relative_difference(&buffer(&many, "inscatter"), &buffer(&exact, "inscatter"));
+    // Measured: mean 2.0e-3, median 1.9e-4, 99th percentile 2.6e-2, the image 6.3e-4.
+    println!(
+        "2048 unjittered lookups against the exact march, per sample over the mean sample: mean \
+         {mean_error:.2e}, median {median:.2e}, 99th percentile {p99:.2e} over {} values; the image {image:.2e}",
+        pairs.len()
+    );
+    assert!(mean_error < 5e-3 && median < 1e-3 && p99 < 0.05, "mean {mean_error}, median {median}, p99 {p99}");
+    assert!(image < 3e-3, "the in-scatter images differ by {image} relative");
+}
+
+/// Over still frames the stochastic march's accumulation converges to the exact march:
+/// every accumulated frame is closer to it than the first (one frame's 8 jittered
+/// lookups a ray), and the last well within it. Frame 0 has no history: the image is
+/// that frame's own unwarped march.
+#[test]
+fn the_stochastic_march_accumulates_toward_the_exact_march_over_still_frames() {
+    let base = ["technique=epipolar", "shadow.resolution=512", "scene.leaves_per_tree=600", "volumetric.jitter=blue"];
+    let (w, ht) = (160, 90);
+    let exact = buffer(&render(&base, w, ht), "inscatter");
+    let o = stochastic(&base, 8);
+    let o: Vec<&str> = o.iter().map(String::as_str).collect();
+    let mut h = headless(&o, w, ht);
+    let mut errors = Vec::new();
+    for i in 0..24 {
+        h.render().unwrap();
+        let image = buffer(&h, "inscatter");
+        assert!(all_finite(&image), "frame {i}");
+        if i == 0 {
+            let own = buffer(&h, "epipolar_unwarped");
+            let rgb = |img: &Image, clamp: bool| -> Vec<f32> {
+                img.texels().flat_map(|t| t[..3].to_vec()).map(|v| if clamp { v.max(0.0) } else { v }).collect()
+            };
+            let same = rgb(&image, false) == rgb(&own, true);
+            assert!(same, "frame 0 has no history: its image must be its own march, clamped");
+        }
+        let report = h.renderer.technique().unwrap().report(&h.ctx.device, &h.ctx.queue, &h.renderer.settings);
+        assert_eq!(report["epipolar"]["history_used"].as_bool(), Some(i > 0), "frame {i}");
+        errors.push(relative_difference(&image, &exact));
+    }
+    println!("8 lookups a ray, relative error against the exact march per frame: {errors:.4?}");
+    let first = errors[0];
+    for (i, e) in errors.iter().enumerate().skip(1) {
+        assert!(*e < first, "frame {i}: {e:.4} is not below the first frame's {first:.4}");
+    }
+    // Measured: 0.037 at frame 0, 0.010 at 4, 0.0038 at 23.
+    let last = *errors.last().unwrap();
+    assert!(last < 0.25 * first && last < 0.01, "frame 23: {last:.4} against the first frame's {first:.4}");
+}
+
+/// A camera cut (an explicit one or a teleport) drops the stochastic march's history:
+/// the frame after it is bit for bit a history-free render of the new view, with no
+/// trace of the old one.
+#[test]
+fn a_camera_cut_drops_the_stochastic_history_bit_for_bit() {
+    let base = stochastic(&["technique=epipolar", "shadow.resolution=256", "scene.leaves_per_tree=300"], 8);
+    let base: Vec<&str> = base.iter().map(String::as_str).collect();
+    let (w, ht) = (96, 54);
+    let moved = "camera.position=[3.0, 2.5, 6.0]";
+    let expected = buffer(&run(&with(&base, &[moved]), w, ht), "inscatter");
+    for explicit in [true, false] {
+        let mut h = headless(&base, w, ht);
+        for _ in 0..4 {
+            h.render().unwrap();
+        }
+        let (x, y) = (w / 2, ht / 2);
+        let before = buffer(&h, "inscatter");
+        let settings = h.renderer.settings.with_override("camera.position", "[3.0, 2.5, 6.0]").unwrap();
+        h.set_settings(&settings).unwrap();
+        if explicit {
+            h.renderer.cut_history();
+        } // else: a 12 m jump is a teleport, which cuts on its own.
+        h.render().unwrap();
+        let after = buffer(&h, "inscatter");
+        assert_ne!(before.at(x, y), after.at(x, y), "the view must change");
+        assert_eq!(after.data, expected.data, "after a cut (explicit {explicit}), the frame differs from a fresh one");
+    }
+}
+
+#[test]
+fn the_stochastic_march_is_finite_for_every_sun_position() {
+    for (case, camera) in sun_cases() {
+        let mut o = stochastic(&["technique=epipolar", "shadow.resolution=256", "scene.leaves_per_tree=100"], 4);
+        o.extend(camera);
+        let o: Vec<&str> = o.iter().map(String::as_str).collect();
+        let mut h = headless(&o, 64, 36);
+        for frame in 0..2 {
+            h.render().unwrap();
+            for (name, texture) in h.renderer.buffers() {
+                let img = komorebi::gpu::readback::read_texture(&h.ctx.device, &h.ctx.queue, texture);
+                assert!(all_finite(&img), "{case}, frame {frame}: {name} has NaN or Inf");
+            }
+            assert!(all_finite(&h.read_hdr()), "{case}, frame {frame}: the frame");
+        }
+    }
+}
+
+/// `epipolar.march` takes `exact` or `stochastic` and `epipolar.samples` 1 to 4096; the
+/// command line exits 1 on anything else with a message that names the key.
+#[test]
+fn the_stochastic_settings_are_validated() {
+    let s = komorebi::Settings::load(None, &["epipolar.march=stochastic".into(), "epipolar.samples=4096".into()]);
+    assert_eq!(s.unwrap().epipolar.march, komorebi::settings::EpipolarMarch::Stochastic);
+    assert_eq!(komorebi::Settings::default().epipolar.march, komorebi::settings::EpipolarMarch::Exact);
+    for (set, words) in [
+        ("epipolar.march=bogus", &["epipolar.march", "bogus", "exact, stochastic"][..]),
+        ("epipolar.samples=0", &["epipolar.samples", "1 to 4096 samples"][..]),
+        ("epipolar.samples=4097", &["epipolar.samples", "1 to 4096 samples"][..]),
+    ] {
+        let err = komorebi::Settings::load(None, &[set.to_string()]).unwrap_err().to_string();
+        assert!(words.iter().all(|w| err.contains(w)), "{set}: {err}");
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_komorebi"))
+            .args(["render", "--width", "16", "--height", "16", "--out"])
+            .arg(std::env::temp_dir().join("komorebi-never-written.png"))
+            .args(["--set", set])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{set}: {stderr}");
+        assert!(words.iter().all(|w| stderr.contains(w)), "{set}: {stderr}");
+    }
+}

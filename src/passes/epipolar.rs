@@ -8,9 +8,12 @@
 //! - sources: two M×N Rg16Uint ping-pong textures, the two ray-marched samples each
 //!   sample interpolates (refined in rounds, each round's new samples marched);
 //! - trees: the fine and the coarse level, each (its width)×N Rg32Uint, min/max depth;
-//! - marched: M×N Rgba32Float, the march at ray-marched samples;
+//! - marched: M×N Rgba32Float, the march at ray-marched samples (texel-exact, or with
+//!   `epipolar.march = stochastic` a few jittered lookups, `epipolar.samples`);
 //! - interpolated: M×N Rgba16Float, every sample's lit fraction (a = depth);
-//! - unwarped: full resolution Rgba16Float, what the resolve adds (a = depth).
+//! - unwarped: full resolution Rgba16Float, what the resolve adds (a = depth); the
+//!   stochastic march accumulates it over frames with the volumetric march's temporal
+//!   pass (`passes::temporal`).
 
 use super::compute::ComputePass;
 use super::entry;
@@ -33,8 +36,13 @@ pub struct EpipolarParams {
     pub beta_rayleigh: [f32; 4],
     /// Mie β (1/m).
     pub beta_mie: [f32; 4],
-    /// Screen width and height (pixels); z, w unused.
+    /// Screen width and height (pixels); z: the stochastic march's jitter offset this
+    /// frame (mod 1, 0 on a frame with no history); w unused.
     pub screen: [f32; 4],
+    /// The stochastic march: samples per ray, jitter mode (0 none, 1 white, 2 blue,
+    /// 3 interleaved: the layers of the volumetric march's noise), 1 to keep the sun's
+    /// in-scatter signed for the accumulation, unused.
+    pub stochastic: [u32; 4],
 }
 
 /// Every epipolar pipeline.
@@ -57,7 +65,9 @@ pub struct EpipolarPasses {
     pub compact: ComputePass,
     /// The march's indirect dispatch size.
     pub args: ComputePass,
-    /// The march at ray-marched samples (compute, over the list).
+    /// The march at ray-marched samples (compute, over the list): variant 0 exact,
+    /// 1 exact with soft shadows, 2 stochastic, 3 stochastic with soft shadows
+    /// ([`march_variant`]).
     pub march: ComputePass,
     /// Interpolation along slices.
     pub interpolate: FullscreenPass,
@@ -82,6 +92,12 @@ pub const MARCH_ROW: u32 = 65535;
 pub fn march_grid(invocations: u32) -> (u32, u32) {
     let groups = invocations.div_ceil(MARCH_GROUP).max(1);
     (groups.min(MARCH_ROW), groups.div_ceil(MARCH_ROW))
+}
+
+/// The march pipeline for soft shadows on or off and the stochastic march or the exact
+/// one (`EpipolarPasses::march`'s variants).
+pub fn march_variant(soft: bool, stochastic: bool) -> usize {
+    soft as usize + 2 * stochastic as usize
 }
 
 /// Formats of the epipolar buffers.
@@ -175,9 +191,12 @@ impl EpipolarPasses {
                     entry::storage_texture(8, RAYS),
                     float(9),
                     entry::storage(10, false),
+                    entry::texture(11, T::Float { filterable: false }, wgpu::TextureViewDimension::D2Array),
                 ],
             )
-            .with_variant(device, &[("SOFT_SHADOWS", 1.0)]),
+            .with_variant(device, &[("SOFT_SHADOWS", 1.0)])
+            .with_variant(device, &[("STOCHASTIC", 1.0)])
+            .with_variant(device, &[("SOFT_SHADOWS", 1.0), ("STOCHASTIC", 1.0)]),
             interpolate: pass(
                 "epi interpolate",
                 "epipolar_interpolate",

@@ -396,7 +396,9 @@ pub fn blur_image(
     out
 }
 
-fn upload_noise(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::TextureView {
+/// The jitter noise as a 2D array, one layer per `volumetric.jitter` mode after `none`:
+/// white, blue, interleaved.
+pub(crate) fn upload_noise(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::TextureView {
     let n = noise::SIZE as u32;
     let layers = [noise::white(), noise::blue(), noise::interleaved()];
     let texture = device.create_texture(&wgpu::TextureDescriptor {

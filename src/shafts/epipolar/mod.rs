@@ -13,6 +13,15 @@
 //! carries the march's result divided by the unshadowed closed form (exact where
 //! nothing is shadowed, so refinement needs no closed-form criterion), and refinement
 //! also splits on the marched light itself, which sees shadows; the closed form does not.
+//!
+//! `epipolar.march = stochastic` replaces the texel-exact march (one lookup per shadow
+//! texel, about a thousand under the canopy) with `epipolar.samples` jittered lookups per
+//! ray, the volumetric march's, and accumulates the unwarped image over frames with the
+//! volumetric march's temporal pass: a history per screen pixel, reprojected from depth.
+//! Not per slice sample: the epipole and every slice move whenever the camera does, so a
+//! slice sample's history would hold only while the view stands perfectly still, where
+//! the screen-space one holds in both (a still view reads its own texel back and
+//! converges as the running mean, n/(n+1)).
 
 pub mod geometry;
 
@@ -23,16 +32,17 @@ use super::{
 use crate::frame::FrameInfo;
 use crate::gpu::readback::{read_texture, Image};
 use crate::gpu::GpuProfiler;
-use crate::passes::epipolar::{formats, march_grid, EpipolarParams, EpipolarPasses};
-use crate::passes::targets::Params;
+use crate::passes::epipolar::{formats, march_grid, march_variant, EpipolarParams, EpipolarPasses};
+use crate::passes::targets::{ColorTarget, Params};
+use crate::passes::temporal::{TemporalBindings, TemporalParams, TemporalPass};
 use crate::passes::work::PassWork;
-use crate::settings::Settings;
+use crate::settings::{EpipolarMarch, Jitter, Settings};
 
 /// The registry's entry.
 pub const ENTRY: TechniqueEntry = TechniqueEntry {
     name: "epipolar",
     summary: "epipolar sampling with 1D min/max shadow trees (Engelhardt & Dachsbacher 2010, Yusov 2013)",
-    create: |gpu| Box::new(EpipolarShafts::new(gpu.device, gpu.frame_layout)),
+    create: |gpu| Box::new(EpipolarShafts::new(gpu.device, gpu.queue, gpu.frame_layout)),
     ladder: |quick| {
         let grids: &[(u32, u32)] = if quick { &[(512, 256)] } else { &[(256, 128), (512, 256), (1024, 512)] };
         let mut rungs = Vec::new();
@@ -44,6 +54,20 @@ pub const ENTRY: TechniqueEntry = TechniqueEntry {
                     ("epipolar.min_max", tree.to_string()),
                 ]);
             }
+        }
+        // The stochastic march: (slices, samples per slice, lookups per ray).
+        let stochastic: &[(u32, u32, u32)] = if quick {
+            &[(256, 128, 16)]
+        } else {
+            &[(256, 128, 8), (256, 128, 16), (256, 128, 32), (512, 256, 8), (512, 256, 16), (512, 256, 32)]
+        };
+        for &(slices, samples, lookups) in stochastic {
+            rungs.push(vec![
+                ("epipolar.slices", slices.to_string()),
+                ("epipolar.samples_per_slice", samples.to_string()),
+                ("epipolar.march", "stochastic".to_string()),
+                ("epipolar.samples", lookups.to_string()),
+            ]);
         }
         rungs
     },
@@ -120,6 +144,11 @@ struct Buffers {
     dispatch: wgpu::Buffer,
     /// The march's shadow lookups (a 64-bit count in two words) and rays this frame.
     work_counts: wgpu::Buffer,
+    /// The stochastic march's accumulation (full resolution; 1×1 for the exact march):
+    /// this frame's at f32, its copy the next frame reads, and the image the resolve reads.
+    accumulated: ColorTarget,
+    history: ColorTarget,
+    temporal_image: ColorTarget,
     /// One bind group per pass, in frame order; the tree levels' after.
     groups: Groups,
 }
@@ -153,6 +182,8 @@ struct Key {
     shadow_generation: u64,
     target_generation: u64,
     compare: wgpu::CompareFunction,
+    /// `epipolar.march = stochastic`: the accumulation's buffers are allocated.
+    stochastic: bool,
 }
 
 /// The epipolar technique's passes, buffers and last frame's parameters.
@@ -175,7 +206,19 @@ pub struct EpipolarShafts {
     /// The height fog's density at the eye, added to the march's Mie term (m⁻¹; 0 when
     /// the haze is homogeneous).
     eye_haze: f32,
+    /// The stochastic march's accumulation over frames.
+    temporal: TemporalPass,
+    /// The volumetric march's jitter noise.
+    noise: wgpu::TextureView,
+    /// The history index of the frame the accumulation's history holds, if it holds one.
+    history_index: Option<u32>,
+    /// This frame's, when it accumulates: whether it uses the history, its index.
+    accumulate: Option<(bool, u32)>,
 }
+
+/// The golden ratio's fractional part: frame n's jitter offset is frac(n·φ), as the
+/// volumetric march's.
+const GOLDEN_RATIO_FRACTION: f64 = 0.618_033_988_749_894_9;
 
 /// log2 of the sections per leaf (`FINE_LEVEL` in shaders/epipolar_common.wgsl).
 const FINE_LEVEL: u32 = 4;
@@ -198,8 +241,8 @@ fn tree_levels(s: &Settings) -> u32 {
 }
 
 impl EpipolarShafts {
-    /// The pipelines; buffers are allocated at the first configure.
-    pub fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout) -> Self {
+    /// The pipelines and the jitter noise; buffers are allocated at the first configure.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, frame_layout: &wgpu::BindGroupLayout) -> Self {
         EpipolarShafts {
             passes: EpipolarPasses::new(device, frame_layout),
             unwarp_params: Params::new(device, "epipolar unwarp params"),
@@ -214,6 +257,10 @@ impl EpipolarShafts {
             last: None,
             indirect: device.adapter_info().backend != wgpu::Backend::Gl,
             eye_haze: 0.0,
+            temporal: TemporalPass::new(device, frame_layout),
+            noise: super::volumetric::upload_noise(device, queue),
+            history_index: None,
+            accumulate: None,
         }
     }
 
@@ -259,7 +306,7 @@ impl EpipolarShafts {
         Some(&self.buffers.as_ref()?.sources[(self.key?.rounds % 2) as usize])
     }
 
-    fn allocate(&self, device: &wgpu::Device, key: Key, inputs: &FrameInputs) -> Buffers {
+    fn allocate(&mut self, device: &wgpu::Device, key: Key, inputs: &FrameInputs) -> Buffers {
         use formats::*;
         let (n, m) = (key.slices, key.samples);
         let widths = level_widths(key.shadow_resolution, key.levels);
@@ -286,6 +333,20 @@ impl EpipolarShafts {
         let work_counts = buffer("epipolar march work", 16, counts);
         let interpolated = t("epipolar inscatter", grid, LIGHT);
         let unwarped = t("epipolar unwarped", inputs.size, LIGHT);
+        let (w, h) = if key.stochastic { inputs.size } else { (1, 1) };
+        let history_format = super::volumetric::HISTORY_FORMAT;
+        let accumulated = ColorTarget::storage(device, "epipolar accumulated", w, h, history_format);
+        let history = ColorTarget::storage(device, "epipolar history", w, h, history_format);
+        let temporal_image = ColorTarget::storage(device, "epipolar temporal", w, h, LIGHT);
+        let bindings = TemporalBindings {
+            current: &unwarped.view,
+            history: &history.view,
+            linear_depth: inputs.linear_depth,
+            accumulated: &accumulated.view,
+            image: &temporal_image.view,
+        };
+        self.temporal.bind(device, &bindings, (w, h));
+        self.history_index = None;
         let info = t("epipolar unwarp info", inputs.size, LIGHT);
         let final_sources = &sources[(key.rounds % 2) as usize];
         let sampler = self.samplers.get(key.compare);
@@ -334,6 +395,7 @@ impl EpipolarShafts {
                     V(&marched.view),
                     V(inputs.shadow_map),
                     work_counts.as_entire_binding(),
+                    V(&self.noise),
                 ],
             ),
             interpolate: p.interpolate.make_group(
@@ -369,6 +431,9 @@ impl EpipolarShafts {
             list,
             dispatch,
             work_counts,
+            accumulated,
+            history,
+            temporal_image,
             groups,
         }
     }
@@ -429,10 +494,12 @@ impl ShaftTechnique for EpipolarShafts {
             shadow_generation: inputs.shadow_generation,
             target_generation: inputs.target_generation,
             compare: inputs.shadow_depth.lit_compare(),
+            stochastic: e.march == EpipolarMarch::Stochastic,
         };
         if self.key == Some(key) {
             return;
         }
+        self.buffers = None;
         self.buffers = Some(self.allocate(device, key, inputs));
         self.key = Some(key);
         self.generation += 1;
@@ -460,6 +527,29 @@ impl ShaftTechnique for EpipolarShafts {
             .sum();
         let eye_haze = (fog + local) as f32;
         self.eye_haze = eye_haze;
+        // The stochastic march accumulates as the volumetric one does (volumetric.rs's
+        // `prepare`): the history when this technique's own holds the frame before, the
+        // jitter advanced per frame, the sun's in-scatter kept signed until the mean.
+        let stochastic = key.stochastic;
+        let index = info.history.index;
+        let use_history = stochastic && index > 0 && self.history_index == Some(index - 1);
+        self.temporal.write(
+            queue,
+            &TemporalParams::for_frame(
+                info,
+                use_history,
+                info.history.blend_weight(v.history_weight),
+                v.disocclusion_tolerance,
+            ),
+        );
+        self.accumulate = stochastic.then_some((use_history, index));
+        let jitter = match v.jitter {
+            Jitter::None => 0,
+            Jitter::White => 1,
+            Jitter::Blue => 2,
+            Jitter::Interleaved => 3,
+        };
+        let offset = if stochastic { (index as f64 * GOLDEN_RATIO_FRACTION).fract() as f32 } else { 0.0 };
         let params = EpipolarParams {
             counts: [e.slices, e.samples_per_slice, e.initial_step, e.min_max as u32],
             values: [
@@ -472,12 +562,13 @@ impl ShaftTechnique for EpipolarShafts {
             march: [resolution, most, key.levels, e.fallback_samples],
             beta_rayleigh: (c.beta_rayleigh.as_vec3()).extend(c.mie_g as f32).to_array(),
             beta_mie: (c.beta_mie.as_vec3() + glam::Vec3::splat(eye_haze)).extend(0.0).to_array(),
-            screen: [key.size.0 as f32, key.size.1 as f32, 0.0, 0.0],
+            screen: [key.size.0 as f32, key.size.1 as f32, offset, 0.0],
+            stochastic: [e.samples.max(1), jitter, stochastic as u32, 0],
         };
         self.passes.params.write(queue, &params);
         let soft = v.soft_shadows as usize;
         (self.passes.march.variant, self.passes.unwarp.variant, self.passes.unwarp_capture.variant) =
-            (soft, soft, soft);
+            (march_variant(v.soft_shadows, stochastic), soft, soft);
         self.unwarp_params.write(queue, &[v.depth_sigma.max(0.02) * 2.0, 0.0, 0.0, 0.0]);
         self.last = Some(params);
     }
@@ -510,7 +601,8 @@ impl ShaftTechnique for EpipolarShafts {
             let mut r = pass(enc, "epi refine", &[&b.sources[0].view], profiler.render_pass("epi refine"));
             p.refine.draw_with(&mut r, frame, &g.refine);
         }
-        if settings.epipolar.min_max {
+        // The trees serve only the exact march; the stochastic one reads none.
+        if settings.epipolar.min_max && !self.key.is_some_and(|k| k.stochastic) {
             for (k, pipeline) in [&p.tree_fine, &p.tree_coarse].into_iter().enumerate() {
                 let mut r = pass(enc, "epi tree", &[&b.trees[k].view], profiler.render_pass("epi tree"));
                 pipeline.draw_with(&mut r, frame, &g.trees[k]);
@@ -543,14 +635,27 @@ impl ShaftTechnique for EpipolarShafts {
             let mut r = pass(enc, "epi unwarp", &[&b.unwarped.view], ts);
             p.unwarp.draw_with(&mut r, frame, &g.unwarp);
         }
+        if let Some((_, index)) = self.accumulate {
+            let ts = profiler.compute_pass(enc, "epi reprojection");
+            self.temporal.record(enc, frame, ts);
+            enc.copy_texture_to_texture(
+                b.accumulated.texture.as_image_copy(),
+                b.history.texture.as_image_copy(),
+                b.history.texture.size(),
+            );
+            self.history_index = Some(index);
+        } else {
+            self.history_index = None;
+        }
     }
 
     fn output(&self) -> Option<ShaftOutput<'_>> {
         let (b, last) = (self.buffers.as_ref()?, self.last?);
         let beta = glam::Vec3::from_slice(&last.beta_rayleigh[..3]) + glam::Vec3::from_slice(&last.beta_mie[..3])
             - glam::Vec3::splat(self.eye_haze);
+        let image = if self.accumulate.is_some() { &b.temporal_image.view } else { &b.unwarped.view };
         Some(ShaftOutput {
-            inscatter: &b.unwarped.view,
+            inscatter: image,
             upsample: Upsample::Full,
             scale: 1.0,
             transmittance: Transmittance::Homogeneous { beta_ext: beta, max_distance: last.values[1] },
@@ -575,8 +680,12 @@ impl ShaftTechnique for EpipolarShafts {
         let soft = settings.volumetric.soft_shadows;
         // A soft lookup is a blocker search and a filter of up to `soft_shadow_taps` each.
         let per_lookup = if soft { 2 * settings.volumetric.soft_shadow_taps as u64 } else { 1 };
-        let mut march = PassWork::threads("epi march", rays).samples(lookups).taps(lookups * per_lookup);
-        march = march.reads(rays * 4).writes(rays);
+        // The exact march takes a lookup a section it does not skip; the stochastic one
+        // `samples` a ray (fewer where a step falls just outside the map).
+        let samples = if key.stochastic { rays * e.samples.max(1) as u64 } else { lookups };
+        let mut march = PassWork::threads("epi march", rays).samples(samples).taps(lookups * per_lookup);
+        // The stochastic march also reads its jitter.
+        march = march.reads(rays * (4 + key.stochastic as u64)).writes(rays);
         if soft {
             march = march.bounded();
         }
@@ -591,7 +700,7 @@ impl ShaftTechnique for EpipolarShafts {
                 .writes(grid * (1 + rounds))
                 .bounded(),
         ];
-        if e.min_max {
+        if e.min_max && !key.stochastic {
             let [fine, coarse] = level_widths(key.shadow_resolution, key.levels).map(|w| w as u64 * n);
             // Each fine node gathers the 2 × 2 texels around each of its sections' midpoints.
             let gathers = fine << FINE_LEVEL.min(key.levels);
@@ -612,6 +721,11 @@ impl ShaftTechnique for EpipolarShafts {
         // A pixel whose slices give it no weight marches `fallback_samples` itself.
         let fallback = px * e.fallback_samples.max(1) as u64 * per_lookup;
         out.push(PassWork::threads("epi unwarp", px).taps(fallback).reads(px * 7).writes(px).bounded());
+        if self.accumulate.is_some() {
+            // As the volumetric march's reprojection (volumetric.rs's `work`).
+            let reads = px * (1 + 9 + 1 + 4) + px;
+            out.push(PassWork::threads("epi reprojection", px).reads(reads).writes(3 * px).bounded());
+        }
         out
     }
 
@@ -626,6 +740,10 @@ impl ShaftTechnique for EpipolarShafts {
         ];
         if self.capture {
             out.push(NamedBuffer { name: "epipolar_unwarp", texture: &b.info.texture });
+        }
+        if self.accumulate.is_some() {
+            // This frame's own unwarped stochastic march, before the accumulation.
+            out.push(NamedBuffer { name: "epipolar_unwarped", texture: &b.unwarped.texture });
         }
         out
     }
@@ -646,6 +764,9 @@ impl ShaftTechnique for EpipolarShafts {
             "slices": e.slices,
             "samples_per_slice": e.samples_per_slice,
             "min_max": e.min_max,
+            "march": e.march,
+            "samples": e.samples,
+            "history_used": self.accumulate.is_some_and(|(used, _)| used),
             "valid_slices": valid_slices,
             "valid_samples": valid,
             "marched_fraction": marched as f64 / (e.slices as f64 * e.samples_per_slice as f64),
