@@ -123,7 +123,7 @@ pub const SPECIALIZATIONS: &[(&str, &[Specialization])] = &[
     ("forward", SHADOW_FILTERS),
     ("forward_quad", SHADOW_FILTERS),
     ("volumetric", SOFT_MARCH),
-    ("epipolar_march", SOFT_MARCH),
+    ("epipolar_march", EPIPOLAR_MARCH),
     ("epipolar_unwarp", SOFT_MARCH),
 ];
 
@@ -137,6 +137,14 @@ const SHADOW_FILTERS: &[Specialization] = &[
 const SOFT_MARCH: &[Specialization] = &[
     Specialization { name: "hard", constants: &[("SOFT_SHADOWS", 0.0)] },
     Specialization { name: "soft", constants: &[("SOFT_SHADOWS", 1.0)] },
+];
+
+/// The epipolar march: `volumetric.soft_shadows` and `epipolar.march` (exact or stochastic).
+const EPIPOLAR_MARCH: &[Specialization] = &[
+    Specialization { name: "hard", constants: &[("SOFT_SHADOWS", 0.0), ("STOCHASTIC", 0.0)] },
+    Specialization { name: "soft", constants: &[("SOFT_SHADOWS", 1.0), ("STOCHASTIC", 0.0)] },
+    Specialization { name: "stochastic", constants: &[("SOFT_SHADOWS", 0.0), ("STOCHASTIC", 1.0)] },
+    Specialization { name: "stochastic_soft", constants: &[("SOFT_SHADOWS", 1.0), ("STOCHASTIC", 1.0)] },
 ];
 
 /// The specialisations of a module (one with no constants if it has no overrides).
