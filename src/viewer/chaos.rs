@@ -66,6 +66,7 @@ const SOAK_CAPS: &[(&str, f64)] = &[
     ("epipolar.samples_per_slice", 512.0),
     ("epipolar.max_samples_on_ray", 1024.0),
     ("epipolar.fallback_samples", 128.0),
+    ("epipolar.samples", 256.0),
     ("radial.samples", 128.0),
 ];
 
