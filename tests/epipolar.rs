@@ -462,6 +462,8 @@ fn the_stochastic_march_accumulates_toward_the_exact_march_over_still_frames() {
         assert_eq!(report["epipolar"]["history_used"].as_bool(), Some(i > 0), "frame {i}");
         errors.push(relative_difference(&image, &exact));
     }
+    let trees = komorebi::shafts::epipolar::derived_image(&h, "min_max");
+    assert!(trees.is_none(), "the stochastic march builds no min/max trees, so it dumps none");
     println!("8 lookups a ray, relative error against the exact march per frame: {errors:.4?}");
     let first = errors[0];
     for (i, e) in errors.iter().enumerate().skip(1) {

@@ -796,11 +796,15 @@ impl ShaftTechnique for EpipolarShafts {
                 t[k] *= c[k];
             }
         }
-        vec![
+        let mut out = vec![
             DerivedBuffer { name: "epipolar_inscatter", image: inscatter, png_only: false },
             DerivedBuffer { name: "epipolar_marched", image: mask, png_only: true },
-            DerivedBuffer { name: "min_max", image: tree_levels_image(device, queue, b), png_only: false },
-        ]
+        ];
+        // The stochastic march builds no trees.
+        if self.key.is_some_and(|k| !k.stochastic) {
+            out.push(DerivedBuffer { name: "min_max", image: tree_levels_image(device, queue, b), png_only: false });
+        }
+        out
     }
 }
 
