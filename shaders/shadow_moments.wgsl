@@ -36,8 +36,9 @@ fn quad(p: vec2<u32>, origin: vec2<u32>, f: u32) -> vec4<f32> {
 
 const OUTSIDE: f32 = 3.4e38;
 
-// Two sweeps over the footprint, 2×2 texels a step: its nearest depth, then
-// the moments about it, so no sum is ever rescaled.
+// One sweep over the footprint, 2×2 texels a step: the sums are kept about the nearest
+// depth so far, and rescaled by exp(−j·k·Δ) when a step brings a nearer one, so each
+// texel is loaded once.
 @compute @workgroup_size(8, 8, 1)
 fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (any(id.xy >= mp.size.yz)) {
@@ -48,20 +49,23 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     let origin = id.xy * f;
     var z0 = OUTSIDE;
     var z1 = -OUTSIDE;
-    for (var y = 0u; y < f; y += 2u) {
-        for (var x = 0u; x < f; x += 2u) {
-            let z = quad(origin + vec2<u32>(x, y), origin, f);
-            z0 = min(z0, min(min(z.x, z.y), min(z.z, z.w)));
-            let kept = select(vec4<f32>(-OUTSIDE), z, z < vec4<f32>(OUTSIDE));
-            z1 = max(z1, max(max(kept.x, kept.y), max(kept.z, kept.w)));
-        }
-    }
     var m1 = 0.0;
     var m2 = 0.0;
     for (var y = 0u; y < f; y += 2u) {
         for (var x = 0u; x < f; x += 2u) {
             let z = quad(origin + vec2<u32>(x, y), origin, f);
-            let e = select(vec4<f32>(0.0), exp(-k * (z - z0)), z < vec4<f32>(OUTSIDE));
+            let inside = z < vec4<f32>(OUTSIDE);
+            let nearest = min(min(z.x, z.y), min(z.z, z.w));
+            if (nearest < z0) {
+                // The first step always lands here, with nothing to rescale (m = 0).
+                let r = select(exp(-k * (z0 - nearest)), 0.0, z0 == OUTSIDE);
+                m1 *= r;
+                m2 *= r * r;
+                z0 = nearest;
+            }
+            let kept = select(vec4<f32>(-OUTSIDE), z, inside);
+            z1 = max(z1, max(max(kept.x, kept.y), max(kept.z, kept.w)));
+            let e = select(vec4<f32>(0.0), exp(-k * (z - z0)), inside);
             m1 += dot(e, vec4<f32>(1.0));
             m2 += dot(e, e);
         }

@@ -409,7 +409,7 @@ fn work_counts_equal_their_closed_forms() {
     assert_eq!(pass(&w, "apply").invocations, Some(96 * 54));
     // Prefiltered: no comparison in the cells but one lookup of four moments texels each,
     // beside the history's three reads; the moments pass loads each texel's 3 × 3
-    // footprint twice, in four steps of 2 × 2 map texels, for ⌈512 / 3⌉² texels.
+    // footprint once, in four steps of 2 × 2 map texels, for ⌈512 / 3⌉² texels.
     let prefiltered = ["froxel.shadow=prefiltered", "froxel.shadow_downsample=3"];
     h.set_settings(&settings(&[&froxel[..], &prefiltered[..]].concat())).unwrap();
     h.render().unwrap();
@@ -419,7 +419,7 @@ fn work_counts_equal_their_closed_forms() {
     let moments = pass(&w, "shadow moments");
     let side = 512u64.div_ceil(3);
     assert_eq!(moments.invocations, Some(side.div_ceil(8).pow(2) * 64));
-    assert_eq!((moments.shadow_taps, moments.writes), (side * side * 2 * 4 * 4, side * side));
+    assert_eq!((moments.shadow_taps, moments.writes), (side * side * 4 * 4, side * side));
     // Every timed pass of a frame has a count, and every count a timed pass.
     let names = |h: &mut komorebi::headless::Headless| {
         h.render().unwrap();

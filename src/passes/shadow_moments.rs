@@ -278,13 +278,13 @@ impl ShadowMomentsPass {
         self.made = Some(due);
     }
 
-    /// The pass's work when it runs: each output texel loads its footprint twice (for the
-    /// nearest depth, then the moments), 2×2 texels a step, and writes once.
+    /// The pass's work when it runs: each output texel loads its footprint once, 2×2 texels
+    /// a step, and writes once.
     pub fn work(resolution: u32, factor: u32) -> PassWork {
         let side = Self::side(resolution, factor) as u64;
         let up = |n: u64| n.div_ceil(8) * 8;
         PassWork::threads("shadow moments", up(side) * up(side))
-            .taps(side * side * 2 * 4 * (factor as u64).div_ceil(2).pow(2))
+            .taps(side * side * 4 * (factor as u64).div_ceil(2).pow(2))
             .writes(side * side)
     }
 
