@@ -396,14 +396,6 @@ fn stochastic(base: &[&str], samples: u32) -> Vec<String> {
     with(base, &["epipolar.march=stochastic", &n])
 }
 
-/// Mean |a − b| over mean |b|, over the RGB channels.
-fn relative_difference(a: &Image, b: &Image) -> f64 {
-    let rgb = |i: &usize| i % 4 != 3;
-    let num: f64 = (0..a.data.len()).filter(rgb).map(|i| (a.data[i] as f64 - b.data[i] as f64).abs()).sum();
-    let den: f64 = (0..b.data.len()).filter(rgb).map(|i| (b.data[i] as f64).abs()).sum();
-    num / den.max(1e-30)
-}
-
 /// With no jitter and more lookups than the ray crosses texels, the stochastic march's
 /// even steps sample what the exact march's texel steps do: the two agree at every
 /// sample both marched, on the same frame (the first: no history).

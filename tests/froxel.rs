@@ -97,13 +97,6 @@ fn thick_slices_never_add_energy_with_the_analytic_step() {
     assert!(naive_median > 1.0, "the naive step should overshoot (median excess only {naive_median:.2})");
 }
 
-fn relative_difference(a: &Image, b: &Image) -> f64 {
-    let rgb = |i: &usize| i % 4 != 3;
-    let num: f64 = (0..a.data.len()).filter(rgb).map(|i| (a.data[i] as f64 - b.data[i] as f64).abs()).sum();
-    let den: f64 = (0..b.data.len()).filter(rgb).map(|i| (b.data[i] as f64).abs()).sum();
-    num / den.max(1e-30)
-}
-
 #[test]
 fn froxel_converges_and_beats_every_single_frame() {
     let mut r = headless(

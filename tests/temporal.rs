@@ -16,14 +16,6 @@ const H: u32 = 90;
 /// adds a bias that no number of frames changes).
 const SHARP: [&str; 3] = ["technique=volumetric", "volumetric.resolution_scale=1", "volumetric.blur=none"];
 
-/// Mean |a − b| over mean |b|, over the RGB channels.
-fn relative_difference(a: &Image, b: &Image) -> f64 {
-    let rgb = |i: &usize| i % 4 != 3;
-    let num: f64 = (0..a.data.len()).filter(rgb).map(|i| (a.data[i] as f64 - b.data[i] as f64).abs()).sum();
-    let den: f64 = (0..b.data.len()).filter(rgb).map(|i| (b.data[i] as f64).abs()).sum();
-    num / den.max(1e-30)
-}
-
 /// The image with negative values set to 0, as a single frame clamps its march.
 fn clamped(mut image: Image) -> Image {
     image.data.iter_mut().for_each(|v| *v = v.max(0.0));

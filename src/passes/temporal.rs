@@ -111,19 +111,24 @@ impl TemporalPass {
         self.size = size;
     }
 
-    /// Records the pass.
+    /// Records the pass, then copies its `accumulated` target (the one bound as
+    /// `accumulated`) to `history` (bound as `history`) for the next frame to read.
     pub fn record(
         &self,
         enc: &mut wgpu::CommandEncoder,
         frame: &wgpu::BindGroup,
         ts: Option<wgpu::ComputePassTimestampWrites>,
+        (accumulated, history): (&wgpu::Texture, &wgpu::Texture),
     ) {
         let Some(group) = &self.group else { return };
-        let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("temporal accumulation"),
-            timestamp_writes: ts,
-        });
-        self.pass.bind(&mut p, frame, group);
-        p.dispatch_workgroups(self.size.0.div_ceil(8), self.size.1.div_ceil(8), 1);
+        {
+            let mut p = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("temporal accumulation"),
+                timestamp_writes: ts,
+            });
+            self.pass.bind(&mut p, frame, group);
+            p.dispatch_workgroups(self.size.0.div_ceil(8), self.size.1.div_ceil(8), 1);
+        }
+        enc.copy_texture_to_texture(accumulated.as_image_copy(), history.as_image_copy(), history.size());
     }
 }

@@ -260,12 +260,7 @@ impl ShaftTechnique for VolumetricShafts {
         }
         if let Some((_, index)) = self.accumulate {
             let ts = profiler.compute_pass(enc, "reprojection");
-            self.temporal.record(enc, frame, ts);
-            enc.copy_texture_to_texture(
-                self.accumulated.texture.as_image_copy(),
-                self.history.texture.as_image_copy(),
-                self.history.texture.size(),
-            );
+            self.temporal.record(enc, frame, ts, (&self.accumulated.texture, &self.history.texture));
             self.history_index = Some(index);
         } else {
             self.history_index = None;

@@ -103,3 +103,11 @@ pub fn lit_in_room(p: glam::Vec3, to_sun: glam::Vec3) -> bool {
     let q = p + to_sun * t;
     t > 0.0 && (WINDOW_X.0..WINDOW_X.1).contains(&q.x) && (WINDOW_Y.0..WINDOW_Y.1).contains(&q.y)
 }
+
+/// Mean |a − b| over mean |b|, over the RGB channels.
+pub fn relative_difference(a: &Image, b: &Image) -> f64 {
+    let rgb = |i: &usize| i % 4 != 3;
+    let num: f64 = (0..a.data.len()).filter(rgb).map(|i| (a.data[i] as f64 - b.data[i] as f64).abs()).sum();
+    let den: f64 = (0..b.data.len()).filter(rgb).map(|i| (b.data[i] as f64).abs()).sum();
+    num / den.max(1e-30)
+}

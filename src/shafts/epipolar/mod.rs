@@ -641,12 +641,7 @@ impl ShaftTechnique for EpipolarShafts {
         }
         if let Some((_, index)) = self.accumulate {
             let ts = profiler.compute_pass(enc, "epi reprojection");
-            self.temporal.record(enc, frame, ts);
-            enc.copy_texture_to_texture(
-                b.accumulated.texture.as_image_copy(),
-                b.history.texture.as_image_copy(),
-                b.history.texture.size(),
-            );
+            self.temporal.record(enc, frame, ts, (&b.accumulated.texture, &b.history.texture));
             self.history_index = Some(index);
         } else {
             self.history_index = None;
