@@ -58,7 +58,8 @@ fn check(h: &mut Headless, base: &Settings, elevation_deg: f32, view: &View) -> 
     s.camera.target = (view.position + view.forward).to_array();
     s.camera.fov_deg = view.fov_deg;
     s.validate().unwrap_or_else(|e| panic!("{}: {e}", view.what));
-    let case = format!("{} with the sun at {elevation_deg}°, {}", s.technique, view.what);
+    let modes = format!("froxel.shadow {:?}, epipolar.march {:?}", s.froxel.shadow, s.epipolar.march);
+    let case = format!("{} ({modes}) with the sun at {elevation_deg}°, {}", s.technique, view.what);
     h.set_settings(&s).unwrap_or_else(|e| panic!("{case}: {e}"));
     h.render().unwrap_or_else(|e| panic!("{case}: {e}"));
     let buffers = dumped_buffers(h);
@@ -119,10 +120,15 @@ fn no_technique_shows_nan_or_inf_for_any_sun_or_view() {
         "epipolar.slices=64",
         "epipolar.samples_per_slice=64",
     ];
+    // Every technique at its defaults, and the modes with code of their own: the
+    // prefiltered froxel map's bound and the stochastic epipolar march.
+    let mut cases: Vec<Vec<String>> = techniques().into_iter().map(|t| vec![format!("technique={t}")]).collect();
+    cases.push(vec!["technique=froxel".into(), "froxel.shadow=prefiltered".into()]);
+    cases.push(vec!["technique=epipolar".into(), "epipolar.march=stochastic".into()]);
     let (mut frames, mut buffers) = (0, 0);
-    for technique in techniques() {
-        let t = format!("technique={technique}");
-        let base = settings(&[&overrides[..], &[t.as_str()]].concat());
+    for case in &cases {
+        let case: Vec<&str> = case.iter().map(String::as_str).collect();
+        let base = settings(&[&overrides[..], &case[..]].concat());
         let mut h = common::open(&base, 32, 18);
         for elevation_deg in ELEVATIONS_DEG {
             for view in views(&h, &base, elevation_deg) {
@@ -132,7 +138,7 @@ fn no_technique_shows_nan_or_inf_for_any_sun_or_view() {
         }
     }
     println!("{frames} frames, {buffers} buffers checked");
-    assert!(frames >= techniques().len() * ELEVATIONS_DEG.len() * (YAWS * PITCHES_DEG.len() + 7));
+    assert!(frames >= cases.len() * ELEVATIONS_DEG.len() * (YAWS * PITCHES_DEG.len() + 7));
 }
 
 /// Height fog at its extremes (#17): a 0.1 m and a 10 km scale height, the camera inside
