@@ -34,7 +34,7 @@
 
 use super::compute::ComputePass;
 use super::entry;
-use super::targets::{params_entry, Params};
+use super::targets::{params_entry, ColorTarget, Params};
 use crate::gpu::GpuProfiler;
 use crate::passes::work::PassWork;
 
@@ -149,24 +149,21 @@ impl DepthToMetres {
 pub struct MomentsKey {
     /// The renderer's count of shadow-map draws ([`crate::frame::FrameInfo::shadow_version`]);
     /// `None` for a caller's map of unknown age, which is prefiltered every frame.
+    /// It changes with every redraw, so it covers the sun's frustum and depth mapping;
+    /// a new map texture goes through [`ShadowMomentsPass::configure`], which forgets.
     pub shadow_version: Option<u64>,
-    /// Which texture the sun's map is (its generation).
-    pub shadow_generation: u64,
     /// Footprint side.
     pub factor: u32,
     /// k, 1/m (bits, for equality).
     pub exponent_bits: u32,
-    /// The depth mapping (bits).
-    pub mapping_bits: [u32; 2],
 }
 
 /// The prefilter pass and its map.
 pub struct ShadowMomentsPass {
     pass: ComputePass,
     params: Params<MomentsParams>,
-    texture: Option<wgpu::Texture>,
-    /// The map, for the lookup's bind group.
-    pub view: Option<wgpu::TextureView>,
+    /// The map; the lookup binds its view.
+    pub map: Option<ColorTarget>,
     group: Option<wgpu::BindGroup>,
     /// The key of what the map holds; `None` until made, or after its texture changed.
     made: Option<MomentsKey>,
@@ -188,23 +185,13 @@ impl ShadowMomentsPass {
             &[
                 params_entry(0),
                 entry::texture(1, wgpu::TextureSampleType::Float { filterable: false }, wgpu::TextureViewDimension::D2),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::StorageTexture {
-                        access: wgpu::StorageTextureAccess::WriteOnly,
-                        format: FORMAT,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                    },
-                    count: None,
-                },
+                entry::storage_texture(2, FORMAT),
             ],
         );
         ShadowMomentsPass {
             pass,
             params: Params::new(device, "shadow moments params"),
-            texture: None,
-            view: None,
+            map: None,
             group: None,
             made: None,
             due: None,
@@ -217,27 +204,12 @@ impl ShadowMomentsPass {
         resolution.div_ceil(factor.max(1))
     }
 
-    /// (Re)allocates the map for `shadow_map` (of `resolution`²) and rebinds; what it held
-    /// is dropped.
-    pub fn configure(&mut self, device: &wgpu::Device, shadow_map: &wgpu::TextureView, resolution: u32, factor: u32) {
-        let side = Self::side(resolution, factor);
-        if self.texture.as_ref().is_none_or(|t| t.width() != side) {
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("shadow moments"),
-                size: wgpu::Extent3d { width: side, height: side, depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: FORMAT,
-                usage: wgpu::TextureUsages::STORAGE_BINDING
-                    | wgpu::TextureUsages::TEXTURE_BINDING
-                    | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            });
-            self.view = Some(texture.create_view(&Default::default()));
-            self.texture = Some(texture);
+    /// (Re)allocates a `side`² map for `shadow_map` and rebinds; what it held is dropped.
+    pub fn configure(&mut self, device: &wgpu::Device, shadow_map: &wgpu::TextureView, side: u32) {
+        if self.map.as_ref().is_none_or(|m| m.texture.width() != side) {
+            self.map = Some(ColorTarget::storage(device, "shadow moments", side, side, FORMAT));
         }
-        let view = self.view.as_ref().expect("made above");
+        let view = &self.map.as_ref().expect("made above").view;
         self.group = Some(self.pass.make_group(
             device,
             &[
@@ -255,7 +227,7 @@ impl ShadowMomentsPass {
             self.due = None;
             return;
         }
-        let side = self.texture.as_ref().map_or(0, |t| t.width());
+        let side = self.map.as_ref().map_or(0, |m| m.texture.width());
         self.params.write(
             queue,
             &MomentsParams { affine: [mapping.scale, mapping.offset, k, 0.0], size: [key.factor, side, side, 0] },
@@ -266,7 +238,7 @@ impl ShadowMomentsPass {
     /// Remakes the map if [`ShadowMomentsPass::prepare`] found it stale.
     pub fn record(&mut self, enc: &mut wgpu::CommandEncoder, frame: &wgpu::BindGroup, profiler: &mut GpuProfiler) {
         self.remade = false;
-        let (Some(due), Some(group), Some(t)) = (self.due.take(), &self.group, &self.texture) else {
+        let (Some(due), Some(group), Some(map)) = (self.due.take(), &self.group, &self.map) else {
             return;
         };
         self.remade = true;
@@ -274,7 +246,8 @@ impl ShadowMomentsPass {
         let mut p = enc
             .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("shadow moments"), timestamp_writes: ts });
         self.pass.bind(&mut p, frame, group);
-        p.dispatch_workgroups(t.width().div_ceil(8), t.height().div_ceil(8), 1);
+        let side = map.texture.width();
+        p.dispatch_workgroups(side.div_ceil(8), side.div_ceil(8), 1);
         self.made = Some(due);
     }
 
@@ -286,11 +259,6 @@ impl ShadowMomentsPass {
         PassWork::threads("shadow moments", up(side) * up(side))
             .taps(side * side * 4 * (factor as u64).div_ceil(2).pow(2))
             .writes(side * side)
-    }
-
-    /// The map's texture, for dumps and tests.
-    pub fn texture(&self) -> Option<&wgpu::Texture> {
-        self.texture.as_ref()
     }
 }
 

@@ -96,6 +96,25 @@ impl TemporalPass {
         self.pass.variant = (params.values[1] > 0.5) as usize;
     }
 
+    /// This frame's parameters, for a technique whose accumulation is `enabled` and whose
+    /// history holds the frame of index `held`: the history blends in only when that is
+    /// the frame before this one. Returns what [`TemporalPass::record`]'s caller keeps:
+    /// `None` with the accumulation off, else (history used, this frame's index).
+    pub fn begin_frame(
+        &mut self,
+        queue: &wgpu::Queue,
+        info: &FrameInfo,
+        enabled: bool,
+        held: Option<u32>,
+        (history_weight, tolerance): (f32, f32),
+    ) -> Option<(bool, u32)> {
+        let index = info.history.index;
+        let use_history = enabled && index > 0 && held == Some(index - 1);
+        let weight = info.history.blend_weight(history_weight);
+        self.write(queue, &TemporalParams::for_frame(info, use_history, weight, tolerance));
+        enabled.then_some((use_history, index))
+    }
+
     /// Binds the pass's inputs and outputs, `size` texels of march resolution.
     pub fn bind(&mut self, device: &wgpu::Device, b: &TemporalBindings, size: (u32, u32)) {
         let resources = [

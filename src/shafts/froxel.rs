@@ -386,7 +386,7 @@ impl FroxelShafts {
                 tv(&v.injected.view),
                 self.tap_points.as_entire_binding(),
                 params.clone(),
-                tv(self.moments.view.as_ref().expect("configured before binding")),
+                tv(&self.moments.map.as_ref().expect("configured before binding").view),
             ],
         );
         let integrate = self.integrate.make_group(
@@ -506,8 +506,7 @@ impl ShaftTechnique for FroxelShafts {
             });
         }
         // The moments' map, sized for the sun's map (1² when unused, so the layout binds).
-        let factor = if key.moments_side == 1 { resolution.max(1) } else { f.shadow_downsample };
-        self.moments.configure(device, inputs.shadow_map, resolution, factor);
+        self.moments.configure(device, inputs.shadow_map, key.moments_side);
         self.bind(device, inputs, key.shadow_compare);
         self.key = Some(key);
         self.generation += 1;
@@ -527,10 +526,8 @@ impl ShaftTechnique for FroxelShafts {
             let m = self.depth_to_metres;
             let key = MomentsKey {
                 shadow_version: info.shadow_version,
-                shadow_generation: self.key.map_or(0, |k| k.shadow_generation),
                 factor: f.shadow_downsample,
                 exponent_bits: f.shadow_exponent.to_bits(),
-                mapping_bits: [m.scale.to_bits(), m.offset.to_bits()],
             };
             self.moments.prepare(queue, key, m, f.shadow_exponent);
         }
@@ -683,7 +680,7 @@ impl ShaftTechnique for FroxelShafts {
                 out.push(DerivedBuffer { name, image, png_only: false });
             }
         }
-        let moments = self.moments.texture().filter(|t| t.width() > 1);
+        let moments = self.moments.map.as_ref().map(|m| &m.texture).filter(|t| t.width() > 1);
         if let Some(image) = moments.and_then(|t| crate::gpu::readback::try_read_texture(device, queue, t).ok()) {
             out.push(DerivedBuffer { name: "froxel_shadow_moments", image, png_only: false });
         }

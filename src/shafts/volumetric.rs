@@ -13,7 +13,7 @@ use crate::frame::FrameInfo;
 use crate::gpu::GpuProfiler;
 use crate::passes::bilateral::{BlurAxisPass, BlurParams};
 use crate::passes::targets::{color_pass, ColorTarget};
-use crate::passes::temporal::{TemporalBindings, TemporalParams, TemporalPass};
+use crate::passes::temporal::{TemporalBindings, TemporalPass};
 use crate::passes::volumetric::{MarchPass, VolumetricParams};
 use crate::passes::work::{pixels, PassWork};
 use crate::settings::{Blur, Jitter, Settings};
@@ -73,6 +73,12 @@ pub const ENTRY: TechniqueEntry = TechniqueEntry {
 /// The golden ratio's fractional part: frame n's jitter offset is frac(n·φ), so any N
 /// consecutive frames spread their offsets evenly over 0..1 (a Weyl sequence).
 const GOLDEN_RATIO_FRACTION: f64 = 0.618_033_988_749_894_9;
+
+/// Frame `index`'s jitter offset, frac(index·φ), 0..1: the temporal marches' (this one and
+/// the stochastic epipolar march) per-frame shift of their samples.
+pub(crate) fn jitter_offset(index: u32) -> f32 {
+    (index as f64 * GOLDEN_RATIO_FRACTION).fract() as f32
+}
 
 /// What a frame used, reported in `frame.json`.
 #[derive(Clone, Copy, Debug, serde::Serialize)]
@@ -210,21 +216,11 @@ impl ShaftTechnique for VolumetricShafts {
         // Two shadow texels of depth, toward the sun.
         let bias = self.toward_sun * 2.0 * info.shadow.texel_size / info.shadow.depth_range;
         let (low_w, low_h) = self.raw.size();
-        let index = info.history.index;
-        let use_history = v.temporal && index > 0 && self.history_index == Some(index - 1);
-        self.temporal.write(
-            queue,
-            &TemporalParams::for_frame(
-                info,
-                use_history,
-                info.history.blend_weight(v.history_weight),
-                v.disocclusion_tolerance,
-            ),
-        );
-        self.accumulate = v.temporal.then_some((use_history, index));
+        let tuning = (v.history_weight, v.disocclusion_tolerance);
+        self.accumulate = self.temporal.begin_frame(queue, info, v.temporal, self.history_index, tuning);
         let varies = crate::atmosphere::medium_varies(&settings.atmosphere);
         self.march.specialise(v.soft_shadows, varies, !settings.lights.is_empty());
-        let offset = if v.temporal { (index as f64 * GOLDEN_RATIO_FRACTION).fract() as f32 } else { 0.0 };
+        let offset = if v.temporal { jitter_offset(info.history.index) } else { 0.0 };
         // The accumulation keeps the sun's in-scatter signed (passes::volumetric's
         // `temporal`), but one buffer holds the sun and the lights: a negative sun sum
         // would cancel the lights' light in shadowed air. With lights, each frame clamps

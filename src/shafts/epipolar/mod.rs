@@ -34,7 +34,7 @@ use crate::gpu::readback::{read_texture, Image};
 use crate::gpu::GpuProfiler;
 use crate::passes::epipolar::{formats, march_grid, march_variant, EpipolarParams, EpipolarPasses};
 use crate::passes::targets::{ColorTarget, Params};
-use crate::passes::temporal::{TemporalBindings, TemporalParams, TemporalPass};
+use crate::passes::temporal::{TemporalBindings, TemporalPass};
 use crate::passes::work::PassWork;
 use crate::settings::{EpipolarMarch, Jitter, Settings};
 
@@ -219,10 +219,6 @@ pub struct EpipolarShafts {
     /// This frame's, when it accumulates: whether it uses the history, its index.
     accumulate: Option<(bool, u32)>,
 }
-
-/// The golden ratio's fractional part: frame n's jitter offset is frac(n·φ), as the
-/// volumetric march's.
-const GOLDEN_RATIO_FRACTION: f64 = 0.618_033_988_749_894_9;
 
 /// log2 of the sections per leaf (`FINE_LEVEL` in shaders/epipolar_common.wgsl).
 const FINE_LEVEL: u32 = 4;
@@ -535,25 +531,15 @@ impl ShaftTechnique for EpipolarShafts {
         // `prepare`): the history when this technique's own holds the frame before, the
         // jitter advanced per frame, the sun's in-scatter kept signed until the mean.
         let stochastic = key.stochastic;
-        let index = info.history.index;
-        let use_history = stochastic && index > 0 && self.history_index == Some(index - 1);
-        self.temporal.write(
-            queue,
-            &TemporalParams::for_frame(
-                info,
-                use_history,
-                info.history.blend_weight(v.history_weight),
-                v.disocclusion_tolerance,
-            ),
-        );
-        self.accumulate = stochastic.then_some((use_history, index));
+        let tuning = (v.history_weight, v.disocclusion_tolerance);
+        self.accumulate = self.temporal.begin_frame(queue, info, stochastic, self.history_index, tuning);
         let jitter = match v.jitter {
             Jitter::None => 0,
             Jitter::White => 1,
             Jitter::Blue => 2,
             Jitter::Interleaved => 3,
         };
-        let offset = if stochastic { (index as f64 * GOLDEN_RATIO_FRACTION).fract() as f32 } else { 0.0 };
+        let offset = if stochastic { super::volumetric::jitter_offset(info.history.index) } else { 0.0 };
         let params = EpipolarParams {
             counts: [e.slices, e.samples_per_slice, e.initial_step, e.min_max as u32],
             values: [
