@@ -55,6 +55,23 @@ struct Frame {
     // x: local lights in use.
     light_count: vec4<u32>,
     lights: array<LocalLight, 8>,
+    // x: the sun's shadow cascades in use (1 to 4); yzw: unused.
+    cascade_count: vec4<f32>,
+    // The cascades, nearest first; `light_view_proj` is cascade 0's matrix.
+    cascades: array<Cascade, 4>,
+};
+
+// One sun shadow cascade, relative to cascade 0 (src/frame/cascades.rs `CascadeUniform`,
+// which is also the reference for `cascade_at`). All cascades share the light's rotation,
+// so a point's place in cascade c's map is its place in cascade 0's, scaled and offset.
+struct Cascade {
+    // xyz: scale from cascade 0's (uv, depth) to this cascade's; w: the bias scale.
+    scale: vec4<f32>,
+    // xyz: offset after the scale; w: the view depth (m) where this cascade ends.
+    offset: vec4<f32>,
+    // x, y: the map's width and height (m); z: a texel (m); w: the view depth where the
+    // band into the next cascade begins (its end when there is none).
+    size: vec4<f32>,
 };
 
 // A local light (src/atmosphere/local_light.rs is the reference).
@@ -99,6 +116,41 @@ struct FogVolume {
 @group(0) @binding(5) var<storage, read> frame_branch: Frame;
 
 const PI: f32 = 3.14159265358979;
+
+// The cascade a point at view depth `depth` (m along the view axis) reads (x), and the
+// weight of the next one across the band at the end of it (y; 0 outside a band).
+// The ends rise, so the cascade is the count of the first three ends at or before the
+// depth, at most the last one. No loop: a loop whose bound is in the storage view, nested
+// in a march's loop, has read other cascades than this on lavapipe.
+fn cascade_at(depth: f32) -> vec2<f32> {
+    let last = u32(frame_branch.cascade_count.x) - 1u;
+    let ends = vec3<f32>(frame.cascades[0].offset.w, frame.cascades[1].offset.w, frame.cascades[2].offset.w);
+    let passed = select(vec3<u32>(0u), vec3<u32>(1u), vec3<f32>(depth) >= ends);
+    let i = min(passed.x + passed.y + passed.z, last);
+    let start = frame.cascades[i].size.w;
+    let end = frame.cascades[i].offset.w;
+    let w = select(0.0, clamp((depth - start) / max(end - start, 1e-6), 0.0, 1.0), i < last && end > start);
+    return vec2<f32>(f32(i), w);
+}
+
+// The cascade a march sample at view depth `depth` reads: within a band the next one,
+// with the band's weight as its probability for `u` uniform in 0..1 (the sample's
+// jitter), so that the march's blur and history blend the two.
+fn cascade_pick(depth: f32, u: f32) -> u32 {
+    let c = cascade_at(depth);
+    return u32(c.x) + u32(u < c.y);
+}
+
+// The view depth of world point `p` (m along the view axis): what picks its cascade.
+fn view_depth_of(p: vec3<f32>) -> f32 {
+    return dot(p - frame.camera_pos.xyz, frame.camera_fwd.xyz);
+}
+
+// A point in cascade 0's map space (uv with v down, depth) in cascade `c`'s.
+fn to_cascade(l: vec3<f32>, c: u32) -> vec3<f32> {
+    let k = frame.cascades[c];
+    return l * k.scale.xyz + k.offset.xyz;
+}
 
 // Linear view depth (m) at a texel of the `linear_depth` target, which holds f32 bits.
 fn load_linear_depth(t: texture_2d<u32>, p: vec2<i32>) -> f32 {

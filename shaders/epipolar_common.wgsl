@@ -110,7 +110,34 @@ fn ndc_to_uv(q: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(q.x * 0.5 + 0.5, 0.5 - q.y * 0.5);
 }
 
-// A world point in shadow-map space (uv with y down, stored depth).
+// A slice's shadow-map line through `o` along `d`: its step one texel (`texel` in uv) along
+// the longer axis, and an off-map origin slid along it onto the map (if the line reaches
+// it). (origin, step) as the `slice_uv` target holds them.
+fn map_line(o: vec2<f32>, d: vec2<f32>, texel: f32) -> vec4<f32> {
+    let len = max(abs(d.x), abs(d.y));
+    let step = select(vec2<f32>(texel, 0.0), d / len * texel, len > 1e-9);
+    var origin = o;
+    if (any(o < vec2<f32>(0.0)) || any(o > vec2<f32>(1.0))) {
+        let t = clip_segment(o - vec2<f32>(0.5), step * 1e6, vec2<f32>(0.5));
+        if (t.x <= t.y) {
+            origin = o + step * 1e6 * t.x;
+        }
+    }
+    return vec4<f32>(origin, step);
+}
+
+// Cascade 0's slice line `line` (the `slice_uv` target) in cascade `c`'s map: the same
+// direction through the eye's point there, its step one of that map's texels. A row of
+// the trees per slice and cascade follows it, and so does the march's piece in `c`.
+fn cascade_line(line: vec4<f32>, c: u32, texel: f32) -> vec4<f32> {
+    if (c == 0u) {
+        return line;
+    }
+    let eye = to_cascade(shadow_space(frame.camera_pos.xyz), c).xy;
+    return map_line(eye, line.zw * frame.cascades[c].scale.xy, texel);
+}
+
+// A world point in cascade 0's shadow-map space (uv with y down, stored depth).
 fn shadow_space(p: vec3<f32>) -> vec3<f32> {
     let l = frame.light_view_proj * vec4<f32>(p, 1.0);
     return vec3<f32>(l.x * 0.5 + 0.5, 0.5 - l.y * 0.5, l.z);

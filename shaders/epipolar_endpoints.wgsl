@@ -69,17 +69,6 @@ fn fs_main(in: FullscreenOut) -> Ends {
     let origin = shadow_space(frame.camera_pos.xyz).xy;
     let ray = view_ray(ndc_to_uv(exit));
     let far_point = frame.camera_pos.xyz + normalize(ray) * params.values.y;
-    var d = shadow_space(far_point).xy - origin;
-    let texel = 1.0 / f32(params.march.x);
-    let len = max(abs(d.x), abs(d.y));
-    d = select(vec2<f32>(texel, 0.0), d / len * texel, len > 1e-9);
-    // Slide an off-map origin along the line onto the map (if the line reaches it).
-    var o = origin;
-    if (any(o < vec2<f32>(0.0)) || any(o > vec2<f32>(1.0))) {
-        let t = clip_segment(o - vec2<f32>(0.5), d * 1e6, vec2<f32>(0.5));
-        if (t.x <= t.y) {
-            o = o + d * 1e6 * t.x;
-        }
-    }
-    return Ends(pack4(vec4<f32>(entry, far_end)), pack4(vec4<f32>(o, d)));
+    let line = map_line(origin, shadow_space(far_point).xy - origin, 1.0 / f32(params.march.x));
+    return Ends(pack4(vec4<f32>(entry, far_end)), pack4(line));
 }

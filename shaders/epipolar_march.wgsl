@@ -23,11 +23,11 @@
 @group(1) @binding(3) var slice_uv: texture_2d<u32>;
 @group(1) @binding(4) var tree_fine: texture_2d<u32>;
 @group(1) @binding(5) var tree_coarse: texture_2d<u32>;
-@group(1) @binding(6) var shadow_map: texture_depth_2d;
+@group(1) @binding(6) var shadow_map: texture_depth_2d_array;
 @group(1) @binding(7) var shadow_sampler: sampler_comparison;
 @group(1) @binding(8) var marched: texture_storage_2d<rgba32float, write>;
 // The shadow map read as depths, for `volumetric.soft_shadows`' blocker search.
-@group(1) @binding(9) var shadow_texels: texture_2d<f32>;
+@group(1) @binding(9) var shadow_texels: texture_2d_array<f32>;
 
 // The frame's shadow lookups, counted for `bench`'s work counts (src/passes/work.rs): a
 // 64-bit sum in two words, each invocation adding its own count once, so the atomics
@@ -82,21 +82,26 @@ fn jitter_at(j: u32, i: u32) -> f32 {
 // every soft lookup (`volumetric.soft_shadows`), so successive samples differ.
 var<private> march_phi: f32;
 
+// The cascade the ray's piece being marched lies in, and the shadow bias there (as many
+// of its texels as the parameters' bias is of cascade 0's).
+var<private> march_cascade: u32;
+var<private> march_bias: f32;
+
 // One comparison, or with `volumetric.soft_shadows` the lit fraction of the sun's disk.
 fn shadow_tap(l: vec3<f32>, bias: f32) -> f32 {
     lookups += 1u;
     if (SOFT_SHADOWS) {
         march_phi += GOLDEN_ANGLE;
-        return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, l, l.z + bias, march_phi);
+        return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, l, l.z + bias, march_phi, march_cascade);
     }
-    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, l.z + bias);
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, march_cascade, l.z + bias);
 }
 
 fn visible(l: vec3<f32>) -> f32 {
     if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
         return 1.0;
     }
-    return shadow_tap(l, params.values.w);
+    return shadow_tap(l, march_bias);
 }
 
 fn weight(v: f32) -> f32 {
@@ -152,7 +157,7 @@ fn leaf(q: Sections, k: u32) -> f32 {
     if (k == q.first || k == q.last) {
         return visible(end_midpoint(q, k));
     }
-    return shadow_tap(midpoint(q, k), params.values.w);
+    return shadow_tap(midpoint(q, k), march_bias);
 }
 
 // ∫ exp(−β t) dt over sections [k, k + span) clipped to the ray's part in the map;
@@ -178,7 +183,7 @@ fn march_sections(q: Sections, beta: vec3<f32>) -> vec3<f32> {
         sum += weight(leaf(q, q.last)) * node_integral(q, beta, q.last, 1u, t_last * unit);
     }
     t *= hop;
-    let bias = params.values.w;
+    let bias = march_bias;
     let contrast = params.values.z;
     for (var k = q.first + 1u; k < q.last; k++) {
         let l = midpoint(q, k);
@@ -199,7 +204,7 @@ fn decide(q: Sections, level: u32, n: u32) -> f32 {
         return -1.0;
     }
     let m = node(level > fine_level(params), n, q.row);
-    let za = midpoint(q, n * span).z - 0.5 * q.z_step + params.values.w;
+    let za = midpoint(q, n * span).z - 0.5 * q.z_step + march_bias;
     let zb = za + f32(span) * q.z_step;
     if (max(za, zb) > 1.0 || min(za, zb) < 0.0) {
         return -1.0;
@@ -224,12 +229,12 @@ fn leaves(q: Sections, beta: vec3<f32>, lo: u32, hi: u32, t_lo: vec3<f32>, hop: 
         k += 1u;
     }
     let end = select(hi + 1u, hi, hi == q.last);
-    let bias = params.values.w;
+    let bias = march_bias;
     let contrast = params.values.z;
     for (; k < end; k++) {
         let l = midpoint(q, k);
         lookups += 1u;
-        let v = textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, l.z + bias);
+        let v = textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, march_cascade, l.z + bias);
         sum += (v - contrast * (1.0 - v)) * (t * unit);
         t *= hop;
     }
@@ -277,10 +282,13 @@ fn march_tree(q: Sections, beta: vec3<f32>) -> vec3<f32> {
 }
 
 // The stochastic march over the ray's part in the map, t in `clip` (0 <= clip.x < clip.y
-// <= reach): `epipolar.samples` even steps, each looked up at the invocation's jitter
+// <= reach): `epipolar.samples` even steps (with cascades, this piece's share of them), each looked up at the invocation's jitter
 // in it and weighted by its exact ∫exp(−β t) dt, advanced by constant factors.
 fn march_stochastic(l0: vec3<f32>, l1: vec3<f32>, reach: f32, clip: vec2<f32>, beta: vec3<f32>) -> vec3<f32> {
-    let n = max(params.stochastic.x, 1u);
+    // With cascades each piece takes its share of the samples by its length.
+    let whole = max(params.stochastic.x, 1u);
+    let share = u32(ceil(f32(whole) * (clip.y - clip.x) / max(reach, 1e-6)));
+    let n = select(whole, clamp(share, 1u, whole), frame_branch.cascade_count.x > 1.0);
     let dt = (clip.y - clip.x) / f32(n);
     let hop = exp(-beta * dt);
     let unit = span_integral(beta, dt);
@@ -317,18 +325,40 @@ fn clip_unit_box(a: vec3<f32>, d: vec3<f32>) -> vec2<f32> {
     return vec2<f32>(t0, t1);
 }
 
-// Σ w·∫exp(−β_ext t) dt along the ray, per channel. Outside the shadow map's volume the
-// sun is visible (as `visible` says), so only the part inside is marched.
+// Σ w·∫exp(−β_ext t) dt along the ray, per channel: a piece per cascade, each from where
+// the one before ends (in view depth) to where it ends, the last to the ray's end.
 fn march(r: vec4<f32>, line: vec4<f32>, row: u32) -> vec3<f32> {
     let beta = extinction(params);
     let origin = frame.camera_pos.xyz;
     let l0 = shadow_space(origin);
     let l1 = shadow_space(origin + r.xyz * r.w);
-    let clip = clip_unit_box(l0, l1 - l0) * r.w;
-    if (clip.x >= clip.y) {
-        return transmittance_integral(beta, 0.0, r.w);
+    let count = u32(frame_branch.cascade_count.x);
+    let along = max(dot(r.xyz, frame.camera_fwd.xyz), 1e-6);
+    var sum = vec3<f32>(0.0);
+    var start = 0.0;
+    for (var c = 0u; c < count; c++) {
+        let end = select(min(frame.cascades[c].offset.w / along, r.w), r.w, c + 1u == count);
+        let span = vec2<f32>(start, max(end, start));
+        march_cascade = c;
+        march_bias = params.values.w * frame.cascades[c].scale.w;
+        let lc = cascade_line(line, c, 1.0 / f32(params.march.x));
+        sum += march_piece(r, lc, row + c * params.counts.x, to_cascade(l0, c), to_cascade(l1, c), span, beta);
+        start = span.y;
     }
-    let outside = transmittance_integral(beta, 0.0, clip.x) + transmittance_integral(beta, clip.y, r.w);
+    return sum;
+}
+
+// The piece t in `span` of the ray, in the current cascade (`march_cascade`): `l0`, `l1`
+// its eye and end points in that cascade's map, `line` and `row` its slice's line and
+// tree row there. Outside the map's volume the sun is visible (as `visible` says), so
+// only the part inside is marched.
+fn march_piece(r: vec4<f32>, line: vec4<f32>, row: u32, l0: vec3<f32>, l1: vec3<f32>, span: vec2<f32>, beta: vec3<f32>) -> vec3<f32> {
+    let inside = clip_unit_box(l0, l1 - l0) * r.w;
+    let clip = vec2<f32>(max(inside.x, span.x), min(inside.y, span.y));
+    if (clip.x >= clip.y) {
+        return transmittance_integral(beta, span.x, span.y);
+    }
+    let outside = transmittance_integral(beta, span.x, clip.x) + transmittance_integral(beta, clip.y, span.y);
     if (STOCHASTIC) {
         return outside + march_stochastic(l0, l1, r.w, clip, beta);
     }

@@ -17,12 +17,12 @@
 // rgb: each sample's lit fraction; a: its depth.
 @group(1) @binding(2) var lit: texture_2d<f32>;
 @group(1) @binding(3) var linear_depth: texture_2d<u32>;
-@group(1) @binding(4) var shadow_map: texture_depth_2d;
+@group(1) @binding(4) var shadow_map: texture_depth_2d_array;
 @group(1) @binding(5) var shadow_sampler: sampler_comparison;
 // x: relative depth tolerance of the weights.
 @group(1) @binding(6) var<storage, read> unwarp: vec4<f32>;
 // The shadow map read as depths, for `volumetric.soft_shadows`' blocker search.
-@group(1) @binding(7) var shadow_texels: texture_2d<f32>;
+@group(1) @binding(7) var shadow_texels: texture_2d_array<f32>;
 
 // `volumetric.soft_shadows`: a pipeline constant (see epipolar_march.wgsl).
 override SOFT_SHADOWS: bool = false;
@@ -63,27 +63,33 @@ fn perimeter(e: vec2<f32>, q: vec2<f32>, extent: vec2<f32>) -> f32 {
 // The soft kernel's rotation (`volumetric.soft_shadows`), per pixel and per step.
 var<private> march_phi: f32;
 
-fn visible(l: vec3<f32>) -> f32 {
+// The sun's visibility at a point of cascade 0's map space, in cascade `c`.
+fn visible(l0: vec3<f32>, c: u32) -> f32 {
+    let l = to_cascade(l0, c);
     if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
         return 1.0;
     }
+    let bias = params.values.w * frame.cascades[c].scale.w;
     if (SOFT_SHADOWS) {
         march_phi += GOLDEN_ANGLE;
-        return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, l, l.z + params.values.w, march_phi);
+        return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, l, l.z + bias, march_phi, c);
     }
-    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, l.z + params.values.w);
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, c, l.z + bias);
 }
 
-// The per-pixel fallback: the volumetric integrand in even steps, no jitter.
-fn march_pixel(q: vec2<f32>, z: f32) -> vec3<f32> {
+// The per-pixel fallback: the volumetric integrand in even steps, no jitter; each step in
+// the cascade its view depth picks (across a split's band, by the pixel's noise).
+fn march_pixel(q: vec2<f32>, z: f32, noise: f32) -> vec3<f32> {
     let r = camera_ray(params, q, z);
     let n = max(params_branch.march.w, 1u);
     let dt = r.w / f32(n);
     let beta = extinction(params);
+    let along = dot(r.xyz, frame.camera_fwd.xyz);
     var sum = vec3<f32>(0.0);
     for (var k = 0u; k < n; k++) {
         let t = (f32(k) + 0.5) * dt;
-        let v = visible(shadow_space(frame.camera_pos.xyz + r.xyz * t));
+        let c = cascade_pick(t * along, fract(noise + f32(k) * 0.618034));
+        let v = visible(shadow_space(frame.camera_pos.xyz + r.xyz * t), c);
         sum += exp(-beta * t) * (v - params.values.z * (1.0 - v));
     }
     return max(scattering(params, r.xyz) * frame.sun_color.rgb * sum * dt, vec3<f32>(0.0));
@@ -134,7 +140,7 @@ fn unwarp_pixel(in: FullscreenOut) -> Pixel {
     let fallback = total < 0.01;
     var l_in = sum / max(total, 1e-20) * unshadowed(params, camera_ray(params, q, z));
     if (fallback) {
-        l_in = march_pixel(q, z);
+        l_in = march_pixel(q, z, march_phi / 6.2831853);
     }
     return Pixel(vec4<f32>(l_in, z), vec4<f32>(total, select(0.0, 1.0, fallback), u, 1.0));
 }

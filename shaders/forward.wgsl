@@ -4,10 +4,10 @@
 
 @group(1) @binding(0) var materials: texture_2d_array<f32>;
 @group(1) @binding(1) var material_sampler: sampler;
-@group(1) @binding(2) var shadow_map: texture_depth_2d;
+@group(1) @binding(2) var shadow_map: texture_depth_2d_array;
 @group(1) @binding(3) var shadow_sampler: sampler_comparison;
 // The same map read as depths (GLSL cannot load from a comparison-sampled texture).
-@group(1) @binding(4) var shadow_texels: texture_2d<f32>;
+@group(1) @binding(4) var shadow_texels: texture_2d_array<f32>;
 
 // `shadow.softness = sun_disk`: a pipeline constant, so the hard pipeline carries none of
 // the disk's loops.
@@ -61,22 +61,25 @@ fn vs_main(v: VertexIn) -> SurfaceOut {
     return out;
 }
 
-// The shadow-map position of `world`, moved off the surface by the normal offset
-// (Holbert 2011): a few shadow texels, growing as the surface turns away from the light.
+// The position of `world` in cascade `c`'s shadow map, moved off the surface by the
+// normal offset (Holbert 2011): a few of that cascade's texels, growing as the surface
+// turns away from the light. The constant bias is as many of its texels as cascade 0's.
 // The pipeline adds slope-scaled bias on the caster side.
-fn shadow_position(world: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+fn shadow_position(world: vec3<f32>, n: vec3<f32>, c: u32) -> vec3<f32> {
+    let k = frame.cascades[c];
     let n_dot_l = clamp(dot(n, frame.sun_dir.xyz), 0.0, 1.0);
-    let offset = n * frame.shadow.x * frame.shadow.y * (1.0 - 0.5 * n_dot_l);
+    let offset = n * k.size.z * frame.shadow.y * (1.0 - 0.5 * n_dot_l);
     let p = frame.light_view_proj * vec4<f32>(world + offset, 1.0);
-    return vec3<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5, p.z - frame.shadow.z);
+    let l = to_cascade(vec3<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5, p.z), c);
+    return vec3<f32>(l.xy, l.z - frame.shadow.z * k.scale.w);
 }
 
-// `hard`: a tent PCF. Bilinear compares at half-texel offsets: (2r)² taps give a
-// (2r+1)² texel tent, so r = 1 filters like 3×3 PCF at the cost of 4 taps.
-fn hard_visibility(uv: vec2<f32>, depth: f32) -> f32 {
+// `hard`: a tent PCF in cascade `c`. Bilinear compares at half-texel offsets: (2r)² taps
+// give a (2r+1)² texel tent, so r = 1 filters like 3×3 PCF at the cost of 4 taps.
+fn hard_visibility(uv: vec2<f32>, depth: f32, c: u32) -> f32 {
     let r = i32(frame_branch.shadow.w);
     if (r == 0) {
-        return textureSampleCompareLevel(shadow_map, shadow_sampler, uv, depth);
+        return textureSampleCompareLevel(shadow_map, shadow_sampler, uv, c, depth);
     }
     let size = vec2<f32>(textureDimensions(shadow_map));
     var sum = 0.0;
@@ -84,21 +87,36 @@ fn hard_visibility(uv: vec2<f32>, depth: f32) -> f32 {
     for (var y = -r; y < r; y++) {
         for (var x = -r; x < r; x++) {
             let o = (vec2<f32>(f32(x), f32(y)) + 0.5) / size;
-            sum += textureSampleCompareLevel(shadow_map, shadow_sampler, uv + o, depth);
+            sum += textureSampleCompareLevel(shadow_map, shadow_sampler, uv + o, c, depth);
             count += 1.0;
         }
     }
     return sum / count;
 }
 
-// Lit fraction of the part of the sun's disk the moon leaves visible, from `world`:
-// `hard` PCF, or `sun_disk` (sun_disk.wgsl) with its filter turned per pixel. Its
-// narrowest filter is the hard tent's half-width, so it is never sharper than `hard`.
-// `needed`: whether the fragment uses the answer. With a search shared by the quad
-// (quad_shared.wgsl) every fragment of the quad takes its share of the search, needed or
-// not, so the search runs in quad-uniform control flow.
+// Lit fraction of the part of the sun's disk the moon leaves visible, from `world`, in
+// the cascade its view depth picks. Across the band at a split the next cascade's answer
+// crossfades in, so a shadow edge crossing the split has no step. The quad decides
+// together whether to look again: a search shared by the quad needs all four lanes.
 fn sun_visibility(world: vec3<f32>, n: vec3<f32>, pixel: vec2<f32>, needed: bool) -> f32 {
-    let p = shadow_position(world, n);
+    let pick = cascade_at(view_depth_of(world));
+    let c = u32(pick.x);
+    let vis = cascade_visibility(world, n, pixel, needed, c);
+    let blends = needed && pick.y > 0.0;
+    if (!quad_any(blends)) {
+        return vis;
+    }
+    let next = cascade_visibility(world, n, pixel, blends, c + u32(blends));
+    return mix(vis, next, pick.y);
+}
+
+// The same in cascade `c`: `hard` PCF, or `sun_disk` (sun_disk.wgsl) with its filter
+// turned per pixel. Its narrowest filter is the hard tent's half-width, so it is never
+// sharper than `hard`. `needed`: whether the fragment uses the answer. With a search
+// shared by the quad (quad_shared.wgsl) every fragment of the quad takes its share of the
+// search, needed or not, so the search runs in quad-uniform control flow.
+fn cascade_visibility(world: vec3<f32>, n: vec3<f32>, pixel: vec2<f32>, needed: bool, c: u32) -> f32 {
+    let p = shadow_position(world, n, c);
     let inside = all(p.xy >= vec2<f32>(0.0)) && all(p.xy <= vec2<f32>(1.0)) && p.z <= 1.0;
     let counts_own = needed && inside;
     if (!SUN_DISK || QUAD_LANES == 1u) {
@@ -106,11 +124,11 @@ fn sun_visibility(world: vec3<f32>, n: vec3<f32>, pixel: vec2<f32>, needed: bool
             return 1.0;
         }
         if (!SUN_DISK) {
-            return hard_visibility(p.xy, p.z);
+            return hard_visibility(p.xy, p.z, c);
         }
     }
-    let r = Receiver(p.xy, p.z, receiver_slope(n));
-    let texel = texel_metres(shadow_map);
+    let r = Receiver(p.xy, p.z, receiver_slope(n, c), c);
+    let texel = texel_metres(shadow_map, c);
     let turn = turn_of(pixel_noise(pixel) * 6.2831853);
     let shared_turn = turn_of(pixel_noise(quad_pixel(pixel)) * 6.2831853);
     let gap = blocker_gap(shadow_texels, r, u32(frame_branch.shadow_soft.z), turn, shared_turn, quad_lane(pixel), counts_own);
@@ -122,9 +140,18 @@ fn sun_visibility(world: vec3<f32>, n: vec3<f32>, pixel: vec2<f32>, needed: bool
     // up that is most of the shade.
     let min_radius = (frame.shadow.w + 0.5) * texel;
     if (gap * frame.sun_disk.x <= min_radius) {
-        return hard_visibility(p.xy, p.z);
+        return hard_visibility(p.xy, p.z, c);
     }
     return disk_filter(shadow_map, shadow_sampler, r, gap, u32(frame_branch.shadow_soft.y), turn, min_radius);
+}
+
+// `shading.debug_view = cascades`: the cascade `world` reads, red, green, blue, yellow
+// from the nearest, mixed across a split's band.
+fn cascade_colour(world: vec3<f32>) -> vec3<f32> {
+    let colours = array<vec3<f32>, 4>(vec3<f32>(1.0, 0.2, 0.2), vec3<f32>(0.2, 1.0, 0.2), vec3<f32>(0.2, 0.3, 1.0), vec3<f32>(1.0, 0.9, 0.2));
+    let pick = cascade_at(view_depth_of(world));
+    let c = u32(pick.x);
+    return mix(colours[c], colours[min(c + 1u, 3u)], pick.y);
 }
 
 // The shaded radiance (rgb) and the fraction of the whole sun disk visible (a).
@@ -132,6 +159,9 @@ fn sun_visibility(world: vec3<f32>, n: vec3<f32>, pixel: vec2<f32>, needed: bool
 fn shade(world: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>, translucency: f32, sky_view: f32, pixel: vec2<f32>) -> vec4<f32> {
     let needed = translucency > 0.0 || dot(n, frame.sun_dir.xyz) > 0.0;
     let vis = select(0.0, sun_visibility(world, n, pixel, needed), needed);
+    if (u32(frame_branch.shading.w) == 4u) {
+        return vec4<f32>(cascade_colour(world), vis);
+    }
     return vec4<f32>(shade_lit(world, n, albedo, translucency, sky_view, vis), vis * frame.sun_disk.y);
 }
 

@@ -5,7 +5,7 @@
 // at the cell's centre direction. Stores rgb = S, a = V; the history is this texture's
 // previous frame, read trilinearly where the cell's centre was in the previous view.
 
-@group(1) @binding(1) var shadow_map: texture_depth_2d;
+@group(1) @binding(1) var shadow_map: texture_depth_2d_array;
 @group(1) @binding(2) var shadow_sampler: sampler_comparison;
 @group(1) @binding(3) var history: texture_2d_array<f32>;
 @group(1) @binding(4) var linear_clamp: sampler;
@@ -29,7 +29,7 @@ struct TapPoints {
 // The parameters again, for branches and loop bounds (froxel_common.wgsl).
 @group(1) @binding(7) var<storage, read> params_branch: FroxelParams;
 // The prefiltered map: per texel (z0, m1, m2), shaders/shadow_moments.wgsl.
-@group(1) @binding(8) var shadow_moments: texture_2d<f32>;
+@group(1) @binding(8) var shadow_moments: texture_2d_array<f32>;
 
 // Chebyshev's upper bound on the lit fraction of warped depths X = −exp(−k·(z − z0))
 // with mean −m1 and second moment m2, for a receiver at t (src/passes/shadow_moments.rs,
@@ -56,25 +56,28 @@ fn texel_lit(m: vec4<f32>, z: f32) -> f32 {
     return chebyshev(m.y, m.z, -exp(-params.moments.z * (z - m.x)));
 }
 
-// The lit fraction at a shadow-space point from the moments map: its four nearest
-// texels' lit fractions, filtered bilinearly (`lit_fraction` on the CPU); with the least
-// and greatest of the four, to clamp the history by.
-fn prefiltered_visible(l: vec3<f32>) -> vec3<f32> {
-    if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
+// The lit fraction at a point of cascade 0's map space from the moments map, in the
+// layer of cascade `c`: its four nearest texels' lit fractions, filtered bilinearly
+// (`lit_fraction` on the CPU); with the least and greatest of the four, to clamp the
+// history by. The moments hold metres along the light, the same in every cascade.
+fn prefiltered_visible(l: vec3<f32>, c: u32) -> vec3<f32> {
+    let m = to_cascade(l, c);
+    if (any(m < vec3<f32>(0.0)) || any(m > vec3<f32>(1.0))) {
         return vec3<f32>(1.0);
     }
     let size = vec2<i32>(textureDimensions(shadow_moments));
-    let p = l.xy * vec2<f32>(size) - 0.5;
+    let p = m.xy * vec2<f32>(size) - 0.5;
     let base = floor(p);
     let w = p - base;
     let i0 = clamp(vec2<i32>(base), vec2<i32>(0), size - 1);
     let i1 = clamp(vec2<i32>(base) + 1, vec2<i32>(0), size - 1);
-    let z = params.moments.x * (l.z + params.mapping.w) + params.moments.y;
+    let k = frame.cascades[c];
+    let z = params.moments.x * (l.z + params.mapping.w * k.scale.w / k.scale.z) + params.moments.y;
     let v = vec4<f32>(
-        texel_lit(textureLoad(shadow_moments, i0, 0), z),
-        texel_lit(textureLoad(shadow_moments, vec2<i32>(i1.x, i0.y), 0), z),
-        texel_lit(textureLoad(shadow_moments, vec2<i32>(i0.x, i1.y), 0), z),
-        texel_lit(textureLoad(shadow_moments, i1, 0), z),
+        texel_lit(textureLoad(shadow_moments, i0, c, 0), z),
+        texel_lit(textureLoad(shadow_moments, vec2<i32>(i1.x, i0.y), c, 0), z),
+        texel_lit(textureLoad(shadow_moments, vec2<i32>(i0.x, i1.y), c, 0), z),
+        texel_lit(textureLoad(shadow_moments, i1, c, 0), z),
     );
     let weights = vec4<f32>((1.0 - w.x) * (1.0 - w.y), w.x * (1.0 - w.y), (1.0 - w.x) * w.y, w.x * w.y);
     let lo = min(min(v.x, v.y), min(v.z, v.w));
@@ -82,19 +85,27 @@ fn prefiltered_visible(l: vec3<f32>) -> vec3<f32> {
     return vec3<f32>(dot(weights, v), lo, hi);
 }
 
-// A world point (w = 1) or direction (w = 0) in shadow-map space: uv with y down, and
+// A world point (w = 1) or direction (w = 0) in cascade 0's shadow-map space: uv with y down, and
 // stored depth. The sun's projection is orthographic, so the map is affine in p.
 fn shadow_space(p: vec4<f32>) -> vec3<f32> {
     let c = frame.light_view_proj * p;
     return vec3<f32>(0.5 * (c.x + p.w), 0.5 * (p.w - c.y), c.z);
 }
 
-// The sun's visibility at a shadow-space point; lit off the map.
-fn sun_visible(l: vec3<f32>) -> f32 {
-    if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
+// The sun's visibility at a point of cascade 0's map space, in cascade `c`; lit off the map.
+fn sun_visible(l: vec3<f32>, c: u32) -> f32 {
+    let m = to_cascade(l, c);
+    if (any(m < vec3<f32>(0.0)) || any(m > vec3<f32>(1.0))) {
         return 1.0;
     }
-    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, l.z + params.mapping.w);
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, m.xy, c, m.z + params.mapping.w * frame.cascades[c].scale.w);
+}
+
+// The cascade a tap at view depth `depth` reads, at the cell's fractions `o`: across a
+// split's band the next one, with the band's weight, decided by a number spread evenly
+// over the taps and frames (the Halton point folded to one dimension).
+fn tap_cascade(depth: f32, o: vec3<f32>) -> u32 {
+    return cascade_pick(depth, fract(dot(o, vec3<f32>(0.7548777, 0.5698403, 0.618034))));
 }
 
 // A point of the cell (x, y, slice) at fractions o in 0..1 of its extent.
@@ -179,7 +190,8 @@ fn inject_cell(c: Column, id: vec3<u32>) {
     if (PREFILTERED) {
         // One lookup at the first tap's point, this frame's jitter from the centre.
         let o = fract(vec3<f32>(0.5) + params.jitter.xyz);
-        let f = prefiltered_visible(c.l_eye + (c.l_ray + o.x * c.l_x + o.y * c.l_y) * slice_depth(cell.z + o.z));
+        let depth = slice_depth(cell.z + o.z);
+        let f = prefiltered_visible(c.l_eye + (c.l_ray + o.x * c.l_x + o.y * c.l_y) * depth, tap_cascade(depth, o));
         v = f.x;
         lo = f.y;
         hi = f.z;
@@ -188,7 +200,8 @@ fn inject_cell(c: Column, id: vec3<u32>) {
         for (var t = 0u; t < taps; t++) {
             // Taps at Halton points of the cell, the whole set shifted by this frame's jitter.
             let o = fract(taps_table.points[min(t, 63u)].xyz + 0.5 + params.jitter.xyz);
-            let s = sun_visible(c.l_eye + (c.l_ray + o.x * c.l_x + o.y * c.l_y) * slice_depth(cell.z + o.z));
+            let depth = slice_depth(cell.z + o.z);
+            let s = sun_visible(c.l_eye + (c.l_ray + o.x * c.l_x + o.y * c.l_y) * depth, tap_cascade(depth, o));
             v += s;
             lo = min(lo, s);
             hi = max(hi, s);

@@ -36,3 +36,9 @@ fn quad_blockers(b: Blockers) -> Blockers {
 fn quad_join(b: Blockers, other: vec3<f32>) -> Blockers {
     return Blockers(max(b.highest, other.x), b.sum + other.y, b.count + other.z);
 }
+
+// Whether `b` holds for any fragment of the quad. Every fragment must call it.
+fn quad_any(b: bool) -> bool {
+    let x = f32(b) + quadSwapX(f32(b));
+    return x + quadSwapY(x) > 0.0;
+}

@@ -23,3 +23,8 @@ fn quad_pixel(pixel: vec2<f32>) -> vec2<f32> {
 fn quad_blockers(b: Blockers) -> Blockers {
     return b;
 }
+
+// Whether `b` holds for the search's invocations: this one is all of them.
+fn quad_any(b: bool) -> bool {
+    return b;
+}

@@ -20,11 +20,6 @@ fn caster(v: VertexIn, view_proj: mat4x4<f32>) -> ShadowOut {
     return out;
 }
 
-@vertex
-fn vs_main(v: VertexIn) -> ShadowOut {
-    return caster(v, frame.light_view_proj);
-}
-
 @fragment
 fn fs_alpha_test(in: ShadowOut) {
     let a = material_texel(materials, material_sampler, in.uv, in.layer).a;
@@ -33,15 +28,15 @@ fn fs_alpha_test(in: ShadowOut) {
     }
 }
 
-// The spot lights' shadow maps (src/passes/light_shadow.rs): the same casters, from a
-// light, into one layer of the lights' map array. Reversed Z: nearer is larger.
-struct LightView {
+// One layer of a layered map, through that layer's view-projection: a sun cascade
+// (src/passes/shadow.rs) or a spot light (src/passes/light_shadow.rs, reversed Z).
+struct LayerView {
     view_proj: mat4x4<f32>,
 };
 
-@group(2) @binding(0) var<storage, read> light_view: LightView;
+@group(2) @binding(0) var<storage, read> layer_view: LayerView;
 
 @vertex
-fn vs_light(v: VertexIn) -> ShadowOut {
-    return caster(v, light_view.view_proj);
+fn vs_layer(v: VertexIn) -> ShadowOut {
+    return caster(v, layer_view.view_proj);
 }

@@ -5,9 +5,10 @@
 // the disk. The filter's taps are a rotated Vogel spiral over the part of the disk the
 // moon leaves visible, so a gap smaller than the disk's image casts that image: round,
 // or a crescent in an eclipse. CPU reference: src/scene/sunfleck.rs.
-// Includers pass the map twice: as `texture_2d<f32>` for the search's loads and as
-// `texture_depth_2d` with a comparison sampler for the filter (GLSL cannot do both
-// through one binding).
+// Includers pass the map twice: as `texture_2d_array<f32>` for the search's loads and as
+// `texture_depth_2d_array` with a comparison sampler for the filter (GLSL cannot do both
+// through one binding). A receiver names its cascade, whose layer it reads and whose
+// texel size and depth scale turn metres into map units.
 
 const GOLDEN_ANGLE: f32 = 2.39996323;
 
@@ -47,31 +48,45 @@ fn moon_hides(s: vec2<f32>) -> bool {
 
 // A receiver in the shadow map: uv, map depth (biased), and the slope of its plane in
 // map depth per metre along the map's x and y, so taps away from the centre compare
-// against the receiver's own plane (receiver-plane bias) instead of acne.
+// against the receiver's own plane (receiver-plane bias) instead of acne; and the
+// cascade whose layer all of these are in.
 struct Receiver {
     uv: vec2<f32>,
     depth: f32,
     slope: vec2<f32>,
+    cascade: u32,
 };
+
+// Metres along the light per unit of cascade `c`'s map depth.
+fn depth_metres(c: u32) -> f32 {
+    return frame.shadow_depth.x / frame.cascades[c].scale.z;
+}
+
+// Cascade `c`'s map depth of the casters' top.
+fn caster_top(c: u32) -> f32 {
+    return frame.shadow_depth.y * frame.cascades[c].scale.z + frame.cascades[c].offset.z;
+}
 
 // The slope of the plane with world normal `n` through the receiver. A plane seen
 // edge-on by the sun would need unbounded bias: its slope is capped at 4 m/m.
-fn receiver_slope(n: vec3<f32>) -> vec2<f32> {
+fn receiver_slope(n: vec3<f32>, c: u32) -> vec2<f32> {
     let nx = dot(n, frame.shadow_x.xyz);
     let ny = dot(n, frame.shadow_y.xyz);
     let nz = dot(n, frame.sun_dir.xyz);
     let nz_safe = select(-1.0, 1.0, nz >= 0.0) * max(abs(nz), 0.25);
-    return vec2<f32>(nx, ny) / nz_safe / frame.shadow_depth.x;
+    return vec2<f32>(nx, ny) / nz_safe / depth_metres(c);
 }
 
-// The map's texel in metres, along its wider axis.
-fn texel_metres(map: texture_depth_2d) -> f32 {
-    return max(frame.shadow_x.w, frame.shadow_y.w) / f32(textureDimensions(map).x);
+// Cascade `c`'s texel in metres, along its wider axis.
+fn texel_metres(map: texture_depth_2d_array, c: u32) -> f32 {
+    let size = frame.cascades[c].size;
+    return max(size.x, size.y) / f32(textureDimensions(map).x);
 }
 
-// Map uv offset of a lateral offset `o` in metres along the map's axes (v runs down).
-fn metres_to_uv(o: vec2<f32>) -> vec2<f32> {
-    return vec2<f32>(o.x / frame.shadow_x.w, -o.y / frame.shadow_y.w);
+// Cascade `c`'s uv offset of a lateral offset `o` in metres along the map's axes (v runs down).
+fn metres_to_uv(o: vec2<f32>, c: u32) -> vec2<f32> {
+    let size = frame.cascades[c].size;
+    return vec2<f32>(o.x / size.x, -o.y / size.y);
 }
 
 // Mean distance in metres, along the light, from the receiver up to the blockers that
@@ -92,9 +107,9 @@ fn metres_to_uv(o: vec2<f32>) -> vec2<f32> {
 // (the canopy seen from afar), a neighbour's scouts say nothing of it. A lane with
 // `counts_own` false still takes its share of the reads, for its neighbours, but counts
 // nothing of its own.
-fn blocker_gap(texels: texture_2d<f32>, r: Receiver, taps: u32, turn: vec2<f32>, shared_turn: vec2<f32>, lane: u32, counts_own: bool) -> f32 {
+fn blocker_gap(texels: texture_2d_array<f32>, r: Receiver, taps: u32, turn: vec2<f32>, shared_turn: vec2<f32>, lane: u32, counts_own: bool) -> f32 {
     let tan_radius = frame.sun_disk.x;
-    var reach = max((r.depth - frame.shadow_depth.y) * frame.shadow_depth.x, 0.0) * tan_radius;
+    var reach = max((r.depth - caster_top(r.cascade)) * depth_metres(r.cascade), 0.0) * tan_radius;
     let map = map_texels(texels, r, counts_own);
     // A quarter of the taps, at least one (none of none).
     let scout = min(max(taps / 4u, 1u), taps);
@@ -161,7 +176,7 @@ struct Blockers {
 };
 
 // `found` with the tap `distance` metres from the receiver along the unit `dir`.
-fn add_blocker(found: Blockers, texels: texture_2d<f32>, map: MapTexels, dir: vec2<f32>, distance: f32) -> Blockers {
+fn add_blocker(found: Blockers, texels: texture_2d_array<f32>, map: MapTexels, dir: vec2<f32>, distance: f32) -> Blockers {
     let gap = map_height(texels, map, dir * distance);
     let counts = map.counts_own && gap > 0.0 && distance <= gap * frame.sun_disk.x;
     let highest = select(found.highest, max(found.highest, gap), map.counts_own);
@@ -179,18 +194,18 @@ struct MapTexels {
     counts_own: bool,
 };
 
-fn map_texels(texels: texture_2d<f32>, r: Receiver, counts_own: bool) -> MapTexels {
+fn map_texels(texels: texture_2d_array<f32>, r: Receiver, counts_own: bool) -> MapTexels {
     let size = vec2<i32>(textureDimensions(texels));
     let s = vec2<f32>(size);
-    return MapTexels(r, r.uv * s, s * metres_to_uv(vec2<f32>(1.0)), size, counts_own);
+    return MapTexels(r, r.uv * s, s * metres_to_uv(vec2<f32>(1.0), r.cascade), size, counts_own);
 }
 
 // How far above the receiver's plane, along the light, the map's surface lies at
 // lateral offset `o` metres (negative below it).
-fn map_height(texels: texture_2d<f32>, map: MapTexels, o: vec2<f32>) -> f32 {
+fn map_height(texels: texture_2d_array<f32>, map: MapTexels, o: vec2<f32>) -> f32 {
     let texel = clamp(vec2<i32>(floor(map.centre + o * map.per_metre)), vec2<i32>(0), map.size - 1);
     let r = map.receiver;
-    return (r.depth + dot(r.slope, o) - textureLoad(texels, texel, 0).r) * frame.shadow_depth.x;
+    return (r.depth + dot(r.slope, o) - textureLoad(texels, texel, r.cascade, 0).r) * depth_metres(r.cascade);
 }
 
 // A bilinear comparison averages about a texel of the map, so a disk image of area A
@@ -202,8 +217,8 @@ const MIN_DISK_TAPS: u32 = 8u;
 // The taps a disk image `radius` metres wide needs on `map`, at most `taps`: under leaves
 // close above the ground the image is a texel or two wide and a handful of taps measure
 // it; a pinhole's wide image takes all of them.
-fn disk_taps(map: texture_depth_2d, radius: f32, taps: u32) -> u32 {
-    let r = radius / texel_metres(map);
+fn disk_taps(map: texture_depth_2d_array, radius: f32, taps: u32, c: u32) -> u32 {
+    let r = radius / texel_metres(map, c);
     let wanted = u32(ceil(min(DISK_TAPS_PER_TEXEL * PI * r * r, f32(taps))));
     return clamp(wanted, min(MIN_DISK_TAPS, taps), taps);
 }
@@ -213,9 +228,9 @@ fn disk_taps(map: texture_depth_2d, radius: f32, taps: u32) -> u32 {
 // shared by a quad like the search: four receivers' taps together blur the image by the
 // quad's width and correlate its grain, which moves a centimetre pinhole's fleck by
 // more than the sunfleck tests allow.
-fn disk_filter(map: texture_depth_2d, cmp: sampler_comparison, r: Receiver, gap: f32, taps: u32, turn: vec2<f32>, min_radius: f32) -> f32 {
+fn disk_filter(map: texture_depth_2d_array, cmp: sampler_comparison, r: Receiver, gap: f32, taps: u32, turn: vec2<f32>, min_radius: f32) -> f32 {
     let radius = max(gap * frame.sun_disk.x, min_radius);
-    let used = disk_taps(map, radius, taps);
+    let used = disk_taps(map, radius, taps, r.cascade);
     // Enough candidates that about `used` of them fall outside the moon.
     let candidates = min(u32(ceil(f32(used) / max(frame_branch.sun_disk.y, 0.25))), 4u * used);
     var lit = 0.0;
@@ -225,7 +240,7 @@ fn disk_filter(map: texture_depth_2d, cmp: sampler_comparison, r: Receiver, gap:
     var dir = turn;
     let per_tap = 1.0 / f32(candidates);
     // A unit-disk point s lands at uv + s·uv_step, receiver depth + s·depth_step.
-    let uv_step = metres_to_uv(vec2<f32>(radius));
+    let uv_step = metres_to_uv(vec2<f32>(radius), r.cascade);
     let depth_step = r.slope * radius;
     for (var i = 0u; i < candidates; i++) {
         let s = sqrt((f32(i) + 0.5) * per_tap) * dir;
@@ -233,7 +248,7 @@ fn disk_filter(map: texture_depth_2d, cmp: sampler_comparison, r: Receiver, gap:
         if (moon_hides(s)) {
             continue;
         }
-        lit += textureSampleCompareLevel(map, cmp, r.uv + s * uv_step, r.depth + dot(depth_step, s));
+        lit += textureSampleCompareLevel(map, cmp, r.uv + s * uv_step, r.cascade, r.depth + dot(depth_step, s));
         seen += 1.0;
     }
     return select(1.0, lit / seen, seen > 0.0);
@@ -242,7 +257,7 @@ fn disk_filter(map: texture_depth_2d, cmp: sampler_comparison, r: Receiver, gap:
 // Lit fraction of the part of the sun's disk the moon leaves visible, seen from the
 // receiver: `blocker_taps` reads, then (if any blocker counts) `taps` comparisons, by
 // one invocation alone. Multiply by `frame.sun_disk.y` for the fraction of the whole disk.
-fn sun_disk_lit(texels: texture_2d<f32>, map: texture_depth_2d, cmp: sampler_comparison, r: Receiver, blocker_taps: u32, taps: u32, turn: vec2<f32>, min_radius: f32) -> f32 {
+fn sun_disk_lit(texels: texture_2d_array<f32>, map: texture_depth_2d_array, cmp: sampler_comparison, r: Receiver, blocker_taps: u32, taps: u32, turn: vec2<f32>, min_radius: f32) -> f32 {
     let gap = blocker_gap(texels, r, blocker_taps, turn, turn, 0u, true);
     if (gap <= 0.0) {
         return 1.0;
@@ -253,14 +268,15 @@ fn sun_disk_lit(texels: texture_2d<f32>, map: texture_depth_2d, cmp: sampler_com
 // A march sample's lit fraction with `volumetric.soft_shadows`: the same disk with
 // `frame.shadow_soft.w` reads and comparisons, turned by `phi` (per pixel and per step,
 // so the blur and the temporal history average the few taps). A point in the air has
-// no plane, so its depth is compared as is. `depth`: the sample's biased map depth.
-fn march_sun_disk(texels: texture_2d<f32>, map: texture_depth_2d, cmp: sampler_comparison, l: vec3<f32>, depth: f32, phi: f32) -> f32 {
+// no plane, so its depth is compared as is. `l`: the sample in cascade `c`'s map;
+// `depth`: its biased map depth.
+fn march_sun_disk(texels: texture_2d_array<f32>, map: texture_depth_2d_array, cmp: sampler_comparison, l: vec3<f32>, depth: f32, phi: f32, c: u32) -> f32 {
     if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
         return 1.0;
     }
     let taps = u32(frame_branch.shadow_soft.w);
-    let texel = texel_metres(map);
-    return sun_disk_lit(texels, map, cmp, Receiver(l.xy, depth, vec2<f32>(0.0)), taps, taps, turn_of(phi), texel);
+    let texel = texel_metres(map, c);
+    return sun_disk_lit(texels, map, cmp, Receiver(l.xy, depth, vec2<f32>(0.0), c), taps, taps, turn_of(phi), texel);
 }
 
 // Where `dir` points on a sun disk of angular radius atan(`tan_radius`), in radii along

@@ -23,7 +23,7 @@ struct VolumetricParams {
 };
 
 @group(1) @binding(0) var linear_depth: texture_2d<u32>;
-@group(1) @binding(1) var shadow_map: texture_depth_2d;
+@group(1) @binding(1) var shadow_map: texture_depth_2d_array;
 @group(1) @binding(2) var shadow_sampler: sampler_comparison;
 @group(1) @binding(3) var noise: texture_2d_array<f32>;
 // Two views of one buffer, as the frame's (common.wgsl): values from the uniform, the
@@ -31,7 +31,7 @@ struct VolumetricParams {
 @group(1) @binding(4) var<uniform> params: VolumetricParams;
 @group(1) @binding(6) var<storage, read> params_branch: VolumetricParams;
 // The shadow map read as depths, for the sun disk's blocker search.
-@group(1) @binding(5) var shadow_texels: texture_2d<f32>;
+@group(1) @binding(5) var shadow_texels: texture_2d_array<f32>;
 
 // `volumetric.soft_shadows`: a pipeline constant, so the hard march carries none of the
 // disk's loops.
@@ -41,15 +41,15 @@ override SOFT_SHADOWS: bool = false;
 override MEDIUM_VARIES: bool = false;
 override LIGHTS: bool = false;
 
-// Sun visibility at a point given in shadow-map space (uv, depth).
-fn sun_visible(l: vec3<f32>) -> f32 {
+// Sun visibility at a point given in cascade `c`'s shadow-map space (uv, depth).
+fn sun_visible(l: vec3<f32>, c: u32) -> f32 {
     if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
         return 1.0;
     }
-    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, l.z + params.medium.w);
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, c, l.z + params.medium.w * frame.cascades[c].scale.w);
 }
 
-// World point to shadow-map space (uv with y down, depth). The sun's projection is
+// World point to cascade 0's shadow-map space (uv with y down, depth). The sun's projection is
 // orthographic, so this is affine and a ray maps to a straight line.
 fn to_shadow_space(p: vec3<f32>) -> vec3<f32> {
     let l = frame.light_view_proj * vec4<f32>(p, 1.0);
@@ -74,12 +74,18 @@ struct MarchOut {
     @location(0) inscatter: vec4<f32>,
 };
 
-// The sun's visibility at march sample i (shadow-map position l): hard, or the disk.
-fn march_visibility(l: vec3<f32>, i: u32, turn: f32) -> f32 {
+// The sun's visibility at march sample i, at view depth `depth` and position `l` in
+// cascade 0's map: hard, or the disk, in the cascade the depth picks (across a split's
+// band, the next one with the band's weight, the pick jittered per pixel, step and frame).
+fn march_visibility(l: vec3<f32>, depth: f32, i: u32, turn: f32) -> f32 {
+    let phase = turn + f32(i) * 0.618034;
+    let c = cascade_pick(depth, fract(phase));
+    let m = to_cascade(l, c);
     if (SOFT_SHADOWS) {
-        return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, l, l.z + params.medium.w, (turn + f32(i) * 0.618034) * 6.2831853);
+        let bias = params.medium.w * frame.cascades[c].scale.w;
+        return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, m, m.z + bias, phase * 6.2831853, c);
     }
-    return sun_visible(l);
+    return sun_visible(m, c);
 }
 
 // The march through a medium that varies (height fog, noise, fog volumes): each
@@ -99,10 +105,11 @@ fn march_haze(dir: vec3<f32>, ext: vec3<f32>, n: u32, j: f32, dt: f32, l0: vec3<
     for (var k = 0u; k < volume_count; k++) {
         reach[k] = volume_reach(frame.volumes[k], origin, dir);
     }
+    let along = dot(dir, frame.camera_fwd.xyz);
     for (var i = 0u; i < n; i++) {
-        let v = march_visibility(l0 + l_step * f32(i), i, turn);
-        let w = v - contrast * (1.0 - v);
         let t = (f32(i) + j) * dt;
+        let v = march_visibility(l0 + l_step * f32(i), t * along, i, turn);
+        let w = v - contrast * (1.0 - v);
         let p = origin + dir * t;
         let haze = haze_density(p.y);
         var volumes = vec2<f32>(0.0);
@@ -164,8 +171,9 @@ fn fs_main(in: FullscreenOut) -> MarchOut {
         sum = sums[0];
         sum_haze = sums[1];
     } else {
+        let depth_step = dt * dot(dir, frame.camera_fwd.xyz);
         for (var i = 0u; i < n; i++) {
-            let v = march_visibility(l0 + l_step * f32(i), i, turn);
+            let v = march_visibility(l0 + l_step * f32(i), (f32(i) + j) * depth_step, i, turn);
             // Shadow emphasis: shadowed samples count against the lit ones.
             sum += transmittance * (v - contrast * (1.0 - v));
             transmittance *= t_step;

@@ -128,14 +128,24 @@ impl Headless {
         Ok(Image { width: hdr.width, height: hdr.height, channels: 1, data })
     }
 
-    /// The sun's shadow map (stored depth, 0 nearest the sun).
+    /// The sun's shadow map, its nearest cascade (stored depth, 0 nearest the sun).
     pub fn read_shadow_map(&self) -> Image {
-        self.try_read_shadow_map().unwrap_or_else(|e| panic!("shadow map readback: {e}"))
+        self.read_shadow_cascade(0)
     }
 
-    /// The shadow map, or the error of reading it.
+    /// Cascade `c`'s layer of the sun's shadow map.
+    pub fn read_shadow_cascade(&self, c: usize) -> Image {
+        self.try_read_shadow_cascade(c).unwrap_or_else(|e| panic!("shadow map readback: {e}"))
+    }
+
+    /// The shadow map's nearest cascade, or the error of reading it.
     pub fn try_read_shadow_map(&self) -> Result<Image, GpuError> {
-        crate::passes::depth_copy::read_depth(&self.ctx, &self.renderer.shadow.map)
+        self.try_read_shadow_cascade(0)
+    }
+
+    /// Cascade `c`'s layer, or the error of reading it.
+    pub fn try_read_shadow_cascade(&self, c: usize) -> Result<Image, GpuError> {
+        crate::passes::depth_copy::read_depth(&self.ctx, &self.renderer.shadow.map, c as u32)
     }
 
     /// Writes the frame as the format `path`'s extension names: the tonemapped image as
@@ -155,8 +165,9 @@ impl Headless {
         }
     }
 
-    /// `color.exr`, `depth.exr`, `sun_visibility.exr`, `shadow_map.exr` with PNG
-    /// previews, the technique's buffers, and `frame.json`.
+    /// `color.exr`, `depth.exr`, `sun_visibility.exr`, `shadow_map.exr` (and with cascades
+    /// `shadow_cascade_N.exr` for each) with PNG previews, the technique's buffers, and
+    /// `frame.json`.
     pub fn dump_buffers(&self, dir: &Path) -> Result<(), OutputError> {
         std::fs::create_dir_all(dir)
             .map_err(|e| OutputError::Write { path: dir.to_path_buf(), message: e.to_string() })?;
@@ -173,12 +184,17 @@ impl Headless {
         let visibility = self.try_read_sun_visibility()?;
         output::write_exr(&dir.join("sun_visibility.exr"), &visibility)?;
         output::write_preview(&dir.join("sun_visibility.png"), &visibility, |t| [t[0]; 3])?;
-        let shadow = self.try_read_shadow_map()?;
-        output::write_exr(&dir.join("shadow_map.exr"), &shadow)?;
-        let (lo, hi) = output::depth_range(&shadow);
-        output::write_preview(&dir.join("shadow_map.png"), &shadow, |t| {
-            [((t[0] - lo) / (hi - lo).max(1e-9)).powf(2.2); 3]
-        })?;
+        // The nearest cascade as `shadow_map`, and with cascades each as its own file.
+        let cascades = self.renderer.shadow.cascades();
+        let names = (0..cascades).map(|c| (c, format!("shadow_cascade_{c}"))).filter(|_| cascades > 1);
+        for (c, name) in std::iter::once((0, "shadow_map".to_string())).chain(names) {
+            let shadow = self.try_read_shadow_cascade(c)?;
+            output::write_exr(&dir.join(format!("{name}.exr")), &shadow)?;
+            let (lo, hi) = output::depth_range(&shadow);
+            output::write_preview(&dir.join(format!("{name}.png")), &shadow, |t| {
+                [((t[0] - lo) / (hi - lo).max(1e-9)).powf(2.2); 3]
+            })?;
+        }
         // The technique's own buffers and what it added, named by the technique.
         for (name, texture) in self.renderer.buffers() {
             let img = try_read_texture(device, queue, texture)?;
@@ -227,7 +243,11 @@ impl Headless {
             },
             "shadow": {
                 "resolution": s.shadow.resolution,
-                "texel_size_m": info.shadow.texel_size,
+                "texel_size_m": info.shadow.first().texel_size,
+                "cascades": info.shadow.used().iter().zip(info.shadow.far).map(|(f, far)| serde_json::json!({
+                    "texel_size_m": f.texel_size,
+                    "ends_at_view_depth_m": far,
+                })).collect::<Vec<_>>(),
                 "softness": s.shadow.softness,
             },
             "sun_disk": {

@@ -25,7 +25,7 @@
 //! ```
 
 use crate::atmosphere::Coefficients;
-use crate::frame::{FrameHistory, FrameInfo, ShadowFrustum};
+use crate::frame::{FrameHistory, FrameInfo, ShadowCascades, ShadowFrustum};
 use crate::gpu::{GpuError, GpuProfiler};
 use crate::passes::linear_depth::LinearDepthPass;
 use crate::passes::resolve::{ResolveBinding, ResolvePass, ResolveTarget};
@@ -414,6 +414,7 @@ impl LightShafts {
             DepthConvention::Reversed => shadow.reversed(),
         };
         let sun = Sun::from_direction(frame.sun.direction, self.settings.sun.angular_diameter_deg);
+        let shadow = ShadowCascades::single(shadow, c.far);
         Ok(FrameInfo::from_parts(&self.settings, size, camera, sun, frame.sun.illuminance, shadow, self.medium))
     }
 
@@ -459,6 +460,7 @@ impl LightShafts {
             size,
             linear_depth: linear_view,
             shadow_map: frame.shadow.map,
+            shadow_cascades: 1,
             shadow_depth: depth_convention,
             shadow_generation: self.generation,
             target_generation: self.generation,

@@ -276,7 +276,7 @@ struct RenderArgs {
     /// Image height in pixels.
     #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=65536))]
     height: u32,
-    /// Write color.exr, depth.exr, shadow_map.exr, sun_visibility.exr (32-bit float, with PNG previews), the technique's buffers and frame.json here; the directory is created, with its parents, if missing.
+    /// Write color.exr, depth.exr, shadow_map.exr (and shadow_cascade_N.exr with cascades), sun_visibility.exr (32-bit float, with PNG previews), the technique's buffers and frame.json here; the directory is created, with its parents, if missing.
     #[arg(long, value_name = "DIR")]
     dump_buffers: Option<PathBuf>,
     /// Render this many frames of the same view (temporal techniques accumulate; wind and

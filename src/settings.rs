@@ -160,6 +160,9 @@ pub enum DebugView {
     Albedo,
     /// World-space normals mapped to 0..1.
     Normal,
+    /// The sun's shadow cascade each surface reads, as a colour (red, green, blue, yellow
+    /// from the nearest), mixed where a split's band blends two.
+    Cascades,
 }
 
 /// Every parameter of Komorebi, grouped as in presets: `technique`, then one table
@@ -604,6 +607,19 @@ pub struct ShadowSettings {
     pub resolution: u32,
     /// How far from the camera the shadow map covers, in metres. Range 5 to 2000.
     pub max_distance: f32,
+    /// Cascades the view out to `max_distance` is split into, each a `resolution`² layer
+    /// of one map array fitted to its slice: near slices get small texels, so leaves near
+    /// the eye stay sharp. 1 is a single map over the whole range. Range 1 to 4.
+    pub cascades: u32,
+    /// Where the cascades split: 0 spaces the splits uniformly in view depth, 1
+    /// logarithmically, values between blend the two (the practical split scheme, Zhang
+    /// et al. 2006). Range 0 to 1.
+    pub split_lambda: f32,
+    /// The band at each split, as a fraction of the nearer cascade's depth span, across
+    /// which a reader crossfades into the next cascade (surfaces blend the two lookups,
+    /// marches pick one per sample with the band's probability), so a shadow edge that
+    /// crosses a split has no step. Range 0 to 0.5.
+    pub cascade_blend: f32,
     /// Slope-scaled depth bias (rasterizer units). Range 0 to 16.
     pub slope_bias: f32,
     /// Constant depth bias in shadow-map texels of depth. Range 0 to 16.
@@ -967,6 +983,9 @@ impl Default for ShadowSettings {
         Self {
             resolution: 2048,
             max_distance: 70.0,
+            cascades: 1,
+            split_lambda: 0.75,
+            cascade_blend: 0.1,
             slope_bias: 1.5,
             constant_bias: 1.0,
             normal_offset: 1.5,
@@ -1040,6 +1059,9 @@ pub const RANGES: &[KeyRange] = &[
     r("camera.far", 10.0, 20000.0, "metres"),
     r("shadow.resolution", 256.0, 16384.0, "texels"),
     r("shadow.max_distance", 5.0, 2000.0, "metres"),
+    r("shadow.cascades", 1.0, 4.0, "cascades"),
+    r("shadow.split_lambda", 0.0, 1.0, ""),
+    r("shadow.cascade_blend", 0.0, 0.5, "of a cascade's span"),
     r("shadow.slope_bias", 0.0, 16.0, ""),
     r("shadow.constant_bias", 0.0, 16.0, "texels"),
     r("shadow.normal_offset", 0.0, 8.0, "texels"),
@@ -1109,7 +1131,7 @@ pub const RANGES: &[KeyRange] = &[
 pub const CHOICES: &[(&str, &[&str])] = &[
     ("scene.kind", &["avenue", "window", "open", "pinhole", "gltf"]),
     ("shadow.softness", &["hard", "sun_disk"]),
-    ("shading.debug_view", &["none", "shadow", "albedo", "normal"]),
+    ("shading.debug_view", &["none", "shadow", "albedo", "normal", "cascades"]),
     ("volumetric.jitter", &["none", "white", "blue", "interleaved"]),
     ("volumetric.blur", &["none", "gauss", "bilateral"]),
     ("froxel.integration", &["analytic", "naive"]),

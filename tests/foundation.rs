@@ -64,11 +64,38 @@ fn linear_depth_dump_matches_ground_plane_geometry() {
 #[test]
 fn trunk_shadow_on_ground_is_darker_than_lit_ground_beside_it() {
     for softness in ["shadow.softness=hard", "shadow.softness=sun_disk"] {
-        trunk_shadow_is_darker(softness);
+        let single = trunk_shadow_darkness(softness, "shadow.cascades=1");
+        let four = trunk_shadow_darkness(softness, "shadow.cascades=4");
+        // In every cascade, and across every split's band, the cascades keep the trunk
+        // shadows at least as dark as the single map does on the same ground.
+        let groups: Vec<usize> = (0..8).filter(|&g| single[g].is_some()).collect();
+        assert!(groups.len() >= 4, "{softness}: only the cascades and bands {groups:?} had trunk shadow to check");
+        for g in groups {
+            let (one, four) = (single[g].unwrap(), four[g].unwrap());
+            assert!(
+                four >= one - 0.02,
+                "{softness}: group {g}: {:.1}% dark with cascades, {:.1}% without",
+                four * 100.0,
+                one * 100.0
+            );
+        }
     }
 }
 
-fn trunk_shadow_is_darker(softness: &str) {
+/// The group of the ground at view depth `d` by the cascade that four cascades read
+/// there: the cascade, or cascade + 4 inside the band before its split (where two blend).
+fn cascade_group(info: &komorebi::frame::FrameInfo, scene: &Scene, d: f32) -> usize {
+    let four = settings(&["shadow.cascades=4"]).shadow;
+    let cascades =
+        komorebi::frame::ShadowCascades::fit(&info.camera, info.sun_direction, &scene.bounds, &scene.casters, &four);
+    let (c, w) = cascades.cascade_at(d);
+    c + if w > 0.0 { 4 } else { 0 }
+}
+
+/// Per cascade group ([`cascade_group`]) with 20 or more pixels of trunk-shadowed ground,
+/// the fraction darker than 0.6× the lit ground's median; asserts that over 90% of all of
+/// it is.
+fn trunk_shadow_darkness(softness: &str, cascades: &str) -> [Option<f32>; 8] {
     let overrides = [
         "technique=none",
         "scene.leaves_per_tree=0",
@@ -76,18 +103,20 @@ fn trunk_shadow_is_darker(softness: &str) {
         "sun.azimuth_deg=15",
         "shadow.resolution=2048",
         softness,
+        cascades,
     ];
     let (w, ht) = (320, 180);
     let mut h = headless(&overrides, w, ht);
-    h.render().unwrap();
+    let info = h.render().unwrap().clone();
     let hdr = h.read_hdr();
     let depth = h.read_linear_depth();
-    let cam = h.renderer.frame_info().camera;
+    let cam = info.camera;
     let scene = Scene::build(&settings(&overrides).scene).unwrap();
     let to_sun = Sun::from_settings(&settings(&overrides).sun).direction();
     // Classify the ground each pixel shows by casting its own shadow ray against the
     // trunks' and branches' capsules on the CPU.
     let (mut shadowed, mut lit) = (Vec::new(), Vec::new());
+    let mut groups: [Vec<f32>; 8] = Default::default();
     for y in 0..ht {
         for x in 0..w {
             let uv = Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / ht as f32);
@@ -99,6 +128,7 @@ fn trunk_shadow_is_darker(softness: &str) {
             let l = luminance(hdr.at(x, y));
             if scene.capsule_shadowed(p, to_sun) {
                 shadowed.push(l);
+                groups[cascade_group(&info, &scene, d)].push(l);
             } else if !scene.near_capsule_shadow(p, to_sun, 0.15) {
                 lit.push(l);
             }
@@ -110,31 +140,52 @@ fn trunk_shadow_is_darker(softness: &str) {
     let dark = shadowed.iter().filter(|&&l| l < 0.6 * lit_median).count() as f32 / shadowed.len() as f32;
     assert!(
         dark > 0.9,
-        "{softness}: only {:.0}% of trunk-shadowed ground is darker than 0.6x lit ground",
+        "{softness} {cascades}: only {:.0}% of trunk-shadowed ground is darker than 0.6x lit ground",
         dark * 100.0
     );
+    groups.map(|ls| {
+        (ls.len() >= 20).then(|| ls.iter().filter(|&&l| l < 0.6 * lit_median).count() as f32 / ls.len() as f32)
+    })
 }
 
-fn ground_visibility(overrides: &[&str]) -> Vec<f32> {
+/// The sun's visibility on the open ground within the shadow map's reach, grouped by
+/// cascade and band ([`cascade_group`]); group 8 holds all of it.
+fn ground_visibility_by_cascade(overrides: &[&str]) -> [Vec<f32>; 9] {
     let mut all = vec!["scene.kind=open", "shading.debug_view=shadow", "sun.elevation_deg=10", "sun.azimuth_deg=30"];
     all.extend_from_slice(overrides);
     let mut h = headless(&all, 320, 180);
-    h.render().unwrap();
+    let info = h.render().unwrap().clone();
     let hdr = h.read_hdr();
     let depth = h.read_linear_depth();
     let far = h.renderer.settings.camera.far;
+    let scene = Scene::build(&h.renderer.settings.scene).unwrap();
+    let mut groups: [Vec<f32>; 9] = Default::default();
     // Ground within the shadow map's reach (beyond it, everything counts as lit).
-    hdr.texels().zip(depth.data.iter()).filter(|(_, &d)| d < 60.0 && d < far).map(|(t, _)| t[0]).collect()
+    for (t, &d) in hdr.texels().zip(depth.data.iter()).filter(|(_, &d)| d < 60.0 && d < far) {
+        groups[cascade_group(&info, &scene, d)].push(t[0]);
+        groups[8].push(t[0]);
+    }
+    groups
+}
+
+fn ground_visibility(overrides: &[&str]) -> Vec<f32> {
+    ground_visibility_by_cascade(overrides)[8].clone()
 }
 
 #[test]
 fn lit_open_ground_shows_no_acne() {
     for softness in ["shadow.softness=hard", "shadow.softness=sun_disk"] {
-        let vis = ground_visibility(&[softness]);
-        assert!(vis.len() > 10_000);
-        let min = vis.iter().cloned().fold(f32::INFINITY, f32::min);
-        assert!(min > 0.99, "{softness}: min visibility {min}");
-        assert!(variance(&vis) < 1e-5, "{softness}: visibility variance {}", variance(&vis));
+        for cascades in ["shadow.cascades=1", "shadow.cascades=4"] {
+            let groups = ground_visibility_by_cascade(&[softness, cascades]);
+            assert!(groups[8].len() > 10_000);
+            let checked = groups[..8].iter().filter(|vis| vis.len() > 200).count();
+            assert!(checked >= 7, "{cascades}: only {checked} of 4 cascades and 3 bands seen");
+            for (g, vis) in groups.iter().enumerate().filter(|(_, v)| !v.is_empty()) {
+                let min = vis.iter().cloned().fold(f32::INFINITY, f32::min);
+                assert!(min > 0.99, "{softness} {cascades} group {g}: min visibility {min}");
+                assert!(variance(vis) < 1e-5, "{softness} {cascades} group {g}: visibility variance {}", variance(vis));
+            }
+        }
     }
 }
 
@@ -144,6 +195,9 @@ fn acne_test_detects_acne_without_bias() {
     let o = ["shadow.softness=hard", "shadow.slope_bias=0", "shadow.constant_bias=0", "shadow.normal_offset=0"];
     let vis = ground_visibility(&o);
     assert!(variance(&vis) > 1e-3, "variance {}", variance(&vis));
+    // In the far cascades too: their bias scales with their texels.
+    let far = &ground_visibility_by_cascade(&[&o[..], &["shadow.cascades=4"]].concat())[3];
+    assert!(far.len() > 200 && variance(far) > 1e-3, "{} px, variance {}", far.len(), variance(far));
 }
 
 #[test]
@@ -268,11 +322,13 @@ fn wind_moves_the_shadows_with_the_leaves_and_leaves_no_stale_state() {
 #[test]
 fn shadows_touch_the_trunk_bases() {
     for softness in ["shadow.softness=hard", "shadow.softness=sun_disk"] {
-        shadow_touches_trunk_bases(softness);
+        for cascades in ["shadow.cascades=1", "shadow.cascades=4"] {
+            shadow_touches_trunk_bases(softness, cascades);
+        }
     }
 }
 
-fn shadow_touches_trunk_bases(softness: &str) {
+fn shadow_touches_trunk_bases(softness: &str, cascades: &str) {
     // No peter-panning: ground right behind a trunk (seen from the sun) is in its shadow.
     let o = [
         "technique=none",
@@ -281,17 +337,19 @@ fn shadow_touches_trunk_bases(softness: &str) {
         "sun.azimuth_deg=15",
         "shading.debug_view=shadow",
         softness,
+        cascades,
     ];
     let (w, ht) = (320, 180);
     let mut h = headless(&o, w, ht);
-    h.render().unwrap();
+    let info = h.render().unwrap().clone();
     let vis = h.read_hdr();
     let depth = h.read_linear_depth();
-    let cam = h.renderer.frame_info().camera;
+    let cam = info.camera;
     let scene = Scene::build(&settings(&o).scene).unwrap();
     let to_sun = Sun::from_settings(&settings(&o).sun).direction();
     let away = glam::Vec3::new(-to_sun.x, 0.0, -to_sun.z).normalize();
     let mut checked = 0;
+    let mut groups = std::collections::BTreeSet::new();
     for trunk in scene.capsules.iter().filter(|c| c.a.y == 0.0) {
         // 5 cm beyond the trunk's widest radius, on the side away from the sun.
         let p = trunk.a + away * (trunk.outer_radius + 0.05);
@@ -306,11 +364,13 @@ fn shadow_touches_trunk_bases(softness: &str) {
         }
         assert!(
             vis.at(x, y)[0] < 0.5,
-            "{softness}: ground 5 cm behind the trunk at {:?} is lit: {}",
+            "{softness} {cascades}: ground 5 cm behind the trunk at {:?} is lit: {}",
             trunk.a,
             vis.at(x, y)[0]
         );
         checked += 1;
+        groups.insert(cascade_group(&info, &scene, expect));
     }
     assert!(checked >= 2, "only {checked} trunk bases were visible");
+    assert!(groups.len() >= 2, "{cascades}: trunk bases in only the cascade groups {groups:?}");
 }

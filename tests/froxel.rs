@@ -223,7 +223,7 @@ fn the_prefiltered_map_matches_its_cpu_reference() {
         let f = format!("froxel.shadow_downsample={factor}");
         let o = ["froxel.shadow=prefiltered", "shadow.resolution=256", "froxel.shadow_exponent=4", &f];
         let h = window_room(&o);
-        let range = h.last.as_ref().unwrap().shadow.depth_range as f64;
+        let range = h.last.as_ref().unwrap().shadow.first().depth_range as f64;
         let depths: Vec<f64> = h.read_shadow_map().texels().map(|t| t[0] as f64 * range).collect();
         let cpu = prefilter(&depths, 256, factor, 4.0);
         let gpu = komorebi::shafts::epipolar::derived_image(&h, "froxel_shadow_moments").expect("the moments map");

@@ -4,15 +4,15 @@
 
 use super::fullscreen::{FullscreenDesc, FullscreenPass};
 use super::{entry, targets};
-use crate::gpu::readback::{try_read_texture, Image};
+use crate::gpu::readback::{try_read_layer, try_read_texture, Image};
 use crate::gpu::{GpuContext, GpuError};
 
-/// Reads mip 0 of a depth texture as f32 values: directly where the backend can copy
-/// depth textures, through an R32Uint copy where it cannot.
-pub fn read_depth(ctx: &GpuContext, texture: &wgpu::Texture) -> Result<Image, GpuError> {
+/// Reads mip 0 of layer `layer` of a depth texture as f32 values: directly where the
+/// backend can copy depth textures, through an R32Uint copy where it cannot.
+pub fn read_depth(ctx: &GpuContext, texture: &wgpu::Texture, layer: u32) -> Result<Image, GpuError> {
     let flags = ctx.adapter.get_downlevel_capabilities().flags;
     if flags.contains(wgpu::DownlevelFlags::DEPTH_TEXTURE_AND_BUFFER_COPIES) {
-        return try_read_texture(&ctx.device, &ctx.queue, texture);
+        return try_read_layer(&ctx.device, &ctx.queue, texture, layer);
     }
     let device = &ctx.device;
     let mut pass = FullscreenPass::new(
@@ -30,12 +30,17 @@ pub fn read_depth(ctx: &GpuContext, texture: &wgpu::Texture) -> Result<Image, Gp
             frame: None,
         },
     );
-    let view = texture
-        .create_view(&wgpu::TextureViewDescriptor { aspect: wgpu::TextureAspect::DepthOnly, ..Default::default() });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor {
+        aspect: wgpu::TextureAspect::DepthOnly,
+        dimension: Some(wgpu::TextureViewDimension::D2),
+        base_array_layer: layer,
+        array_layer_count: Some(1),
+        ..Default::default()
+    });
     pass.bind(device, &[wgpu::BindingResource::TextureView(&view)]);
     let copy = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("depth copy"),
-        size: texture.size(),
+        size: wgpu::Extent3d { depth_or_array_layers: 1, ..texture.size() },
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,

@@ -122,7 +122,8 @@ impl EpipolarPasses {
         let d2 = wgpu::TextureViewDimension::D2;
         let uint = |b| entry::texture(b, T::Uint, d2);
         let float = |b| entry::texture(b, T::Float { filterable: false }, d2);
-        let depth = |b| entry::texture(b, T::Depth, d2);
+        let depth = entry::shadow_map;
+        let texels = entry::shadow_texels;
         let compare = |b| entry::sampler(b, wgpu::SamplerBindingType::Comparison);
         let nearest = |b| entry::sampler(b, wgpu::SamplerBindingType::NonFiltering);
         let pass =
@@ -146,7 +147,7 @@ impl EpipolarPasses {
                 depth(4),
                 compare(5),
                 params_entry(6),
-                float(7),
+                texels(7),
                 params_entry(8),
             ];
             let desc = FullscreenDesc {
@@ -162,7 +163,7 @@ impl EpipolarPasses {
         use formats::*;
         let p = params_entry(0);
         let compact = [p, uint(1), entry::storage(2, false), entry::storage(3, false), uint(4)];
-        let tree = [p, uint(1), float(2), uint(3), nearest(4)];
+        let tree = [p, uint(1), texels(2), uint(3), nearest(4)];
         EpipolarPasses {
             endpoints: pass("epi endpoints", "epipolar_endpoints", &[p], "fs_main", &[PRECISE, PRECISE]),
             coords: pass("epi coords", "epipolar_coords", &[p, uint(1), uint(2)], "fs_main", &[PRECISE]),
@@ -189,7 +190,7 @@ impl EpipolarPasses {
                     depth(6),
                     compare(7),
                     entry::storage_texture(8, RAYS),
-                    float(9),
+                    texels(9),
                     entry::storage(10, false),
                     entry::texture(11, T::Float { filterable: false }, wgpu::TextureViewDimension::D2Array),
                 ],

@@ -120,10 +120,10 @@ impl ForwardPass {
                     wgpu::TextureViewDimension::D2Array,
                 ),
                 entry::sampler(1, wgpu::SamplerBindingType::Filtering),
-                entry::texture(2, wgpu::TextureSampleType::Depth, wgpu::TextureViewDimension::D2),
+                entry::shadow_map(2),
                 entry::sampler(3, wgpu::SamplerBindingType::Comparison),
                 // The same map read as depths, for the sun disk's blocker search.
-                entry::texture(4, wgpu::TextureSampleType::Float { filterable: false }, wgpu::TextureViewDimension::D2),
+                entry::shadow_texels(4),
             ],
         });
         let sky_layout = pipeline_layout(device, "sky", &[&frame.layout]);

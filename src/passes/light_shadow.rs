@@ -9,12 +9,9 @@
 //! constant bias in world space, scaled by a texel's width at their distance (common.wgsl
 //! `light_visibility`).
 
-use super::{pipeline_layout, shadow::FORMAT};
+use super::pipeline_layout;
+use super::shadow::{layered_map, span_timestamps, LayerViews, FORMAT};
 use crate::scene::gpu::SceneGpu;
-
-/// Bytes between two lights' view-projections in their buffer: the dynamic-offset
-/// alignment every device supports (WebGPU's largest `min_storage_buffer_offset_alignment`).
-const VIEW_STRIDE: u64 = 256;
 
 /// The pipelines and the map array of the spot lights' shadows.
 pub struct LightShadowPass {
@@ -22,8 +19,7 @@ pub struct LightShadowPass {
     foliage: wgpu::RenderPipeline,
     frame_group: wgpu::BindGroup,
     materials: wgpu::BindGroup,
-    views_group: wgpu::BindGroup,
-    views: wgpu::Buffer,
+    views: LayerViews,
     /// The maps, one layer per shadowed spot (one 1×1 layer, unused, while none is).
     pub maps: wgpu::Texture,
     /// All layers, as group 0 binds them.
@@ -65,40 +61,9 @@ impl LightShadowPass {
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() }],
         });
         let (materials_layout, materials) = super::shadow::materials_group(device, scene);
-        let views_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("light views"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX,
-                ty: wgpu::BindingType::Buffer {
-                    // Storage, not uniform: see `targets::Params`.
-                    ty: wgpu::BufferBindingType::Storage { read_only: true },
-                    has_dynamic_offset: true,
-                    min_binding_size: wgpu::BufferSize::new(64),
-                },
-                count: None,
-            }],
-        });
         let (resolution, layers) = map_size(resolution, layers);
-        let views = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("light views"),
-            size: VIEW_STRIDE * layers as u64,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let views_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("light views"),
-            layout: &views_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &views,
-                    offset: 0,
-                    size: wgpu::BufferSize::new(64),
-                }),
-            }],
-        });
-        let pl = pipeline_layout(device, "light shadow", &[&frame_layout, &materials_layout, &views_layout]);
+        let views = LayerViews::new(device, "light views", layers);
+        let pl = pipeline_layout(device, "light shadow", &[&frame_layout, &materials_layout, &views.layout]);
         let module = crate::shaders::create(device, "shadow");
         let bias = wgpu::DepthBiasState { constant: 0, slope_scale: -slope_bias, clamp: 0.0 };
         let make = |label, fragment| {
@@ -107,7 +72,7 @@ impl LightShadowPass {
                 &pl,
                 &module,
                 label,
-                "vs_light",
+                "vs_layer",
                 fragment,
                 wgpu::CompareFunction::Greater,
                 bias,
@@ -116,40 +81,13 @@ impl LightShadowPass {
         };
         let opaque = make("light shadow opaque", None);
         let foliage = make("light shadow foliage", Some("fs_alpha_test"));
-        let maps = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("light shadow maps"),
-            size: wgpu::Extent3d {
-                width: resolution,
-                height: resolution,
-                depth_or_array_layers: crate::gpu::array_layers(resolution, resolution, layers),
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
-        let array_view = maps.create_view(&wgpu::TextureViewDescriptor {
-            dimension: Some(wgpu::TextureViewDimension::D2Array),
-            ..Default::default()
-        });
-        let layer_views = (0..layers)
-            .map(|layer| {
-                maps.create_view(&wgpu::TextureViewDescriptor {
-                    dimension: Some(wgpu::TextureViewDimension::D2),
-                    base_array_layer: layer,
-                    array_layer_count: Some(1),
-                    ..Default::default()
-                })
-            })
-            .collect();
+        let (maps, array_view, layer_views) =
+            layered_map(device, "light shadow maps", resolution, layers, wgpu::TextureUsages::empty());
         LightShadowPass {
             opaque,
             foliage,
             frame_group,
             materials,
-            views_group,
             views,
             maps,
             array_view,
@@ -189,7 +127,7 @@ impl LightShadowPass {
         drawn.clear();
         *sway = swaying_at;
         for (layer, m) in view_projs.take(self.layer_views.len()).enumerate() {
-            queue.write_buffer(&self.views, layer as u64 * VIEW_STRIDE, bytemuck::cast_slice(&m.to_cols_array()));
+            self.views.write(queue, layer, m);
             drawn.push(m);
         }
     }
@@ -207,11 +145,7 @@ impl LightShadowPass {
         let count = (layers as usize).min(self.layer_views.len());
         for (layer, view) in self.layer_views.iter().enumerate().take(count) {
             let (first, last) = (layer == 0, layer + 1 == count);
-            let timestamps = ts.as_ref().filter(|_| first || last).map(|t| wgpu::RenderPassTimestampWrites {
-                query_set: t.query_set,
-                beginning_of_pass_write_index: t.beginning_of_pass_write_index.filter(|_| first),
-                end_of_pass_write_index: t.end_of_pass_write_index.filter(|_| last),
-            });
+            let timestamps = span_timestamps(ts.as_ref(), first, last);
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("light shadow"),
                 color_attachments: &[],
@@ -226,7 +160,7 @@ impl LightShadowPass {
             });
             pass.set_bind_group(0, &self.frame_group, &[]);
             pass.set_bind_group(1, &self.materials, &[]);
-            pass.set_bind_group(2, &self.views_group, &[(layer as u64 * VIEW_STRIDE) as u32]);
+            self.views.bind(&mut pass, 2, layer);
             if let Some(m) = &scene.opaque {
                 pass.set_pipeline(&self.opaque);
                 m.draw(&mut pass);

@@ -196,6 +196,17 @@ pub mod entry {
         }
     }
 
+    /// The sun's shadow map, one layer per cascade, for comparisons.
+    pub fn shadow_map(binding: u32) -> wgpu::BindGroupLayoutEntry {
+        texture(binding, wgpu::TextureSampleType::Depth, wgpu::TextureViewDimension::D2Array)
+    }
+
+    /// The same map read as depths (`texture_2d_array<f32>`): GLSL cannot both load and
+    /// compare through one binding.
+    pub fn shadow_texels(binding: u32) -> wgpu::BindGroupLayoutEntry {
+        texture(binding, wgpu::TextureSampleType::Float { filterable: false }, wgpu::TextureViewDimension::D2Array)
+    }
+
     /// The `linear_depth` target (R32Uint holding f32 bits).
     pub fn linear_depth(binding: u32) -> wgpu::BindGroupLayoutEntry {
         texture(binding, wgpu::TextureSampleType::Uint, wgpu::TextureViewDimension::D2)
@@ -217,13 +228,22 @@ pub mod entry {
 
     /// A write-only 2D storage texture of `format`, seen by compute stages.
     pub fn storage_texture(binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayoutEntry {
+        storage_texture_of(binding, format, wgpu::TextureViewDimension::D2)
+    }
+
+    /// A write-only storage texture of `format` and dimension `dim`, seen by compute stages.
+    pub fn storage_texture_of(
+        binding: u32,
+        format: wgpu::TextureFormat,
+        dim: wgpu::TextureViewDimension,
+    ) -> wgpu::BindGroupLayoutEntry {
         wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
             ty: wgpu::BindingType::StorageTexture {
                 access: wgpu::StorageTextureAccess::WriteOnly,
                 format,
-                view_dimension: wgpu::TextureViewDimension::D2,
+                view_dimension: dim,
             },
             count: None,
         }

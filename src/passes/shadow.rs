@@ -1,100 +1,235 @@
-//! Shadow pass. In: scene meshes, frame uniforms (the sun's fitted frustum).
-//! Out: `shadow_map`, a Depth32Float texture of `shadow.resolution`².
+//! Shadow pass. In: scene meshes, frame uniforms (for the leaves' sway), and one fitted
+//! frustum per sun cascade ([`crate::frame::ShadowCascades`]). Out: `shadow_map`, a
+//! Depth32Float array of `shadow.resolution`², one layer per cascade.
 //!
 //! Casters get slope-scaled depth bias from the rasterizer; receivers add normal
 //! offset and a constant bias in the forward pass. Leaves are alpha-tested here too,
 //! so the canopy's gaps let light through.
 
 use super::{entry, pipeline_layout, FrameBindings};
+use crate::frame::ShadowFrustum;
 use crate::scene::gpu::SceneGpu;
 use crate::scene::Vertex;
 
 /// The shadow map's format (standard depth: 0 nearest the sun).
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
+/// Bytes between two layers' view-projections in their buffer: the dynamic-offset
+/// alignment every device supports (WebGPU's largest `min_storage_buffer_offset_alignment`).
+pub const VIEW_STRIDE: u64 = 256;
+
 /// The shadow pass's pipelines and its map.
 pub struct ShadowPass {
     opaque: wgpu::RenderPipeline,
     foliage: wgpu::RenderPipeline,
     materials: wgpu::BindGroup,
-    /// The shadow map.
+    views: LayerViews,
+    /// The shadow map, one layer per cascade (plus a spare where
+    /// [`crate::gpu::array_layers`] needs one).
     pub map: wgpu::Texture,
-    /// A view of `map`.
+    /// All layers as one array, as readers bind it.
     pub view: wgpu::TextureView,
+    layer_views: Vec<wgpu::TextureView>,
     slope_bias: f32,
 }
 
 impl ShadowPass {
-    /// A shadow map of `resolution`² with the pipelines for a slope-scaled bias.
+    /// A map of `cascades` layers of `resolution`² with the pipelines for a slope-scaled bias.
     pub fn new(
         device: &wgpu::Device,
         frame: &FrameBindings,
         scene: &SceneGpu,
         resolution: u32,
+        cascades: u32,
         slope_bias: f32,
     ) -> Self {
         let (layout, materials) = materials_group(device, scene);
-        let pl = pipeline_layout(device, "shadow", &[&frame.layout, &layout]);
+        let views = LayerViews::new(device, "sun cascade views", cascades);
+        let pl = pipeline_layout(device, "shadow", &[&frame.layout, &layout, &views.layout]);
         let module = crate::shaders::create(device, "shadow");
         let bias = wgpu::DepthBiasState { constant: 0, slope_scale: slope_bias, clamp: 0.0 };
         let make = |label, fragment| {
             let less = wgpu::CompareFunction::Less;
-            caster_pipeline(device, &pl, &module, label, "vs_main", fragment, less, bias, scene.wrap_modes)
+            caster_pipeline(device, &pl, &module, label, "vs_layer", fragment, less, bias, scene.wrap_modes)
         };
         let opaque = make("shadow opaque", None);
         let foliage = make("shadow foliage", Some("fs_alpha_test"));
-        let map = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("shadow map"),
-            size: wgpu::Extent3d { width: resolution, height: resolution, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
-        let view = map.create_view(&Default::default());
-        ShadowPass { opaque, foliage, materials, map, view, slope_bias }
+        let (map, view, layer_views) =
+            layered_map(device, "shadow map", resolution, cascades, wgpu::TextureUsages::COPY_SRC);
+        ShadowPass { opaque, foliage, materials, views, map, view, layer_views, slope_bias }
     }
 
     /// Whether this pass was built for these settings (else rebuild it).
-    pub fn matches(&self, resolution: u32, slope_bias: f32) -> bool {
-        self.map.width() == resolution && self.slope_bias == slope_bias
+    pub fn matches(&self, resolution: u32, cascades: u32, slope_bias: f32) -> bool {
+        self.map.width() == resolution && self.layer_views.len() == cascades as usize && self.slope_bias == slope_bias
     }
 
-    /// Records the pass into the shadow map: opaque casters, then alpha-tested leaves nearest the sun first.
+    /// The cascades the map holds.
+    pub fn cascades(&self) -> usize {
+        self.layer_views.len()
+    }
+
+    /// A view of cascade `c`'s layer alone.
+    pub fn layer_view(&self, c: usize) -> &wgpu::TextureView {
+        &self.layer_views[c]
+    }
+
+    /// Records the pass into the layers `redraw` marks, each with its frustum: opaque
+    /// casters, then alpha-tested leaves nearest the sun first. The timestamps, if any,
+    /// span them all.
     pub fn record(
         &self,
         enc: &mut wgpu::CommandEncoder,
+        queue: &wgpu::Queue,
         frame: &FrameBindings,
         scene: &SceneGpu,
+        (frusta, redraw): (&[ShadowFrustum], &[bool]),
         ts: Option<wgpu::RenderPassTimestampWrites>,
     ) {
-        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("shadow"),
-            color_attachments: &[],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &self.view,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: ts,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_bind_group(0, &frame.group, &[]);
-        pass.set_bind_group(1, &self.materials, &[]);
-        if let Some(m) = &scene.opaque {
-            pass.set_pipeline(&self.opaque);
-            m.draw(&mut pass);
+        let layers: Vec<usize> = (0..self.layer_views.len()).filter(|&c| redraw[c]).collect();
+        for &c in &layers {
+            self.views.write(queue, c, frusta[c].view_proj);
         }
-        if let (Some(m), Some(order)) = (&scene.foliage, &scene.foliage_shadow_order) {
-            pass.set_pipeline(&self.foliage);
-            m.draw_with(&mut pass, order);
+        for (k, &c) in layers.iter().enumerate() {
+            let timestamps = span_timestamps(ts.as_ref(), k == 0, k + 1 == layers.len());
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("shadow"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.layer_views[c],
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: timestamps,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &frame.group, &[]);
+            pass.set_bind_group(1, &self.materials, &[]);
+            self.views.bind(&mut pass, 2, c);
+            if let Some(m) = &scene.opaque {
+                pass.set_pipeline(&self.opaque);
+                m.draw(&mut pass);
+            }
+            if let (Some(m), Some(order)) = (&scene.foliage, &scene.foliage_shadow_order) {
+                pass.set_pipeline(&self.foliage);
+                m.draw_with(&mut pass, order);
+            }
         }
     }
+}
+
+/// One view-projection per layer of a layered map, bound at a dynamic offset as the
+/// casters' `layer_view` (shaders/shadow.wgsl `vs_layer`).
+pub struct LayerViews {
+    /// The bind group's layout.
+    pub layout: wgpu::BindGroupLayout,
+    buffer: wgpu::Buffer,
+    group: wgpu::BindGroup,
+}
+
+impl LayerViews {
+    /// Room for `layers` matrices.
+    pub fn new(device: &wgpu::Device, label: &str, layers: u32) -> Self {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some(label),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    // Storage, not uniform: see `targets::Params`.
+                    ty: wgpu::BufferBindingType::Storage { read_only: true },
+                    has_dynamic_offset: true,
+                    min_binding_size: wgpu::BufferSize::new(64),
+                },
+                count: None,
+            }],
+        });
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: VIEW_STRIDE * layers.max(1) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(label),
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &buffer,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(64),
+                }),
+            }],
+        });
+        LayerViews { layout, buffer, group }
+    }
+
+    /// Writes layer `layer`'s view-projection.
+    pub fn write(&self, queue: &wgpu::Queue, layer: usize, m: glam::Mat4) {
+        queue.write_buffer(&self.buffer, layer as u64 * VIEW_STRIDE, bytemuck::cast_slice(&m.to_cols_array()));
+    }
+
+    /// Binds layer `layer`'s matrix as group `index`.
+    pub fn bind(&self, pass: &mut wgpu::RenderPass<'_>, index: u32, layer: usize) {
+        pass.set_bind_group(index, &self.group, &[(layer as u64 * VIEW_STRIDE) as u32]);
+    }
+}
+
+/// A Depth32Float map of `layers` layers of `resolution`² (with a spare where
+/// [`crate::gpu::array_layers`] needs one): the texture, all layers as an array view,
+/// and one view per used layer to render into.
+pub fn layered_map(
+    device: &wgpu::Device,
+    label: &str,
+    resolution: u32,
+    layers: u32,
+    extra_usage: wgpu::TextureUsages,
+) -> (wgpu::Texture, wgpu::TextureView, Vec<wgpu::TextureView>) {
+    let map = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: resolution,
+            height: resolution,
+            depth_or_array_layers: crate::gpu::array_layers(resolution, resolution, layers),
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING | extra_usage,
+        view_formats: &[],
+    });
+    let array = map.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::D2Array),
+        ..Default::default()
+    });
+    let layer_views = (0..layers)
+        .map(|layer| {
+            map.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2),
+                base_array_layer: layer,
+                array_layer_count: Some(1),
+                ..Default::default()
+            })
+        })
+        .collect();
+    (map, array, layer_views)
+}
+
+/// The timestamps of one of several passes that a single timed span covers: the first
+/// pass writes its beginning, the last its end.
+pub fn span_timestamps<'a>(
+    ts: Option<&wgpu::RenderPassTimestampWrites<'a>>,
+    first: bool,
+    last: bool,
+) -> Option<wgpu::RenderPassTimestampWrites<'a>> {
+    ts.filter(|_| first || last).map(|t| wgpu::RenderPassTimestampWrites {
+        query_set: t.query_set,
+        beginning_of_pass_write_index: t.beginning_of_pass_write_index.filter(|_| first),
+        end_of_pass_write_index: t.end_of_pass_write_index.filter(|_| last),
+    })
 }
 
 /// The leaves' material textures as the casters' group 1: their alpha test.

@@ -35,6 +35,7 @@
 use super::compute::ComputePass;
 use super::entry;
 use super::targets::{params_entry, ColorTarget, Params};
+use crate::frame::{CascadeUniform, MAX_CASCADES};
 use crate::gpu::GpuProfiler;
 use crate::passes::work::PassWork;
 
@@ -116,10 +117,12 @@ pub fn lit_fraction(texels: &[(f64, Moments)], z: f64, k: f64) -> f64 {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 struct MomentsParams {
-    /// z = x·d + y metres for stored depth d; z: k (1/m).
+    /// z: k (1/m); xyw: unused.
     affine: [f32; 4],
     /// x: footprint side in map texels; y, z: the output's size.
     size: [u32; 4],
+    /// Per cascade: z = x·d + y metres for depth d stored in its layer.
+    layers: [[f32; 4]; MAX_CASCADES],
 }
 
 /// The depth mapping from the sun's map to metres along its rays: z = `scale`·d + `offset`,
@@ -156,6 +159,8 @@ pub struct MomentsKey {
     pub factor: u32,
     /// k, 1/m (bits, for equality).
     pub exponent_bits: u32,
+    /// The cascades (layers) prefiltered.
+    pub layers: u32,
 }
 
 /// The prefilter pass and its map.
@@ -184,8 +189,8 @@ impl ShadowMomentsPass {
             frame_layout,
             &[
                 params_entry(0),
-                entry::texture(1, wgpu::TextureSampleType::Float { filterable: false }, wgpu::TextureViewDimension::D2),
-                entry::storage_texture(2, FORMAT),
+                entry::shadow_texels(1),
+                entry::storage_texture_of(2, FORMAT, wgpu::TextureViewDimension::D2Array),
             ],
         );
         ShadowMomentsPass {
@@ -204,10 +209,13 @@ impl ShadowMomentsPass {
         resolution.div_ceil(factor.max(1))
     }
 
-    /// (Re)allocates a `side`² map for `shadow_map` and rebinds; what it held is dropped.
+    /// (Re)allocates a `side`² map, a layer per layer of `shadow_map`, and rebinds; what
+    /// it held is dropped.
     pub fn configure(&mut self, device: &wgpu::Device, shadow_map: &wgpu::TextureView, side: u32) {
-        if self.map.as_ref().is_none_or(|m| m.texture.width() != side) {
-            self.map = Some(ColorTarget::storage(device, "shadow moments", side, side, FORMAT));
+        let layers = shadow_map.texture().depth_or_array_layers();
+        let stale = |m: &ColorTarget| m.texture.width() != side || m.texture.depth_or_array_layers() < layers;
+        if self.map.as_ref().is_none_or(stale) {
+            self.map = Some(ColorTarget::storage_layers(device, "shadow moments", side, layers, FORMAT));
         }
         let view = &self.map.as_ref().expect("made above").view;
         self.group = Some(self.pass.make_group(
@@ -221,17 +229,30 @@ impl ShadowMomentsPass {
         self.made = None;
     }
 
-    /// Schedules the map to be remade at the next record unless it already holds `key`.
-    pub fn prepare(&mut self, queue: &wgpu::Queue, key: MomentsKey, mapping: DepthToMetres, k: f32) {
+    /// Schedules the map to be remade at the next record unless it already holds `key`:
+    /// the first `cascades.len()` layers, each read with its cascade's depth mapping
+    /// (`mapping` is cascade 0's; a cascade's depth d maps to cascade 0's as
+    /// (d − offset)/scale).
+    pub fn prepare(
+        &mut self,
+        queue: &wgpu::Queue,
+        key: MomentsKey,
+        mapping: DepthToMetres,
+        k: f32,
+        cascades: &[CascadeUniform],
+    ) {
         if key.shadow_version.is_some() && self.made == Some(key) {
             self.due = None;
             return;
         }
         let side = self.map.as_ref().map_or(0, |m| m.texture.width());
-        self.params.write(
-            queue,
-            &MomentsParams { affine: [mapping.scale, mapping.offset, k, 0.0], size: [key.factor, side, side, 0] },
-        );
+        let mut layers = [[0.0; 4]; MAX_CASCADES];
+        for (l, c) in layers.iter_mut().zip(cascades) {
+            let (s, o) = (c.scale[2], c.offset[2]);
+            *l = [mapping.scale / s, mapping.offset - mapping.scale * o / s, 0.0, 0.0];
+        }
+        let size = [key.factor, side, side, cascades.len() as u32];
+        self.params.write(queue, &MomentsParams { affine: [0.0, 0.0, k, 0.0], size, layers });
         self.due = Some(key);
     }
 
@@ -247,7 +268,7 @@ impl ShadowMomentsPass {
             .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("shadow moments"), timestamp_writes: ts });
         self.pass.bind(&mut p, frame, group);
         let side = map.texture.width();
-        p.dispatch_workgroups(side.div_ceil(8), side.div_ceil(8), 1);
+        p.dispatch_workgroups(side.div_ceil(8), side.div_ceil(8), due.layers);
         self.made = Some(due);
     }
 

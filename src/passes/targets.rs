@@ -20,6 +20,25 @@ impl ColorTarget {
         Self::with_usage(device, label, (width, height), format, wgpu::TextureUsages::STORAGE_BINDING)
     }
 
+    /// The same with `layers` layers (a spare where [`crate::gpu::array_layers`] needs
+    /// one), viewed as one array.
+    pub fn storage_layers(
+        device: &wgpu::Device,
+        label: &str,
+        side: u32,
+        layers: u32,
+        format: wgpu::TextureFormat,
+    ) -> Self {
+        let side = side.max(1);
+        let layers = crate::gpu::array_layers(side, side, layers);
+        let mut t = Self::layered(device, label, (side, side, layers), format, wgpu::TextureUsages::STORAGE_BINDING);
+        t.view = t.texture.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        });
+        t
+    }
+
     fn with_usage(
         device: &wgpu::Device,
         label: &str,
@@ -27,9 +46,19 @@ impl ColorTarget {
         format: wgpu::TextureFormat,
         usage: wgpu::TextureUsages,
     ) -> Self {
+        Self::layered(device, label, (width, height, 1), format, usage)
+    }
+
+    fn layered(
+        device: &wgpu::Device,
+        label: &str,
+        (width, height, layers): (u32, u32, u32),
+        format: wgpu::TextureFormat,
+        usage: wgpu::TextureUsages,
+    ) -> Self {
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some(label),
-            size: wgpu::Extent3d { width: width.max(1), height: height.max(1), depth_or_array_layers: 1 },
+            size: wgpu::Extent3d { width: width.max(1), height: height.max(1), depth_or_array_layers: layers },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,

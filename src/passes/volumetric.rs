@@ -38,13 +38,12 @@ pub struct MarchPass {
 impl MarchPass {
     /// The pipeline, writing `format`.
     pub fn new(device: &wgpu::Device, frame: &wgpu::BindGroupLayout, format: wgpu::TextureFormat) -> Self {
-        let depth = wgpu::TextureSampleType::Depth;
         let desc = FullscreenDesc {
             label: "volumetric march",
             module: "volumetric",
             entries: &[
                 entry::linear_depth(0),
-                entry::texture(1, depth, wgpu::TextureViewDimension::D2),
+                entry::shadow_map(1),
                 entry::sampler(2, wgpu::SamplerBindingType::Comparison),
                 entry::texture(
                     3,
@@ -55,7 +54,7 @@ impl MarchPass {
                 // (6): see `targets::Params`.
                 uniform_params_entry(4),
                 // The shadow map read as depths, for `volumetric.soft_shadows`.
-                entry::texture(5, wgpu::TextureSampleType::Float { filterable: false }, wgpu::TextureViewDimension::D2),
+                entry::shadow_texels(5),
                 params_entry(6),
             ],
             targets: &[Some(format.into())],

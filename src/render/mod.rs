@@ -9,7 +9,7 @@
 pub mod forward_cache;
 pub mod shadow_cache;
 
-use crate::frame::{FrameHistory, FrameInfo};
+use crate::frame::{FrameHistory, FrameInfo, MAX_CASCADES};
 use crate::gpu::{GpuContext, GpuError, GpuProfiler};
 use crate::passes::resolve::{CaptureTargets, ResolveBinding, ResolvePass, ResolveTarget, CAPTURE_FORMAT};
 use crate::passes::targets::ColorTarget;
@@ -156,6 +156,8 @@ pub struct Renderer {
     shadow_cache: Option<ShadowCache>,
     /// Whether the last frame reused the shadow map instead of redrawing it.
     pub shadow_cached: bool,
+    /// Which cascades the last frame redrew (the rest kept their layer).
+    pub shadow_redraw: [bool; MAX_CASCADES],
     /// Shadow-map draws so far ([`FrameInfo::shadow_version`]).
     shadow_draws: u64,
     /// Whether the last frame reused the shadowed spots' maps (same as `shadow_cached`,
@@ -198,7 +200,8 @@ impl Renderer {
             (SceneGpu::new(device, &scene, materials), FrameBindings::new(device, &ctx.queue))
         })?;
         let shadow = ctx.creating("shadow pass", || {
-            ShadowPass::new(device, &frame, &scene_gpu, settings.shadow.resolution, settings.shadow.slope_bias)
+            let sh = &settings.shadow;
+            ShadowPass::new(device, &frame, &scene_gpu, sh.resolution, sh.cascades, sh.slope_bias)
         })?;
         let light_shadow =
             ctx.creating("light shadow maps", || light_shadow_pass(device, &frame, &scene_gpu, settings))?;
@@ -237,6 +240,7 @@ impl Renderer {
             history: FrameHistory::NONE,
             shadow_cache: None,
             shadow_cached: false,
+            shadow_redraw: [false; MAX_CASCADES],
             shadow_draws: 0,
             light_shadows_cached: false,
             forward_cache: None,
@@ -262,6 +266,7 @@ impl Renderer {
             size: self.targets.size(),
             linear_depth: &self.targets.linear_depth_view,
             shadow_map: &self.shadow.view,
+            shadow_cascades: self.shadow.cascades() as u32,
             shadow_depth: ShadowDepth::Standard,
             shadow_generation: self.shadow_generation,
             target_generation: self.target_generation,
@@ -305,10 +310,12 @@ impl Renderer {
         }
         place_file_camera(&mut settings, &self.scene, self.scene_file.as_ref());
         let settings = &settings;
-        if scene_changed || !self.shadow.matches(settings.shadow.resolution, settings.shadow.slope_bias) {
-            let (resolution, slope) = (settings.shadow.resolution, settings.shadow.slope_bias);
-            self.shadow = ctx
-                .creating("shadow map", || ShadowPass::new(device, &self.frame, &self.scene_gpu, resolution, slope))?;
+        let sh = &settings.shadow;
+        if scene_changed || !self.shadow.matches(sh.resolution, sh.cascades, sh.slope_bias) {
+            let (resolution, cascades, slope) = (sh.resolution, sh.cascades, sh.slope_bias);
+            self.shadow = ctx.creating("shadow map", || {
+                ShadowPass::new(device, &self.frame, &self.scene_gpu, resolution, cascades, slope)
+            })?;
             self.forward.bind(device, &self.scene_gpu, &self.shadow.view);
             self.shadow_generation += 1;
         }
@@ -404,14 +411,15 @@ impl Renderer {
         self.history = self.history.with_stillness(&info.camera, self.wind != 0.0);
         info.history = self.history;
         self.history = self.history.next(info.camera);
-        let reuse = self.shadow_cache.filter(|_| self.settings.shadow.cache).and_then(|c| {
+        let kept = self.shadow_cache.filter(|_| self.settings.shadow.cache).map_or([None; MAX_CASCADES], |c| {
             let res = self.settings.shadow.resolution;
             c.reusable(&info.shadow, self.shadow_generation, self.time_s, self.wind, &self.scene.bounds, res)
         });
-        if let Some(frustum) = reuse {
-            info.shadow = frustum;
+        for (frustum, kept) in info.shadow.frusta.iter_mut().zip(kept) {
+            *frustum = kept.unwrap_or(*frustum);
         }
-        self.shadow_cached = reuse.is_some();
+        self.shadow_redraw = std::array::from_fn(|c| c < info.shadow.count && kept[c].is_none());
+        self.shadow_cached = !self.shadow_redraw.contains(&true);
         self.shadow_draws += !self.shadow_cached as u64;
         info.shadow_version = Some(self.shadow_draws);
         // Forward aerial perspective starts where the volumetric march stops, whichever
@@ -430,8 +438,10 @@ impl Renderer {
         self.scene_gpu.sort_foliage_for_sun(&ctx.queue, &self.scene, info.sun_direction);
         self.profiler.begin_frame();
         if !self.shadow_cached {
-            self.shadow.record(&mut enc, &self.frame, &self.scene_gpu, self.profiler.render_pass("shadow"));
-            self.shadow_cache = Some(ShadowCache::new(info.shadow, self.shadow_generation, self.time_s, self.wind));
+            let ts = self.profiler.render_pass("shadow");
+            let layers = (&info.shadow.frusta[..], &self.shadow_redraw[..]);
+            self.shadow.record(&mut enc, &ctx.queue, &self.frame, &self.scene_gpu, layers, ts);
+            self.shadow_cache = Some(ShadowCache::new(&info.shadow, self.shadow_generation, self.time_s, self.wind));
         }
         let spots = shadowed_lights(&self.settings);
         let swaying_at = crate::frame::swaying_leaves(self.time_s, self.wind);
@@ -558,7 +568,8 @@ impl Renderer {
         let shadow = &self.settings.shadow;
         let mut out = Vec::new();
         if !self.shadow_cached {
-            out.push(PassWork::geometry("shadow", (shadow.resolution as u64).pow(2)));
+            let layers = self.shadow_redraw.iter().filter(|r| **r).count() as u64;
+            out.push(PassWork::geometry("shadow", layers * (shadow.resolution as u64).pow(2)));
         }
         let spots = shadowed_lights(&self.settings) as u64;
         if spots > 0 && !self.light_shadows_cached {

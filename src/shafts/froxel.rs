@@ -287,7 +287,6 @@ pub struct FroxelShafts {
 impl FroxelShafts {
     /// The pipelines; volumes are allocated at the first configure.
     pub fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout) -> Self {
-        let depth = wgpu::TextureSampleType::Depth;
         let inject = ComputePass::new(
             device,
             "froxel injection",
@@ -296,14 +295,18 @@ impl FroxelShafts {
             frame_layout,
             &[
                 uniform_params_entry(0),
-                entry::texture(1, depth, wgpu::TextureViewDimension::D2),
+                entry::shadow_map(1),
                 entry::sampler(2, wgpu::SamplerBindingType::Comparison),
                 volume_entry(3, true),
                 entry::sampler(4, wgpu::SamplerBindingType::Filtering),
                 storage_3d(5),
                 uniform_params_entry(6),
                 params_entry(7),
-                entry::texture(8, wgpu::TextureSampleType::Float { filterable: false }, wgpu::TextureViewDimension::D2),
+                entry::texture(
+                    8,
+                    wgpu::TextureSampleType::Float { filterable: false },
+                    wgpu::TextureViewDimension::D2Array,
+                ),
             ],
         );
         // Variant bits 1 MEDIUM_VARIES, 2 LIGHTS, 4 PREFILTERED (see `prepare`).
@@ -425,7 +428,7 @@ impl FroxelShafts {
             [0.0; 3]
         };
         let previous = info.history.previous.unwrap_or(info.camera);
-        let bias = self.toward_sun * 2.0 * info.shadow.texel_size / info.shadow.depth_range;
+        let bias = self.toward_sun * 2.0 * info.shadow.first().texel_size / info.shadow.first().depth_range;
         let clamp = (info.history.still_frames == 0) as u32 as f32;
         let integration = match f.integration {
             FroxelIntegration::Analytic => 0,
@@ -521,15 +524,17 @@ impl ShaftTechnique for FroxelShafts {
         let prefiltered = f.shadow == FroxelShadow::Prefiltered;
         self.inject.variant =
             varies as usize | (!settings.lights.is_empty() as usize) << 1 | (prefiltered as usize) << 2;
-        self.depth_to_metres = DepthToMetres::new(info.shadow.depth_range, self.toward_sun);
+        self.depth_to_metres = DepthToMetres::new(info.shadow.first().depth_range, self.toward_sun);
         if prefiltered {
             let m = self.depth_to_metres;
             let key = MomentsKey {
                 shadow_version: info.shadow_version,
                 factor: f.shadow_downsample,
                 exponent_bits: f.shadow_exponent.to_bits(),
+                layers: info.shadow.count as u32,
             };
-            self.moments.prepare(queue, key, m, f.shadow_exponent);
+            let cascades = info.shadow.uniforms();
+            self.moments.prepare(queue, key, m, f.shadow_exponent, &cascades[..info.shadow.count]);
         }
         self.integrate.variant = varies as usize;
         self.last = Some(self.write_params(queue, settings, info, weight));

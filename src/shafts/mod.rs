@@ -94,8 +94,10 @@ pub struct FrameInputs<'a> {
     pub size: (u32, u32),
     /// Linear view depth (R32Uint holding f32 bits, metres, sky at the far plane).
     pub linear_depth: &'a wgpu::TextureView,
-    /// The sun's shadow map (a depth texture).
+    /// The sun's shadow map (a depth texture array, a layer per cascade).
     pub shadow_map: &'a wgpu::TextureView,
+    /// The cascades the map holds (its first layers), 1 to [`crate::frame::MAX_CASCADES`].
+    pub shadow_cascades: u32,
     /// Which comparison means "lit" in it.
     pub shadow_depth: ShadowDepth,
     /// Increments whenever the shadow map texture is replaced.

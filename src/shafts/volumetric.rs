@@ -214,7 +214,7 @@ impl ShaftTechnique for VolumetricShafts {
             Jitter::Interleaved => 3,
         };
         // Two shadow texels of depth, toward the sun.
-        let bias = self.toward_sun * 2.0 * info.shadow.texel_size / info.shadow.depth_range;
+        let bias = self.toward_sun * 2.0 * info.shadow.first().texel_size / info.shadow.first().depth_range;
         let (low_w, low_h) = self.raw.size();
         let tuning = (v.history_weight, v.disocclusion_tolerance);
         self.accumulate = self.temporal.begin_frame(queue, info, v.temporal, self.history_index, tuning);

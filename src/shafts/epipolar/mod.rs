@@ -183,6 +183,8 @@ struct Key {
     /// Split rounds: until runs are one sample long.
     rounds: u32,
     shadow_resolution: u32,
+    /// The sun's cascades: a tree row per slice and cascade.
+    cascades: u32,
     shadow_generation: u64,
     target_generation: u64,
     compare: wgpu::CompareFunction,
@@ -317,7 +319,10 @@ impl EpipolarShafts {
         let coords = t("epipolar coords", grid, PRECISE);
         let coarse = t("epipolar coarse", grid, LIGHT);
         let sources = [t("epipolar sources", grid, SOURCES), t("epipolar sources split", grid, SOURCES)];
-        let trees = [t("epipolar tree fine", (widths[0], n), TREE), t("epipolar tree coarse", (widths[1], n), TREE)];
+        // A row per slice and cascade.
+        let rows = n * key.cascades;
+        let trees =
+            [t("epipolar tree fine", (widths[0], rows), TREE), t("epipolar tree coarse", (widths[1], rows), TREE)];
         let marched = Target::with_usage(device, "epipolar marched", grid, RAYS, wgpu::TextureUsages::STORAGE_BINDING);
         let buffer = |label, size, usage| {
             device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
@@ -491,6 +496,7 @@ impl ShaftTechnique for EpipolarShafts {
             levels: tree_levels(settings),
             rounds: split_rounds(settings),
             shadow_resolution: inputs.shadow_map.texture().width(),
+            cascades: inputs.shadow_cascades,
             shadow_generation: inputs.shadow_generation,
             target_generation: inputs.target_generation,
             compare: inputs.shadow_depth.lit_compare(),
@@ -546,7 +552,7 @@ impl ShaftTechnique for EpipolarShafts {
                 e.refinement_threshold,
                 v.max_distance,
                 v.shadow_contrast,
-                self.toward_sun * 2.0 * info.shadow.texel_size / info.shadow.depth_range,
+                self.toward_sun * 2.0 * info.shadow.first().texel_size / info.shadow.first().depth_range,
             ],
             epipole: [epipole.x as f32, epipole.y as f32, in_front as u32 as f32, 0.0],
             march: [resolution, most, key.levels, e.fallback_samples],
@@ -686,7 +692,8 @@ impl ShaftTechnique for EpipolarShafts {
                 .bounded(),
         ];
         if e.min_max && !key.stochastic {
-            let [fine, coarse] = level_widths(key.shadow_resolution, key.levels).map(|w| w as u64 * n);
+            let rows = n * key.cascades as u64;
+            let [fine, coarse] = level_widths(key.shadow_resolution, key.levels).map(|w| w as u64 * rows);
             // Each fine node gathers the 2 × 2 texels around each of its sections' midpoints.
             let gathers = fine << FINE_LEVEL.min(key.levels);
             let coarse_reads = fine;

@@ -9,6 +9,9 @@ use crate::scene::{Aabb, Camera, Sun};
 use crate::settings::{DebugView, Settings, ShadowSoftness};
 use glam::{DVec3, Mat4, Vec2, Vec3, Vec4};
 
+pub mod cascades;
+pub use cascades::{CascadeUniform, ShadowCascades, MAX_CASCADES};
+
 /// Mirrors `struct Frame` in shaders/common.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
@@ -77,6 +80,10 @@ pub struct FrameUniforms {
     pub light_count: [u32; 4],
     /// The local lights (`lights`), the first `light_count.x` in use.
     pub lights: [LocalLightUniform; crate::settings::MAX_LIGHTS],
+    /// x: the sun's shadow cascades in use; yzw: unused.
+    pub cascade_count: [f32; 4],
+    /// The sun's cascades relative to cascade 0, whose matrix is `light_view_proj`.
+    pub cascades: [CascadeUniform; MAX_CASCADES],
 }
 
 /// One local light ([`crate::atmosphere::local_light::LocalLight`]); mirrors `struct
@@ -365,8 +372,8 @@ pub struct FrameInfo {
     pub sun_transmittance: Vec3,
     /// The Preetham sky for this sun and turbidity.
     pub sky: PreethamSky,
-    /// The sun's shadow frustum.
-    pub shadow: ShadowFrustum,
+    /// The sun's shadow cascades (one for a single map).
+    pub shadow: ShadowCascades,
     /// Scattering and extinction of the air the shafts are made of, computed once per
     /// frame from `atmosphere` settings (or given by a library caller).
     pub medium: Coefficients,
@@ -386,7 +393,7 @@ impl FrameInfo {
         let sun = Sun::from_settings(&settings.sun);
         let sun_transmittance = sunlight::sun_transmittance(&settings.atmosphere, sun.elevation_deg as f64).as_vec3();
         let sun_color = sun_transmittance * settings.atmosphere.sun_intensity * sun.above_horizon();
-        let shadow = fit_shadow(&camera, sun.direction(), bounds, casters, &settings.shadow);
+        let shadow = ShadowCascades::fit(&camera, sun.direction(), bounds, casters, &settings.shadow);
         let medium = Coefficients::from_settings(&settings.atmosphere);
         Self::from_parts(settings, (width, height), camera, sun, sun_color, shadow, medium)
             .with_sun_transmittance(sun_transmittance)
@@ -401,7 +408,7 @@ impl FrameInfo {
         camera: Camera,
         sun: Sun,
         sun_color: Vec3,
-        shadow: ShadowFrustum,
+        shadow: ShadowCascades,
         medium: Coefficients,
     ) -> Self {
         let dir = sun.direction();
@@ -442,6 +449,7 @@ impl FrameInfo {
     ) -> FrameUniforms {
         let vp = self.camera.view_proj();
         let sh = &settings.shadow;
+        let first = self.shadow.first();
         let (zenith, horizon) = self.ambient_sky();
         let clear = Coefficients::clear_air(&settings.atmosphere);
         let f = |v: f64| v as f32;
@@ -454,13 +462,14 @@ impl FrameInfo {
             DebugView::Shadow => 1.0,
             DebugView::Albedo => 2.0,
             DebugView::Normal => 3.0,
+            DebugView::Cascades => 4.0,
         };
         let (volume_count, volumes) = volume_uniforms(settings, self.sun_direction);
         let (light_count, lights) = light_uniforms(settings);
         FrameUniforms {
             view_proj: vp.to_cols_array_2d(),
             inv_view_proj: vp.inverse().to_cols_array_2d(),
-            light_view_proj: self.shadow.view_proj.to_cols_array_2d(),
+            light_view_proj: first.view_proj.to_cols_array_2d(),
             camera_pos: self.camera.position.extend(self.camera.near).to_array(),
             camera_fwd: self.camera.forward().extend(self.camera.far).to_array(),
             sun_dir: self.sun_direction.extend(cos_radius).to_array(),
@@ -468,9 +477,9 @@ impl FrameInfo {
             sky_zenith: zenith.extend(0.0).to_array(),
             sky_horizon: horizon.extend(0.0).to_array(),
             shadow: [
-                self.shadow.texel_size,
+                first.texel_size,
                 sh.normal_offset,
-                sh.constant_bias * self.shadow.texel_size / self.shadow.depth_range,
+                sh.constant_bias * first.texel_size / first.depth_range,
                 sh.pcf_radius as f32,
             ],
             shading: [
@@ -486,15 +495,15 @@ impl FrameInfo {
             aerial_rayleigh: clear.beta_rayleigh.as_vec3().extend(aerial_start).to_array(),
             aerial_mie: clear.beta_mie.as_vec3().extend(f(clear.mie_g)).to_array(),
             sun_disk: self.sun_disk(settings),
-            shadow_x: self.shadow.axis(0).to_array(),
-            shadow_y: self.shadow.axis(1).to_array(),
+            shadow_x: first.axis(0).to_array(),
+            shadow_y: first.axis(1).to_array(),
             shadow_soft: [
                 (sh.softness == ShadowSoftness::SunDisk) as u32 as f32,
                 sh.sun_disk_taps as f32,
                 sh.blocker_taps as f32,
                 if settings.volumetric.soft_shadows { settings.volumetric.soft_shadow_taps as f32 } else { 0.0 },
             ],
-            shadow_depth: [self.shadow.depth_range * self.shadow.depth_sign, self.shadow.caster_top, 0.0, 0.0],
+            shadow_depth: [first.depth_range * first.depth_sign, first.caster_top, 0.0, 0.0],
             haze: match crate::atmosphere::HeightFog::from_settings(&settings.atmosphere) {
                 Some(fog) => {
                     let h = if fog.scale_height.is_finite() { f(fog.scale_height) } else { 0.0 };
@@ -507,6 +516,8 @@ impl FrameInfo {
             volumes,
             light_count,
             lights,
+            cascade_count: [self.shadow.count as f32, 0.0, 0.0, 0.0],
+            cascades: self.shadow.uniforms(),
         }
     }
 
@@ -515,7 +526,7 @@ impl FrameInfo {
     fn sun_disk(&self, settings: &Settings) -> [f32; 4] {
         let radius = (self.sun.angular_diameter_deg.to_radians() * 0.5).tan();
         let eclipse = Eclipse::from_settings(&settings.sun);
-        let (x, y) = (self.shadow.axis(0).truncate(), self.shadow.axis(1).truncate());
+        let (x, y) = (self.shadow.first().axis(0).truncate(), self.shadow.first().axis(1).truncate());
         let moon = if eclipse.magnitude > 0.0 {
             let m = eclipse.moon_offset(self.sun_direction.as_dvec3()).as_vec3();
             Vec2::new(m.dot(x), m.dot(y))
@@ -542,11 +553,9 @@ impl FrameInfo {
     }
 }
 
-/// Fits the sun's orthographic frustum to the camera's view out to `max_distance`,
-/// clipped to the scene, with depth covering every caster. Across the light, only the
-/// casters' footprint can hold shadow, so the window is clipped to it too: on the
-/// avenue that is a strip a few tens of metres wide instead of the whole view. The
-/// window is snapped to whole texels so shadows do not shimmer as the camera moves.
+/// Fits the sun's orthographic frustum to the camera's view out to `max_distance`: the
+/// single map of `shadow.cascades = 1`, which is [`cascades::fit_slice`] over the whole
+/// range.
 pub fn fit_shadow(
     camera: &Camera,
     to_sun: Vec3,
@@ -554,77 +563,6 @@ pub fn fit_shadow(
     casters: &Aabb,
     settings: &crate::settings::ShadowSettings,
 ) -> ShadowFrustum {
-    let (max_distance, resolution) = (settings.max_distance, settings.resolution);
-    let up = if to_sun.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
-    let light_view = glam::camera::rh::view::look_to_mat4(Vec3::ZERO, -to_sun, up);
-    let slice = view_slice_bounds(camera, max_distance.min(camera.far));
-    let clipped = Aabb { min: slice.min.max(bounds.min), max: slice.max.min(bounds.max) };
-    let region = if clipped.is_empty() { *bounds } else { clipped };
-    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    for c in region.corners() {
-        let p = light_view.transform_point3(c);
-        lo = lo.min(p);
-        hi = hi.max(p);
-    }
-    if !casters.is_empty() {
-        let (mut clo, mut chi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-        for c in casters.corners() {
-            let p = light_view.transform_point3(c);
-            clo = clo.min(p);
-            chi = chi.max(p);
-        }
-        let (nlo, nhi) = (lo.max(clo), hi.min(chi));
-        if nlo.x < nhi.x && nlo.y < nhi.y {
-            (lo, hi) = (nlo, nhi);
-        }
-    }
-    let (mut zlo, mut zhi) = (f32::INFINITY, f32::NEG_INFINITY);
-    for c in bounds.corners() {
-        let z = light_view.transform_point3(c).z;
-        zlo = zlo.min(z);
-        zhi = zhi.max(z);
-    }
-    // Independent x and y extents: a low sun squeezes the view into a thin band of
-    // light space, and a square window would waste most of the map on it.
-    let ex = (hi.x - lo.x).max(1.0);
-    let ey = (hi.y - lo.y).max(1.0);
-    let (tx, ty) = (ex / resolution as f32, ey / resolution as f32);
-    let snap = |v: f32, t: f32| (v / t).floor() * t;
-    let (left, bottom) = (snap(lo.x, tx), snap(lo.y, ty));
-    let (right, top) = (left + ex + tx, bottom + ey + ty);
-    let texel = ((right - left) / resolution as f32).max((top - bottom) / resolution as f32);
-    // Looking down -z: near/far are distances, with a margin so nothing clips.
-    let (near, far) = (-zhi - 1.0, -zlo + 1.0);
-    let proj = glam::camera::rh::proj::directx::orthographic(left, right, bottom, top, near, far);
-    let caster_top = if casters.is_empty() {
-        0.0
-    } else {
-        let top = casters.corners().iter().map(|c| light_view.transform_point3(*c).z).fold(f32::NEG_INFINITY, f32::max);
-        ((-top - near) / (far - near)).clamp(0.0, 1.0)
-    };
-    ShadowFrustum {
-        view_proj: proj * light_view,
-        texel_size: texel,
-        depth_range: far - near,
-        caster_top,
-        depth_sign: 1.0,
-    }
-}
-
-/// The box around the view out to `distance`, the eye included: rays start at the eye,
-/// and the stretch before the near plane must be in the shadow map too, or it reads as
-/// lit (a narrow view under an overhead sun showed it).
-fn view_slice_bounds(camera: &Camera, distance: f32) -> Aabb {
-    let inv = camera.view_proj().inverse();
-    let far_depth = camera.project(camera.position + camera.forward() * distance).map_or(0.0, |p| p.1);
-    let mut b = Aabb::EMPTY.grow(camera.position);
-    for z in [1.0, far_depth] {
-        for (x, y) in [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {
-            let p = inv * Vec4::new(x, y, z, 1.0);
-            let p = p.truncate() / p.w;
-            b.min = b.min.min(p);
-            b.max = b.max.max(p);
-        }
-    }
-    b
+    let slice = cascades::ViewSlice { from: 0.0, to: settings.max_distance.min(camera.far), quantize: false };
+    cascades::fit_slice(camera, to_sun, bounds, casters, settings.resolution, slice)
 }
