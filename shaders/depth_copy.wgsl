@@ -1,10 +1,14 @@
-// A depth texture's values as f32 bits in an R32Uint target, for readback where the
-// backend cannot copy depth textures to buffers (GL). The depth is bound as unfilterable
-// float: GLSL loads from float textures, not from depth ones.
+// One layer of a layered depth texture's values as f32 bits in an R32Uint target, for
+// readback where the backend cannot copy depth textures to buffers (GL). The depth is
+// bound as unfilterable float: GLSL loads from float textures, not from depth ones. The
+// whole array is bound, as GL binds it (its layers cannot be viewed one by one).
 
-@group(0) @binding(0) var depth: texture_2d<f32>;
+@group(0) @binding(0) var depth: texture_2d_array<f32>;
+
+// The layer to read.
+override LAYER: u32 = 0u;
 
 @fragment
 fn fs_main(in: FullscreenOut) -> @location(0) u32 {
-    return bitcast<u32>(textureLoad(depth, vec2<i32>(in.clip.xy), 0).r);
+    return bitcast<u32>(textureLoad(depth, vec2<i32>(in.clip.xy), LAYER, 0).r);
 }

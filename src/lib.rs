@@ -29,7 +29,8 @@ pub struct ReadmeDoctests;
 
 pub use gpu::{GpuContext, GpuError};
 pub use library::{
-    AppFrame, CameraInput, Haze, LibraryError, LightShafts, Medium, ShadowInput, ShaftOptions, SunInput,
+    AppFrame, CameraInput, CascadeInput, Cascades, Haze, LibraryError, LightShafts, Medium, ShadowInput, ShaftOptions,
+    SunInput,
 };
 pub use render::Renderer;
 pub use scene::DepthConvention;

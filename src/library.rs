@@ -12,12 +12,12 @@
 //! #          color: &wgpu::TextureView, depth: &wgpu::TextureView, shadow: &wgpu::TextureView,
 //! #          out: &wgpu::TextureView, view: glam::Mat4, proj: glam::Mat4, light: glam::Mat4)
 //! # -> Result<(), komorebi::LibraryError> {
-//! use komorebi::{AppFrame, CameraInput, DepthConvention, LightShafts, ShadowInput, ShaftOptions, SunInput};
+//! use komorebi::{AppFrame, CameraInput, Cascades, DepthConvention, LightShafts, ShadowInput, ShaftOptions, SunInput};
 //! let mut shafts = LightShafts::new(device, queue, &ShaftOptions::default(), wgpu::TextureFormat::Rgba16Float)?;
 //! shafts.render(device, queue, encoder, &AppFrame {
 //!     color, depth,
 //!     camera: CameraInput { view, projection: proj, near: 0.1, far: 200.0, depth: DepthConvention::Standard },
-//!     shadow: ShadowInput { map: shadow, light_view_proj: light, depth: DepthConvention::Standard },
+//!     shadow: ShadowInput { map: shadow, light_view_proj: light, depth: DepthConvention::Standard, cascades: Cascades::NONE },
 //!     sun: SunInput { direction: glam::Vec3::new(0.3, 0.8, -0.5), illuminance: glam::Vec3::splat(100.0) },
 //!     output: out,
 //! })?;
@@ -25,7 +25,7 @@
 //! ```
 
 use crate::atmosphere::Coefficients;
-use crate::frame::{FrameHistory, FrameInfo, ShadowCascades, ShadowFrustum};
+use crate::frame::{FrameHistory, FrameInfo, ShadowCascades, ShadowFrustum, MAX_CASCADES};
 use crate::gpu::{GpuError, GpuProfiler};
 use crate::passes::linear_depth::LinearDepthPass;
 use crate::passes::resolve::{ResolveBinding, ResolvePass, ResolveTarget};
@@ -52,9 +52,24 @@ pub enum LibraryError {
     /// A texture lacks a usage the library needs.
     #[error("the {input} was created without wgpu::TextureUsages::{usage}; add it to the texture's usage")]
     Usage { input: &'static str, usage: &'static str },
-    /// The sun's shadow projection is not orthographic.
-    #[error("the sun's light_view_proj is not an orthographic projection; pass the directional shadow map's orthographic view-projection")]
-    ShadowProjection,
+    /// A cascade's shadow projection is not orthographic.
+    #[error("cascade {cascade}'s light_view_proj is not an orthographic projection; pass the directional shadow map's orthographic view-projection")]
+    ShadowProjection { cascade: usize },
+    /// More cascades than Komorebi reads.
+    #[error("{count} shadow cascades were given; pass at most {max}")]
+    CascadeCount { count: usize, max: usize },
+    /// Fewer map layers than cascades.
+    #[error("the shadow map's texture has {layers} layers for {cascades} cascades; give it one layer per cascade")]
+    CascadeLayers { cascades: usize, layers: u32 },
+    /// A cascade that looks along another light direction than the first.
+    #[error("cascade {cascade}'s light_view_proj looks along another direction than cascade 0's; each cascade must be an orthographic window of one light view")]
+    CascadeDirection { cascade: usize },
+    /// Far bounds that do not rise, or a bad overlap.
+    #[error("cascade far bounds {bounds:?} with overlap {overlap}: the bounds before the last must be positive, finite and rising, the overlap 0 to 0.5")]
+    CascadeBounds { bounds: Vec<f32>, overlap: f32 },
+    /// A single-layer shadow map on the GL backend that cannot be copied into an array.
+    #[error("on the GL backend a single shadow map is copied into a texture array each frame: give it wgpu::TextureUsages::COPY_SRC and format Depth16Unorm or Depth32Float (it is {format:?}), or pass a texture of two or more layers")]
+    GlSingleLayer { format: wgpu::TextureFormat },
     /// Near and far planes out of order, zero or not finite.
     #[error("camera planes near = {near}, far = {far}: they must be finite with 0 < near < far")]
     Planes { near: f32, far: f32 },
@@ -170,16 +185,55 @@ pub struct CameraInput {
     pub depth: DepthConvention,
 }
 
-/// The application's directional shadow map: a depth texture rendered with the
-/// orthographic `light_view_proj`, in either depth convention.
+/// The application's directional shadow map, in either depth convention: one map over
+/// the whole view, or cascades in the form Bevy hands them over in (its `Cascades` and
+/// `CascadeShadowConfig`): one depth texture array with a layer per cascade, a matrix per
+/// cascade, the view depths where they end and their overlap.
 #[derive(Clone, Copy, Debug)]
 pub struct ShadowInput<'a> {
-    /// The shadow map (Depth16Unorm, Depth24Plus or Depth32Float, TEXTURE_BINDING).
+    /// The shadow map (Depth16Unorm, Depth24Plus or Depth32Float, TEXTURE_BINDING): its
+    /// texture's layer i holds cascade i (a single map's texture has one layer).
     pub map: &'a wgpu::TextureView,
-    /// World to the map's clip space, orthographic.
+    /// World to the map's clip space, orthographic: the single map's, or the nearest
+    /// cascade's (layer 0).
     pub light_view_proj: Mat4,
     /// `Standard`: 0 nearest the sun; `Reversed`: 1 nearest the sun.
     pub depth: DepthConvention,
+    /// The cascades after the first; [`Cascades::NONE`] for a single map.
+    pub cascades: Cascades<'a>,
+}
+
+/// The cascades of a cascaded sun shadow map after its first (whose matrix is
+/// [`ShadowInput::light_view_proj`]). Every cascade must look along one light direction,
+/// each an orthographic window of it, as Bevy's and Komorebi's own do; at most
+/// [`crate::frame::MAX_CASCADES`] in all.
+#[derive(Clone, Copy, Debug)]
+pub struct Cascades<'a> {
+    /// Layers 1, 2, … of the map, nearest first: each one's matrix and where it ends.
+    pub rest: &'a [CascadeInput],
+    /// The view depth, metres along the camera's forward axis, where cascade 0 ends
+    /// (Bevy's `CascadeShadowConfig::bounds[0]`).
+    pub first_far_bound: f32,
+    /// The fraction of each cascade's span, at its end, that the next one covers too
+    /// (Bevy's `overlap_proportion`), 0 to 0.5: readers crossfade across it; 0 switches
+    /// at the bound.
+    pub overlap: f32,
+}
+
+impl Cascades<'_> {
+    /// A single map: no cascades after the first.
+    pub const NONE: Cascades<'static> = Cascades { rest: &[], first_far_bound: f32::INFINITY, overlap: 0.0 };
+}
+
+/// A cascade after the first of an application's sun shadow map.
+#[derive(Clone, Copy, Debug)]
+pub struct CascadeInput {
+    /// World to the cascade's clip space, orthographic (Bevy's `Cascade::clip_from_world`).
+    pub light_view_proj: Mat4,
+    /// The view depth, metres along the camera's forward axis, where the cascade ends
+    /// (Bevy's `CascadeShadowConfig::bounds`); the last cascade's is ignored: it reaches
+    /// as far as its map does.
+    pub far_bound: f32,
 }
 
 /// The sun: a unit vector toward it, and its illuminance reaching the scene in the
@@ -210,11 +264,61 @@ pub struct AppFrame<'a> {
     pub output: &'a wgpu::TextureView,
 }
 
-/// The views the current bindings were made for, to notice when the application swaps one.
+/// The views the current bindings were made for, to notice when the application swaps
+/// one, and the shadow map as its readers bind it.
 struct Bound {
     depth: wgpu::TextureView,
     shadow: wgpu::TextureView,
     color: wgpu::TextureView,
+    /// Every layer of the shadow map's texture as one array, or of `gl_copy`.
+    shadow_array: wgpu::TextureView,
+    /// On GL, a single-layer map's copy into two layers ([`crate::gpu::array_layers`]):
+    /// GL fixes a one-layer texture as `TEXTURE_2D`, which an array binding cannot read.
+    gl_copy: Option<wgpu::Texture>,
+}
+
+impl Bound {
+    /// The shadow map as an array: the application's texture itself, or on GL a copy of a
+    /// single-layer one.
+    fn shadow_array(
+        device: &wgpu::Device,
+        map: &wgpu::TextureView,
+    ) -> Result<(wgpu::TextureView, Option<wgpu::Texture>), LibraryError> {
+        let texture = map.texture();
+        let array = wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            aspect: wgpu::TextureAspect::DepthOnly,
+            ..Default::default()
+        };
+        let gl = device.adapter_info().backend == wgpu::Backend::Gl;
+        if !gl || texture.depth_or_array_layers() > 1 {
+            return Ok((texture.create_view(&array), None));
+        }
+        let format = texture.format();
+        let copyable = matches!(format, wgpu::TextureFormat::Depth16Unorm | wgpu::TextureFormat::Depth32Float);
+        if !copyable || !texture.usage().contains(wgpu::TextureUsages::COPY_SRC) {
+            return Err(LibraryError::GlSingleLayer { format });
+        }
+        let copy = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("shadow map as an array"),
+            size: wgpu::Extent3d { depth_or_array_layers: 2, ..texture.size() },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        Ok((copy.create_view(&array), Some(copy)))
+    }
+
+    /// Records the copy of a single-layer map on GL (nothing elsewhere).
+    fn copy_shadow(&self, encoder: &mut wgpu::CommandEncoder) {
+        if let Some(copy) = &self.gl_copy {
+            let source = self.shadow.texture();
+            encoder.copy_texture_to_texture(source.as_image_copy(), copy.as_image_copy(), source.size());
+        }
+    }
 }
 
 /// Komorebi's light shafts for an application's own frame. See the module docs.
@@ -237,6 +341,48 @@ pub struct LightShafts {
 }
 
 const DEPTH_FORMATS: &str = "Depth16Unorm, Depth24Plus or Depth32Float";
+
+/// The application's cascades as the frame's, each checked: orthographic, along cascade
+/// 0's light direction, the bounds rising. The last ends at the camera's `far`.
+fn cascades_of(input: &ShadowInput, far: f32) -> Result<ShadowCascades, LibraryError> {
+    let more = input.cascades.rest;
+    let count = 1 + more.len();
+    if count > MAX_CASCADES {
+        return Err(LibraryError::CascadeCount { count, max: MAX_CASCADES });
+    }
+    let map = input.map.texture();
+    let layers = map.depth_or_array_layers();
+    if (layers as usize) < count {
+        return Err(LibraryError::CascadeLayers { cascades: count, layers });
+    }
+    let matrices = std::iter::once(input.light_view_proj).chain(more.iter().map(|c| c.light_view_proj));
+    let ends = std::iter::once(input.cascades.first_far_bound).chain(more.iter().map(|c| c.far_bound));
+    let bounds: Vec<f32> = ends.take(count - 1).collect();
+    let overlap = input.cascades.overlap;
+    let rising = bounds.iter().all(|b| b.is_finite() && *b > 0.0) && bounds.windows(2).all(|w| w[0] < w[1]);
+    if !rising || !(0.0..=0.5).contains(&overlap) {
+        return Err(LibraryError::CascadeBounds { bounds, overlap });
+    }
+    let resolution = map.width().max(map.height());
+    let mut cascades: Option<ShadowCascades> = None;
+    for (i, m) in matrices.enumerate() {
+        let f = ShadowFrustum::from_light_matrix(m, resolution).ok_or(LibraryError::ShadowProjection { cascade: i })?;
+        let f = match input.depth {
+            DepthConvention::Standard => f,
+            DepthConvention::Reversed => f.reversed(),
+        };
+        let c = cascades.get_or_insert_with(|| ShadowCascades::single(f, far));
+        c.frusta[i..].fill(f);
+        c.far[i..].fill(bounds.get(i).map_or(far, |b| b.min(far)));
+    }
+    let mut cascades = cascades.expect("one cascade at least");
+    cascades.count = count;
+    cascades.blend = overlap;
+    match (1..count).find(|&i| !cascades.shares_rotation(i)) {
+        Some(cascade) => Err(LibraryError::CascadeDirection { cascade }),
+        None => Ok(cascades),
+    }
+}
 
 impl LightShafts {
     /// Builds the technique's pipelines for an HDR `output_format`.
@@ -323,6 +469,7 @@ impl LightShafts {
             info.uniforms(&self.settings, 0.0, 0.0, self.settings.volumetric.max_distance, self.haze_drift_m);
         queue.write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
         self.linear_depth_pass.prepare(queue, frame.camera.depth);
+        self.bound.as_ref().expect("bound above").copy_shadow(encoder);
         let (_, linear_view) = self.linear_depth.as_ref().expect("bound above");
         self.linear_depth_pass.record(encoder, &self.frame, linear_view, None);
         self.technique.prepare(queue, &self.settings, &info);
@@ -406,15 +553,8 @@ impl LightShafts {
             }
         }
         let camera = Camera::from_matrices(c.view, c.projection, c.near, c.far, c.depth);
-        let map = frame.shadow.map.texture();
-        let shadow = ShadowFrustum::from_light_matrix(frame.shadow.light_view_proj, map.width().max(map.height()))
-            .ok_or(LibraryError::ShadowProjection)?;
-        let shadow = match frame.shadow.depth {
-            DepthConvention::Standard => shadow,
-            DepthConvention::Reversed => shadow.reversed(),
-        };
+        let shadow = cascades_of(&frame.shadow, c.far)?;
         let sun = Sun::from_direction(frame.sun.direction, self.settings.sun.angular_diameter_deg);
-        let shadow = ShadowCascades::single(shadow, c.far);
         Ok(FrameInfo::from_parts(&self.settings, size, camera, sun, frame.sun.illuminance, shadow, self.medium))
     }
 
@@ -448,19 +588,23 @@ impl LightShafts {
                 })?;
             self.linear_depth_pass.bind(device, frame.depth);
             self.linear_depth = Some(linear);
+            let (shadow_array, gl_copy) = Bound::shadow_array(device, frame.shadow.map)?;
             self.bound = Some(Bound {
                 depth: frame.depth.clone(),
                 shadow: frame.shadow.map.clone(),
                 color: frame.color.clone(),
+                shadow_array,
+                gl_copy,
             });
             self.generation += 1;
         }
         let (_, linear_view) = self.linear_depth.as_ref().expect("allocated above");
+        let bound = self.bound.as_ref().expect("bound above");
         let inputs = FrameInputs {
             size,
             linear_depth: linear_view,
-            shadow_map: frame.shadow.map,
-            shadow_cascades: 1,
+            shadow_map: &bound.shadow_array,
+            shadow_cascades: 1 + frame.shadow.cascades.rest.len() as u32,
             shadow_depth: depth_convention,
             shadow_generation: self.generation,
             target_generation: self.generation,

@@ -39,7 +39,7 @@ enum Command {
     /// Write the paper's comparison figures (fig5, fig8, fig9, fig10) and the sun-disk figures (sunflecks, pinhole, eclipse) as labelled PNG grids.
     Compare(CompareArgs),
     /// Render the converged reference of a view (1024 samples, no jitter, full resolution,
-    /// 4096² shadow map) as 32-bit float EXR, with a PNG preview beside it.
+    /// four 4096² shadow cascades) as 32-bit float EXR, with a PNG preview beside it.
     Reference(ReferenceArgs),
     /// Write every pass's shaders as GLSL, HLSL, MSL, SPIR-V or WGSL (naga's back ends),
     /// one file per entry point, with an index.json of stages, bindings and sources.

@@ -10,7 +10,8 @@ use glam::{Vec2, Vec3};
 use komorebi::atmosphere::phase::henyey_greenstein;
 use komorebi::gpu::readback::{read_texture, Image};
 use komorebi::{
-    AppFrame, CameraInput, DepthConvention, GpuContext, LibraryError, LightShafts, ShadowInput, ShaftOptions, SunInput,
+    AppFrame, CameraInput, CascadeInput, Cascades, DepthConvention, GpuContext, LibraryError, LightShafts, ShadowInput,
+    ShaftOptions, SunInput,
 };
 
 const W: u32 = 96;
@@ -48,6 +49,7 @@ fn frame<'a>(scene: &'a app::OwnScene, color: &'a wgpu::TextureView, output: &'a
             map: &scene.shadow_view,
             light_view_proj: app::light_view_proj(),
             depth: DepthConvention::Standard,
+            cascades: Cascades::NONE,
         },
         sun: SunInput { direction: app::sun_direction(), illuminance: Vec3::splat(app::SUN_ILLUMINANCE) },
         output,
@@ -432,7 +434,12 @@ fn drawn_scene(ctx: &GpuContext) -> app::OwnScene {
 
 /// The scene's own shadow map, as drawn: standard depth.
 fn standard_shadow(scene: &app::OwnScene) -> ShadowInput<'_> {
-    ShadowInput { map: &scene.shadow_view, light_view_proj: app::light_view_proj(), depth: DepthConvention::Standard }
+    ShadowInput {
+        map: &scene.shadow_view,
+        light_view_proj: app::light_view_proj(),
+        depth: DepthConvention::Standard,
+        cascades: Cascades::NONE,
+    }
 }
 
 /// The shafts over black (L_in alone) of `lib` on the app's frame with the given depth
@@ -493,13 +500,18 @@ fn every_depth_format_and_a_reversed_shadow_map_give_the_same_shafts() {
                 &mut lib,
                 &scene,
                 &scene.depth_view,
-                ShadowInput { map: &map, light_view_proj, depth: convention },
+                ShadowInput { map: &map, light_view_proj, depth: convention, cascades: Cascades::NONE },
             );
             let e = relative(&got, &reference);
             println!("shadow map {format:?} {convention:?}: {:.3}% of the in-scatter", 100.0 * e);
             assert!(e < 0.01, "shadow map {format:?} {convention:?} differs by {:.2}%", 100.0 * e);
             if rev {
-                let wrong = ShadowInput { map: &map, light_view_proj, depth: DepthConvention::Standard };
+                let wrong = ShadowInput {
+                    map: &map,
+                    light_view_proj,
+                    depth: DepthConvention::Standard,
+                    cascades: Cascades::NONE,
+                };
                 let e = relative(&shafts_with(&ctx, &mut lib, &scene, &scene.depth_view, wrong), &reference);
                 assert!(e > 0.1, "a reversed map declared standard changes the shafts by only {:.2}%", 100.0 * e);
             }
@@ -620,4 +632,141 @@ fn cut_history_makes_the_next_frame_a_first_frame() {
     let fresh_first = shafts_with(&ctx, &mut fresh, &scene, &scene.depth_view, own);
     assert_eq!(fresh_first.data, first.data, "two instances' first frames agree");
     assert_eq!(after_cut.data, fresh_first.data, "the frame after cut_history is not a first frame");
+}
+
+/// A shadow map array of `layers` layers of the app's map size: layer 0 the app's own
+/// map, each later layer the app's map too (`copy_rest`) or cleared to the far plane,
+/// where nothing casts.
+fn cascade_array(ctx: &GpuContext, scene: &app::OwnScene, layers: u32, copy_rest: bool) -> wgpu::Texture {
+    let device = &ctx.device;
+    let size = wgpu::Extent3d { width: app::SHADOW_SIZE, height: app::SHADOW_SIZE, depth_or_array_layers: 1 };
+    let array = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("cascade array"),
+        size: wgpu::Extent3d { depth_or_array_layers: layers, ..size },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: app::DEPTH,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_DST
+            | wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let mut enc = device.create_command_encoder(&Default::default());
+    for layer in 0..layers {
+        if layer == 0 || copy_rest {
+            let dst =
+                wgpu::TexelCopyTextureInfo { origin: wgpu::Origin3d { x: 0, y: 0, z: layer }, ..array.as_image_copy() };
+            enc.copy_texture_to_texture(scene.shadow_view.texture().as_image_copy(), dst, size);
+        } else {
+            let view = array.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2),
+                base_array_layer: layer,
+                array_layer_count: Some(1),
+                ..Default::default()
+            });
+            enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("far cascade cleared"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &view,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+        }
+    }
+    ctx.queue.submit([enc.finish()]);
+    array
+}
+
+/// Σ luminance of an image.
+fn total(img: &Image) -> f64 {
+    img.texels().map(luminance).sum()
+}
+
+#[test]
+fn cascades_handed_over_as_an_array_are_each_read_in_their_range() {
+    let ctx = ctx();
+    let scene = drawn_scene(&ctx);
+    let mut o = options(BETA_MIE);
+    o.volumetric.temporal = false;
+    let mut lib = LightShafts::new(&ctx.device, &ctx.queue, &o, app::HDR).unwrap();
+    let single = shafts_with(&ctx, &mut lib, &scene, &scene.depth_view, standard_shadow(&scene));
+    let light = app::light_view_proj();
+    let far_cascade = [CascadeInput { light_view_proj: light, far_bound: f32::INFINITY }];
+    let cascades = |overlap| Cascades { rest: &far_cascade, first_far_bound: 2.0, overlap };
+    let array = |copy_rest| cascade_array(&ctx, &scene, 2, copy_rest).create_view(&Default::default());
+    // The same map in both layers: the single map's shafts.
+    let same = array(true);
+    let e = relative(
+        &shafts_with(
+            &ctx,
+            &mut lib,
+            &scene,
+            &scene.depth_view,
+            ShadowInput { map: &same, cascades: cascades(0.0), ..standard_shadow(&scene) },
+        ),
+        &single,
+    );
+    assert!(e < 1e-4, "two copies of the map as two cascades differ from the single map by {:.4}%", 100.0 * e);
+    // Nothing casts in the far layer: the air beyond 12 m is lit, so the shafts brighten;
+    // across an overlap the far layer takes part of the band, less than past it.
+    let empty = array(false);
+    let hard = shafts_with(
+        &ctx,
+        &mut lib,
+        &scene,
+        &scene.depth_view,
+        ShadowInput { map: &empty, cascades: cascades(0.0), ..standard_shadow(&scene) },
+    );
+    let blended = shafts_with(
+        &ctx,
+        &mut lib,
+        &scene,
+        &scene.depth_view,
+        ShadowInput { map: &empty, cascades: cascades(0.3), ..standard_shadow(&scene) },
+    );
+    let (t_single, t_hard, t_blend) = (total(&single), total(&hard), total(&blended));
+    assert!(t_hard > 1.01 * t_single, "the far layer is not read: {t_hard} against {t_single}");
+    assert!(t_blend > t_hard, "an overlap reads the far layer from earlier: {t_blend} against {t_hard}");
+}
+
+#[test]
+fn bad_cascades_are_errors_that_say_what_to_change() {
+    let ctx = ctx();
+    let scene = drawn_scene(&ctx);
+    let mut lib = LightShafts::new(&ctx.device, &ctx.queue, &ShaftOptions::default(), app::HDR).unwrap();
+    let (hdr, out) = (app::hdr_target(&ctx.device, W, H), app::hdr_target(&ctx.device, W, H));
+    let (color, output) = (hdr.create_view(&Default::default()), out.create_view(&Default::default()));
+    let light = app::light_view_proj();
+    let two_layers = cascade_array(&ctx, &scene, 2, true).create_view(&Default::default());
+    let mut run = |shadow: ShadowInput, needle: &str| {
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        let e = lib.render(&ctx.device, &ctx.queue, &mut enc, &AppFrame { shadow, ..frame(&scene, &color, &output) });
+        let e = e.expect_err(needle).to_string();
+        assert!(e.contains(needle), "`{needle}` missing from: {e}");
+    };
+    let next = |far_bound| CascadeInput { light_view_proj: light, far_bound };
+    let cascades = |rest, first_far_bound| Cascades { rest, first_far_bound, overlap: 0.1 };
+    let on = |map, c| ShadowInput { map, cascades: c, ..standard_shadow(&scene) };
+    let four = [next(20.0), next(30.0), next(40.0), next(50.0)];
+    run(on(&two_layers, cascades(&four, 10.0)), "pass at most 4");
+    run(on(&scene.shadow_view, cascades(&four[..1], 10.0)), "1 layers for 2 cascades");
+    run(on(&two_layers, cascades(&four[..1], f32::NAN)), "must be positive, finite and rising");
+    run(on(&two_layers, Cascades { overlap: 0.9, ..cascades(&four[..1], 10.0) }), "the overlap 0 to 0.5");
+    let three = cascade_array(&ctx, &scene, 3, true).create_view(&Default::default());
+    let falling = [next(5.0), next(f32::INFINITY)];
+    run(on(&three, cascades(&falling, 10.0)), "rising");
+    let turned = glam::Mat4::from_rotation_y(0.3) * light;
+    let rotated = [CascadeInput { light_view_proj: turned, far_bound: 1e9 }];
+    run(on(&two_layers, cascades(&rotated, 10.0)), "cascade 1's light_view_proj looks along another direction");
+    let perspective = [CascadeInput {
+        light_view_proj: glam::camera::rh::proj::directx::perspective(1.0, 1.0, 1.0, 50.0),
+        far_bound: 1e9,
+    }];
+    run(on(&two_layers, cascades(&perspective, 10.0)), "cascade 1's light_view_proj is not an orthographic");
 }

@@ -42,6 +42,7 @@ fn komorebi_frame<'a>(scene: &'a OwnScene, output: &'a wgpu::TextureView) -> kom
             map: &scene.shadow_view,
             light_view_proj: app::light_view_proj(),
             depth: komorebi::DepthConvention::Standard,
+            cascades: komorebi::Cascades::NONE,
         },
         sun: komorebi::SunInput { direction: app::sun_direction(), illuminance: Vec3::splat(app::SUN_ILLUMINANCE) },
         output,

@@ -50,7 +50,7 @@ pub struct SpeedupRow {
     /// Mean FLIP of the brute force's frame against the reference.
     pub brute_flip: f64,
     /// Mean FLIP of the technique's frame against the brute force's: its own error,
-    /// without the floor that both share against the reference (its 4096² shadow map).
+    /// without the floor that both share against the reference (its four 4096² shadow cascades).
     /// None in reports written before it was measured.
     #[serde(default)]
     pub flip_vs_brute: Option<f64>,

@@ -11,20 +11,24 @@ use crate::shafts::registry::{self, REGISTRY};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// The converged reference: the same physics as `volumetric`, brute force.
+/// The converged reference: the same physics as `volumetric`, brute force, with four
+/// cascades of 4096²: on the avenue their texels are 2.6× (the farthest) to 5.2× (the
+/// nearest) finer than the default single 2048² map's, so the map's own error is well
+/// below any technique's.
 pub const REFERENCE_OVERRIDES: &[(&str, &str)] = &[
     ("technique", "volumetric"),
     ("volumetric.samples", "1024"),
     ("volumetric.jitter", "none"),
     ("volumetric.blur", "none"),
     ("volumetric.resolution_scale", "1"),
+    ("shadow.cascades", "4"),
     ("shadow.resolution", "4096"),
 ];
 
 /// The brute force each configuration is also scored against: the per-pixel march at
 /// full resolution, 1024 samples, no jitter, no blur, no history, with the
-/// configuration's own shadow map (the 4096² [`REFERENCE_OVERRIDES`] differ from a
-/// 2048² map by more than most techniques' own error).
+/// configuration's own shadow map (the reference's cascades, [`REFERENCE_OVERRIDES`], differ
+/// from a 2048² map by more than most techniques' own error).
 pub const SAME_SHADOW_OVERRIDES: &[(&str, &str)] = &[
     ("technique", "volumetric"),
     ("volumetric.samples", "1024"),

@@ -346,9 +346,10 @@ mod tests {
         let (camera, to_sun, bounds, casters, shadow) = avenue(&["shadow.cascades=4"]);
         let c = ShadowCascades::fit(&camera, to_sun, &bounds, &casters, &shadow);
         assert_eq!(c.count, 4);
-        for i in 1..4 {
-            assert!(c.frusta[i].texel_size > c.frusta[i - 1].texel_size, "{i}: {:?}", c.frusta.map(|f| f.texel_size));
-        }
+        let texels = c.frusta.map(|f| f.texel_size);
+        assert!(texels.windows(2).all(|w| w[0] <= w[1]) && texels[0] < texels[3], "{texels:?}");
+        let single = super::super::fit_shadow(&camera, to_sun, &bounds, &casters, &shadow).texel_size;
+        assert!(texels[0] < 0.5 * single, "the nearest cascade {} against the single map's {single}", texels[0]);
         // Points of the view that lie on the casters' footprint: in every cascade that
         // reads them (the band's too), they are inside the map.
         let mut checked = 0;

@@ -7,34 +7,32 @@ use super::{entry, targets};
 use crate::gpu::readback::{try_read_layer, try_read_texture, Image};
 use crate::gpu::{GpuContext, GpuError};
 
-/// Reads mip 0 of layer `layer` of a depth texture as f32 values: directly where the
-/// backend can copy depth textures, through an R32Uint copy where it cannot.
+/// Reads mip 0 of layer `layer` of a layered depth texture (made with
+/// [`crate::gpu::array_layers`], as the shadow maps are) as f32 values: directly where
+/// the backend can copy depth textures, through an R32Uint copy where it cannot.
 pub fn read_depth(ctx: &GpuContext, texture: &wgpu::Texture, layer: u32) -> Result<Image, GpuError> {
     let flags = ctx.adapter.get_downlevel_capabilities().flags;
     if flags.contains(wgpu::DownlevelFlags::DEPTH_TEXTURE_AND_BUFFER_COPIES) {
         return try_read_layer(&ctx.device, &ctx.queue, texture, layer);
     }
     let device = &ctx.device;
-    let mut pass = FullscreenPass::new(
-        device,
-        &FullscreenDesc {
-            label: "depth copy",
-            module: "depth_copy",
-            entries: &[entry::texture(
-                0,
-                wgpu::TextureSampleType::Float { filterable: false },
-                wgpu::TextureViewDimension::D2,
-            )],
-            targets: &[Some(wgpu::TextureFormat::R32Uint.into())],
-            fragment: "fs_main",
-            frame: None,
-        },
-    );
+    let desc = FullscreenDesc {
+        label: "depth copy",
+        module: "depth_copy",
+        entries: &[entry::texture(
+            0,
+            wgpu::TextureSampleType::Float { filterable: false },
+            wgpu::TextureViewDimension::D2Array,
+        )],
+        targets: &[Some(wgpu::TextureFormat::R32Uint.into())],
+        fragment: "fs_main",
+        frame: None,
+    };
+    let mut pass = FullscreenPass::new(device, &desc).with_variant(device, &desc, &[("LAYER", layer as f64)]);
+    pass.variant = 1;
     let view = texture.create_view(&wgpu::TextureViewDescriptor {
         aspect: wgpu::TextureAspect::DepthOnly,
-        dimension: Some(wgpu::TextureViewDimension::D2),
-        base_array_layer: layer,
-        array_layer_count: Some(1),
+        dimension: Some(wgpu::TextureViewDimension::D2Array),
         ..Default::default()
     });
     pass.bind(device, &[wgpu::BindingResource::TextureView(&view)]);

@@ -31,7 +31,23 @@ pub struct ShadowPass {
     pub view: wgpu::TextureView,
     layer_views: Vec<wgpu::TextureView>,
     slope_bias: f32,
+    /// With more than one cascade, each one's share of the leaves ([`ShadowPass::cull`]).
+    culled: Vec<CulledLeaves>,
 }
+
+/// The leaf triangles whose light-space footprint meets one cascade's window, in the
+/// sun-sorted order: a near cascade's window holds a few trees' leaves, and drawing every
+/// leaf into each of four layers would cost the vertex work four times over.
+struct CulledLeaves {
+    indices: wgpu::Buffer,
+    count: u32,
+    /// Reused between frames (no allocation once it has grown).
+    scratch: Vec<u32>,
+}
+
+/// How far a leaf may sway out of its place, metres: `wind_offset`'s largest reach
+/// (shaders/mesh.wgsl: 0.06·1.2 m per unit of wind·sway, for wind up to 2) and a margin.
+const SWAY_MARGIN_M: f32 = 0.2;
 
 impl ShadowPass {
     /// A map of `cascades` layers of `resolution`² with the pipelines for a slope-scaled bias.
@@ -56,7 +72,45 @@ impl ShadowPass {
         let foliage = make("shadow foliage", Some("fs_alpha_test"));
         let (map, view, layer_views) =
             layered_map(device, "shadow map", resolution, cascades, wgpu::TextureUsages::COPY_SRC);
-        ShadowPass { opaque, foliage, materials, views, map, view, layer_views, slope_bias }
+        let leaves = scene.foliage.as_ref().map_or(0, |m| m.index_count as u64);
+        let culled = (0..cascades)
+            .filter(|_| cascades > 1 && leaves > 0)
+            .map(|_| CulledLeaves {
+                indices: device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("cascade leaves"),
+                    size: leaves * 4,
+                    usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }),
+                count: 0,
+                scratch: Vec::new(),
+            })
+            .collect();
+        ShadowPass { opaque, foliage, materials, views, map, view, layer_views, slope_bias, culled }
+    }
+
+    /// Lists, for each cascade `redraw` marks, the leaf triangles of `order` (indices
+    /// into `vertices`) whose corners, swayed by up to [`SWAY_MARGIN_M`], can reach its
+    /// window. A single map draws every leaf and lists none.
+    pub fn cull(
+        &mut self,
+        queue: &wgpu::Queue,
+        vertices: &[Vertex],
+        order: &[u32],
+        (frusta, redraw): (&[ShadowFrustum], &[bool]),
+    ) {
+        for (c, culled) in self.culled.iter_mut().enumerate().filter(|(c, _)| redraw[*c]) {
+            cull_into(&mut culled.scratch, vertices, order, frusta[c].view_proj);
+            culled.count = culled.scratch.len() as u32;
+            if culled.count > 0 {
+                queue.write_buffer(&culled.indices, 0, bytemuck::cast_slice(&culled.scratch));
+            }
+        }
+    }
+
+    /// The leaf indices each cascade draws (all of them with a single map).
+    pub fn leaf_indices(&self, scene: &SceneGpu, c: usize) -> u64 {
+        self.culled.get(c).map_or(scene.foliage.as_ref().map_or(0, |m| m.index_count), |l| l.count) as u64
     }
 
     /// Whether this pass was built for these settings (else rebuild it).
@@ -113,7 +167,11 @@ impl ShadowPass {
             }
             if let (Some(m), Some(order)) = (&scene.foliage, &scene.foliage_shadow_order) {
                 pass.set_pipeline(&self.foliage);
-                m.draw_with(&mut pass, order);
+                match self.culled.get(c) {
+                    Some(l) if l.count > 0 => m.draw_first(&mut pass, &l.indices, l.count),
+                    Some(_) => {}
+                    None => m.draw_with(&mut pass, order),
+                }
             }
         }
     }
@@ -232,6 +290,27 @@ pub fn span_timestamps<'a>(
     })
 }
 
+/// Fills `out` with the triangles of `order` (indices into `vertices`) whose corners,
+/// swayed by up to [`SWAY_MARGIN_M`], can reach the window of the orthographic
+/// `view_proj`, in their order.
+fn cull_into(out: &mut Vec<u32>, vertices: &[Vertex], order: &[u32], view_proj: glam::Mat4) {
+    let (rx, ry) = (view_proj.row(0), view_proj.row(1));
+    // The margin in clip units along each axis.
+    let (mx, my) = (SWAY_MARGIN_M * rx.truncate().length(), SWAY_MARGIN_M * ry.truncate().length());
+    out.clear();
+    for t in order.chunks_exact(3) {
+        let (mut lo, mut hi) = (glam::Vec2::splat(f32::INFINITY), glam::Vec2::splat(f32::NEG_INFINITY));
+        for &i in t {
+            let p = glam::Vec3::from(vertices[i as usize].position).extend(1.0);
+            let q = glam::Vec2::new(rx.dot(p), ry.dot(p));
+            (lo, hi) = (lo.min(q), hi.max(q));
+        }
+        if lo.x <= 1.0 + mx && hi.x >= -1.0 - mx && lo.y <= 1.0 + my && hi.y >= -1.0 - my {
+            out.extend_from_slice(t);
+        }
+    }
+}
+
 /// The leaves' material textures as the casters' group 1: their alpha test.
 pub fn materials_group(device: &wgpu::Device, scene: &SceneGpu) -> (wgpu::BindGroupLayout, wgpu::BindGroup) {
     let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -297,4 +376,28 @@ pub fn caster_pipeline(
         multiview_mask: None,
         cache: None,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cascade_keeps_the_leaves_that_can_reach_its_window_in_their_order() {
+        // A 10 m window around the origin, looking down −y.
+        let view = glam::camera::rh::view::look_to_mat4(glam::Vec3::Y * 10.0, glam::Vec3::NEG_Y, glam::Vec3::Z);
+        let proj = glam::camera::rh::proj::directx::orthographic(-5.0, 5.0, -5.0, 5.0, 0.0, 20.0);
+        let at = |x: f32, z: f32| Vertex { position: [x, 0.0, z], ..bytemuck::Zeroable::zeroed() };
+        // Triangles: inside; across the edge; outside by 0.1 m, within the sway margin;
+        // outside by 0.5 m; inside again.
+        let vertices: Vec<Vertex> = [(0.0, 0.0), (4.95, 1.0), (5.1, 0.0), (5.5, 0.0), (-1.0, 2.0)]
+            .iter()
+            .flat_map(|&(x, z)| [at(x, z), at(x + 0.1, z), at(x, z + 0.1)])
+            .collect();
+        let order: Vec<u32> = [4u32, 3, 2, 1, 0].iter().flat_map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect();
+        let mut out = Vec::new();
+        cull_into(&mut out, &vertices, &order, proj * view);
+        let kept: Vec<u32> = out.chunks_exact(3).map(|t| t[0] / 3).collect();
+        assert_eq!(kept, [4, 2, 1, 0], "all but the one beyond the margin, in the given order");
+    }
 }

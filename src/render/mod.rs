@@ -438,8 +438,10 @@ impl Renderer {
         self.scene_gpu.sort_foliage_for_sun(&ctx.queue, &self.scene, info.sun_direction);
         self.profiler.begin_frame();
         if !self.shadow_cached {
-            let ts = self.profiler.render_pass("shadow");
             let layers = (&info.shadow.frusta[..], &self.shadow_redraw[..]);
+            let order = &self.scene_gpu.foliage_order;
+            self.shadow.cull(&ctx.queue, &self.scene.foliage.vertices, order, layers);
+            let ts = self.profiler.render_pass("shadow");
             self.shadow.record(&mut enc, &ctx.queue, &self.frame, &self.scene_gpu, layers, ts);
             self.shadow_cache = Some(ShadowCache::new(&info.shadow, self.shadow_generation, self.time_s, self.wind));
         }
@@ -568,8 +570,13 @@ impl Renderer {
         let shadow = &self.settings.shadow;
         let mut out = Vec::new();
         if !self.shadow_cached {
-            let layers = self.shadow_redraw.iter().filter(|r| **r).count() as u64;
-            out.push(PassWork::geometry("shadow", layers * (shadow.resolution as u64).pow(2)));
+            // Each redrawn layer fetches a vertex per index it draws: every solid one, and
+            // its cascade's share of the leaves.
+            let redrawn = (0..MAX_CASCADES).filter(|&c| self.shadow_redraw[c]);
+            let solid = self.scene_gpu.opaque.as_ref().map_or(0, |m| m.index_count as u64);
+            let vertices: u64 = redrawn.clone().map(|c| solid + self.shadow.leaf_indices(&self.scene_gpu, c)).sum();
+            let texels = redrawn.count() as u64 * (shadow.resolution as u64).pow(2);
+            out.push(PassWork::geometry("shadow", texels).reads(vertices));
         }
         let spots = shadowed_lights(&self.settings) as u64;
         if spots > 0 && !self.light_shadows_cached {

@@ -40,9 +40,14 @@ impl MeshBuffers {
 
     /// Draws with another ordering of the same indices.
     pub fn draw_with<'a>(&'a self, pass: &mut wgpu::RenderPass<'a>, indices: &'a wgpu::Buffer) {
+        self.draw_first(pass, indices, self.index_count);
+    }
+
+    /// Draws the first `count` of another list of this mesh's indices (a subset).
+    pub fn draw_first<'a>(&'a self, pass: &mut wgpu::RenderPass<'a>, indices: &'a wgpu::Buffer, count: u32) {
         pass.set_vertex_buffer(0, self.vertices.slice(..));
         pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
-        pass.draw_indexed(0..self.index_count, 0, 0..1);
+        pass.draw_indexed(0..count, 0, 0..1);
     }
 }
 
@@ -55,6 +60,8 @@ pub struct SceneGpu {
     pub foliage: Option<MeshBuffers>,
     /// Foliage indices sorted nearest-to-the-sun first, for the shadow pass.
     pub foliage_shadow_order: Option<wgpu::Buffer>,
+    /// The same order on the CPU, which cascades cull their share of ([`crate::passes::shadow`]).
+    pub foliage_order: Vec<u32>,
     /// The sun direction that order was made for.
     sorted_for: glam::Vec3,
     /// The material texture array, one layer per [`super::layer`] constant.
@@ -80,6 +87,7 @@ impl SceneGpu {
                     mapped_at_creation: false,
                 })
             }),
+            foliage_order: Vec::new(),
             sorted_for: glam::Vec3::ZERO,
             materials,
             material_sampler: material_sampler(device),
@@ -99,7 +107,8 @@ impl SceneGpu {
         if self.sorted_for.dot(to_sun) > 3f32.to_radians().cos() {
             return;
         }
-        queue.write_buffer(buffer, 0, bytemuck::cast_slice(&scene.foliage_indices_toward(to_sun)));
+        self.foliage_order = scene.foliage_indices_toward(to_sun);
+        queue.write_buffer(buffer, 0, bytemuck::cast_slice(&self.foliage_order));
         self.sorted_for = to_sun;
     }
 }
