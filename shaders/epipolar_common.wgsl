@@ -133,8 +133,16 @@ fn cascade_line(line: vec4<f32>, c: u32, texel: f32) -> vec4<f32> {
     if (c == 0u) {
         return line;
     }
-    let eye = to_cascade(shadow_space(frame.camera_pos.xyz), c).xy;
+    let eye = to_cascade(vec3<f32>(eye_in_map(), 0.0), c).xy;
     return map_line(eye, line.zw * frame.cascades[c].scale.xy, texel);
+}
+
+// The eye in cascade 0's map (uv), read from the storage view of the frame: `map_line`
+// branches on it, and a branch on uniform values alone recompiles on lavapipe
+// (tests/shaders.rs).
+fn eye_in_map() -> vec2<f32> {
+    let l = frame_branch.light_view_proj * vec4<f32>(frame_branch.camera_pos.xyz, 1.0);
+    return vec2<f32>(l.x * 0.5 + 0.5, 0.5 - l.y * 0.5);
 }
 
 // A world point in cascade 0's shadow-map space (uv with y down, stored depth).

@@ -66,7 +66,7 @@ fn fs_main(in: FullscreenOut) -> Ends {
         far_end = entry + (exit - entry) * (f32(m) / length_px);
     }
     // The slice's shadow-map line: from the camera toward the far end's world point.
-    let origin = shadow_space(frame.camera_pos.xyz).xy;
+    let origin = eye_in_map();
     let ray = view_ray(ndc_to_uv(exit));
     let far_point = frame.camera_pos.xyz + normalize(ray) * params.values.y;
     let line = map_line(origin, shadow_space(far_point).xy - origin, 1.0 / f32(params.march.x));

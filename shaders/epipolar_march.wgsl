@@ -87,21 +87,33 @@ var<private> march_phi: f32;
 var<private> march_cascade: u32;
 var<private> march_bias: f32;
 
+// More than one sun cascade: a piece of each ray per cascade (off, the ray marches in the
+// single map alone, its layer and bias constants).
+override CASCADES: bool = false;
+
+fn layer() -> u32 {
+    return select(0u, march_cascade, CASCADES);
+}
+
+fn bias_here() -> f32 {
+    return select(params.values.w, march_bias, CASCADES);
+}
+
 // One comparison, or with `volumetric.soft_shadows` the lit fraction of the sun's disk.
 fn shadow_tap(l: vec3<f32>, bias: f32) -> f32 {
     lookups += 1u;
     if (SOFT_SHADOWS) {
         march_phi += GOLDEN_ANGLE;
-        return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, l, l.z + bias, march_phi, march_cascade);
+        return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, l, l.z + bias, march_phi, layer());
     }
-    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, march_cascade, l.z + bias);
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, layer(), l.z + bias);
 }
 
 fn visible(l: vec3<f32>) -> f32 {
     if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
         return 1.0;
     }
-    return shadow_tap(l, march_bias);
+    return shadow_tap(l, bias_here());
 }
 
 fn weight(v: f32) -> f32 {
@@ -157,7 +169,7 @@ fn leaf(q: Sections, k: u32) -> f32 {
     if (k == q.first || k == q.last) {
         return visible(end_midpoint(q, k));
     }
-    return shadow_tap(midpoint(q, k), march_bias);
+    return shadow_tap(midpoint(q, k), bias_here());
 }
 
 // ∫ exp(−β t) dt over sections [k, k + span) clipped to the ray's part in the map;
@@ -183,7 +195,7 @@ fn march_sections(q: Sections, beta: vec3<f32>) -> vec3<f32> {
         sum += weight(leaf(q, q.last)) * node_integral(q, beta, q.last, 1u, t_last * unit);
     }
     t *= hop;
-    let bias = march_bias;
+    let bias = bias_here();
     let contrast = params.values.z;
     for (var k = q.first + 1u; k < q.last; k++) {
         let l = midpoint(q, k);
@@ -204,7 +216,7 @@ fn decide(q: Sections, level: u32, n: u32) -> f32 {
         return -1.0;
     }
     let m = node(level > fine_level(params), n, q.row);
-    let za = midpoint(q, n * span).z - 0.5 * q.z_step + march_bias;
+    let za = midpoint(q, n * span).z - 0.5 * q.z_step + bias_here();
     let zb = za + f32(span) * q.z_step;
     if (max(za, zb) > 1.0 || min(za, zb) < 0.0) {
         return -1.0;
@@ -229,12 +241,12 @@ fn leaves(q: Sections, beta: vec3<f32>, lo: u32, hi: u32, t_lo: vec3<f32>, hop: 
         k += 1u;
     }
     let end = select(hi + 1u, hi, hi == q.last);
-    let bias = march_bias;
+    let bias = bias_here();
     let contrast = params.values.z;
     for (; k < end; k++) {
         let l = midpoint(q, k);
         lookups += 1u;
-        let v = textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, march_cascade, l.z + bias);
+        let v = textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, layer(), l.z + bias);
         sum += (v - contrast * (1.0 - v)) * (t * unit);
         t *= hop;
     }
@@ -332,6 +344,9 @@ fn march(r: vec4<f32>, line: vec4<f32>, row: u32) -> vec3<f32> {
     let origin = frame.camera_pos.xyz;
     let l0 = shadow_space(origin);
     let l1 = shadow_space(origin + r.xyz * r.w);
+    if (!CASCADES) {
+        return march_piece(r, line, row, l0, l1, vec2<f32>(0.0, r.w), beta);
+    }
     let count = u32(frame_branch.cascade_count.x);
     let along = max(dot(r.xyz, frame.camera_fwd.xyz), 1e-6);
     var sum = vec3<f32>(0.0);

@@ -9,6 +9,8 @@
 // The same map read as depths (GLSL cannot load from a comparison-sampled texture).
 @group(1) @binding(4) var shadow_texels: texture_2d_array<f32>;
 
+// More than one sun cascade: the pick and the band's blend (off, one map's lookup alone).
+override CASCADES: bool = false;
 // `shadow.softness = sun_disk`: a pipeline constant, so the hard pipeline carries none of
 // the disk's loops.
 override SUN_DISK: bool = true;
@@ -99,6 +101,9 @@ fn hard_visibility(uv: vec2<f32>, depth: f32, c: u32) -> f32 {
 // crossfades in, so a shadow edge crossing the split has no step. The quad decides
 // together whether to look again: a search shared by the quad needs all four lanes.
 fn sun_visibility(world: vec3<f32>, n: vec3<f32>, pixel: vec2<f32>, needed: bool) -> f32 {
+    if (!CASCADES) {
+        return cascade_visibility(world, n, pixel, needed, 0u);
+    }
     let pick = cascade_at(view_depth_of(world));
     let c = u32(pick.x);
     let vis = cascade_visibility(world, n, pixel, needed, c);

@@ -18,6 +18,8 @@ override MEDIUM_VARIES: bool = false;
 override LIGHTS: bool = false;
 // `froxel.shadow = prefiltered`: one lookup of the moments map instead of the taps.
 override PREFILTERED: bool = false;
+// More than one sun cascade: each tap picks its own (off, the single map's taps alone).
+override CASCADES: bool = false;
 
 // The taps' Halton points (bases 2, 3, 5), 0..1 per axis, from the CPU
 // (`froxel::tap_points`): the radical inverse's integer divisions cost more per tap
@@ -94,6 +96,12 @@ fn shadow_space(p: vec4<f32>) -> vec3<f32> {
 
 // The sun's visibility at a point of cascade 0's map space, in cascade `c`; lit off the map.
 fn sun_visible(l: vec3<f32>, c: u32) -> f32 {
+    if (!CASCADES) {
+        if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
+            return 1.0;
+        }
+        return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, 0u, l.z + params.mapping.w);
+    }
     let m = to_cascade(l, c);
     if (any(m < vec3<f32>(0.0)) || any(m > vec3<f32>(1.0))) {
         return 1.0;
@@ -105,6 +113,9 @@ fn sun_visible(l: vec3<f32>, c: u32) -> f32 {
 // split's band the next one, with the band's weight, decided by a number spread evenly
 // over the taps and frames (the Halton point folded to one dimension).
 fn tap_cascade(depth: f32, o: vec3<f32>) -> u32 {
+    if (!CASCADES) {
+        return 0u;
+    }
     return cascade_pick(depth, fract(dot(o, vec3<f32>(0.7548777, 0.5698403, 0.618034))));
 }
 

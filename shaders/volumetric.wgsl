@@ -40,6 +40,8 @@ override SOFT_SHADOWS: bool = false;
 // off, their code is left out (lavapipe pays for code a branch skips).
 override MEDIUM_VARIES: bool = false;
 override LIGHTS: bool = false;
+// More than one sun cascade: each sample picks its own.
+override CASCADES: bool = false;
 
 // Sun visibility at a point given in cascade `c`'s shadow-map space (uv, depth).
 fn sun_visible(l: vec3<f32>, c: u32) -> f32 {
@@ -88,6 +90,17 @@ fn march_visibility(l: vec3<f32>, depth: f32, i: u32, turn: f32) -> f32 {
     return sun_visible(m, c);
 }
 
+// `march_visibility` with one cascade: the single map, read as it was before cascades.
+fn single_map_visibility(l: vec3<f32>, i: u32, turn: f32) -> f32 {
+    if (SOFT_SHADOWS) {
+        return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, l, l.z + params.medium.w, (turn + f32(i) * 0.618034) * 6.2831853, 0u);
+    }
+    if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
+        return 1.0;
+    }
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, 0u, l.z + params.medium.w);
+}
+
 // The march through a medium that varies (height fog, noise, fog volumes): each
 // sample's transmittance from the height fog's closed form plus the noise's and the
 // volumes' share summed along the ray, its sunlight dimmed by the haze above it and the
@@ -108,7 +121,10 @@ fn march_haze(dir: vec3<f32>, ext: vec3<f32>, n: u32, j: f32, dt: f32, l0: vec3<
     let along = dot(dir, frame.camera_fwd.xyz);
     for (var i = 0u; i < n; i++) {
         let t = (f32(i) + j) * dt;
-        let v = march_visibility(l0 + l_step * f32(i), t * along, i, turn);
+        var v = single_map_visibility(l0 + l_step * f32(i), i, turn);
+        if (CASCADES) {
+            v = march_visibility(l0 + l_step * f32(i), t * along, i, turn);
+        }
         let w = v - contrast * (1.0 - v);
         let p = origin + dir * t;
         let haze = haze_density(p.y);
@@ -170,11 +186,19 @@ fn fs_main(in: FullscreenOut) -> MarchOut {
         let sums = march_haze(dir, ext, n, j, dt, l0, l_step, turn);
         sum = sums[0];
         sum_haze = sums[1];
-    } else {
+    } else if (CASCADES) {
+        // Cascades: each sample picks its own (a pipeline constant, so a single map's loop
+        // carries none of it).
         let depth_step = dt * dot(dir, frame.camera_fwd.xyz);
         for (var i = 0u; i < n; i++) {
             let v = march_visibility(l0 + l_step * f32(i), (f32(i) + j) * depth_step, i, turn);
             // Shadow emphasis: shadowed samples count against the lit ones.
+            sum += transmittance * (v - contrast * (1.0 - v));
+            transmittance *= t_step;
+        }
+    } else {
+        for (var i = 0u; i < n; i++) {
+            let v = single_map_visibility(l0 + l_step * f32(i), i, turn);
             sum += transmittance * (v - contrast * (1.0 - v));
             transmittance *= t_step;
         }

@@ -94,10 +94,10 @@ pub fn march_grid(invocations: u32) -> (u32, u32) {
     (groups.min(MARCH_ROW), groups.div_ceil(MARCH_ROW))
 }
 
-/// The march pipeline for soft shadows on or off and the stochastic march or the exact
-/// one (`EpipolarPasses::march`'s variants).
-pub fn march_variant(soft: bool, stochastic: bool) -> usize {
-    soft as usize + 2 * stochastic as usize
+/// The march pipeline for soft shadows on or off, the stochastic march or the exact one,
+/// and one sun cascade or several (`EpipolarPasses::march`'s variants).
+pub fn march_variant(soft: bool, stochastic: bool, cascades: bool) -> usize {
+    soft as usize + 2 * stochastic as usize + 4 * cascades as usize
 }
 
 /// Formats of the epipolar buffers.
@@ -164,6 +164,34 @@ impl EpipolarPasses {
         let p = params_entry(0);
         let compact = [p, uint(1), entry::storage(2, false), entry::storage(3, false), uint(4)];
         let tree = [p, uint(1), texels(2), uint(3), nearest(4)];
+        let march = ComputePass::new(
+            device,
+            "epi march",
+            "epipolar_march",
+            "cs_march",
+            frame,
+            &[
+                p,
+                uint(1),
+                entry::storage(2, true),
+                uint(3),
+                uint(4),
+                uint(5),
+                depth(6),
+                compare(7),
+                entry::storage_texture(8, RAYS),
+                texels(9),
+                entry::storage(10, false),
+                entry::texture(11, T::Float { filterable: false }, wgpu::TextureViewDimension::D2Array),
+            ],
+        );
+        // Variant bits as [`march_variant`] numbers them.
+        let march = (1..8u32).fold(march, |pass, bits| {
+            let names = [("SOFT_SHADOWS", 1), ("STOCHASTIC", 2), ("CASCADES", 4)];
+            let constants: Vec<(&str, f64)> =
+                names.into_iter().filter(|(_, bit)| bits & bit != 0).map(|(n, _)| (n, 1.0)).collect();
+            pass.with_variant(device, &constants)
+        });
         EpipolarPasses {
             endpoints: pass("epi endpoints", "epipolar_endpoints", &[p], "fs_main", &[PRECISE, PRECISE]),
             coords: pass("epi coords", "epipolar_coords", &[p, uint(1), uint(2)], "fs_main", &[PRECISE]),
@@ -174,30 +202,7 @@ impl EpipolarPasses {
             tree_coarse: pass("epi tree", "epipolar_minmax", &tree, "fs_coarse", &[TREE]),
             compact: ComputePass::new(device, "epi compact", "epipolar_compact", "cs_compact", frame, &compact),
             args: ComputePass::new(device, "epi args", "epipolar_compact", "cs_args", frame, &compact),
-            march: ComputePass::new(
-                device,
-                "epi march",
-                "epipolar_march",
-                "cs_march",
-                frame,
-                &[
-                    p,
-                    uint(1),
-                    entry::storage(2, true),
-                    uint(3),
-                    uint(4),
-                    uint(5),
-                    depth(6),
-                    compare(7),
-                    entry::storage_texture(8, RAYS),
-                    texels(9),
-                    entry::storage(10, false),
-                    entry::texture(11, T::Float { filterable: false }, wgpu::TextureViewDimension::D2Array),
-                ],
-            )
-            .with_variant(device, &[("SOFT_SHADOWS", 1.0)])
-            .with_variant(device, &[("STOCHASTIC", 1.0)])
-            .with_variant(device, &[("SOFT_SHADOWS", 1.0), ("STOCHASTIC", 1.0)]),
+            march,
             interpolate: pass(
                 "epi interpolate",
                 "epipolar_interpolate",

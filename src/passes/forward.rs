@@ -60,14 +60,23 @@ pub struct SurfaceFeatures {
     /// (quad_shared.wgsl). [`ForwardPass::use_features`] clears it where the device has
     /// no subgroup operations, and where `sun_disk` is off.
     pub shared_search: bool,
+    /// More than one sun cascade (`shadow.cascades`): the cascade pick and the blend
+    /// across a split's band. Off, the single map's lookup carries none of it.
+    pub cascades: bool,
 }
 
 impl SurfaceFeatures {
     /// The default frame's: the sun's disk, nothing else.
-    pub const DEFAULT: Self =
-        SurfaceFeatures { sun_disk: true, lights: false, medium: false, wrap_modes: false, shared_search: true };
+    pub const DEFAULT: Self = SurfaceFeatures {
+        sun_disk: true,
+        lights: false,
+        medium: false,
+        wrap_modes: false,
+        shared_search: true,
+        cascades: false,
+    };
 
-    fn constants(&self) -> [(&'static str, f64); 5] {
+    fn constants(&self) -> [(&'static str, f64); 6] {
         let c = |b: bool| b as u32 as f64;
         [
             ("SUN_DISK", c(self.sun_disk)),
@@ -75,6 +84,7 @@ impl SurfaceFeatures {
             ("MEDIUM", c(self.medium)),
             ("WRAP_MODES", c(self.wrap_modes)),
             ("ALPHA_TEST", 0.0),
+            ("CASCADES", c(self.cascades)),
         ]
     }
 }
@@ -92,7 +102,7 @@ struct Variant {
 /// The forward pass's pipelines (depth pre-pass, opaque, foliage, sky) and its material
 /// and shadow bindings.
 pub struct ForwardPass {
-    /// Built on first use, one per feature set a frame asks for (at most 24): the
+    /// Built on first use, one per feature set a frame asks for (at most 48): the
     /// default frame's up front, the rest by [`ForwardPass::build_every_variant`] or
     /// when first asked for.
     variants: Vec<Variant>,
@@ -237,11 +247,11 @@ impl ForwardPass {
     }
 
     /// Builds every feature set's pipelines now, leaving the active one as it was: what a
-    /// caller does who would rather pay for all of them (24 where the device has subgroup
-    /// operations, else 16) once than for each on first use.
+    /// caller does who would rather pay for all of them (48 where the device has subgroup
+    /// operations, else 32) once than for each on first use.
     pub fn build_every_variant(&mut self, device: &wgpu::Device) {
         let active = self.variants[self.active].features;
-        for bits in 0..32u32 {
+        for bits in 0..64u32 {
             let on = |b: u32| bits & (1 << b) != 0;
             let features = SurfaceFeatures {
                 sun_disk: on(0),
@@ -249,6 +259,7 @@ impl ForwardPass {
                 medium: on(2),
                 wrap_modes: on(3),
                 shared_search: on(4),
+                cascades: on(5),
             };
             self.use_features(device, features);
         }

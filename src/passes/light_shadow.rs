@@ -10,7 +10,7 @@
 //! `light_visibility`).
 
 use super::pipeline_layout;
-use super::shadow::{layered_map, span_timestamps, LayerViews, FORMAT};
+use super::shadow::{depth_pass, layered_map, span_timestamps, LayerViews, FORMAT};
 use crate::scene::gpu::SceneGpu;
 
 /// The pipelines and the map array of the spot lights' shadows.
@@ -146,18 +146,7 @@ impl LightShadowPass {
         for (layer, view) in self.layer_views.iter().enumerate().take(count) {
             let (first, last) = (layer == 0, layer + 1 == count);
             let timestamps = span_timestamps(ts.as_ref(), first, last);
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("light shadow"),
-                color_attachments: &[],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: timestamps,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let mut pass = depth_pass(enc, "light shadow", view, 0.0, timestamps);
             pass.set_bind_group(0, &self.frame_group, &[]);
             pass.set_bind_group(1, &self.materials, &[]);
             self.views.bind(&mut pass, 2, layer);

@@ -90,7 +90,7 @@ impl ShadowPass {
     }
 
     /// Lists, for each cascade `redraw` marks, the leaf triangles of `order` (indices
-    /// into `vertices`) whose corners, swayed by up to [`SWAY_MARGIN_M`], can reach its
+    /// into `vertices`) whose corners, swayed by up to 0.2 m, can reach its
     /// window. A single map draws every leaf and lists none.
     pub fn cull(
         &mut self,
@@ -146,18 +146,7 @@ impl ShadowPass {
         }
         for (k, &c) in layers.iter().enumerate() {
             let timestamps = span_timestamps(ts.as_ref(), k == 0, k + 1 == layers.len());
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("shadow"),
-                color_attachments: &[],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.layer_views[c],
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: timestamps,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let mut pass = depth_pass(enc, "shadow", &self.layer_views[c], 1.0, timestamps);
             pass.set_bind_group(0, &frame.group, &[]);
             pass.set_bind_group(1, &self.materials, &[]);
             self.views.bind(&mut pass, 2, c);
@@ -274,6 +263,29 @@ pub fn layered_map(
         })
         .collect();
     (map, array, layer_views)
+}
+
+/// A depth-only pass into one layer's `view`, cleared to `clear` (the far depth of its
+/// convention).
+pub fn depth_pass<'e>(
+    enc: &'e mut wgpu::CommandEncoder,
+    label: &str,
+    view: &wgpu::TextureView,
+    clear: f32,
+    timestamps: Option<wgpu::RenderPassTimestampWrites>,
+) -> wgpu::RenderPass<'e> {
+    enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view,
+            depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(clear), store: wgpu::StoreOp::Store }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: timestamps,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
 }
 
 /// The timestamps of one of several passes that a single timed span covers: the first

@@ -66,9 +66,9 @@ impl MarchPass {
         // code a branch skips (the disk's loops slowed the hard march 3.5×; the varying
         // medium's and the lights' code, untaken, 1.5× at full resolution).
         let mut pass = FullscreenPass::new(device, &desc);
-        for variant in 1..8 {
+        for variant in 1..16 {
             let on = |bit: usize| if variant & bit != 0 { 1.0 } else { 0.0 };
-            let constants = [("SOFT_SHADOWS", on(1)), ("MEDIUM_VARIES", on(2)), ("LIGHTS", on(4))];
+            let constants = [("SOFT_SHADOWS", on(1)), ("MEDIUM_VARIES", on(2)), ("LIGHTS", on(4)), ("CASCADES", on(8))];
             pass = pass.with_variant(device, &desc, &constants);
         }
         MarchPass { pass, params: Params::new(device, "volumetric params") }
@@ -102,8 +102,9 @@ impl MarchPass {
 
     /// Picks the specialisation: the sun's disk (`volumetric.soft_shadows`) or hard
     /// comparisons; a medium that varies in space ([`crate::atmosphere::medium_varies`])
-    /// or not; local lights in the medium or none.
-    pub fn specialise(&mut self, soft_shadows: bool, medium_varies: bool, lights: bool) {
-        self.pass.variant = soft_shadows as usize | (medium_varies as usize) << 1 | (lights as usize) << 2;
+    /// or not; local lights in the medium or none; one sun cascade or several.
+    pub fn specialise(&mut self, soft_shadows: bool, medium_varies: bool, lights: bool, cascades: bool) {
+        self.pass.variant =
+            soft_shadows as usize | (medium_varies as usize) << 1 | (lights as usize) << 2 | (cascades as usize) << 3;
     }
 }

@@ -491,6 +491,7 @@ impl Renderer {
             medium: crate::atmosphere::medium_varies(&self.settings.atmosphere),
             wrap_modes: self.scene_gpu.wrap_modes,
             shared_search: self.settings.shadow.shared_search,
+            cascades: self.settings.shadow.cascades > 1,
         };
         let key = ForwardCache::new(uniforms, features, self.shadow_generation, self.target_generation);
         let maps_kept = self.settings.shadow.cache && self.shadow_cached && (spots == 0 || self.light_shadows_cached);

@@ -309,13 +309,14 @@ impl FroxelShafts {
                 ),
             ],
         );
-        // Variant bits 1 MEDIUM_VARIES, 2 LIGHTS, 4 PREFILTERED (see `prepare`).
-        let inject = (1..8).fold(inject, |pass, bits: u32| {
-            let constants: Vec<(&str, f64)> = [("MEDIUM_VARIES", 1), ("LIGHTS", 2), ("PREFILTERED", 4)]
-                .into_iter()
-                .filter(|(_, bit)| bits & bit != 0)
-                .map(|(name, _)| (name, 1.0))
-                .collect();
+        // Variant bits 1 MEDIUM_VARIES, 2 LIGHTS, 4 PREFILTERED, 8 CASCADES (see `prepare`).
+        let inject = (1..16).fold(inject, |pass, bits: u32| {
+            let constants: Vec<(&str, f64)> =
+                [("MEDIUM_VARIES", 1), ("LIGHTS", 2), ("PREFILTERED", 4), ("CASCADES", 8)]
+                    .into_iter()
+                    .filter(|(_, bit)| bits & bit != 0)
+                    .map(|(name, _)| (name, 1.0))
+                    .collect();
             pass.with_variant(device, &constants)
         });
         let integrate = ComputePass::new(
@@ -522,8 +523,11 @@ impl ShaftTechnique for FroxelShafts {
         let weight = if use_history { info.history.blend_weight(f.history_weight) } else { 0.0 };
         let varies = crate::atmosphere::medium_varies(&settings.atmosphere);
         let prefiltered = f.shadow == FroxelShadow::Prefiltered;
-        self.inject.variant =
-            varies as usize | (!settings.lights.is_empty() as usize) << 1 | (prefiltered as usize) << 2;
+        let cascades = info.shadow.count > 1;
+        self.inject.variant = varies as usize
+            | (!settings.lights.is_empty() as usize) << 1
+            | (prefiltered as usize) << 2
+            | (cascades as usize) << 3;
         self.depth_to_metres = DepthToMetres::new(info.shadow.first().depth_range, self.toward_sun);
         if prefiltered {
             let m = self.depth_to_metres;

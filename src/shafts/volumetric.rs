@@ -219,7 +219,7 @@ impl ShaftTechnique for VolumetricShafts {
         let tuning = (v.history_weight, v.disocclusion_tolerance);
         self.accumulate = self.temporal.begin_frame(queue, info, v.temporal, self.history_index, tuning);
         let varies = crate::atmosphere::medium_varies(&settings.atmosphere);
-        self.march.specialise(v.soft_shadows, varies, !settings.lights.is_empty());
+        self.march.specialise(v.soft_shadows, varies, !settings.lights.is_empty(), info.shadow.count > 1);
         let offset = if v.temporal { jitter_offset(info.history.index) } else { 0.0 };
         // The accumulation keeps the sun's in-scatter signed (passes::volumetric's
         // `temporal`), but one buffer holds the sun and the lights: a negative sun sum

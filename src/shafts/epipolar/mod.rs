@@ -564,7 +564,7 @@ impl ShaftTechnique for EpipolarShafts {
         self.passes.params.write(queue, &params);
         let soft = v.soft_shadows as usize;
         (self.passes.march.variant, self.passes.unwarp.variant, self.passes.unwarp_capture.variant) =
-            (march_variant(v.soft_shadows, stochastic), soft, soft);
+            (march_variant(v.soft_shadows, stochastic, info.shadow.count > 1), soft, soft);
         self.unwarp_params.write(queue, &[v.depth_sigma.max(0.02) * 2.0, 0.0, 0.0, 0.0]);
         self.last = Some(params);
     }
