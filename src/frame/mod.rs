@@ -1,5 +1,5 @@
-//! Per-frame inputs derived on the CPU: cameras, the sun, the fitted shadow frustum, the
-//! medium's coefficients, and the uniform block every shader reads. Everything above
+//! Per-frame inputs derived on the CPU: cameras, the sun, the sun's shadow cascades fitted
+//! to the view ([`cascades`]), the medium's coefficients, and the uniform block every shader reads. Everything above
 //! the scene uses these types: passes, techniques, the frame and the front ends.
 
 use crate::atmosphere::preetham::PreethamSky;
@@ -20,7 +20,8 @@ pub struct FrameUniforms {
     pub view_proj: [[f32; 4]; 4],
     /// Clip to world, for rebuilding view rays (paper eq (2)).
     pub inv_view_proj: [[f32; 4]; 4],
-    /// World to the sun's shadow-map clip space (orthographic).
+    /// World to the sun's shadow-map clip space (orthographic): the nearest cascade's,
+    /// which `cascades` are relative to.
     pub light_view_proj: [[f32; 4]; 4],
     /// xyz: eye position (m); w: near plane (m).
     pub camera_pos: [f32; 4],
