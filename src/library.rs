@@ -67,9 +67,6 @@ pub enum LibraryError {
     /// Far bounds that do not rise, or a bad overlap.
     #[error("cascade far bounds {bounds:?} with overlap {overlap}: the bounds before the last must be positive, finite and rising, the overlap 0 to 0.5")]
     CascadeBounds { bounds: Vec<f32>, overlap: f32 },
-    /// A single-layer shadow map on the GL backend that cannot be copied into an array.
-    #[error("on the GL backend a single shadow map is copied into a texture array each frame: give it wgpu::TextureUsages::COPY_SRC and format Depth16Unorm or Depth32Float (it is {format:?}), or pass a texture of two or more layers")]
-    GlSingleLayer { format: wgpu::TextureFormat },
     /// Near and far planes out of order, zero or not finite.
     #[error("camera planes near = {near}, far = {far}: they must be finite with 0 < near < far")]
     Planes { near: f32, far: f32 },
@@ -272,9 +269,9 @@ struct Bound {
     color: wgpu::TextureView,
     /// Every layer of the shadow map's texture as one array, or of `gl_copy`.
     shadow_array: wgpu::TextureView,
-    /// On GL, a single-layer map's copy into two layers ([`crate::gpu::array_layers`]):
+    /// On GL, a single-layer map drawn into two layers ([`crate::gpu::array_layers`]):
     /// GL fixes a one-layer texture as `TEXTURE_2D`, which an array binding cannot read.
-    gl_copy: Option<wgpu::Texture>,
+    gl_copy: Option<crate::passes::depth_copy::DepthToArray>,
 }
 
 impl Bound {
@@ -283,7 +280,7 @@ impl Bound {
     fn shadow_array(
         device: &wgpu::Device,
         map: &wgpu::TextureView,
-    ) -> Result<(wgpu::TextureView, Option<wgpu::Texture>), LibraryError> {
+    ) -> (wgpu::TextureView, Option<crate::passes::depth_copy::DepthToArray>) {
         let texture = map.texture();
         let array = wgpu::TextureViewDescriptor {
             dimension: Some(wgpu::TextureViewDimension::D2Array),
@@ -292,31 +289,16 @@ impl Bound {
         };
         let gl = device.adapter_info().backend == wgpu::Backend::Gl;
         if !gl || texture.depth_or_array_layers() > 1 {
-            return Ok((texture.create_view(&array), None));
+            return (texture.create_view(&array), None);
         }
-        let format = texture.format();
-        let copyable = matches!(format, wgpu::TextureFormat::Depth16Unorm | wgpu::TextureFormat::Depth32Float);
-        if !copyable || !texture.usage().contains(wgpu::TextureUsages::COPY_SRC) {
-            return Err(LibraryError::GlSingleLayer { format });
-        }
-        let copy = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("shadow map as an array"),
-            size: wgpu::Extent3d { depth_or_array_layers: 2, ..texture.size() },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
-        Ok((copy.create_view(&array), Some(copy)))
+        let copy = crate::passes::depth_copy::DepthToArray::new(device, texture);
+        (copy.array.create_view(&array), Some(copy))
     }
 
     /// Records the copy of a single-layer map on GL (nothing elsewhere).
     fn copy_shadow(&self, encoder: &mut wgpu::CommandEncoder) {
         if let Some(copy) = &self.gl_copy {
-            let source = self.shadow.texture();
-            encoder.copy_texture_to_texture(source.as_image_copy(), copy.as_image_copy(), source.size());
+            copy.record(encoder);
         }
     }
 }
@@ -588,7 +570,7 @@ impl LightShafts {
                 })?;
             self.linear_depth_pass.bind(device, frame.depth);
             self.linear_depth = Some(linear);
-            let (shadow_array, gl_copy) = Bound::shadow_array(device, frame.shadow.map)?;
+            let (shadow_array, gl_copy) = Bound::shadow_array(device, frame.shadow.map);
             self.bound = Some(Bound {
                 depth: frame.depth.clone(),
                 shadow: frame.shadow.map.clone(),

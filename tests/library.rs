@@ -770,3 +770,22 @@ fn bad_cascades_are_errors_that_say_what_to_change() {
     }];
     run(on(&two_layers, cascades(&perspective, 10.0)), "cascade 1's light_view_proj is not an orthographic");
 }
+
+/// On GL a single-layer shadow map cannot be bound as the array every reader takes (GL
+/// fixes a one-layer texture as `TEXTURE_2D`): the library copies it into an array each
+/// frame, and the shafts are Vulkan's.
+#[test]
+fn on_gl_a_single_map_is_copied_into_an_array_and_gives_the_vulkan_shafts() {
+    let shafts_on = |ctx: &GpuContext| {
+        let scene = drawn_scene(ctx);
+        let mut o = options(BETA_MIE);
+        o.volumetric.temporal = false;
+        let mut lib = LightShafts::new(&ctx.device, &ctx.queue, &o, app::HDR).unwrap();
+        shafts_with(ctx, &mut lib, &scene, &scene.depth_view, standard_shadow(&scene))
+    };
+    let gl = common::strict(GpuContext::headless_on(wgpu::Backends::GL).unwrap_or_else(|e| panic!("GL: {e}")));
+    let (on_gl, on_vulkan) = (shafts_on(&gl), shafts_on(&ctx()));
+    assert!(total(&on_vulkan) > 0.0, "the shafts are there");
+    let e = relative(&on_gl, &on_vulkan);
+    assert!(e < 0.01, "the shafts on GL differ from Vulkan's by {:.2}%", 100.0 * e);
+}

@@ -55,3 +55,91 @@ pub fn read_depth(ctx: &GpuContext, texture: &wgpu::Texture, layer: u32) -> Resu
     ctx.queue.submit([enc.finish()]);
     try_read_texture(device, &ctx.queue, &copy)
 }
+
+/// Draws a single-layer depth texture into layer 0 of a two-layer Depth32Float array,
+/// texel for texel: how the library hands an application's one shadow map to readers
+/// that bind arrays, on GL, which fixes a one-layer texture as `TEXTURE_2D` and cannot
+/// view it as an array (nor copy every depth format).
+pub struct DepthToArray {
+    pipeline: wgpu::RenderPipeline,
+    group: wgpu::BindGroup,
+    /// The array: layer 0 the copy, layer 1 a spare ([`crate::gpu::array_layers`]).
+    pub array: wgpu::Texture,
+    layer: wgpu::TextureView,
+}
+
+impl DepthToArray {
+    /// The pipeline, the array for `source`'s size, and the bindings of `source`.
+    pub fn new(device: &wgpu::Device, source: &wgpu::Texture) -> Self {
+        let module = crate::shaders::create(device, "depth_copy");
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("depth to array"),
+            entries: &[entry::texture(
+                0,
+                wgpu::TextureSampleType::Float { filterable: false },
+                wgpu::TextureViewDimension::D2,
+            )],
+        });
+        let pl = super::pipeline_layout(device, "depth to array", &[&layout]);
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("depth to array"),
+            layout: Some(&pl),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                buffers: &[],
+                compilation_options: Default::default(),
+            },
+            primitive: Default::default(),
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: super::shadow::FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Always),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_to_layer"),
+                targets: &[],
+                compilation_options: Default::default(),
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        // The source's own size: its uv is the readers'.
+        let layers = crate::gpu::array_layers(source.width(), source.height(), 1);
+        let array = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("shadow map as an array"),
+            size: wgpu::Extent3d { depth_or_array_layers: layers, ..source.size() },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: super::shadow::FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let layer = array.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2),
+            array_layer_count: Some(1),
+            ..Default::default()
+        });
+        let view = source
+            .create_view(&wgpu::TextureViewDescriptor { aspect: wgpu::TextureAspect::DepthOnly, ..Default::default() });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("depth to array"),
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) }],
+        });
+        DepthToArray { pipeline, group, array, layer }
+    }
+
+    /// Records the draw of the source into layer 0.
+    pub fn record(&self, enc: &mut wgpu::CommandEncoder) {
+        let mut pass = super::shadow::depth_pass(enc, "depth to array", &self.layer, 1.0, None);
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+}
