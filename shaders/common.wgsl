@@ -59,6 +59,9 @@ struct Frame {
     cascade_count: vec4<f32>,
     // The cascades, nearest first; `light_view_proj` is cascade 0's matrix.
     cascades: array<Cascade, 4>,
+    // The physical sky: x: 1 with sky.model = physical; y: the eye's altitude and z: the
+    // ground's radius (km); w: the aerial-perspective volume's range (km).
+    sky_physical: vec4<f32>,
 };
 
 // One sun shadow cascade, relative to cascade 0 (src/frame/cascades.rs `CascadeUniform`,
@@ -114,6 +117,10 @@ struct FogVolume {
 // a shader at every draw whose conditions depend only on uniforms (tests/shaders.rs).
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(5) var<storage, read> frame_branch: Frame;
+// The physical sky's tables (src/passes/atmosphere.rs); 1×1 placeholders with Preetham's.
+@group(0) @binding(6) var sky_view_lut: texture_2d<f32>;
+@group(0) @binding(7) var aerial_lut: texture_3d<f32>;
+@group(0) @binding(8) var atmosphere_sampler: sampler;
 
 const PI: f32 = 3.14159265358979;
 

@@ -24,6 +24,9 @@ override ALPHA_TEST: bool = true;
 // sunlight on the surfaces).
 override LIGHTS: bool = true;
 override MEDIUM: bool = true;
+// `sky.model = physical`: aerial perspective from the atmosphere's volume, not the
+// closed form of a homogeneous clear air.
+override PHYSICAL_SKY: bool = false;
 
 // With the depth pre-pass the shading pipelines test depth for equality, so every
 // pipeline drawing the scene must compute exactly the same position: `@invariant`, on
@@ -218,6 +221,9 @@ fn aerial_perspective(color: vec3<f32>, world: vec3<f32>) -> vec3<f32> {
     if (s <= a || u32(frame_branch.shading.w) != 0u) {
         return color; // near the camera, or a diagnostic view
     }
+    if (PHYSICAL_SKY) {
+        return physical_aerial_perspective(color, world, s, a);
+    }
     let br = frame.aerial_rayleigh.rgb;
     let bm = frame.aerial_mie.rgb;
     let ext = br + bm;
@@ -226,6 +232,30 @@ fn aerial_perspective(color: vec3<f32>, world: vec3<f32>) -> vec3<f32> {
     let f_ex = exp(-ext * (s - a));
     let l_in = select(beta * frame.sun_color.rgb * (s - a), beta / ext * frame.sun_color.rgb * (1.0 - f_ex), ext > vec3<f32>(0.0));
     return color * f_ex + l_in;
+}
+
+// The physical atmosphere's aerial perspective from `a` to `s` metres: its volume holds
+// the in-scattering S(0, d) and mean transmittance T(0, d) from the eye (Hillaire 2020),
+// so the part beyond the march is S(a, s) = (S(0, s) − S(0, a))/T(0, a) and
+// T(a, s) = T(0, s)/T(0, a).
+fn physical_aerial_perspective(color: vec3<f32>, world: vec3<f32>, s: f32, a: f32) -> vec3<f32> {
+    let clip = frame.view_proj * vec4<f32>(world, 1.0);
+    let uv = vec2<f32>(clip.x / clip.w * 0.5 + 0.5, 0.5 - clip.y / clip.w * 0.5);
+    let far = aerial_at(uv, s);
+    let near = aerial_at(uv, a);
+    let t_near = max(near.a, 1e-6);
+    return color * (far.a / t_near) + max(far.rgb - near.rgb, vec3<f32>(0.0)) / t_near;
+}
+
+// The aerial-perspective volume at screen `uv` and `d` metres: slice k holds the
+// distance range·((k + 1)/32)², and the eye (d = 0) holds nothing.
+fn aerial_at(uv: vec2<f32>, d: f32) -> vec4<f32> {
+    let slices = f32(textureDimensions(aerial_lut).z);
+    let z = sqrt(clamp(d / (frame.sky_physical.w * 1000.0), 0.0, 1.0)) * slices;
+    let w = (max(z - 1.0, 0.0) + 0.5) / slices;
+    let v = textureSampleLevel(aerial_lut, atmosphere_sampler, vec3<f32>(uv, w), 0.0);
+    let fade = clamp(z, 0.0, 1.0);
+    return vec4<f32>(v.rgb * fade, mix(1.0, v.a, fade));
 }
 
 // The shaded radiance with the sun's visible fraction in alpha (the `sun_visibility`

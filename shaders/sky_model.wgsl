@@ -1,3 +1,7 @@
+// `sky.model = physical`: the sky from the atmosphere's sky-view table, not Preetham's
+// fit (a pipeline constant: lavapipe would run the other model's code all the same).
+override PHYSICAL_SKY: bool = false;
+
 // The Preetham (1999) daylight sky, evaluated per pixel from coefficients the CPU
 // computes once per frame. CPU reference: src/atmosphere/preetham.rs. Radiance is in
 // kcd/m², Komorebi's HDR unit.
@@ -28,6 +32,10 @@ fn yxy_to_linear_srgb(yxy: vec3<f32>) -> vec3<f32> {
 // occlusion image. Views below the horizon reuse the horizon's value, darkened as if
 // seeing distant ground; a faint night floor keeps the sky from going fully black.
 fn sky_base(dir: vec3<f32>) -> vec3<f32> {
+    let night = vec3<f32>(0.0004, 0.0006, 0.0012);
+    if (PHYSICAL_SKY) {
+        return physical_sky(dir) + night;
+    }
     let cos_theta = max(dir.y, 0.01);
     let gamma = acos(clamp(dot(dir, frame.sun_dir.xyz), -1.0, 1.0));
     let yxy = vec3<f32>(
@@ -37,5 +45,16 @@ fn sky_base(dir: vec3<f32>) -> vec3<f32> {
     );
     var sky = max(yxy_to_linear_srgb(yxy), vec3<f32>(0.0));
     sky = select(sky, sky * 0.35, dir.y < 0.0);
-    return sky + vec3<f32>(0.0004, 0.0006, 0.0012);
+    return sky + night;
+}
+
+// The physical sky (Hillaire 2020) from its sky-view table, which the atmosphere's
+// tables pass rebuilt for this sun and eye (shaders/atmosphere_luts.wgsl).
+fn physical_sky(dir: vec3<f32>) -> vec3<f32> {
+    let bottom = frame.sky_physical.z;
+    let at = Place(bottom + frame.sky_physical.y, frame.sky_physical.y);
+    let a = sky_angles(dir, frame.sun_dir.xyz);
+    let size = vec2<f32>(textureDimensions(sky_view_lut));
+    let uv = texel_centres(sky_view_coords(bottom, at, a.x, a.y), size);
+    return textureSampleLevel(sky_view_lut, atmosphere_sampler, uv, 0.0).rgb;
 }

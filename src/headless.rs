@@ -234,12 +234,24 @@ impl Headless {
             "sun_uv": info.sun_uv.to_array(),
             "sun_in_front": info.sun_in_front,
             "sun_color": info.sun_color.to_array(),
-            "sky": {
-                "model": "preetham-1999",
-                "turbidity": info.sky.turbidity,
-                "zenith_Yxy": info.sky.zenith,
-                "sun_color": info.sun_transmittance.to_array(),
-                "unit": "kcd/m^2 (1 HDR unit); sun illuminance in klx",
+            "sky": match &info.physical {
+                None => serde_json::json!({
+                    "model": "preetham-1999",
+                    "turbidity": info.sky.turbidity,
+                    "zenith_Yxy": info.sky.zenith,
+                    "sun_color": info.sun_transmittance.to_array(),
+                    "unit": "kcd/m^2 (1 HDR unit); sun illuminance in klx",
+                }),
+                Some(p) => serde_json::json!({
+                    "model": "physical-hillaire-2020",
+                    "turbidity": info.sky.turbidity,
+                    "eye_altitude_km": p.eye_km,
+                    "ground_albedo": p.atm.ground_albedo.x,
+                    "mie_scattering_per_km": p.atm.mie_scattering.to_array(),
+                    "sun_color": info.sun_transmittance.to_array(),
+                    "tables_rebuilt": format!("{:?}", self.renderer.atmosphere_luts().rebuilt),
+                    "unit": "kcd/m^2 (1 HDR unit); sun illuminance in klx",
+                }),
             },
             "shadow": {
                 "resolution": s.shadow.resolution,

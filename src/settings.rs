@@ -147,6 +147,41 @@ pub enum RadialMode {
     Hierarchical,
 }
 
+/// The sky model: where the sky's radiance, the sunlight's colour, the aerial
+/// perspective and the shafts' clear air come from.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum SkyModel {
+    /// Preetham, Shirley & Smits (1999): the paper's analytic fit, with the sunlight
+    /// through an air-mass formula and a homogeneous clear air.
+    #[default]
+    Preetham,
+    /// Hillaire (2020): a spherical atmosphere with Rayleigh, Mie and ozone, its
+    /// multiple scattering, and tables rebuilt only when the sun or the air change
+    /// ([`crate::atmosphere::physical`]).
+    Physical,
+}
+
+/// The sky.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SkySettings {
+    /// `preetham` (the paper's) or `physical` (Hillaire's LUTs).
+    pub model: SkyModel,
+    /// Lambertian albedo of the ground far away, lighting the physical atmosphere from
+    /// below (0.1 is a forest's, and Bruneton's demo's). Range 0 to 1.
+    pub ground_albedo: f32,
+    /// Height of the scene's ground above the planet's surface (sea level), metres: the
+    /// physical atmosphere's air thins and its sky darkens above it. Range 0 to 10000.
+    pub altitude_m: f32,
+}
+
+impl Default for SkySettings {
+    fn default() -> Self {
+        SkySettings { model: SkyModel::Preetham, ground_albedo: 0.1, altitude_m: 0.0 }
+    }
+}
+
 /// Optional diagnostic output of the forward pass.
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[serde(rename_all = "lowercase")]
@@ -186,6 +221,8 @@ pub struct Settings {
     pub shading: ShadingSettings,
     /// The sky, sunlight and the medium.
     pub atmosphere: AtmosphereSettings,
+    /// Which sky model lights the frame, and the physical model's ground.
+    pub sky: SkySettings,
     /// The `radial-blur` technique.
     pub radial: RadialSettings,
     /// The `volumetric` technique.
@@ -211,6 +248,7 @@ impl Default for Settings {
             shadow: Default::default(),
             shading: Default::default(),
             atmosphere: Default::default(),
+            sky: Default::default(),
             radial: Default::default(),
             volumetric: Default::default(),
             epipolar: Default::default(),
@@ -644,7 +682,8 @@ pub struct ShadowSettings {
     /// Reuse the last frame's map while nothing it depends on changed (the sun, the
     /// scene, these settings, swaying leaves, a fit that moved by a texel), the
     /// shadowed spots' maps while their lights and the leaves stay, and the shaded
-    /// surfaces (the forward pass) while those maps and the view stay too; false redraws
+    /// surfaces (the forward pass) while those maps and the view stay too, and the
+    /// physical sky's tables while the sun, the air and the view stay; false redraws
     /// them every frame.
     pub cache: bool,
     /// Width and height in texels of each shadowed spot light's perspective map (one
@@ -1082,6 +1121,8 @@ pub const RANGES: &[KeyRange] = &[
     r("atmosphere.haze_base_m", -1000.0, 10000.0, "metres"),
     r("atmosphere.noise", 0.0, 1.0, ""),
     r("atmosphere.noise_scale_m", 0.5, 1000.0, "metres"),
+    r("sky.ground_albedo", 0.0, 1.0, ""),
+    r("sky.altitude_m", 0.0, 10000.0, "metres"),
     r("volumetric.samples", 1.0, 16384.0, "samples"),
     r("volumetric.max_distance", 1.0, 5000.0, "metres"),
     r("volumetric.resolution_scale", 0.1, 1.0, ""),
@@ -1132,6 +1173,7 @@ pub const CHOICES: &[(&str, &[&str])] = &[
     ("scene.kind", &["avenue", "window", "open", "pinhole", "gltf"]),
     ("shadow.softness", &["hard", "sun_disk"]),
     ("shading.debug_view", &["none", "shadow", "albedo", "normal", "cascades"]),
+    ("sky.model", &["preetham", "physical"]),
     ("volumetric.jitter", &["none", "white", "blue", "interleaved"]),
     ("volumetric.blur", &["none", "gauss", "bilateral"]),
     ("froxel.integration", &["analytic", "naive"]),

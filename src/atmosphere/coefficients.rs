@@ -64,14 +64,21 @@ impl Coefficients {
     pub fn from_settings(a: &AtmosphereSettings) -> Self {
         let t = a.turbidity as f64;
         let r = |c| rayleigh_beta(WAVELENGTHS[c]) * a.rayleigh_scale as f64;
-        // A haze with a height profile or noise is its own term ([`super::HeightFog`]).
-        let haze = if super::HeightFog::from_settings(a).is_some() { 0.0 } else { a.haze as f64 };
-        let m = |c| mie_beta(c, t) * a.mie_scale as f64 + haze;
-        Coefficients {
+        let m = |c| mie_beta(c, t) * a.mie_scale as f64;
+        let clear = Coefficients {
             beta_rayleigh: DVec3::new(r(0), r(1), r(2)),
             beta_mie: DVec3::new(m(0), m(1), m(2)),
             mie_g: a.mie_g as f64,
-        }
+        };
+        clear.with_haze(a)
+    }
+
+    /// These clear-air coefficients with the forest's haze added to Mie when it is
+    /// homogeneous (a haze with a height profile or noise is its own term,
+    /// [`super::HeightFog`]).
+    pub fn with_haze(self, a: &AtmosphereSettings) -> Self {
+        let haze = if super::HeightFog::from_settings(a).is_some() { 0.0 } else { a.haze as f64 };
+        Coefficients { beta_mie: self.beta_mie + DVec3::splat(haze), ..self }
     }
 
     /// The clear atmosphere without the forest's haze: what aerial perspective over

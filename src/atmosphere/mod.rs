@@ -7,6 +7,7 @@ pub mod height_fog;
 pub mod local_light;
 pub mod noise;
 pub mod phase;
+pub mod physical;
 pub mod preetham;
 pub mod scattering;
 pub mod sunlight;

@@ -7,6 +7,7 @@ pub mod grid;
 pub mod mist;
 pub mod night;
 pub mod plot;
+pub mod sky_models;
 mod sunflecks;
 pub mod text;
 
@@ -63,7 +64,7 @@ fn fig5(h: &mut Headless, base: &Settings) -> anyhow::Result<RgbaImage> {
 }
 
 /// Writes fig5.png, fig8.png, fig9.png, fig10.png and the newer figures (sunflecks,
-/// pinhole, eclipse, mist, night) into `dir`; returns their paths.
+/// pinhole, eclipse, mist, night, sky_models) into `dir`; returns their paths.
 pub fn compare(base: &Settings, dir: &Path, width: u32, height: u32) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
     let mut h = Headless::new(base, width, height)?;
@@ -129,11 +130,16 @@ pub fn compare(base: &Settings, dir: &Path, width: u32, height: u32) -> anyhow::
     let (figure, [shadowed, open]) = night::figure(&mut h, base)?;
     save("night.png", figure)?;
     println!("night, mean light the medium adds: headlights shadowed {shadowed:.4}, unshadowed {open:.4}");
+    let (figure, table) = sky_models::figure(&mut h, base)?;
+    save("sky_models.png", figure)?;
+    for line in table.iter().chain(&sky_models::illuminance_table(base)?) {
+        println!("{line}");
+    }
     Ok(written)
 }
 
 /// Panel counts and column counts of the figures, for checks: (file, panels, columns).
-pub fn figures() -> [(&'static str, u32, u32); 9] {
+pub fn figures() -> [(&'static str, u32, u32); 10] {
     let techniques = REGISTRY.iter().filter(|e| e.name != "none").count() as u32;
     let holes = crate::scene::pinhole::HOLE_X.len() as u32;
     [
@@ -146,5 +152,6 @@ pub fn figures() -> [(&'static str, u32, u32); 9] {
         ("eclipse.png", 2, 2),
         ("mist.png", 2, 2),
         ("night.png", 2, 2),
+        ("sky_models.png", 9, 3),
     ]
 }

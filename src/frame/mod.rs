@@ -2,6 +2,7 @@
 //! to the view ([`cascades`]), the medium's coefficients, and the uniform block every shader reads. Everything above
 //! the scene uses these types: passes, techniques, the frame and the front ends.
 
+use crate::atmosphere::physical::PhysicalSky;
 use crate::atmosphere::preetham::PreethamSky;
 use crate::atmosphere::{sunlight, Coefficients};
 use crate::scene::sun::Eclipse;
@@ -85,6 +86,10 @@ pub struct FrameUniforms {
     pub cascade_count: [f32; 4],
     /// The sun's cascades relative to cascade 0, whose matrix is `light_view_proj`.
     pub cascades: [CascadeUniform; MAX_CASCADES],
+    /// The physical sky ([`crate::passes::atmosphere`]): x: 1 with `sky.model =
+    /// physical`, else 0; y: the eye's altitude and z: the ground's radius, km; w: the
+    /// aerial-perspective volume's range, km.
+    pub sky_physical: [f32; 4],
 }
 
 /// One local light ([`crate::atmosphere::local_light::LocalLight`]); mirrors `struct
@@ -373,6 +378,9 @@ pub struct FrameInfo {
     pub sun_transmittance: Vec3,
     /// The Preetham sky for this sun and turbidity.
     pub sky: PreethamSky,
+    /// The physical sky, with `sky.model = physical`: then it, not `sky`, gives the
+    /// sky's radiance, the sunlight's colour and the clear air.
+    pub physical: Option<PhysicalSky>,
     /// The sun's shadow cascades (one for a single map).
     pub shadow: ShadowCascades,
     /// Scattering and extinction of the air the shafts are made of, computed once per
@@ -392,10 +400,15 @@ impl FrameInfo {
     pub fn new(settings: &Settings, width: u32, height: u32, bounds: &Aabb, casters: &Aabb) -> Self {
         let camera = Camera::from_settings(&settings.camera, width, height);
         let sun = Sun::from_settings(&settings.sun);
-        let sun_transmittance = sunlight::sun_transmittance(&settings.atmosphere, sun.elevation_deg as f64).as_vec3();
-        let sun_color = sun_transmittance * settings.atmosphere.sun_intensity * sun.above_horizon();
+        let physical = PhysicalSky::from_settings(settings);
+        let a = &settings.atmosphere;
+        let sun_transmittance = match &physical {
+            Some(p) => p.sun_transmittance(sun.direction().as_dvec3()).as_vec3(),
+            None => sunlight::sun_transmittance(a, sun.elevation_deg as f64).as_vec3(),
+        };
+        let sun_color = sun_transmittance * a.sun_intensity * sun.above_horizon();
         let shadow = ShadowCascades::fit(&camera, sun.direction(), bounds, casters, &settings.shadow);
-        let medium = Coefficients::from_settings(&settings.atmosphere);
+        let medium = physical.as_ref().map_or_else(|| Coefficients::from_settings(a), |p| p.clear_air().with_haze(a));
         Self::from_parts(settings, (width, height), camera, sun, sun_color, shadow, medium)
             .with_sun_transmittance(sun_transmittance)
     }
@@ -425,6 +438,7 @@ impl FrameInfo {
             sun_color: sun_color * eclipsed,
             sun_transmittance: Vec3::ONE,
             sky: PreethamSky::new(settings.atmosphere.turbidity as f64, sun.elevation_deg as f64),
+            physical: PhysicalSky::from_settings(settings),
             shadow,
             medium,
             history: FrameHistory::NONE,
@@ -452,7 +466,8 @@ impl FrameInfo {
         let sh = &settings.shadow;
         let first = self.shadow.first();
         let (zenith, horizon) = self.ambient_sky();
-        let clear = Coefficients::clear_air(&settings.atmosphere);
+        let clear =
+            self.physical.as_ref().map_or_else(|| Coefficients::clear_air(&settings.atmosphere), |p| p.clear_air());
         let f = |v: f64| v as f32;
         let c = &self.sky.coefficients;
         let perez = |i: usize| [f(c[0][i]), f(c[1][i]), f(c[2][i]), 0.0];
@@ -519,6 +534,9 @@ impl FrameInfo {
             lights,
             cascade_count: [self.shadow.count as f32, 0.0, 0.0, 0.0],
             cascades: self.shadow.uniforms(),
+            sky_physical: self.physical.as_ref().map_or([0.0; 4], |p| {
+                [1.0, f(p.eye_km), f(p.atm.bottom_km), crate::passes::atmosphere::aerial_range_km(&self.camera)]
+            }),
         }
     }
 
@@ -541,11 +559,15 @@ impl FrameInfo {
     /// hemisphere colours.
     pub fn ambient_sky(&self) -> (Vec3, Vec3) {
         let to_sun = self.sun_direction.as_dvec3();
-        let zenith = self.sky.radiance(DVec3::Y, to_sun);
+        let radiance = |dir: DVec3| match &self.physical {
+            Some(p) => p.radiance(dir, to_sun),
+            None => self.sky.radiance(dir, to_sun),
+        };
+        let zenith = radiance(DVec3::Y);
         let horizon = (0..8)
             .map(|i| {
                 let a = i as f64 * std::f64::consts::TAU / 8.0;
-                self.sky.radiance(DVec3::new(a.cos(), 0.05, a.sin()).normalize(), to_sun)
+                radiance(DVec3::new(a.cos(), 0.05, a.sin()).normalize())
             })
             .sum::<DVec3>()
             / 8.0;

@@ -63,6 +63,8 @@ pub struct SurfaceFeatures {
     /// More than one sun cascade (`shadow.cascades`): the cascade pick and the blend
     /// across a split's band. Off, the single map's lookup carries none of it.
     pub cascades: bool,
+    /// `sky.model = physical`: aerial perspective from the atmosphere's volume.
+    pub physical_sky: bool,
 }
 
 impl SurfaceFeatures {
@@ -74,9 +76,10 @@ impl SurfaceFeatures {
         wrap_modes: false,
         shared_search: true,
         cascades: false,
+        physical_sky: false,
     };
 
-    fn constants(&self) -> [(&'static str, f64); 6] {
+    fn constants(&self) -> [(&'static str, f64); 7] {
         let c = |b: bool| b as u32 as f64;
         [
             ("SUN_DISK", c(self.sun_disk)),
@@ -85,6 +88,7 @@ impl SurfaceFeatures {
             ("WRAP_MODES", c(self.wrap_modes)),
             ("ALPHA_TEST", 0.0),
             ("CASCADES", c(self.cascades)),
+            ("PHYSICAL_SKY", c(self.physical_sky)),
         ]
     }
 }
@@ -102,7 +106,7 @@ struct Variant {
 /// The forward pass's pipelines (depth pre-pass, opaque, foliage, sky) and its material
 /// and shadow bindings.
 pub struct ForwardPass {
-    /// Built on first use, one per feature set a frame asks for (at most 48): the
+    /// Built on first use, one per feature set a frame asks for (at most 96): the
     /// default frame's up front, the rest by [`ForwardPass::build_every_variant`] or
     /// when first asked for.
     variants: Vec<Variant>,
@@ -112,7 +116,8 @@ pub struct ForwardPass {
     /// `forward_quad`, where the device has subgroup operations.
     quad_module: Option<wgpu::ShaderModule>,
     pipeline_layout: wgpu::PipelineLayout,
-    sky: wgpu::RenderPipeline,
+    /// The sky: Preetham's, and the physical atmosphere's.
+    sky: [wgpu::RenderPipeline; 2],
     layout: wgpu::BindGroupLayout,
     shadow_sampler: wgpu::Sampler,
     group: Option<wgpu::BindGroup>,
@@ -144,27 +149,33 @@ impl ForwardPass {
             .contains(wgpu::Features::SUBGROUP)
             .then(|| crate::shaders::create(device, "forward_quad"));
         let sky_module = crate::shaders::create(device, "sky");
-        let sky = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("sky"),
-            layout: Some(&sky_layout),
-            vertex: wgpu::VertexState {
-                module: &sky_module,
-                entry_point: Some("vs_main"),
-                buffers: &[],
-                compilation_options: Default::default(),
-            },
-            primitive: Default::default(),
-            depth_stencil: Some(depth_state(false, wgpu::CompareFunction::GreaterEqual)),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &sky_module,
-                entry_point: Some("fs_main"),
-                targets: &TARGETS,
-                compilation_options: Default::default(),
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        // Preetham's sky and the physical atmosphere's, each its own pipeline.
+        let sky_of = |physical: f64| {
+            let constants = [("PHYSICAL_SKY", physical)];
+            let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("sky"),
+                layout: Some(&sky_layout),
+                vertex: wgpu::VertexState {
+                    module: &sky_module,
+                    entry_point: Some("vs_main"),
+                    buffers: &[],
+                    compilation_options: options.clone(),
+                },
+                primitive: Default::default(),
+                depth_stencil: Some(depth_state(false, wgpu::CompareFunction::GreaterEqual)),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &sky_module,
+                    entry_point: Some("fs_main"),
+                    targets: &TARGETS,
+                    compilation_options: options,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let sky = [sky_of(0.0), sky_of(1.0)];
         let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("shadow compare"),
             mag_filter: wgpu::FilterMode::Linear,
@@ -247,11 +258,11 @@ impl ForwardPass {
     }
 
     /// Builds every feature set's pipelines now, leaving the active one as it was: what a
-    /// caller does who would rather pay for all of them (48 where the device has subgroup
-    /// operations, else 32) once than for each on first use.
+    /// caller does who would rather pay for all of them (96 where the device has subgroup
+    /// operations, else 64) once than for each on first use.
     pub fn build_every_variant(&mut self, device: &wgpu::Device) {
         let active = self.variants[self.active].features;
-        for bits in 0..64u32 {
+        for bits in 0..128u32 {
             let on = |b: u32| bits & (1 << b) != 0;
             let features = SurfaceFeatures {
                 sun_disk: on(0),
@@ -260,6 +271,7 @@ impl ForwardPass {
                 wrap_modes: on(3),
                 shared_search: on(4),
                 cascades: on(5),
+                physical_sky: on(6),
             };
             self.use_features(device, features);
         }
@@ -338,7 +350,7 @@ impl ForwardPass {
                 m.draw(&mut pass);
             }
         }
-        pass.set_pipeline(&self.sky);
+        pass.set_pipeline(&self.sky[v.features.physical_sky as usize]);
         pass.draw(0..3, 0..1);
     }
 }

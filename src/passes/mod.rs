@@ -2,6 +2,7 @@
 //! its pipelines; the techniques ([`crate::shafts`]) and the frame
 //! ([`crate::render::Renderer`], [`crate::LightShafts`]) run them in order.
 
+pub mod atmosphere;
 pub mod bilateral;
 pub mod compute;
 pub mod depth_copy;
@@ -48,6 +49,9 @@ pub struct FrameBindings {
     noise_view: wgpu::TextureView,
     noise_sampler: wgpu::Sampler,
     light_sampler: wgpu::Sampler,
+    /// The physical atmosphere's tables; the group binds the sky view and the aerial
+    /// perspective.
+    pub atmosphere: atmosphere::AtmosphereLuts,
 }
 
 impl FrameBindings {
@@ -60,6 +64,16 @@ impl FrameBindings {
             mapped_at_creation: false,
         });
         let all = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
+        let float_texture = |binding, view_dimension| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: all,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                view_dimension,
+                multisampled: false,
+            },
+            count: None,
+        };
         let frame_entry = |binding, ty| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: all,
@@ -103,6 +117,14 @@ impl FrameBindings {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
                     count: None,
                 },
+                float_texture(6, wgpu::TextureViewDimension::D2),
+                float_texture(7, wgpu::TextureViewDimension::D3),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 8,
+                    visibility: all,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
             ],
         });
         let noise = noise_volume(device, queue);
@@ -125,14 +147,17 @@ impl FrameBindings {
         });
         let noise_view = noise.create_view(&Default::default());
         let placeholder = light_shadow::placeholder_maps(device);
-        let group = frame_group(device, &layout, &buffer, &noise_view, &sampler, &placeholder, &light_sampler);
-        FrameBindings { layout, group, buffer, noise, noise_view, noise_sampler: sampler, light_sampler }
+        let atmosphere = atmosphere::AtmosphereLuts::new(device);
+        let group =
+            frame_group(device, &layout, &buffer, (&noise_view, &sampler), (&placeholder, &light_sampler), &atmosphere);
+        FrameBindings { layout, group, buffer, noise, noise_view, noise_sampler: sampler, light_sampler, atmosphere }
     }
 
     /// Rebinds group 0 with a new array of light shadow maps (all layers, D2Array).
     pub fn bind_light_maps(&mut self, device: &wgpu::Device, maps: &wgpu::TextureView) {
-        let (n, s) = (&self.noise_view, &self.noise_sampler);
-        self.group = frame_group(device, &self.layout, &self.buffer, n, s, maps, &self.light_sampler);
+        let noise = (&self.noise_view, &self.noise_sampler);
+        self.group =
+            frame_group(device, &self.layout, &self.buffer, noise, (maps, &self.light_sampler), &self.atmosphere);
     }
 }
 
@@ -140,10 +165,9 @@ fn frame_group(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
     buffer: &wgpu::Buffer,
-    noise: &wgpu::TextureView,
-    noise_sampler: &wgpu::Sampler,
-    light_maps: &wgpu::TextureView,
-    light_sampler: &wgpu::Sampler,
+    (noise, noise_sampler): (&wgpu::TextureView, &wgpu::Sampler),
+    (light_maps, light_sampler): (&wgpu::TextureView, &wgpu::Sampler),
+    atmosphere: &atmosphere::AtmosphereLuts,
 ) -> wgpu::BindGroup {
     use wgpu::BindingResource as R;
     device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -156,6 +180,9 @@ fn frame_group(
             wgpu::BindGroupEntry { binding: 3, resource: R::TextureView(light_maps) },
             wgpu::BindGroupEntry { binding: 4, resource: R::Sampler(light_sampler) },
             wgpu::BindGroupEntry { binding: 5, resource: buffer.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 6, resource: R::TextureView(&atmosphere.sky_view.view) },
+            wgpu::BindGroupEntry { binding: 7, resource: R::TextureView(&atmosphere.aerial.view) },
+            wgpu::BindGroupEntry { binding: 8, resource: R::Sampler(&atmosphere.sampler) },
         ],
     })
 }

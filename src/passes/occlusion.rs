@@ -36,19 +36,23 @@ pub struct OcclusionPass {
 impl OcclusionPass {
     /// The pipeline, writing `format`.
     pub fn new(device: &wgpu::Device, frame: &wgpu::BindGroupLayout, format: wgpu::TextureFormat) -> Self {
-        let pass = FullscreenPass::new(
-            device,
-            &FullscreenDesc {
-                label: "occlusion",
-                module: "occlusion",
-                // Values as a uniform, the loop bound as storage: `targets::Params`.
-                entries: &[entry::linear_depth(0), uniform_params_entry(1), params_entry(2)],
-                targets: &[Some(format.into())],
-                frame: Some(frame),
-                fragment: "fs_main",
-            },
-        );
+        let desc = FullscreenDesc {
+            label: "occlusion",
+            module: "occlusion",
+            // Values as a uniform, the loop bound as storage: `targets::Params`.
+            entries: &[entry::linear_depth(0), uniform_params_entry(1), params_entry(2)],
+            targets: &[Some(format.into())],
+            frame: Some(frame),
+            fragment: "fs_main",
+        };
+        // Variant 1: the sky in the physical atmosphere's colours (`sky.model = physical`).
+        let pass = FullscreenPass::new(device, &desc).with_variant(device, &desc, &[("PHYSICAL_SKY", 1.0)]);
         OcclusionPass { pass, params: Params::new(device, "occlusion params") }
+    }
+
+    /// Which sky the image shows: Preetham's, or the physical atmosphere's.
+    pub fn use_physical_sky(&mut self, physical: bool) {
+        self.pass.variant = physical as usize;
     }
 
     /// Binds the frame's linear depth.

@@ -437,6 +437,11 @@ impl Renderer {
         let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         self.scene_gpu.sort_foliage_for_sun(&ctx.queue, &self.scene, info.sun_direction);
         self.profiler.begin_frame();
+        if let Some(sky) = &info.physical {
+            let params = crate::passes::atmosphere::AtmosphereParams::new(sky, &info.camera, info.sun_direction);
+            let cache = self.settings.shadow.cache;
+            self.frame.atmosphere.update(&ctx.device, &ctx.queue, &mut enc, &params, &mut self.profiler, cache);
+        }
         if !self.shadow_cached {
             let layers = (&info.shadow.frusta[..], &self.shadow_redraw[..]);
             let order = &self.scene_gpu.foliage_order;
@@ -492,6 +497,7 @@ impl Renderer {
             wrap_modes: self.scene_gpu.wrap_modes,
             shared_search: self.settings.shadow.shared_search,
             cascades: self.settings.shadow.cascades > 1,
+            physical_sky: self.settings.sky.model == crate::settings::SkyModel::Physical,
         };
         let key = ForwardCache::new(uniforms, features, self.shadow_generation, self.target_generation);
         let maps_kept = self.settings.shadow.cache && self.shadow_cached && (spots == 0 || self.light_shadows_cached);
@@ -543,7 +549,7 @@ impl Renderer {
         }
     }
 
-    /// Builds the forward pass's pipelines for every feature set now (up to 96 pipelines
+    /// Builds the forward pass's pipelines for every feature set now (up to 384 pipelines
     /// of its two shader modules), instead of each the first time a frame asks for it. The
     /// chaos soak does this before its first report: each pipeline holds about 2 MB of
     /// lavapipe's compiled code, and the feature sets built as the random events
@@ -599,6 +605,11 @@ impl Renderer {
     /// The technique that ran on the left (or alone) in the last frame.
     pub fn technique(&self) -> Option<&dyn ShaftTechnique> {
         self.last_ran.first().and_then(|&t| self.techniques[t].as_deref())
+    }
+
+    /// The physical atmosphere's tables, as the last physical frame left them.
+    pub fn atmosphere_luts(&self) -> &crate::passes::atmosphere::AtmosphereLuts {
+        &self.frame.atmosphere
     }
 
     /// A named buffer of the last frame's technique, as `--dump-buffers` names it: its

@@ -14,6 +14,8 @@ const FILES: &[(&str, &str)] = &[
     wgsl!("quad_single.wgsl"),
     wgsl!("quad_shared.wgsl"),
     wgsl!("fullscreen.wgsl"),
+    wgsl!("atmosphere.wgsl"),
+    wgsl!("atmosphere_luts.wgsl"),
     wgsl!("sky_model.wgsl"),
     wgsl!("occlusion.wgsl"),
     wgsl!("radial_blur.wgsl"),
@@ -54,8 +56,20 @@ pub const MODULES: &[(&str, &[&str])] = &[
     ("forward", &["common.wgsl", "mesh.wgsl", "sun_disk.wgsl", "quad_single.wgsl", "forward.wgsl"]),
     // The same, its sun-disk search shared by each 2×2 quad: needs `Features::SUBGROUP`.
     ("forward_quad", &["quad_shared.wgsl", "common.wgsl", "mesh.wgsl", "sun_disk.wgsl", "forward.wgsl"]),
-    ("sky", &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "sun_disk.wgsl", "quad_single.wgsl", "sky.wgsl"]),
+    (
+        "sky",
+        &[
+            "common.wgsl",
+            "fullscreen.wgsl",
+            "atmosphere.wgsl",
+            "sky_model.wgsl",
+            "sun_disk.wgsl",
+            "quad_single.wgsl",
+            "sky.wgsl",
+        ],
+    ),
     ("resolve", &["common.wgsl", "fullscreen.wgsl", "resolve.wgsl"]),
+    ("atmosphere_luts", &["atmosphere.wgsl", "atmosphere_luts.wgsl"]),
     ("temporal", &["common.wgsl", "temporal.wgsl"]),
     ("froxel_inject", &["common.wgsl", "froxel_common.wgsl", "froxel_inject.wgsl"]),
     ("froxel_integrate", &["common.wgsl", "froxel_common.wgsl", "froxel_integrate.wgsl"]),
@@ -88,7 +102,15 @@ pub const MODULES: &[(&str, &[&str])] = &[
     ),
     (
         "occlusion",
-        &["common.wgsl", "fullscreen.wgsl", "sky_model.wgsl", "sun_disk.wgsl", "quad_single.wgsl", "occlusion.wgsl"],
+        &[
+            "common.wgsl",
+            "fullscreen.wgsl",
+            "atmosphere.wgsl",
+            "sky_model.wgsl",
+            "sun_disk.wgsl",
+            "quad_single.wgsl",
+            "occlusion.wgsl",
+        ],
     ),
     ("radial_blur", &["fullscreen.wgsl", "radial_blur.wgsl"]),
     ("radial_hierarchical", &["fullscreen.wgsl", "radial_hierarchical.wgsl"]),
@@ -122,11 +144,19 @@ pub const SPECIALIZATIONS: &[(&str, &[Specialization])] = &[
             Specialization { name: "full_fog", constants: &[("UPSAMPLE", 3.0), ("TRANSMITTANCE", 3.0)] },
         ],
     ),
+    ("sky", SKY_MODELS),
+    ("occlusion", SKY_MODELS),
     ("forward", SHADOW_FILTERS),
     ("forward_quad", SHADOW_FILTERS),
     ("volumetric", SOFT_MARCH),
     ("epipolar_march", EPIPOLAR_MARCH),
     ("epipolar_unwarp", SOFT_MARCH),
+];
+
+/// `sky.model`: Preetham's fit and the physical atmosphere's sky-view table.
+const SKY_MODELS: &[Specialization] = &[
+    Specialization { name: "preetham", constants: &[("PHYSICAL_SKY", 0.0)] },
+    Specialization { name: "physical", constants: &[("PHYSICAL_SKY", 1.0)] },
 ];
 
 /// `shadow.softness`: the forward pass's two shadow filters.

@@ -243,6 +243,7 @@ impl ShaftTechnique for RadialShafts {
         let sun_uv = loop_sun_uv(info);
         let (low_w, low_h) = self.occlusion.size();
         let radius = (info.sun.angular_diameter_deg * 0.5 * s.sun_scale).min(89.0).to_radians();
+        self.occlusion_pass.use_physical_sky(info.physical.is_some());
         self.occlusion_pass.params.write(
             queue,
             &OcclusionParams {

@@ -16,6 +16,7 @@ pub type Edit = (String, String);
 const GROUPS: &[(&str, &str)] = &[
     ("sun", "Sun"),
     ("atmosphere", "Atmosphere"),
+    ("sky", "Sky"),
     ("shadow", "Shadow"),
     ("radial", "Radial blur"),
     ("volumetric", "Volumetric"),
