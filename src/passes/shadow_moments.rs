@@ -210,10 +210,11 @@ impl ShadowMomentsPass {
     }
 
     /// (Re)allocates a `side`² map, a layer per layer of `shadow_map`, and rebinds; what
-    /// it held is dropped.
+    /// it held is dropped. Fewer cascades make a smaller map too, so the map follows the
+    /// settings and never keeps the most layers a session asked for.
     pub fn configure(&mut self, device: &wgpu::Device, shadow_map: &wgpu::TextureView, side: u32) {
         let layers = shadow_map.texture().depth_or_array_layers();
-        let stale = |m: &ColorTarget| m.texture.width() != side || m.texture.depth_or_array_layers() < layers;
+        let stale = |m: &ColorTarget| m.texture.width() != side || m.texture.depth_or_array_layers() != layers;
         if self.map.as_ref().is_none_or(stale) {
             self.map = Some(ColorTarget::storage_layers(device, "shadow moments", side, layers, FORMAT));
         }
