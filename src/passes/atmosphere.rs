@@ -75,17 +75,9 @@ impl AtmosphereParams {
 
     /// Whether the transmittance and multiple-scattering tables differ.
     fn air_differs(&self, o: &Self) -> bool {
-        let air = |p: &Self| {
-            (
-                p.shell,
-                p.rayleigh,
-                p.mie_scattering[..3].to_vec(),
-                p.mie_extinction,
-                p.ozone,
-                p.ozone_tent,
-                p.ground_albedo,
-            )
-        };
+        // Mie's w is the sun's illuminance, which only the sky view and aerial perspective hold.
+        let mie = |p: &Self| [p.mie_scattering[0], p.mie_scattering[1], p.mie_scattering[2]];
+        let air = |p: &Self| (p.shell, p.rayleigh, mie(p), p.mie_extinction, p.ozone, p.ozone_tent, p.ground_albedo);
         air(self) != air(o)
     }
 
