@@ -1,12 +1,10 @@
 // The physical atmosphere's geometry and its tables' coordinates (Hillaire 2020, with
-// Bruneton's transmittance mapping). Kilometres throughout. CPU reference:
+// Bruneton's transmittance mapping). Kilometres throughout. Needs phase.wgsl's PI. CPU reference:
 // src/atmosphere/physical/mod.rs and luts.rs, which hold the same mappings in f64.
 //
 // Near the ground r² − R² cancels in f32 (r² is 4e7 km², its ulp 4 km²), so every
 // function takes the altitude h above the ground radius R as well, and forms r² − R² as
 // h·(2R + h).
-
-const ATMO_PI: f32 = 3.14159265358979;
 
 // A place in the shell: its radius and its altitude above the ground (the same point).
 struct Place {
@@ -60,7 +58,7 @@ fn transmittance_ray(bottom: f32, top: f32, x: vec2<f32>) -> vec3<f32> {
 fn atmo_horizon(bottom: f32, at: Place) -> vec2<f32> {
     let cos_beta = clamp(sqrt(max(at.h * (2.0 * bottom + at.h), 0.0)) / at.r, 0.0, 1.0);
     let beta = acos(cos_beta);
-    return vec2<f32>(ATMO_PI - beta, beta);
+    return vec2<f32>(PI - beta, beta);
 }
 
 // Sky-view coordinates of a zenith angle and the cosine of the azimuth from the sun.

@@ -1,7 +1,7 @@
 // Hillaire's (2020) tables, each an entry point: transmittance, multiple scattering
 // (his f_ms = 1/(1 − L_f) series), the sky view and the aerial perspective. CPU
 // reference: src/atmosphere/physical/luts.rs, the same algorithm in f64.
-// Needs atmosphere.wgsl. Kilometres throughout; radiance per unit of the sun's
+// Needs phase.wgsl and atmosphere.wgsl. Kilometres throughout; radiance per unit of the sun's
 // illuminance inside the marches, times it (klx, so kcd/m²) in the sky view and the
 // aerial perspective.
 
@@ -85,15 +85,6 @@ fn multiple_at(at: Place, mu_s: f32) -> vec3<f32> {
     return textureSampleLevel(multiple_lut, lut_sampler, uv, 0.0).rgb;
 }
 
-fn rayleigh_phase_km(c: f32) -> f32 {
-    return 3.0 / (16.0 * ATMO_PI) * (1.0 + c * c);
-}
-
-fn hg_phase_km(c: f32, g: f32) -> f32 {
-    let d = max(1.0 + g * g - 2.0 * g * c, 1e-6);
-    return (1.0 - g * g) / (4.0 * ATMO_PI * d * sqrt(d));
-}
-
 struct March {
     radiance: vec3<f32>,
     transfer: vec3<f32>,
@@ -121,7 +112,7 @@ fn march(at: Place, view: vec3<f32>, sun: vec3<f32>, steps: u32, isotropic: bool
         let medium = medium_at(p.h);
         let mu_s = (at.r * sun.y + t * nu) / p.r;
         let scattering = medium.rayleigh + medium.mie;
-        let phase = select(medium.rayleigh * rayleigh_phase_km(nu) + medium.mie * hg_phase_km(nu, g), scattering / (4.0 * ATMO_PI), isotropic);
+        let phase = select(medium.rayleigh * rayleigh_phase(nu) + medium.mie * hg_phase(nu, g), scattering / (4.0 * PI), isotropic);
         let higher = select(scattering * multiple_at(p, mu_s), vec3<f32>(0.0), isotropic);
         let source = to_top(p, mu_s) * phase + higher;
         let ext = max(medium.extinction, vec3<f32>(1e-9));
@@ -135,7 +126,7 @@ fn march(at: Place, view: vec3<f32>, sun: vec3<f32>, steps: u32, isotropic: bool
     if (hits) {
         let mu_s = (at.r * sun.y + d * nu) / bottom();
         let sunlit = to_top(Place(bottom(), 0.0), mu_s) * max(mu_s, 0.0);
-        m.radiance += m.transmittance * atmo.ground_albedo.rgb / ATMO_PI * sunlit;
+        m.radiance += m.transmittance * atmo.ground_albedo.rgb / PI * sunlit;
     }
     return m;
 }
@@ -188,7 +179,7 @@ fn multiple_main(@builtin(global_invocation_id) id: vec3<u32>) {
     let n = MULTIPLE_DIRECTIONS;
     for (var k = 0u; k < n * n; k++) {
         let mu = 1.0 - 2.0 * (f32(k / n) + 0.5) / f32(n);
-        let phi = 2.0 * ATMO_PI * (f32(k % n) + 0.5) / f32(n);
+        let phi = 2.0 * PI * (f32(k % n) + 0.5) / f32(n);
         let s = sqrt(max(1.0 - mu * mu, 0.0));
         let m = march(at, vec3<f32>(s * cos(phi), mu, s * sin(phi)), sun, MULTIPLE_STEPS, true);
         second += m.radiance;
@@ -243,7 +234,7 @@ fn aerial_main(@builtin(global_invocation_id) id: vec3<u32>) {
         let medium = medium_at(p.h);
         let mu_s = (at.r * sun.y + t * nu) / p.r;
         let scattering = medium.rayleigh + medium.mie;
-        let phase = medium.rayleigh * rayleigh_phase_km(nu) + medium.mie * hg_phase_km(nu, g);
+        let phase = medium.rayleigh * rayleigh_phase(nu) + medium.mie * hg_phase(nu, g);
         let source = to_top(p, mu_s) * phase + scattering * multiple_at(p, mu_s);
         let ext = max(medium.extinction, vec3<f32>(1e-9));
         let step_t = exp(-ext * (t1 - t0));

@@ -59,8 +59,8 @@ struct Frame {
     cascade_count: vec4<f32>,
     // The cascades, nearest first; `light_view_proj` is cascade 0's matrix.
     cascades: array<Cascade, 4>,
-    // The physical sky: x: 1 with sky.model = physical; y: the eye's altitude and z: the
-    // ground's radius (km); w: the aerial-perspective volume's range (km).
+    // The physical sky: x: the eye's altitude and y: the ground's radius (km); z: the
+    // aerial-perspective volume's range (km); w: unused.
     sky_physical: vec4<f32>,
 };
 
@@ -117,12 +117,10 @@ struct FogVolume {
 // a shader at every draw whose conditions depend only on uniforms (tests/shaders.rs).
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(5) var<storage, read> frame_branch: Frame;
-// The physical sky's tables (src/passes/atmosphere.rs); 1×1 placeholders with Preetham's.
+// The physical sky's tables (src/passes/atmosphere.rs), unwritten under Preetham's sky.
 @group(0) @binding(6) var sky_view_lut: texture_2d<f32>;
 @group(0) @binding(7) var aerial_lut: texture_3d<f32>;
 @group(0) @binding(8) var atmosphere_sampler: sampler;
-
-const PI: f32 = 3.14159265358979;
 
 // The cascade a point at view depth `depth` (m along the view axis) reads (x), and the
 // weight of the next one across the band at the end of it (y; 0 outside a band).
@@ -179,16 +177,6 @@ fn view_ray(uv: vec2<f32>) -> vec3<f32> {
 
 fn luminance(c: vec3<f32>) -> f32 {
     return dot(c, vec3<f32>(0.2126, 0.7152, 0.0722));
-}
-
-fn rayleigh_phase(c: f32) -> f32 {
-    return 3.0 / (16.0 * PI) * (1.0 + c * c);
-}
-
-// Normalised Henyey–Greenstein, (1 − g²) in the numerator (the paper's eq (5) prints (1 − g)²).
-fn hg_phase(c: f32, g: f32) -> f32 {
-    let d = max(1.0 + g * g - 2.0 * g * c, 1e-6);
-    return (1.0 - g * g) / (4.0 * PI * d * sqrt(d));
 }
 
 // The haze as its own term, the shader side of atmosphere/height_fog.rs and

@@ -251,7 +251,7 @@ fn physical_aerial_perspective(color: vec3<f32>, world: vec3<f32>, s: f32, a: f3
 // distance range·((k + 1)/32)², and the eye (d = 0) holds nothing.
 fn aerial_at(uv: vec2<f32>, d: f32) -> vec4<f32> {
     let slices = f32(textureDimensions(aerial_lut).z);
-    let z = sqrt(clamp(d / (frame.sky_physical.w * 1000.0), 0.0, 1.0)) * slices;
+    let z = sqrt(clamp(d / (frame.sky_physical.z * 1000.0), 0.0, 1.0)) * slices;
     let w = (max(z - 1.0, 0.0) + 0.5) / slices;
     let v = textureSampleLevel(aerial_lut, atmosphere_sampler, vec3<f32>(uv, w), 0.0);
     let fade = clamp(z, 0.0, 1.0);

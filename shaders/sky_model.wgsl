@@ -51,8 +51,8 @@ fn sky_base(dir: vec3<f32>) -> vec3<f32> {
 // The physical sky (Hillaire 2020) from its sky-view table, which the atmosphere's
 // tables pass rebuilt for this sun and eye (shaders/atmosphere_luts.wgsl).
 fn physical_sky(dir: vec3<f32>) -> vec3<f32> {
-    let bottom = frame.sky_physical.z;
-    let at = Place(bottom + frame.sky_physical.y, frame.sky_physical.y);
+    let bottom = frame.sky_physical.y;
+    let at = Place(bottom + frame.sky_physical.x, frame.sky_physical.x);
     let a = sky_angles(dir, frame.sun_dir.xyz);
     let size = vec2<f32>(textureDimensions(sky_view_lut));
     let uv = texel_centres(sky_view_coords(bottom, at, a.x, a.y), size);

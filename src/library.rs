@@ -452,11 +452,8 @@ impl LightShafts {
         queue.write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
         // `sky.model = physical`: the radial blur's occlusion image reads its sky view. The
         // sunlight stays the application's (already through its atmosphere).
-        if let Some(sky) = &info.physical {
-            let params = crate::passes::atmosphere::AtmosphereParams::new(sky, &info.camera, info.sun_direction);
-            let cache = self.settings.shadow.cache;
-            self.frame.atmosphere.update(device, queue, encoder, &params, &mut self.profiler, cache);
-        }
+        let cache = self.settings.shadow.cache;
+        self.frame.atmosphere.update((device, queue), encoder, &info, &mut self.profiler, cache);
         self.linear_depth_pass.prepare(queue, frame.camera.depth);
         self.bound.as_ref().expect("bound above").copy_shadow(encoder);
         let (_, linear_view) = self.linear_depth.as_ref().expect("bound above");

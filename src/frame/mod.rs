@@ -86,9 +86,9 @@ pub struct FrameUniforms {
     pub cascade_count: [f32; 4],
     /// The sun's cascades relative to cascade 0, whose matrix is `light_view_proj`.
     pub cascades: [CascadeUniform; MAX_CASCADES],
-    /// The physical sky ([`crate::passes::atmosphere`]): x: 1 with `sky.model =
-    /// physical`, else 0; y: the eye's altitude and z: the ground's radius, km; w: the
-    /// aerial-perspective volume's range, km.
+    /// The physical sky ([`crate::passes::atmosphere`]; zero with Preetham's): x: the
+    /// eye's altitude and y: the ground's radius, km; z: the aerial-perspective volume's
+    /// range, km; w: unused. Which sky a pass draws is its pipeline constant.
     pub sky_physical: [f32; 4],
 }
 
@@ -535,7 +535,7 @@ impl FrameInfo {
             cascade_count: [self.shadow.count as f32, 0.0, 0.0, 0.0],
             cascades: self.shadow.uniforms(),
             sky_physical: self.physical.as_ref().map_or([0.0; 4], |p| {
-                [1.0, f(p.eye_km), f(p.atm.bottom_km), crate::passes::atmosphere::aerial_range_km(&self.camera)]
+                [f(p.eye_km), f(p.atm.bottom_km), crate::passes::atmosphere::aerial_range_km(&self.camera), 0.0]
             }),
         }
     }

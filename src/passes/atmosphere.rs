@@ -12,6 +12,7 @@
 
 use crate::atmosphere::physical::luts::gpu;
 use crate::atmosphere::physical::PhysicalSky;
+use crate::frame::FrameInfo;
 use crate::gpu::profiler::GpuProfiler;
 use crate::scene::Camera;
 use glam::Vec3;
@@ -187,25 +188,27 @@ impl AtmosphereLuts {
         }
     }
 
-    /// Records the rebuild of whatever `params` changed since the tables were built, or
-    /// of every table with `cache` false (as `shadow.cache = false` redraws every map:
-    /// what `bench --single` times as the moving frame).
+    /// A frame's tables: with `sky.model = physical` ([`FrameInfo::physical`]), records
+    /// the rebuild of whatever its inputs changed since the tables were built, or of every
+    /// table with `cache` false (as `shadow.cache = false` redraws every map: what `bench
+    /// --single` times as the moving frame). Preetham's frames record nothing.
     pub fn update(
         &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
+        (device, queue): (&wgpu::Device, &wgpu::Queue),
         enc: &mut wgpu::CommandEncoder,
-        params: &AtmosphereParams,
+        info: &FrameInfo,
         profiler: &mut GpuProfiler,
         cache: bool,
-    ) -> Rebuilt {
+    ) {
+        let Some(sky) = &info.physical else { return };
+        let params = &AtmosphereParams::new(sky, &info.camera, info.sun_direction);
         let built = self.built.as_ref().filter(|_| cache);
         let air = built.is_none_or(|b| b.air_differs(params));
         let sky_view = air || built.is_some_and(|b| b.sky_differs(params));
         let aerial = sky_view || built != Some(params);
         self.rebuilt = Rebuilt { air, sky_view, aerial };
         if !aerial {
-            return self.rebuilt;
+            return;
         }
         queue.write_buffer(&self.params, 0, bytemuck::bytes_of(params));
         if self.pipelines.is_none() {
@@ -233,7 +236,6 @@ impl AtmosphereLuts {
             pass.dispatch_workgroups(sizes[i].0.div_ceil(8), sizes[i].1.div_ceil(8), 1);
         }
         self.built = Some(*params);
-        self.rebuilt
     }
 
     fn build_pipelines(&self, device: &wgpu::Device) -> Pipelines {

@@ -437,11 +437,8 @@ impl Renderer {
         let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         self.scene_gpu.sort_foliage_for_sun(&ctx.queue, &self.scene, info.sun_direction);
         self.profiler.begin_frame();
-        if let Some(sky) = &info.physical {
-            let params = crate::passes::atmosphere::AtmosphereParams::new(sky, &info.camera, info.sun_direction);
-            let cache = self.settings.shadow.cache;
-            self.frame.atmosphere.update(&ctx.device, &ctx.queue, &mut enc, &params, &mut self.profiler, cache);
-        }
+        let (gpu, cache) = ((&ctx.device, &ctx.queue), self.settings.shadow.cache);
+        self.frame.atmosphere.update(gpu, &mut enc, &info, &mut self.profiler, cache);
         if !self.shadow_cached {
             let layers = (&info.shadow.frusta[..], &self.shadow_redraw[..]);
             let order = &self.scene_gpu.foliage_order;

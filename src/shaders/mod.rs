@@ -14,6 +14,7 @@ const FILES: &[(&str, &str)] = &[
     wgsl!("quad_single.wgsl"),
     wgsl!("quad_shared.wgsl"),
     wgsl!("fullscreen.wgsl"),
+    wgsl!("phase.wgsl"),
     wgsl!("atmosphere.wgsl"),
     wgsl!("atmosphere_luts.wgsl"),
     wgsl!("sky_model.wgsl"),
@@ -52,14 +53,15 @@ const FILES: &[(&str, &str)] = &[
 
 /// Each shader module: its name and the files it is made of, in order.
 pub const MODULES: &[(&str, &[&str])] = &[
-    ("shadow", &["common.wgsl", "mesh.wgsl", "shadow.wgsl"]),
-    ("forward", &["common.wgsl", "mesh.wgsl", "sun_disk.wgsl", "quad_single.wgsl", "forward.wgsl"]),
+    ("shadow", &["common.wgsl", "phase.wgsl", "mesh.wgsl", "shadow.wgsl"]),
+    ("forward", &["common.wgsl", "phase.wgsl", "mesh.wgsl", "sun_disk.wgsl", "quad_single.wgsl", "forward.wgsl"]),
     // The same, its sun-disk search shared by each 2×2 quad: needs `Features::SUBGROUP`.
-    ("forward_quad", &["quad_shared.wgsl", "common.wgsl", "mesh.wgsl", "sun_disk.wgsl", "forward.wgsl"]),
+    ("forward_quad", &["quad_shared.wgsl", "common.wgsl", "phase.wgsl", "mesh.wgsl", "sun_disk.wgsl", "forward.wgsl"]),
     (
         "sky",
         &[
             "common.wgsl",
+            "phase.wgsl",
             "fullscreen.wgsl",
             "atmosphere.wgsl",
             "sky_model.wgsl",
@@ -68,31 +70,60 @@ pub const MODULES: &[(&str, &[&str])] = &[
             "sky.wgsl",
         ],
     ),
-    ("resolve", &["common.wgsl", "fullscreen.wgsl", "resolve.wgsl"]),
-    ("atmosphere_luts", &["atmosphere.wgsl", "atmosphere_luts.wgsl"]),
-    ("temporal", &["common.wgsl", "temporal.wgsl"]),
-    ("froxel_inject", &["common.wgsl", "froxel_common.wgsl", "froxel_inject.wgsl"]),
-    ("froxel_integrate", &["common.wgsl", "froxel_common.wgsl", "froxel_integrate.wgsl"]),
-    ("froxel_apply", &["common.wgsl", "fullscreen.wgsl", "froxel_common.wgsl", "froxel_apply.wgsl"]),
+    ("resolve", &["common.wgsl", "phase.wgsl", "fullscreen.wgsl", "resolve.wgsl"]),
+    ("atmosphere_luts", &["phase.wgsl", "atmosphere.wgsl", "atmosphere_luts.wgsl"]),
+    ("temporal", &["common.wgsl", "phase.wgsl", "temporal.wgsl"]),
+    ("froxel_inject", &["common.wgsl", "phase.wgsl", "froxel_common.wgsl", "froxel_inject.wgsl"]),
+    ("froxel_integrate", &["common.wgsl", "phase.wgsl", "froxel_common.wgsl", "froxel_integrate.wgsl"]),
+    ("froxel_apply", &["common.wgsl", "phase.wgsl", "fullscreen.wgsl", "froxel_common.wgsl", "froxel_apply.wgsl"]),
     ("shadow_moments", &["shadow_moments.wgsl"]),
-    ("linear_depth", &["common.wgsl", "fullscreen.wgsl", "linear_depth.wgsl"]),
+    ("linear_depth", &["common.wgsl", "phase.wgsl", "fullscreen.wgsl", "linear_depth.wgsl"]),
     ("depth_copy", &["fullscreen.wgsl", "depth_copy.wgsl"]),
-    ("epipolar_endpoints", &["common.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_endpoints.wgsl"]),
-    ("epipolar_coords", &["common.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_coords.wgsl"]),
-    ("epipolar_coarse", &["common.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_coarse.wgsl"]),
-    ("epipolar_refine", &["common.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_refine.wgsl"]),
-    ("epipolar_split", &["common.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_split.wgsl"]),
-    ("epipolar_minmax", &["common.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_minmax.wgsl"]),
-    ("epipolar_compact", &["common.wgsl", "epipolar_common.wgsl", "epipolar_compact.wgsl"]),
+    (
+        "epipolar_endpoints",
+        &["common.wgsl", "phase.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_endpoints.wgsl"],
+    ),
+    (
+        "epipolar_coords",
+        &["common.wgsl", "phase.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_coords.wgsl"],
+    ),
+    (
+        "epipolar_coarse",
+        &["common.wgsl", "phase.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_coarse.wgsl"],
+    ),
+    (
+        "epipolar_refine",
+        &["common.wgsl", "phase.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_refine.wgsl"],
+    ),
+    (
+        "epipolar_split",
+        &["common.wgsl", "phase.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_split.wgsl"],
+    ),
+    (
+        "epipolar_minmax",
+        &["common.wgsl", "phase.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_minmax.wgsl"],
+    ),
+    ("epipolar_compact", &["common.wgsl", "phase.wgsl", "epipolar_common.wgsl", "epipolar_compact.wgsl"]),
     (
         "epipolar_march",
-        &["common.wgsl", "sun_disk.wgsl", "quad_single.wgsl", "epipolar_common.wgsl", "epipolar_march.wgsl"],
+        &[
+            "common.wgsl",
+            "phase.wgsl",
+            "sun_disk.wgsl",
+            "quad_single.wgsl",
+            "epipolar_common.wgsl",
+            "epipolar_march.wgsl",
+        ],
     ),
-    ("epipolar_interpolate", &["common.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_interpolate.wgsl"]),
+    (
+        "epipolar_interpolate",
+        &["common.wgsl", "phase.wgsl", "fullscreen.wgsl", "epipolar_common.wgsl", "epipolar_interpolate.wgsl"],
+    ),
     (
         "epipolar_unwarp",
         &[
             "common.wgsl",
+            "phase.wgsl",
             "fullscreen.wgsl",
             "sun_disk.wgsl",
             "quad_single.wgsl",
@@ -104,6 +135,7 @@ pub const MODULES: &[(&str, &[&str])] = &[
         "occlusion",
         &[
             "common.wgsl",
+            "phase.wgsl",
             "fullscreen.wgsl",
             "atmosphere.wgsl",
             "sky_model.wgsl",
@@ -114,9 +146,12 @@ pub const MODULES: &[(&str, &[&str])] = &[
     ),
     ("radial_blur", &["fullscreen.wgsl", "radial_blur.wgsl"]),
     ("radial_hierarchical", &["fullscreen.wgsl", "radial_hierarchical.wgsl"]),
-    ("radial_lights", &["common.wgsl", "fullscreen.wgsl", "radial_lights.wgsl"]),
+    ("radial_lights", &["common.wgsl", "phase.wgsl", "fullscreen.wgsl", "radial_lights.wgsl"]),
     ("gauss5", &["fullscreen.wgsl", "gauss5.wgsl"]),
-    ("volumetric", &["common.wgsl", "fullscreen.wgsl", "sun_disk.wgsl", "quad_single.wgsl", "volumetric.wgsl"]),
+    (
+        "volumetric",
+        &["common.wgsl", "phase.wgsl", "fullscreen.wgsl", "sun_disk.wgsl", "quad_single.wgsl", "volumetric.wgsl"],
+    ),
     ("bilateral", &["fullscreen.wgsl", "bilateral.wgsl"]),
 ];
 
