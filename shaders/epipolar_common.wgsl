@@ -10,7 +10,8 @@ struct EpipolarParams {
     // x: refinement threshold; y: max distance (m); z: shadow contrast; w: shadow bias,
     // the signed offset toward the sun added to a sample's stored-depth reference.
     values: vec4<f32>,
-    // xy: the epipole (NDC, clamped to ±100); z: 1 if the sun is in front of the camera.
+    // xy: the epipole (NDC, clamped to ±100); z: 1 if the sun is in front of the camera;
+    // w: 1 if the shadow map is reversed (1 nearest the sun, as Bevy's are).
     epipole: vec4<f32>,
     // x: shadow-map resolution; y: most steps per ray (0: one per texel); z: the trees'
     // coarse level L (2^L = max_tree_step); w: fallback steps.
@@ -54,6 +55,13 @@ fn flat_index(id: vec3<u32>) -> u32 {
 const NO_SAMPLE: u32 = 0xffffu;
 // "No occluder": off-map texels and padding in the min/max trees.
 const FAR_DEPTH: f32 = 1e30;
+
+// A stored or reference shadow depth in the standard convention (0 nearest the sun),
+// which the min/max trees hold and the march compares them in: an orthographic map
+// written reversed stores 1 − d.
+fn standard_depth(d: f32) -> f32 {
+    return select(d, 1.0 - d, params.epipole.w == 1.0);
+}
 // log2 of the sections per leaf of the min/max trees (when max_tree_step allows).
 const FINE_LEVEL: u32 = 4u;
 

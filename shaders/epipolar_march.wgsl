@@ -216,8 +216,10 @@ fn decide(q: Sections, level: u32, n: u32) -> f32 {
         return -1.0;
     }
     let m = node(level > fine_level(params), n, q.row);
-    let za = midpoint(q, n * span).z - 0.5 * q.z_step + bias_here();
-    let zb = za + f32(span) * q.z_step;
+    // The ray's reference depth at both ends, in the trees' standard convention.
+    let z0 = midpoint(q, n * span).z - 0.5 * q.z_step + bias_here();
+    let za = standard_depth(z0);
+    let zb = standard_depth(z0 + f32(span) * q.z_step);
     if (max(za, zb) > 1.0 || min(za, zb) < 0.0) {
         return -1.0;
     }

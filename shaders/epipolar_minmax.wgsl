@@ -4,7 +4,8 @@
 // shadow-map line. Texel (n, slice) holds the smallest and largest stored depth (f32
 // bits) over every shadow-map texel that the bilinear comparison samples at the
 // midpoints of sections n·2^k .. (n+1)·2^k − 1 touch. Texels off the map hold
-// FAR_DEPTH ("no occluder"), as the march treats samples off the map as lit. The
+// FAR_DEPTH ("no occluder"), as the march treats samples off the map as lit. Depths are
+// in the standard convention whichever way the map runs (`standard_depth`). The
 // levels between are not built: a march that descends through them cost more than it
 // saved on lavapipe.
 
@@ -22,7 +23,8 @@ fn footprint(uv: vec2<f32>, c: u32) -> vec2<f32> {
         return vec2<f32>(FAR_DEPTH);
     }
     // A gather at uv returns the 2×2 texels a bilinear comparison at uv filters.
-    let d = textureGather(0, shadow_depth, nearest, uv, c);
+    let g = textureGather(0, shadow_depth, nearest, uv, c);
+    let d = vec4<f32>(standard_depth(g.x), standard_depth(g.y), standard_depth(g.z), standard_depth(g.w));
     return vec2<f32>(min(min(d.x, d.y), min(d.z, d.w)), max(max(d.x, d.y), max(d.z, d.w)));
 }
 

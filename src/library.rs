@@ -49,6 +49,12 @@ pub enum LibraryError {
     /// The depth or output texture differs in size from the colour texture.
     #[error("the {input} is {got:?} but the colour texture is {expected:?}; give the colour, depth and output textures one size")]
     Size { input: &'static str, got: (u32, u32), expected: (u32, u32) },
+    /// A multisampled texture: the passes load single texels.
+    #[error("the {input} is multisampled ({samples} samples); Komorebi reads single-sampled textures: resolve it first, or render without MSAA (in Bevy, put `Msaa::Off` on the camera)")]
+    Multisampled { input: &'static str, samples: u32 },
+    /// A shadow map declared with an infinite far plane.
+    #[error("the shadow map's depth is ReversedInfinite; a directional map is orthographic with a finite range: pass DepthConvention::Reversed or Standard")]
+    InfiniteShadowDepth,
     /// A texture lacks a usage the library needs.
     #[error("the {input} was created without wgpu::TextureUsages::{usage}; add it to the texture's usage")]
     Usage { input: &'static str, usage: &'static str },
@@ -176,7 +182,9 @@ pub struct CameraInput {
     pub projection: Mat4,
     /// Near plane distance, metres.
     pub near: f32,
-    /// Far plane distance, metres; sky pixels are taken to lie here.
+    /// Far plane distance, metres; sky pixels are taken to lie here. With
+    /// [`DepthConvention::ReversedInfinite`] the projection has no far plane: `far` is
+    /// then only where the sky and anything farther are taken to lie.
     pub far: f32,
     /// Which way the depth buffer runs.
     pub depth: DepthConvention,
@@ -194,7 +202,8 @@ pub struct ShadowInput<'a> {
     /// World to the map's clip space, orthographic: the single map's, or the nearest
     /// cascade's (layer 0).
     pub light_view_proj: Mat4,
-    /// `Standard`: 0 nearest the sun; `Reversed`: 1 nearest the sun.
+    /// `Standard`: 0 nearest the sun; `Reversed`: 1 nearest the sun (Bevy's maps).
+    /// `ReversedInfinite` is an error: an orthographic map has a finite range.
     pub depth: DepthConvention,
     /// The cascades after the first; [`Cascades::NONE`] for a single map.
     pub cascades: Cascades<'a>,
@@ -262,11 +271,11 @@ pub struct AppFrame<'a> {
 }
 
 /// The views the current bindings were made for, to notice when the application swaps
-/// one, and the shadow map as its readers bind it.
+/// one, and the shadow map as its readers bind it. The colour is not among them: only the
+/// resolve reads it ([`ColourBindings`]).
 struct Bound {
     depth: wgpu::TextureView,
     shadow: wgpu::TextureView,
-    color: wgpu::TextureView,
     /// Every layer of the shadow map's texture as one array, or of `gl_copy`.
     shadow_array: wgpu::TextureView,
     /// On GL, a single-layer map drawn into two layers ([`crate::gpu::array_layers`]):
@@ -303,7 +312,36 @@ impl Bound {
     }
 }
 
+/// The resolve's bindings for the last two colour views. Bevy's post-process targets
+/// ping-pong, so the colour alternates between two textures from frame to frame: each
+/// keeps its binding, and alternating allocates nothing.
+#[derive(Default)]
+struct ColourBindings {
+    slots: [Option<(wgpu::TextureView, ResolveBinding)>; 2],
+    /// The slot the last frame used.
+    last: usize,
+}
+
+impl ColourBindings {
+    /// Takes the binding made for `color`, if one is kept, and the slot it goes back to:
+    /// its own, or the one the last frame did not use.
+    fn take(&mut self, color: &wgpu::TextureView) -> (usize, Option<ResolveBinding>) {
+        let own = self.slots.iter().position(|s| s.as_ref().is_some_and(|(c, _)| c == color));
+        let slot = own.unwrap_or(1 - self.last);
+        let binding = own.and_then(|i| self.slots[i].take()).map(|(_, b)| b);
+        (slot, binding)
+    }
+
+    fn put(&mut self, slot: usize, color: &wgpu::TextureView, binding: ResolveBinding) {
+        self.slots[slot] = Some((color.clone(), binding));
+        self.last = slot;
+    }
+}
+
 /// Komorebi's light shafts for an application's own frame. See the module docs.
+///
+/// `Send + Sync`, so that an engine (Bevy) can keep one in a resource or component of its
+/// render world.
 pub struct LightShafts {
     settings: Settings,
     medium: Coefficients,
@@ -313,7 +351,7 @@ pub struct LightShafts {
     linear_depth_pass: LinearDepthPass,
     technique: Box<dyn ShaftTechnique>,
     resolve: ResolvePass,
-    binding: Option<ResolveBinding>,
+    bindings: ColourBindings,
     linear_depth: Option<(wgpu::Texture, wgpu::TextureView)>,
     bound: Option<Bound>,
     generation: u64,
@@ -352,6 +390,7 @@ fn cascades_of(input: &ShadowInput, far: f32) -> Result<ShadowCascades, LibraryE
         let f = match input.depth {
             DepthConvention::Standard => f,
             DepthConvention::Reversed => f.reversed(),
+            DepthConvention::ReversedInfinite => return Err(LibraryError::InfiniteShadowDepth),
         };
         let c = cascades.get_or_insert_with(|| ShadowCascades::single(f, far));
         c.frusta[i..].fill(f);
@@ -401,7 +440,7 @@ impl LightShafts {
             linear_depth_pass,
             technique,
             resolve,
-            binding: None,
+            bindings: ColourBindings::default(),
             linear_depth: None,
             bound: None,
             generation: 0,
@@ -461,13 +500,18 @@ impl LightShafts {
         self.technique.prepare(queue, &self.settings, &info);
         self.technique.record(encoder, &self.frame.group, &self.settings, &mut self.profiler);
         let out = self.technique.output();
-        let previous = self.binding.take();
+        let (slot, previous) = self.bindings.take(frame.color);
         let fog = crate::atmosphere::medium_varies(&self.settings.atmosphere);
         let binding = self.resolve.bind(device, frame.color, linear_view, out.as_ref(), fog, self.generation, previous);
         self.resolve.prepare(queue, &binding, out.as_ref());
         self.resolve.record(encoder, &self.frame, &binding, frame.output, None, 0..size.0, None);
-        self.binding = Some(binding);
+        self.bindings.put(slot, frame.color, binding);
         Ok(())
+    }
+
+    /// The output format given to [`LightShafts::new`].
+    pub fn output_format(&self) -> wgpu::TextureFormat {
+        self.output_format
     }
 
     /// Drops the temporal history (call it on a camera cut); a jump of the camera by more
@@ -511,6 +555,13 @@ impl LightShafts {
                 return Err(LibraryError::Usage { input, usage: "TEXTURE_BINDING" });
             }
         }
+        for (input, t) in
+            [("colour texture", &color), ("depth texture", &depth), ("shadow map", &shadow), ("output", &output)]
+        {
+            if t.sample_count() > 1 {
+                return Err(LibraryError::Multisampled { input, samples: t.sample_count() });
+            }
+        }
         if !output.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
             return Err(LibraryError::Usage { input: "output", usage: "RENDER_ATTACHMENT" });
         }
@@ -547,14 +598,12 @@ impl LightShafts {
     /// (Re)allocates the linear-depth target and rebinds when the size or any of the
     /// application's textures changed.
     fn bind(&mut self, device: &wgpu::Device, frame: &AppFrame, size: (u32, u32)) -> Result<(), LibraryError> {
-        let same = self
-            .bound
-            .as_ref()
-            .is_some_and(|b| b.depth == *frame.depth && b.shadow == *frame.shadow.map && b.color == *frame.color)
+        let same = self.bound.as_ref().is_some_and(|b| b.depth == *frame.depth && b.shadow == *frame.shadow.map)
             && self.linear_depth.as_ref().is_some_and(|(t, _)| (t.width(), t.height()) == size);
         let depth_convention = match frame.shadow.depth {
             DepthConvention::Standard => ShadowDepth::Standard,
             DepthConvention::Reversed => ShadowDepth::Reversed,
+            DepthConvention::ReversedInfinite => return Err(LibraryError::InfiniteShadowDepth),
         };
         if !same {
             let linear =
@@ -575,13 +624,8 @@ impl LightShafts {
             self.linear_depth_pass.bind(device, frame.depth);
             self.linear_depth = Some(linear);
             let (shadow_array, gl_copy) = Bound::shadow_array(device, frame.shadow.map);
-            self.bound = Some(Bound {
-                depth: frame.depth.clone(),
-                shadow: frame.shadow.map.clone(),
-                color: frame.color.clone(),
-                shadow_array,
-                gl_copy,
-            });
+            self.bound =
+                Some(Bound { depth: frame.depth.clone(), shadow: frame.shadow.map.clone(), shadow_array, gl_copy });
             self.generation += 1;
         }
         let (_, linear_view) = self.linear_depth.as_ref().expect("allocated above");
@@ -604,6 +648,12 @@ impl LightShafts {
         Ok(())
     }
 }
+
+// An engine keeps LightShafts in its render world (Bevy's resources and components).
+const _: () = {
+    const fn send_sync<T: Send + Sync>() {}
+    send_sync::<LightShafts>();
+};
 
 /// A full settings value carrying the options, validated like a preset.
 fn settings_of(o: &ShaftOptions) -> Result<Settings, SettingsError> {

@@ -321,18 +321,31 @@ fn bad_haze_options_are_errors_naming_the_setting() {
 /// A copy of the depth texture `src` in `format`, reversed (1 − d) if asked: a full-screen
 /// pass that writes each texel's depth, as an application that renders either
 /// convention into any depth format would have it.
+/// How [`depth_copy`] writes the standard depth it reads.
+#[derive(Clone, Copy, PartialEq)]
+enum CopyDepth {
+    /// As it is.
+    Same = 0,
+    /// 1 − d: the reversed convention of an orthographic map.
+    Reversed = 1,
+    /// near / z, sky 0: Bevy's infinite reversed Z.
+    ReversedInfinite = 2,
+}
+
 fn depth_copy(
     ctx: &GpuContext,
     src: &wgpu::TextureView,
     size: (u32, u32),
     format: wgpu::TextureFormat,
-    reversed: bool,
+    mode: CopyDepth,
 ) -> wgpu::Texture {
     let device = &ctx.device;
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("depth copy"),
         source: wgpu::ShaderSource::Wgsl(
-            "override REVERSED: bool = false;
+            "override MODE: u32 = 0u;
+            override NEAR: f32 = 0.1;
+            override FAR: f32 = 200.0;
             @group(0) @binding(0) var src: texture_depth_2d;
             @vertex fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
                 let p = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
@@ -340,12 +353,15 @@ fn depth_copy(
             }
             @fragment fn fs(@builtin(position) p: vec4<f32>) -> @builtin(frag_depth) f32 {
                 let d = textureLoad(src, vec2<i32>(p.xy), 0);
-                return select(d, 1.0 - d, REVERSED);
+                // Standard d to infinite reversed: z from eq (3), then near / z; sky to 0.
+                let z = NEAR * FAR / (FAR - d * (FAR - NEAR));
+                let infinite = select(NEAR / z, 0.0, d >= 1.0);
+                return select(select(d, 1.0 - d, MODE == 1u), infinite, MODE == 2u);
             }"
             .into(),
         ),
     });
-    let constants = [("REVERSED", reversed as u32 as f64)];
+    let constants = [("MODE", mode as u32 as f64), ("NEAR", app::NEAR as f64), ("FAR", app::FAR as f64)];
     let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
     let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some("depth copy"),
@@ -451,13 +467,26 @@ fn shafts_with(
     depth: &wgpu::TextureView,
     shadow: ShadowInput,
 ) -> Image {
+    shafts_seen_by(ctx, lib, scene, depth, shadow, None)
+}
+
+/// [`shafts_with`], through another camera input than the app's when one is given.
+fn shafts_seen_by(
+    ctx: &GpuContext,
+    lib: &mut LightShafts,
+    scene: &app::OwnScene,
+    depth: &wgpu::TextureView,
+    shadow: ShadowInput,
+    camera: Option<CameraInput>,
+) -> Image {
     let (device, queue) = (&ctx.device, &ctx.queue);
     let black = app::hdr_target(device, W, H);
     let out = app::hdr_target(device, W, H);
     let mut enc = device.create_command_encoder(&Default::default());
     clear(&mut enc, &black.create_view(&Default::default()));
     let (color, output) = (black.create_view(&Default::default()), out.create_view(&Default::default()));
-    let f = AppFrame { depth, shadow, ..frame(scene, &color, &output) };
+    let own = frame(scene, &color, &output);
+    let f = AppFrame { depth, shadow, camera: camera.unwrap_or(own.camera), ..own };
     lib.render(device, queue, &mut enc, &f).unwrap();
     queue.submit([enc.finish()]);
     ctx.check("the library frame").unwrap();
@@ -493,7 +522,8 @@ fn every_depth_format_and_a_reversed_shadow_map_give_the_same_shafts() {
     for format in [Depth16Unorm, Depth24Plus, Depth32Float] {
         for convention in [DepthConvention::Standard, DepthConvention::Reversed] {
             let rev = convention == DepthConvention::Reversed;
-            let map = depth_copy(&ctx, &scene.shadow_view, shadow_size, format, rev).create_view(&Default::default());
+            let mode = if rev { CopyDepth::Reversed } else { CopyDepth::Same };
+            let map = depth_copy(&ctx, &scene.shadow_view, shadow_size, format, mode).create_view(&Default::default());
             let light_view_proj = if rev { reversed(app::light_view_proj()) } else { app::light_view_proj() };
             let got = shafts_with(
                 &ctx,
@@ -516,11 +546,142 @@ fn every_depth_format_and_a_reversed_shadow_map_give_the_same_shafts() {
                 assert!(e > 0.1, "a reversed map declared standard changes the shafts by only {:.2}%", 100.0 * e);
             }
         }
-        let depth = depth_copy(&ctx, &scene.depth_view, (W, H), format, false).create_view(&Default::default());
+        let depth =
+            depth_copy(&ctx, &scene.depth_view, (W, H), format, CopyDepth::Same).create_view(&Default::default());
         let e = relative(&shafts_with(&ctx, &mut lib, &scene, &depth, own), &reference);
         println!("camera depth {format:?}: {:.3}% of the in-scatter", 100.0 * e);
         assert!(e < 0.01, "camera depth {format:?} differs by {:.2}%", 100.0 * e);
     }
+}
+
+/// Epipolar sampling skips lit and shadowed runs with min/max trees of the stored depth:
+/// a reversed map (1 nearest the sun, as Bevy's) gives the shafts of the standard map, as
+/// with the march (the trees compare in one convention whichever way the map runs).
+#[test]
+fn epipolar_sampling_reads_a_reversed_shadow_map_like_a_standard_one() {
+    let ctx = ctx();
+    let scene = drawn_scene(&ctx);
+    let mut o = options(BETA_MIE);
+    o.technique = "epipolar".into();
+    o.volumetric.temporal = false;
+    let mut lib = LightShafts::new(&ctx.device, &ctx.queue, &o, app::HDR).unwrap();
+    let reference = shafts_with(&ctx, &mut lib, &scene, &scene.depth_view, standard_shadow(&scene));
+    let shadow_size = (app::SHADOW_SIZE, app::SHADOW_SIZE);
+    let map = depth_copy(&ctx, &scene.shadow_view, shadow_size, wgpu::TextureFormat::Depth32Float, CopyDepth::Reversed)
+        .create_view(&Default::default());
+    let reversed_map = ShadowInput {
+        map: &map,
+        light_view_proj: reversed(app::light_view_proj()),
+        depth: DepthConvention::Reversed,
+        cascades: Cascades::NONE,
+    };
+    let e = relative(&shafts_with(&ctx, &mut lib, &scene, &scene.depth_view, reversed_map), &reference);
+    println!("epipolar, reversed map: {:.3}% of the in-scatter", 100.0 * e);
+    assert!(reference.texels().map(luminance).sum::<f64>() > 0.0, "the shafts are there");
+    assert!(e < 0.01, "a reversed map changes epipolar's shafts by {:.2}%", 100.0 * e);
+}
+
+/// Bevy's projection is infinite reversed Z (d = near / z, no far plane). The app's
+/// standard buffer rewritten in that form, with the infinite projection, gives the shafts
+/// of the standard buffer; the same buffer read as standard Z does not.
+#[test]
+fn an_infinite_reversed_depth_buffer_gives_the_same_shafts() {
+    let ctx = ctx();
+    let scene = drawn_scene(&ctx);
+    let mut o = options(BETA_MIE);
+    o.volumetric.temporal = false;
+    let mut lib = LightShafts::new(&ctx.device, &ctx.queue, &o, app::HDR).unwrap();
+    let reference = shafts_with(&ctx, &mut lib, &scene, &scene.depth_view, standard_shadow(&scene));
+    let depth =
+        depth_copy(&ctx, &scene.depth_view, (W, H), wgpu::TextureFormat::Depth32Float, CopyDepth::ReversedInfinite)
+            .create_view(&Default::default());
+    let p = scene.camera.projection;
+    let w = glam::Vec4::new(0.0, 0.0, app::NEAR, 0.0);
+    let infinite = glam::Mat4::from_cols(p.x_axis, p.y_axis, glam::Vec4::new(0.0, 0.0, 0.0, -1.0), w);
+    let camera =
+        |depth| CameraInput { view: scene.camera.view, projection: infinite, near: app::NEAR, far: app::FAR, depth };
+    let seen = |lib: &mut LightShafts, convention| {
+        shafts_seen_by(&ctx, lib, &scene, &depth, standard_shadow(&scene), Some(camera(convention)))
+    };
+    let e = relative(&seen(&mut lib, DepthConvention::ReversedInfinite), &reference);
+    println!("infinite reversed Z: {:.3}% of the in-scatter", 100.0 * e);
+    assert!(e < 0.01, "infinite reversed Z differs by {:.2}%", 100.0 * e);
+    let wrong = relative(&seen(&mut lib, DepthConvention::Standard), &reference);
+    assert!(wrong > 0.3, "read as standard Z the shafts change by only {:.2}%", 100.0 * wrong);
+}
+
+/// Bevy's post-process targets ping-pong: the colour alternates between two textures
+/// every frame. Both get the shafts a single texture gets, and once each has been seen,
+/// alternating allocates nothing: wgpu's live-object counters stay flat.
+#[test]
+fn alternating_colour_textures_rebind_without_allocating() {
+    use komorebi::gpu::memory::GpuCounts;
+    let ctx = ctx();
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let scene = drawn_scene(&ctx);
+    let mut o = options(BETA_MIE);
+    o.volumetric.temporal = false;
+    let mut lib = LightShafts::new(device, queue, &o, app::HDR).unwrap();
+    let reference = shafts_with(&ctx, &mut lib, &scene, &scene.depth_view, standard_shadow(&scene));
+    let targets = [app::hdr_target(device, W, H), app::hdr_target(device, W, H)];
+    let views = targets.each_ref().map(|t| t.create_view(&Default::default()));
+    let out = app::hdr_target(device, W, H);
+    let output = out.create_view(&Default::default());
+    let mut enc = device.create_command_encoder(&Default::default());
+    views.iter().for_each(|v| clear(&mut enc, v));
+    queue.submit([enc.finish()]);
+    let mut settled = None;
+    for i in 0..12 {
+        let mut enc = device.create_command_encoder(&Default::default());
+        lib.render(device, queue, &mut enc, &frame(&scene, &views[i % 2], &output)).unwrap();
+        queue.submit([enc.finish()]);
+        let _ = device.poll(wgpu::PollType::wait_indefinitely());
+        let counts = GpuCounts::of(device);
+        match &settled {
+            None if i == 3 => settled = Some(counts),
+            Some(s) => assert_eq!(&counts, s, "frame {i} allocated or freed"),
+            None => {}
+        }
+        if i >= 10 {
+            let e = relative(&read_texture(device, queue, &out), &reference);
+            assert!(e < 1e-3, "frame {i}, colour texture {}: {:.3}% off the single texture's shafts", i % 2, 100.0 * e);
+        }
+    }
+    ctx.check("ping-pong frames").unwrap();
+}
+
+/// A multisampled depth buffer (Bevy's default 4× MSAA) is refused with an error that says
+/// how to turn it off, never read wrongly or panicked on.
+#[test]
+fn a_multisampled_depth_buffer_is_an_error_naming_msaa_off() {
+    let ctx = ctx();
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let scene = drawn_scene(&ctx);
+    let msaa = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("msaa depth"),
+        size: wgpu::Extent3d { width: W, height: H, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 4,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Depth32Float,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let depth = msaa.create_view(&Default::default());
+    let mut lib = LightShafts::new(device, queue, &options(BETA_MIE), app::HDR).unwrap();
+    let (color, out) = (app::hdr_target(device, W, H), app::hdr_target(device, W, H));
+    let (color, output) = (color.create_view(&Default::default()), out.create_view(&Default::default()));
+    let mut enc = device.create_command_encoder(&Default::default());
+    let err =
+        lib.render(device, queue, &mut enc, &AppFrame { depth: &depth, ..frame(&scene, &color, &output) }).unwrap_err();
+    assert!(matches!(err, LibraryError::Multisampled { samples: 4, .. }), "{err}");
+    assert!(err.to_string().contains("Msaa::Off"), "{err}");
+    let infinite_map = ShadowInput { depth: DepthConvention::ReversedInfinite, ..standard_shadow(&scene) };
+    let err = lib
+        .render(device, queue, &mut enc, &AppFrame { shadow: infinite_map, ..frame(&scene, &color, &output) })
+        .unwrap_err();
+    assert!(matches!(err, LibraryError::InfiniteShadowDepth), "{err}");
+    ctx.check("refused frames").unwrap();
 }
 
 /// Froxels through the library: the same lit air as the march, within the grid's error.

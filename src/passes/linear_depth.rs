@@ -46,7 +46,12 @@ impl LinearDepthPass {
 
     /// Writes which way the depth buffer runs.
     pub fn prepare(&self, queue: &wgpu::Queue, convention: DepthConvention) {
-        self.params.write(queue, &[(convention == DepthConvention::Reversed) as u32, 0, 0, 0]);
+        let code = match convention {
+            DepthConvention::Standard => 0,
+            DepthConvention::Reversed => 1,
+            DepthConvention::ReversedInfinite => 2,
+        };
+        self.params.write(queue, &[code, 0, 0, 0]);
     }
 
     /// Records the pass into `target` (an R32Uint linear-depth texture).

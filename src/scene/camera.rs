@@ -16,6 +16,10 @@ pub enum DepthConvention {
     Reversed,
     /// 0 at the near plane, 1 at the far plane (most applications).
     Standard,
+    /// Reversed with the far plane at infinity (Bevy's projection): d = near / z, 1 at the
+    /// near plane, 0 only at infinity. Such a buffer has no far plane; Komorebi takes sky
+    /// pixels (d = 0), and anything farther than the camera's `far`, to lie at `far`.
+    ReversedInfinite,
 }
 
 /// A perspective camera: where it is, where it looks, and its matrices. Komorebi's own
@@ -99,6 +103,8 @@ impl Camera {
         match self.depth {
             DepthConvention::Reversed => linearize_depth(depth, self.near, self.far),
             DepthConvention::Standard => linearize_depth(depth, self.far, self.near),
+            DepthConvention::ReversedInfinite if depth <= 0.0 => self.far,
+            DepthConvention::ReversedInfinite => (self.near / depth).min(self.far),
         }
     }
 
@@ -210,6 +216,25 @@ mod tests {
             let (_, d) = s.project(s.position + s.forward() * z).unwrap();
             assert!(((s.linear_depth(d) - z) / z).abs() < 1e-3, "standard Z at {z}: {}", s.linear_depth(d));
         }
+    }
+
+    /// Bevy's projection (infinite reversed Z, `perspective_infinite_reverse_rh`): depth is
+    /// near / z, and eqs (1)–(3) still reconstruct the point; sky and anything past `far`
+    /// land on `far`.
+    #[test]
+    fn an_infinite_reversed_projection_linearizes_as_near_over_depth() {
+        let c = cam();
+        let infinite = glam::camera::rh::proj::directx::perspective_infinite_reverse(c.fov_y_rad, c.aspect, c.near);
+        let i = Camera::from_matrices(c.view(), infinite, c.near, c.far, DepthConvention::ReversedInfinite);
+        for z in [0.1f32, 0.5, 3.0, 40.0, 700.0] {
+            let p = i.position + i.forward() * z + Vec3::new(0.3, -0.2, 0.0) * z * 0.1;
+            let (uv, d) = i.project(p).unwrap();
+            assert!(((d - c.near / i.view().transform_point3(p).z.abs()) / d).abs() < 1e-5, "d at {z}: {d}");
+            let back = i.world_position(uv, d);
+            assert!((back - p).length() / z < 1e-4, "at {z}: {back} for {p}");
+        }
+        assert_eq!(i.linear_depth(0.0), c.far, "sky lies at far");
+        assert_eq!(i.linear_depth(c.near / (10.0 * c.far)), c.far, "past far clamps to far");
     }
 
     #[test]

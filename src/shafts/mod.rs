@@ -185,7 +185,10 @@ pub struct DerivedBuffer {
 /// [`prepare`]: ShaftTechnique::prepare
 /// [`record`]: ShaftTechnique::record
 /// [`output`]: ShaftTechnique::output
-pub trait ShaftTechnique {
+///
+/// `Send + Sync`: an engine keeps the library's [`crate::LightShafts`], and with it a
+/// technique, in its render world's resources and components (Bevy's do).
+pub trait ShaftTechnique: Send + Sync {
     /// (Re)allocates and rebinds for new frame inputs or settings.
     fn configure(&mut self, device: &wgpu::Device, settings: &Settings, inputs: &FrameInputs);
     /// Uploads this frame's parameters.

@@ -554,7 +554,12 @@ impl ShaftTechnique for EpipolarShafts {
                 v.shadow_contrast,
                 self.toward_sun * 2.0 * info.shadow.first().texel_size / info.shadow.first().depth_range,
             ],
-            epipole: [epipole.x as f32, epipole.y as f32, in_front as u32 as f32, 0.0],
+            epipole: [
+                epipole.x as f32,
+                epipole.y as f32,
+                in_front as u32 as f32,
+                (self.toward_sun > 0.0) as u32 as f32,
+            ],
             march: [resolution, most, key.levels, e.fallback_samples],
             beta_rayleigh: (c.beta_rayleigh.as_vec3()).extend(c.mie_g as f32).to_array(),
             beta_mie: (c.beta_mie.as_vec3() + glam::Vec3::splat(eye_haze)).extend(0.0).to_array(),
