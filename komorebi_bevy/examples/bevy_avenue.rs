@@ -9,25 +9,13 @@ mod common;
 
 use bevy::core_pipeline::tonemapping::Tonemapping;
 use bevy::prelude::*;
-use komorebi_bevy::{KomorebiPlugin, KomorebiShafts};
+use komorebi_bevy::KomorebiShafts;
 
 fn main() -> AppExit {
-    let dir = std::env::temp_dir().join("komorebi-bevy-avenue");
-    let avenue = match common::export_avenue(&dir) {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("bevy_avenue: could not export the avenue: {e}");
-            return AppExit::error();
-        }
-    };
-    let assets = AssetPlugin { file_path: dir.display().to_string(), ..default() };
-    App::new()
-        .add_plugins((DefaultPlugins.set(assets), KomorebiPlugin))
-        .insert_resource(ClearColor(Color::linear_rgb(3.0, 4.5, 7.0)))
-        .insert_resource(avenue)
-        .add_systems(Startup, setup)
-        .add_systems(Update, switch_technique)
-        .run()
+    match common::example_app("bevy_avenue") {
+        Ok(mut app) => app.add_systems(Startup, setup).add_systems(Update, switch_technique).run(),
+        Err(exit) => exit,
+    }
 }
 
 fn setup(mut commands: Commands, assets: Res<AssetServer>, avenue: Res<common::Avenue>) {

@@ -16,7 +16,7 @@ use bevy::light::{FogVolume, VolumetricFog};
 use bevy::prelude::*;
 use bevy::render::diagnostic::RenderDiagnosticsPlugin;
 use bevy::render::render_resource::{TextureFormat, TextureUsages};
-use komorebi_bevy::{KomorebiPlugin, KomorebiShafts};
+use komorebi_bevy::KomorebiShafts;
 
 /// Each image's size, texels.
 const SIZE: UVec2 = UVec2::new(640, 360);
@@ -29,19 +29,11 @@ fn main() -> AppExit {
         eprintln!("bevy_side_by_side: unknown technique `{technique}`; one of: {}", common::techniques().join(", "));
         return AppExit::error();
     }
-    let dir = std::env::temp_dir().join("komorebi-bevy-avenue");
-    let avenue = match common::export_avenue(&dir) {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("bevy_side_by_side: could not export the avenue: {e}");
-            return AppExit::error();
-        }
+    let mut app = match common::example_app("bevy_side_by_side") {
+        Ok(app) => app,
+        Err(exit) => return exit,
     };
-    let assets = AssetPlugin { file_path: dir.display().to_string(), ..default() };
-    App::new()
-        .add_plugins((DefaultPlugins.set(assets), KomorebiPlugin, RenderDiagnosticsPlugin))
-        .insert_resource(ClearColor(Color::linear_rgb(3.0, 4.5, 7.0)))
-        .insert_resource(avenue)
+    app.add_plugins(RenderDiagnosticsPlugin)
         .insert_resource(Technique(technique, std::env::args().nth(2).as_deref() == Some("full")))
         .add_systems(Startup, setup)
         .add_systems(Update, report_times)

@@ -127,6 +127,32 @@ pub fn mip_leaf_textures(materials: &Assets<StandardMaterial>, images: &mut Asse
     done
 }
 
+/// An app for an example: the avenue exported to a temporary folder that is Bevy's asset
+/// root, Bevy's default plugins with Komorebi's, a sky-blue clear colour, the avenue as a
+/// resource, and the leaves' mip chains once the glTF is in. A failed export is printed,
+/// naming the example, and is the exit status.
+pub fn example_app(example: &str) -> Result<App, AppExit> {
+    let dir = std::env::temp_dir().join("komorebi-bevy-avenue");
+    let avenue = export_avenue(&dir).map_err(|e| {
+        eprintln!("{example}: could not export the avenue: {e}");
+        AppExit::error()
+    })?;
+    let mut app = App::new();
+    let assets = AssetPlugin { file_path: dir.display().to_string(), ..default() };
+    app.add_plugins((DefaultPlugins.set(assets), komorebi_bevy::KomorebiPlugin))
+        .insert_resource(ClearColor(Color::linear_rgb(3.0, 4.5, 7.0)))
+        .insert_resource(avenue)
+        .add_systems(Update, mip_leaves_once);
+    Ok(app)
+}
+
+/// [`mip_leaf_textures`] once, when the glTF's leaf textures are in.
+fn mip_leaves_once(mut done: Local<bool>, materials: Res<Assets<StandardMaterial>>, mut images: ResMut<Assets<Image>>) {
+    if !*done {
+        *done = mip_leaf_textures(&materials, &mut images) > 0;
+    }
+}
+
 /// A camera at Komorebi's view: HDR, no MSAA (Komorebi reads single-sampled depth),
 /// Komorebi's exposure, and `tonemapping` (one without lookup tables: `AcesFitted` to
 /// look at, `None` to measure).
