@@ -26,3 +26,7 @@ if [ -z "${DISPLAY:-}" ]; then
   sleep 1
 fi
 $k view --size 1280x720 --technique radial-blur --split volumetric --frames 40 --screenshot docs/viewer.png
+
+# Bevy: its VolumetricFog (left) and Komorebi's volumetric march (right) on the avenue.
+cargo build --release -p komorebi_bevy --example bevy_side_by_side
+target/release/examples/bevy_side_by_side volumetric docs/bevy_side_by_side.png

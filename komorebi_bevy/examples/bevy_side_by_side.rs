@@ -2,10 +2,10 @@
 //! one view render the avenue to two images, shown side by side by a third camera, with
 //! both passes' GPU times (Bevy's `RenderDiagnosticsPlugin`) in the log and the title.
 //!
-//! `cargo run --release -p komorebi_bevy --example bevy_side_by_side [-- TECHNIQUE [full]]`
+//! `cargo run --release -p komorebi_bevy --example bevy_side_by_side [-- TECHNIQUE [full] [OUT.png]]`
 //! (default `volumetric`). Both march 64 steps; Komorebi's march runs at its default half
 //! resolution, or with `full` at full resolution without temporal accumulation, as Bevy's
-//! fog does.
+//! fog does. With `OUT.png` it saves the window there after 20 s and exits.
 
 mod common;
 
@@ -34,9 +34,10 @@ fn main() -> AppExit {
         Err(exit) => return exit,
     };
     app.add_plugins(RenderDiagnosticsPlugin)
-        .insert_resource(Technique(technique, std::env::args().nth(2).as_deref() == Some("full")))
+        .insert_resource(Technique(technique, std::env::args().any(|a| a == "full")))
+        .insert_resource(ScreenshotTo(std::env::args().skip(1).find(|a| a.ends_with(".png"))))
         .add_systems(Startup, setup)
-        .add_systems(Update, report_times)
+        .add_systems(Update, (report_times, screenshot))
         .run()
 }
 
@@ -91,11 +92,16 @@ fn setup(
         RenderTarget::Image(komorebi_image.clone().into()),
         shafts,
     ));
+    // The window's camera shows the two images, already tonemapped: no tonemapping of its
+    // own (its default needs lookup tables this build leaves out), a black background,
+    // 2.1 units across the default 1280-pixel window.
     commands.spawn((
         Camera3d::default(),
-        Camera { order: 1, ..default() },
+        Camera { order: 1, clear_color: ClearColorConfig::Custom(Color::BLACK), ..default() },
+        Tonemapping::None,
+        bevy::core_pipeline::tonemapping::DebandDither::Disabled,
         Projection::Orthographic(OrthographicProjection {
-            scale: 2.2 / SIZE.x as f32,
+            scale: 2.1 / 1280.0,
             ..OrthographicProjection::default_3d()
         }),
         Transform::from_xyz(0.0, 0.0, 5.0).looking_at(Vec3::ZERO, Vec3::Y),
@@ -104,6 +110,31 @@ fn setup(
     for (x, image) in [(-0.51, fog_image), (0.51, komorebi_image)] {
         let material = materials.add(StandardMaterial { base_color_texture: Some(image), unlit: true, ..default() });
         commands.spawn((Mesh3d(quad.clone()), MeshMaterial3d(material), Transform::from_xyz(x, 0.0, 0.0)));
+    }
+}
+
+/// Where to save the window, if anywhere.
+#[derive(Resource)]
+struct ScreenshotTo(Option<String>);
+
+/// Saves the window once, 20 s in, then exits.
+fn screenshot(
+    mut commands: Commands,
+    time: Res<Time>,
+    mut to: ResMut<ScreenshotTo>,
+    mut exit_at: Local<Option<f32>>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    use bevy::render::view::screenshot::{save_to_disk, Screenshot};
+    if exit_at.is_some_and(|t| time.elapsed_secs() > t) {
+        exit.write(AppExit::Success);
+    }
+    if time.elapsed_secs() < 20.0 {
+        return;
+    }
+    if let Some(path) = to.0.take() {
+        commands.spawn(Screenshot::primary_window()).observe(save_to_disk(path));
+        *exit_at = Some(time.elapsed_secs() + 3.0);
     }
 }
 
