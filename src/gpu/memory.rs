@@ -152,8 +152,9 @@ fn status_kib(field: &str) -> Option<u64> {
 mod tests {
     /// One test, not two: the heap's counters are the process's. Other tests of this
     /// binary run meanwhile and allocate and free a few MB (once 0.5 MB freed while the
-    /// block went in made the heap grow by less than the block): each bound leaves 6 MB
-    /// for them, against a 96 MB block.
+    /// block went in made the heap grow by less than the block, and once 7.9 MB made it
+    /// grow by 88.1 MB): each bound leaves 16 MB for them, against a 96 MB block, which
+    /// still tells a counter that does not follow the block from one that does.
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     #[test]
     fn resident_size_and_heap_follow_a_touched_block_and_trimming_returns_it() {
@@ -163,11 +164,11 @@ mod tests {
         assert!(block.iter().step_by(4096).all(|b| *b == 7));
         assert!(rss_during >= rss_before + (80 << 20), "{rss_before} -> {rss_during}");
         assert!(super::peak_resident_bytes().unwrap() >= rss_during);
-        assert!(heap_during.in_use >= heap_before.in_use + (90 << 20), "{heap_before:?} -> {heap_during:?}");
+        assert!(heap_during.in_use >= heap_before.in_use + (80 << 20), "{heap_before:?} -> {heap_during:?}");
         drop(block);
         super::trim_heap();
         let heap_after = super::heap_stats().unwrap();
-        assert!(heap_after.in_use < heap_during.in_use - (90 << 20), "{heap_during:?} -> {heap_after:?}");
+        assert!(heap_after.in_use < heap_during.in_use - (80 << 20), "{heap_during:?} -> {heap_after:?}");
         assert!(super::resident_bytes().unwrap() < rss_during - (80 << 20), "a trimmed heap gives its pages back");
     }
 }
