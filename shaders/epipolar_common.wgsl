@@ -58,9 +58,16 @@ const FAR_DEPTH: f32 = 1e30;
 
 // A stored or reference shadow depth in the standard convention (0 nearest the sun),
 // which the min/max trees hold and the march compares them in: an orthographic map
-// written reversed stores 1 − d.
-fn standard_depth(d: f32) -> f32 {
-    return select(d, 1.0 - d, params.epipole.w == 1.0);
+// written reversed stores 1 − d. `reversed` is `map_reversed(params)`, read once per
+// invocation: params is a storage buffer, which lavapipe loads per lane and per call
+// (read per texel, it cost the trees 2 ms at 640×360).
+fn standard_depth(d: f32, reversed: bool) -> f32 {
+    return select(d, 1.0 - d, reversed);
+}
+
+// Whether the shadow map is reversed (1 nearest the sun).
+fn map_reversed(p: EpipolarParams) -> bool {
+    return p.epipole.w == 1.0;
 }
 // log2 of the sections per leaf of the min/max trees (when max_tree_step allows).
 const FINE_LEVEL: u32 = 4u;

@@ -86,6 +86,8 @@ var<private> march_phi: f32;
 // of its texels as the parameters' bias is of cascade 0's).
 var<private> march_cascade: u32;
 var<private> march_bias: f32;
+// `map_reversed(params)`, read once per ray.
+var<private> march_reversed: bool;
 
 // More than one sun cascade: a piece of each ray per cascade (off, the ray marches in the
 // single map alone, its layer and bias constants).
@@ -218,8 +220,8 @@ fn decide(q: Sections, level: u32, n: u32) -> f32 {
     let m = node(level > fine_level(params), n, q.row);
     // The ray's reference depth at both ends, in the trees' standard convention.
     let z0 = midpoint(q, n * span).z - 0.5 * q.z_step + bias_here();
-    let za = standard_depth(z0);
-    let zb = standard_depth(z0 + f32(span) * q.z_step);
+    let za = standard_depth(z0, march_reversed);
+    let zb = standard_depth(z0 + f32(span) * q.z_step, march_reversed);
     if (max(za, zb) > 1.0 || min(za, zb) < 0.0) {
         return -1.0;
     }
@@ -427,6 +429,7 @@ fn cs_march(@builtin(global_invocation_id) id: vec3<u32>) {
     let c = unpack4(textureLoad(coords, vec2<u32>(j, i), 0));
     let r = camera_ray(params, c.xy, c.z);
     march_phi = pixel_noise(vec2<f32>(f32(j), f32(i))) * 6.2831853;
+    march_reversed = map_reversed(params);
     if (STOCHASTIC) {
         march_jitter = jitter_at(j, i);
         // The soft kernel turns per frame too, as the volumetric march's does.

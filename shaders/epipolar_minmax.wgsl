@@ -18,13 +18,13 @@
 @group(1) @binding(4) var nearest: sampler;
 
 // Min and max stored depth over the bilinear footprint at `uv` in cascade `c`'s layer.
-fn footprint(uv: vec2<f32>, c: u32) -> vec2<f32> {
+fn footprint(uv: vec2<f32>, c: u32, reversed: bool) -> vec2<f32> {
     if (any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0))) {
         return vec2<f32>(FAR_DEPTH);
     }
     // A gather at uv returns the 2×2 texels a bilinear comparison at uv filters.
     let g = textureGather(0, shadow_depth, nearest, uv, c);
-    let d = vec4<f32>(standard_depth(g.x), standard_depth(g.y), standard_depth(g.z), standard_depth(g.w));
+    let d = vec4<f32>(standard_depth(g.x, reversed), standard_depth(g.y, reversed), standard_depth(g.z, reversed), standard_depth(g.w, reversed));
     return vec2<f32>(min(min(d.x, d.y), min(d.z, d.w)), max(max(d.x, d.y), max(d.z, d.w)));
 }
 
@@ -38,9 +38,10 @@ fn fs_fine(in: FullscreenOut) -> @location(0) vec2<u32> {
     let slice = unpack4(textureLoad(slice_uv, vec2<u32>(row % slices, 0u), 0));
     let line = cascade_line(slice, c, 1.0 / f32(params.march.x));
     let span = 1u << fine_level(params);
+    let reversed = map_reversed(params);
     var m = vec2<f32>(FAR_DEPTH, -FAR_DEPTH);
     for (var s = 0u; s < span; s++) {
-        let f = footprint(line.xy + line.zw * (f32(n * span + s) + 0.5), c);
+        let f = footprint(line.xy + line.zw * (f32(n * span + s) + 0.5), c, reversed);
         m = vec2<f32>(min(m.x, f.x), max(m.y, f.y));
     }
     return bitcast<vec2<u32>>(m);
