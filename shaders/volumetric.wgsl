@@ -101,6 +101,85 @@ fn single_map_visibility(l: vec3<f32>, i: u32, turn: f32) -> f32 {
     return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, 0u, l.z + params.medium.w);
 }
 
+// The sample index of a ray's first sample at view depth `depth` or beyond, at most `n`:
+// sample i lies at view depth (i + j)·depth_step.
+fn first_sample_at(depth: f32, j: f32, depth_step: f32, n: u32) -> u32 {
+    return u32(clamp(ceil(depth / max(depth_step, 1e-9) - j), 0.0, f32(n)));
+}
+
+// The constant medium's march with cascades, its samples taken in runs: a run of samples
+// in one cascade alone steps through that cascade's map by a constant step with its bias
+// fixed, as the single map's loop does; only the samples inside a split's band pick their
+// cascade each (`march_visibility`; stepping both cascades' positions there instead
+// gained nothing). Picking per sample everywhere made the march 2.8× the single map's.
+// Returns the shadow-weighted transmittance sum.
+fn march_cascaded(n: u32, j: f32, depth_step: f32, l0: vec3<f32>, l_step: vec3<f32>, t0: vec3<f32>, t_step: vec3<f32>, turn: f32) -> vec3<f32> {
+    let last = u32(frame_branch.cascade_count.x) - 1u;
+    var run = MarchRun(vec3<f32>(0.0), t0, 0u);
+    // One call per cascade with a constant index, not a loop over them: lavapipe ran the
+    // runs nested in a loop over the cascades 18× slower than the per-sample pick.
+    run = march_run(run, 0u, last, n, j, depth_step, l0, l_step, t_step, turn);
+    if (last >= 1u) {
+        run = march_run(run, 1u, last, n, j, depth_step, l0, l_step, t_step, turn);
+    }
+    if (last >= 2u) {
+        run = march_run(run, 2u, last, n, j, depth_step, l0, l_step, t_step, turn);
+    }
+    if (last >= 3u) {
+        run = march_run(run, 3u, last, n, j, depth_step, l0, l_step, t_step, turn);
+    }
+    return run.sum;
+}
+
+// A cascaded march's state between runs: the shadow-weighted transmittance sum, the
+// transmittance, and the next sample.
+struct MarchRun {
+    sum: vec3<f32>,
+    transmittance: vec3<f32>,
+    next: u32,
+};
+
+// Cascade c's run of `march_cascaded`, then its band's samples.
+fn march_run(state: MarchRun, c: u32, last: u32, n: u32, j: f32, depth_step: f32, l0: vec3<f32>, l_step: vec3<f32>, t_step: vec3<f32>, turn: f32) -> MarchRun {
+    let contrast = params.medium.z;
+    let k = frame.cascades[c];
+    var run = state;
+    // This cascade alone up to its band (to the ray's end in the last one).
+    let alone_end = select(first_sample_at(k.size.w, j, depth_step, n), n, c == last);
+    let bias = params.medium.w * k.scale.w;
+    let m_step = l_step * k.scale.xyz;
+    var m = (l0 + l_step * f32(run.next)) * k.scale.xyz + k.offset.xyz;
+    for (var i = run.next; i < alone_end; i++) {
+        let v = cascade_sample_visibility(m, bias, i, turn, c);
+        // Shadow emphasis: shadowed samples count against the lit ones.
+        run.sum += run.transmittance * (v - contrast * (1.0 - v));
+        run.transmittance *= t_step;
+        m += m_step;
+    }
+    run.next = max(run.next, alone_end);
+    // Its band: each sample picks this cascade or the next.
+    let band_end = select(first_sample_at(k.offset.w, j, depth_step, n), n, c == last);
+    for (var i = run.next; i < band_end; i++) {
+        let v = march_visibility(l0 + l_step * f32(i), (f32(i) + j) * depth_step, i, turn);
+        run.sum += run.transmittance * (v - contrast * (1.0 - v));
+        run.transmittance *= t_step;
+    }
+    run.next = max(run.next, band_end);
+    return run;
+}
+
+// The sun's visibility at march sample i, at `m` in cascade `c`'s map, with that
+// cascade's `bias`: hard, or the disk.
+fn cascade_sample_visibility(m: vec3<f32>, bias: f32, i: u32, turn: f32, c: u32) -> f32 {
+    if (SOFT_SHADOWS) {
+        return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, m, m.z + bias, (turn + f32(i) * 0.618034) * 6.2831853, c);
+    }
+    if (any(m < vec3<f32>(0.0)) || any(m > vec3<f32>(1.0))) {
+        return 1.0;
+    }
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, m.xy, c, m.z + bias);
+}
+
 // The march through a medium that varies (height fog, noise, fog volumes): each
 // sample's transmittance from the height fog's closed form plus the noise's and the
 // volumes' share summed along the ray, its sunlight dimmed by the haze above it and the
@@ -187,15 +266,8 @@ fn fs_main(in: FullscreenOut) -> MarchOut {
         sum = sums[0];
         sum_haze = sums[1];
     } else if (CASCADES) {
-        // Cascades: each sample picks its own (a pipeline constant, so a single map's loop
-        // carries none of it).
-        let depth_step = dt * dot(dir, frame.camera_fwd.xyz);
-        for (var i = 0u; i < n; i++) {
-            let v = march_visibility(l0 + l_step * f32(i), (f32(i) + j) * depth_step, i, turn);
-            // Shadow emphasis: shadowed samples count against the lit ones.
-            sum += transmittance * (v - contrast * (1.0 - v));
-            transmittance *= t_step;
-        }
+        // Cascades (a pipeline constant, so a single map's loop carries none of it).
+        sum = march_cascaded(n, j, dt * dot(dir, frame.camera_fwd.xyz), l0, l_step, transmittance, t_step, turn);
     } else {
         for (var i = 0u; i < n; i++) {
             let v = single_map_visibility(l0 + l_step * f32(i), i, turn);
