@@ -119,6 +119,19 @@ fn tap_cascade(depth: f32, o: vec3<f32>) -> u32 {
     return cascade_pick(depth, fract(dot(o, vec3<f32>(0.7548777, 0.5698403, 0.618034))));
 }
 
+// The cascade that alone covers every view depth of slice `z` (outside every split's
+// band), so that its taps read it with no pick each; −1 where the slice reaches into a
+// band. Slices are the same for every column, so the branch on it is uniform: picking per
+// tap everywhere made the injection 1.55× the single map's.
+fn slice_cascade(z: f32) -> i32 {
+    if (!CASCADES) {
+        return 0;
+    }
+    let near = cascade_at(slice_depth(z));
+    let far = cascade_at(slice_depth(z + 1.0));
+    return select(-1, i32(near.x), near.x == far.x && near.y == 0.0 && far.y == 0.0);
+}
+
 // A point of the cell (x, y, slice) at fractions o in 0..1 of its extent.
 fn cell_point(cell: vec3<f32>, o: vec3<f32>) -> vec3<f32> {
     let uv = (cell.xy + o.xy) / vec2<f32>(params.size.xy);
@@ -208,11 +221,16 @@ fn inject_cell(c: Column, id: vec3<u32>) {
         hi = f.z;
     } else {
         let taps = max(params_branch.size.w, 1u);
+        let alone = slice_cascade(cell.z);
         for (var t = 0u; t < taps; t++) {
             // Taps at Halton points of the cell, the whole set shifted by this frame's jitter.
             let o = fract(taps_table.points[min(t, 63u)].xyz + 0.5 + params.jitter.xyz);
             let depth = slice_depth(cell.z + o.z);
-            let s = sun_visible(c.l_eye + (c.l_ray + o.x * c.l_x + o.y * c.l_y) * depth, tap_cascade(depth, o));
+            var cascade = alone;
+            if (alone < 0) {
+                cascade = i32(tap_cascade(depth, o));
+            }
+            let s = sun_visible(c.l_eye + (c.l_ray + o.x * c.l_x + o.y * c.l_y) * depth, u32(cascade));
             v += s;
             lo = min(lo, s);
             hi = max(hi, s);
