@@ -111,7 +111,7 @@ pub fn komorebi_pass(
         };
     }
     let state = views.views.get_mut(&entity).expect("inserted above");
-    if let Err(e) = state.follow(device, queue, settings) {
+    if let Err(e) = state.follow(device, queue, settings, items.0.main_texture_format()) {
         return log_once(&mut state.last_error, &e);
     }
     let diagnostics = ctx.diagnostic_recorder();
@@ -149,21 +149,23 @@ impl ViewShafts {
         }
     }
 
-    /// Follows the camera's component: a new technique builds new shafts, other options
+    /// Follows the camera's component and its main textures: a new technique, or a new
+    /// format (the camera's `Hdr` switched on or off), builds new shafts; other options
     /// are set on the current ones.
     fn follow(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         settings: &KomorebiShafts,
+        format: wgpu::TextureFormat,
     ) -> Result<(), ViewError> {
-        if settings.options == self.options {
+        let same_format = format == self.shafts.output_format();
+        if settings.options == self.options && same_format {
             return Ok(());
         }
-        if settings.options.technique == self.options.technique {
+        if settings.options.technique == self.options.technique && same_format {
             self.shafts.set_options(&settings.options)?;
         } else {
-            let format = self.shafts.output_format();
             self.shafts = LightShafts::new(device, queue, &settings.options, format)?;
         }
         self.options.clone_from(&settings.options);

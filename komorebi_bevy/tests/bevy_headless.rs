@@ -58,6 +58,12 @@ impl Drop for TempDir {
 
 impl Headless {
     fn new(name: &str, black: bool) -> Self {
+        Self::with_target(name, black, TextureFormat::Rgba16Float)
+    }
+
+    /// The same app rendering to an image of `format`, which is also the main textures'
+    /// format while the camera has no `Hdr`.
+    fn with_target(name: &str, black: bool, format: TextureFormat) -> Self {
         quiet_mesa();
         let dir = TempDir(std::env::temp_dir().join(format!("komorebi-bevy-{name}-{}", std::process::id())));
         let avenue = common::export_avenue(&dir.0).unwrap_or_else(|e| panic!("exporting the avenue: {e}"));
@@ -79,7 +85,7 @@ impl Headless {
         let clear = if black { Color::BLACK } else { Color::linear_rgb(3.0, 4.5, 7.0) };
         app.insert_resource(ClearColor(clear));
         let captured = Captured::default();
-        let mut image = Image::new_target_texture(W, H, TextureFormat::Rgba16Float, None);
+        let mut image = Image::new_target_texture(W, H, format, None);
         image.texture_descriptor.usage |= TextureUsages::COPY_SRC;
         let target = app.world_mut().resource_mut::<Assets<Image>>().add(image);
         let render_app = app.sub_app_mut(RenderApp);
@@ -230,6 +236,36 @@ fn every_technique_renders_finite_in_bevy_and_switches_at_runtime() {
     let (img, _) = h.last();
     let back = mean_luminance(&img);
     assert!((back - base).abs() <= 1e-3 * base, "without shafts again {back} against {base}");
+}
+
+/// A camera whose `Hdr` is switched off and on again while it has shafts keeps drawing
+/// them: on an 8-bit target its main textures change format (Rgba16Float and the
+/// target's Rgba8UnormSrgb), and the shafts are rebuilt for the new one. (They logged a
+/// format error and drew nothing until the component was added anew.)
+#[test]
+fn shafts_follow_the_camera_when_its_hdr_is_switched() {
+    let _one = ONE_APP_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let mut h = Headless::with_target("hdr", false, TextureFormat::Rgba8UnormSrgb);
+    let shafts = || Some(KomorebiShafts::technique("volumetric"));
+    h.set_shafts(shafts());
+    h.settle();
+    let hdr_shafts = mean_luminance(&h.last().0);
+    h.app.world_mut().entity_mut(h.camera).remove::<bevy::camera::Hdr>();
+    h.settle();
+    let ldr_shafts = mean_luminance(&h.last().0);
+    h.set_shafts(None);
+    h.frames(3);
+    let ldr_alone = mean_luminance(&h.last().0);
+    println!(
+        "mean luminance: HDR with shafts {hdr_shafts:.4}, LDR with shafts {ldr_shafts:.4}, LDR alone {ldr_alone:.4}"
+    );
+    assert!(ldr_shafts > ldr_alone * 1.01, "no shafts without Hdr: {ldr_shafts} against Bevy's {ldr_alone}");
+    // Back to HDR, on the view's kept state.
+    h.app.world_mut().entity_mut(h.camera).insert(bevy::camera::Hdr);
+    h.set_shafts(shafts());
+    h.settle();
+    let again = mean_luminance(&h.last().0);
+    assert!((again / hdr_shafts - 1.0).abs() < 0.02, "HDR again {again} against {hdr_shafts} before");
 }
 
 /// wgpu's live-object counts as one array, to subtract.
