@@ -43,14 +43,6 @@ override LIGHTS: bool = false;
 // More than one sun cascade: each sample picks its own.
 override CASCADES: bool = false;
 
-// Sun visibility at a point given in cascade `c`'s shadow-map space (uv, depth).
-fn sun_visible(l: vec3<f32>, c: u32) -> f32 {
-    if (any(l < vec3<f32>(0.0)) || any(l > vec3<f32>(1.0))) {
-        return 1.0;
-    }
-    return textureSampleCompareLevel(shadow_map, shadow_sampler, l.xy, c, l.z + params.medium.w * frame.cascades[c].scale.w);
-}
-
 // World point to cascade 0's shadow-map space (uv with y down, depth). The sun's projection is
 // orthographic, so this is affine and a ray maps to a straight line.
 fn to_shadow_space(p: vec3<f32>) -> vec3<f32> {
@@ -80,14 +72,8 @@ struct MarchOut {
 // cascade 0's map: hard, or the disk, in the cascade the depth picks (across a split's
 // band, the next one with the band's weight, the pick jittered per pixel, step and frame).
 fn march_visibility(l: vec3<f32>, depth: f32, i: u32, turn: f32) -> f32 {
-    let phase = turn + f32(i) * 0.618034;
-    let c = cascade_pick(depth, fract(phase));
-    let m = to_cascade(l, c);
-    if (SOFT_SHADOWS) {
-        let bias = params.medium.w * frame.cascades[c].scale.w;
-        return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, m, m.z + bias, phase * 6.2831853, c);
-    }
-    return sun_visible(m, c);
+    let c = cascade_pick(depth, fract(turn + f32(i) * 0.618034));
+    return cascade_sample_visibility(to_cascade(l, c), params.medium.w * frame.cascades[c].scale.w, i, turn, c);
 }
 
 // `march_visibility` with one cascade: the single map, read as it was before cascades.
@@ -168,8 +154,8 @@ fn march_run(state: MarchRun, c: u32, last: u32, n: u32, j: f32, depth_step: f32
     return run;
 }
 
-// The sun's visibility at march sample i, at `m` in cascade `c`'s map, with that
-// cascade's `bias`: hard, or the disk.
+// The sun's visibility at march sample i, at `m` in cascade `c`'s map (uv, depth), with
+// that cascade's `bias`: hard (lit off the map), or the disk.
 fn cascade_sample_visibility(m: vec3<f32>, bias: f32, i: u32, turn: f32, c: u32) -> f32 {
     if (SOFT_SHADOWS) {
         return march_sun_disk(shadow_texels, shadow_map, shadow_sampler, m, m.z + bias, (turn + f32(i) * 0.618034) * 6.2831853, c);
