@@ -1,6 +1,8 @@
 // Hillaire's (2020) tables, each an entry point: transmittance, multiple scattering
-// (his f_ms = 1/(1 − L_f) series), the sky view and the aerial perspective. CPU
-// reference: src/atmosphere/physical/luts.rs, the same algorithm in f64.
+// (his f_ms = 1/(1 − L_f) series), the sky view and the aerial perspective; and, for
+// `sky.multiple_scattering = orders`, Bruneton's iterated orders on a grid (the
+// `orders_*` entry points). CPU reference: src/atmosphere/physical/luts.rs and
+// orders.rs, the same algorithms in f64.
 // Needs phase.wgsl and atmosphere.wgsl. Kilometres throughout; radiance per unit of the sun's
 // illuminance inside the marches, times it (klx, so kcd/m²) in the sky view and the
 // aerial perspective.
@@ -39,6 +41,17 @@ struct AtmosphereParams {
 @group(1) @binding(3) var multiple_lut: texture_2d<f32>;
 @group(1) @binding(4) var sky_view_out: texture_storage_2d<rgba16float, write>;
 @group(1) @binding(5) var aerial_out: texture_storage_3d<rgba16float, write>;
+// The iterated orders, each a value per grid ray (point-major, then direction) or per
+// sun cosine. `orders_source` is what a march reads: one order's J_n while iterating,
+// Σ_{n≥2} J_n for the sky. `orders_ground` holds the last order's irradiance on the
+// ground per sun cosine, then their sum.
+@group(1) @binding(6) var<storage, read> orders_source: array<vec4<f32>>;
+@group(1) @binding(7) var<storage, read> orders_ground: array<vec4<f32>>;
+@group(1) @binding(8) var<storage, read_write> orders_field: array<vec4<f32>>;
+@group(1) @binding(9) var<storage, read> orders_weights: array<vec2<f32>>;
+@group(1) @binding(10) var<storage, read_write> orders_next: array<vec4<f32>>;
+@group(1) @binding(11) var<storage, read_write> orders_sum: array<vec4<f32>>;
+@group(1) @binding(12) var<storage, read_write> orders_ground_out: array<vec4<f32>>;
 
 const TRANSMITTANCE_STEPS: u32 = 64u;
 const MULTIPLE_DIRECTIONS: u32 = 8u;
@@ -46,6 +59,19 @@ const MULTIPLE_STEPS: u32 = 20u;
 const SKY_VIEW_STEPS: u32 = 40u;
 const AERIAL_SLICES: u32 = 32u;
 const AERIAL_STEPS_PER_SLICE: u32 = 2u;
+// The iterated orders' grid, `OrderSizes::GPU` (a test holds them equal): altitudes, sun
+// zenith cosines, direction zenith cosines, azimuths from the sun, steps per grid ray.
+// Constants, not uniforms: lavapipe recompiles a shader whose loop bound or branch
+// comes from a uniform buffer at every dispatch.
+const ORDERS_ALTITUDES: u32 = 20u;
+const ORDERS_SUNS: u32 = 33u;
+const ORDERS_ZENITHS: u32 = 32u;
+const ORDERS_AZIMUTHS: u32 = 12u;
+const ORDERS_STEPS: u32 = 32u;
+const ORDERS_DIRECTIONS: u32 = ORDERS_ZENITHS * ORDERS_AZIMUTHS;
+// Whether the sky view and the aerial perspective read the iterated orders
+// (`sky.multiple_scattering = orders`) rather than Hillaire's Ψ_ms.
+override ORDERS_SKY: bool = false;
 
 struct Medium {
     rayleigh: vec3<f32>,
@@ -85,6 +111,80 @@ fn multiple_at(at: Place, mu_s: f32) -> vec3<f32> {
     return textureSampleLevel(multiple_lut, lut_sampler, uv, 0.0).rgb;
 }
 
+// What a march integrates after the sun's first scattering (`Luts::march`'s `Sources`).
+// Hillaire's Ψ_ms table's first order: isotropic, nothing after it.
+const SOURCES_ISOTROPIC: u32 = 0u;
+// The sun's first scattering, Hillaire's σ_s·Ψ_ms after it.
+const SOURCES_HILLAIRE: u32 = 1u;
+// The first scattering alone: order 1 of the iterated orders.
+const SOURCES_SINGLE: u32 = 2u;
+// One order above the first: its source J_n and the ground lit by the order before; no sun.
+const SOURCES_ORDER: u32 = 3u;
+// The first scattering, Σ_{n≥2} J_n and the ground lit by every order.
+const SOURCES_ALL_ORDERS: u32 = 4u;
+
+// The sky's: Hillaire's or every iterated order (`sky.multiple_scattering`).
+fn sky_sources() -> u32 {
+    return select(SOURCES_HILLAIRE, SOURCES_ALL_ORDERS, ORDERS_SKY);
+}
+
+// The lower index along one grid axis of `n` samples and the upper's weight, for the
+// continuous index `x` (clamped to the axis): as orders.rs's `axis`.
+fn orders_axis(x: f32, n: u32) -> vec2<f32> {
+    let c = clamp(x, 0.0, f32(n - 1u));
+    let i = min(floor(c), f32(n - 2u));
+    return vec2<f32>(i, c - i);
+}
+
+// `orders_source` at place `p`, for a direction of local zenith cosine `mu`, the sun's
+// `mu_s`, `nu` between them: multilinear in altitude (square-root spaced), the sun's
+// cosine, the direction's cosine and its azimuth from the sun. As `Grid::sample`.
+fn orders_sample(p: Place, mu: f32, mu_s: f32, nu: f32) -> vec3<f32> {
+    // A var, as the corners index it by a loop counter.
+    var n = vec4<u32>(ORDERS_ALTITUDES, ORDERS_SUNS, ORDERS_ZENITHS, ORDERS_AZIMUTHS);
+    let across = sqrt(max((1.0 - mu * mu) * (1.0 - mu_s * mu_s), 0.0));
+    let phi = select(0.0, acos(clamp((nu - mu * mu_s) / across, -1.0, 1.0)), across > 1e-6);
+    let h = clamp(p.h / (top() - bottom()), 0.0, 1.0);
+    var axes = array<vec2<f32>, 4>(
+        orders_axis(sqrt(h) * f32(n.x - 1u), n.x),
+        orders_axis((mu_s + 1.0) * 0.5 * f32(n.y - 1u), n.y),
+        orders_axis((mu + 1.0) * 0.5 * f32(n.z) - 0.5, n.z),
+        orders_axis(phi / PI * f32(n.w) - 0.5, n.w),
+    );
+    var sum = vec3<f32>(0.0);
+    for (var corner = 0u; corner < 16u; corner++) {
+        var index = 0u;
+        var weight = 1.0;
+        for (var k = 0u; k < 4u; k++) {
+            let hi = (corner >> k) & 1u;
+            index = index * n[k] + u32(axes[k].x) + hi;
+            weight *= select(1.0 - axes[k].y, axes[k].y, hi == 1u);
+        }
+        sum += orders_source[index].rgb * weight;
+    }
+    return sum;
+}
+
+// The ground's irradiance from the sky for the sun's cosine `mu_s` there, from the
+// entries of `orders_ground` from `offset`. As `Grid::sample_ground`.
+fn orders_ground_at(offset: u32, mu_s: f32) -> vec3<f32> {
+    let n = ORDERS_SUNS;
+    let a = orders_axis((mu_s + 1.0) * 0.5 * f32(n - 1u), n);
+    let i = offset + u32(a.x);
+    return mix(orders_ground[i].rgb, orders_ground[i + 1u].rgb, a.y);
+}
+
+// In-scattered radiance per km at `p` of the orders after the first, for `sources`.
+fn higher_orders(sources: u32, p: Place, mu: f32, mu_s: f32, nu: f32, scattering: vec3<f32>) -> vec3<f32> {
+    var higher = vec3<f32>(0.0);
+    if (sources == SOURCES_HILLAIRE) {
+        higher = scattering * multiple_at(p, mu_s);
+    } else if (sources == SOURCES_ORDER || sources == SOURCES_ALL_ORDERS) {
+        higher = orders_sample(p, mu, mu_s, nu);
+    }
+    return higher;
+}
+
 struct March {
     radiance: vec3<f32>,
     transfer: vec3<f32>,
@@ -92,11 +192,12 @@ struct March {
 };
 
 // One ray from `at` (on the y axis) along `view`: the sun's first scattering (isotropic
-// for the multiple-scattering table, which has no `multiple` yet), Hillaire's
-// σ_s·Ψ_ms after it, and the sunlit ground where the ray ends on it. Each step's
-// source is integrated over the step's own transmittance. Steps at t = d·u² toward the
-// top, uniform toward the ground. As `Luts::march`.
-fn march(at: Place, view: vec3<f32>, sun: vec3<f32>, steps: u32, isotropic: bool) -> March {
+// for the multiple-scattering table, which has no `multiple` yet; none for an iterated
+// order above the first), the higher orders of `sources` after it, and the lit ground
+// where the ray ends on it. Each step's source is integrated over the step's own
+// transmittance. Steps at t = d·u² toward the top, uniform toward the ground. As
+// `Luts::march`.
+fn march(at: Place, view: vec3<f32>, sun: vec3<f32>, steps: u32, sources: u32) -> March {
     let ground = atmo_to_ground(bottom(), at, view.y);
     let hits = ground >= 0.0;
     let d = select(atmo_to_top(bottom(), top(), at, view.y), ground, hits);
@@ -112,9 +213,12 @@ fn march(at: Place, view: vec3<f32>, sun: vec3<f32>, steps: u32, isotropic: bool
         let medium = medium_at(p.h);
         let mu_s = (at.r * sun.y + t * nu) / p.r;
         let scattering = medium.rayleigh + medium.mie;
-        let phase = select(medium.rayleigh * rayleigh_phase(nu) + medium.mie * hg_phase(nu, g), scattering / (4.0 * PI), isotropic);
-        let higher = select(scattering * multiple_at(p, mu_s), vec3<f32>(0.0), isotropic);
-        let source = to_top(p, mu_s) * phase + higher;
+        var source = higher_orders(sources, p, (at.r * view.y + t) / p.r, mu_s, nu, scattering);
+        if (sources != SOURCES_ORDER) {
+            let isotropic = sources == SOURCES_ISOTROPIC;
+            let phase = select(medium.rayleigh * rayleigh_phase(nu) + medium.mie * hg_phase(nu, g), scattering / (4.0 * PI), isotropic);
+            source += to_top(p, mu_s) * phase;
+        }
         let ext = max(medium.extinction, vec3<f32>(1e-9));
         let step_t = exp(-ext * (t1 - t0));
         let through = m.transmittance * (1.0 - step_t) / ext;
@@ -125,8 +229,16 @@ fn march(at: Place, view: vec3<f32>, sun: vec3<f32>, steps: u32, isotropic: bool
     }
     if (hits) {
         let mu_s = (at.r * sun.y + d * nu) / bottom();
-        let sunlit = to_top(Place(bottom(), 0.0), mu_s) * max(mu_s, 0.0);
-        m.radiance += m.transmittance * atmo.ground_albedo.rgb / PI * sunlit;
+        var lit = vec3<f32>(0.0);
+        if (sources == SOURCES_ORDER) {
+            lit = orders_ground_at(0u, mu_s);
+        } else {
+            lit = to_top(Place(bottom(), 0.0), mu_s) * max(mu_s, 0.0);
+        }
+        if (sources == SOURCES_ALL_ORDERS) {
+            lit += orders_ground_at(ORDERS_SUNS, mu_s);
+        }
+        m.radiance += m.transmittance * atmo.ground_albedo.rgb / PI * lit;
     }
     return m;
 }
@@ -181,7 +293,7 @@ fn multiple_main(@builtin(global_invocation_id) id: vec3<u32>) {
         let mu = 1.0 - 2.0 * (f32(k / n) + 0.5) / f32(n);
         let phi = 2.0 * PI * (f32(k % n) + 0.5) / f32(n);
         let s = sqrt(max(1.0 - mu * mu, 0.0));
-        let m = march(at, vec3<f32>(s * cos(phi), mu, s * sin(phi)), sun, MULTIPLE_STEPS, true);
+        let m = march(at, vec3<f32>(s * cos(phi), mu, s * sin(phi)), sun, MULTIPLE_STEPS, SOURCES_ISOTROPIC);
         second += m.radiance;
         f_ms += m.transfer;
     }
@@ -199,7 +311,7 @@ fn sky_view_main(@builtin(global_invocation_id) id: vec3<u32>) {
     let angles = sky_view_ray(bottom(), at, texel_unit(id.xy, size));
     let s = sin(angles.x);
     let view = vec3<f32>(s * angles.y, cos(angles.x), s * sqrt(max(1.0 - angles.y * angles.y, 0.0)));
-    let m = march(at, view, local_sun(atmo.eye.y), SKY_VIEW_STEPS, false);
+    let m = march(at, view, local_sun(atmo.eye.y), SKY_VIEW_STEPS, sky_sources());
     textureStore(sky_view_out, id.xy, vec4<f32>(m.radiance * atmo.mie_scattering.w, 1.0));
 }
 
@@ -235,7 +347,8 @@ fn aerial_main(@builtin(global_invocation_id) id: vec3<u32>) {
         let mu_s = (at.r * sun.y + t * nu) / p.r;
         let scattering = medium.rayleigh + medium.mie;
         let phase = medium.rayleigh * rayleigh_phase(nu) + medium.mie * hg_phase(nu, g);
-        let source = to_top(p, mu_s) * phase + scattering * multiple_at(p, mu_s);
+        let higher = higher_orders(sky_sources(), p, (at.r * view.y + t) / p.r, mu_s, nu, scattering);
+        let source = to_top(p, mu_s) * phase + higher;
         let ext = max(medium.extinction, vec3<f32>(1e-9));
         let step_t = exp(-ext * (t1 - t0));
         inscatter += transmittance * (1.0 - step_t) / ext * source;
@@ -246,4 +359,98 @@ fn aerial_main(@builtin(global_invocation_id) id: vec3<u32>) {
             textureStore(aerial_out, vec3<u32>(id.xy, i / AERIAL_STEPS_PER_SLICE), vec4<f32>(inscatter * atmo.mie_scattering.w, mean));
         }
     }
+}
+
+// Grid ray `index` of the iterated orders (point-major, then direction), as orders.rs's
+// `Grid::point` and `Grid::direction`: its start, its direction and the sun in its
+// local frame.
+struct GridRay {
+    at: Place,
+    view: vec3<f32>,
+    sun: vec3<f32>,
+};
+
+const GRID_RAYS: u32 = ORDERS_ALTITUDES * ORDERS_SUNS * ORDERS_DIRECTIONS;
+
+// The altitude of grid point `g`'s row, km: squared toward the ground.
+fn grid_altitude(g: u32) -> f32 {
+    let x = f32(g / ORDERS_SUNS) / f32(ORDERS_ALTITUDES - 1u);
+    return (top() - bottom()) * x * x;
+}
+
+// Direction `q`'s zenith cosine (equal-area midpoints).
+fn grid_zenith(q: u32) -> f32 {
+    return -1.0 + (f32(q / ORDERS_AZIMUTHS) + 0.5) * 2.0 / f32(ORDERS_ZENITHS);
+}
+
+fn grid_ray(index: u32) -> GridRay {
+    let g = index / ORDERS_DIRECTIONS;
+    let q = index % ORDERS_DIRECTIONS;
+    let h = grid_altitude(g);
+    let mu_s = -1.0 + 2.0 * f32(g % ORDERS_SUNS) / f32(ORDERS_SUNS - 1u);
+    let mu = grid_zenith(q);
+    let phi = (f32(q % ORDERS_AZIMUTHS) + 0.5) * PI / f32(ORDERS_AZIMUTHS);
+    let s = sqrt(max(1.0 - mu * mu, 0.0));
+    return GridRay(Place(bottom() + h, h), vec3<f32>(s * cos(phi), mu, s * sin(phi)), local_sun(mu_s));
+}
+
+// L_1 on the grid: the sun's first scattering and the sunlit ground.
+@compute @workgroup_size(64, 1, 1)
+fn orders_single_main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if (id.x >= GRID_RAYS) {
+        return;
+    }
+    let ray = grid_ray(id.x);
+    orders_field[id.x] = vec4<f32>(march(ray.at, ray.view, ray.sun, ORDERS_STEPS, SOURCES_SINGLE).radiance, 0.0);
+}
+
+// L_{n+1} on the grid: J_{n+1} (`orders_source`) and the ground lit by L_n marched.
+@compute @workgroup_size(64, 1, 1)
+fn orders_march_main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if (id.x >= GRID_RAYS) {
+        return;
+    }
+    let ray = grid_ray(id.x);
+    orders_field[id.x] = vec4<f32>(march(ray.at, ray.view, ray.sun, ORDERS_STEPS, SOURCES_ORDER).radiance, 0.0);
+}
+
+// The irradiance L_n casts on the ground (the grid's lowest row), per sun cosine; and
+// its running sum after the suns' entries.
+@compute @workgroup_size(64, 1, 1)
+fn orders_ground_main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if (id.x >= ORDERS_SUNS) {
+        return;
+    }
+    var e = vec3<f32>(0.0);
+    // The upper half of the directions, zenith cosine above 0.
+    for (var q = ORDERS_DIRECTIONS / 2u; q < ORDERS_DIRECTIONS; q++) {
+        e += orders_field[id.x * ORDERS_DIRECTIONS + q].rgb * grid_zenith(q);
+    }
+    e *= 2.0 * (2.0 / f32(ORDERS_ZENITHS)) * (PI / f32(ORDERS_AZIMUTHS));
+    orders_ground_out[id.x] = vec4<f32>(e, 0.0);
+    orders_ground_out[ORDERS_SUNS + id.x] += vec4<f32>(e, 0.0);
+}
+
+// J_{n+1} = σ_R·∫P_R·L_n + σ_M·∫P_M·L_n at each grid point and direction, by the
+// normalised quadrature weights; and its running sum.
+@compute @workgroup_size(64, 1, 1)
+fn orders_scatter_main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if (id.x >= GRID_RAYS) {
+        return;
+    }
+    let directions = ORDERS_DIRECTIONS;
+    let g = id.x / directions;
+    let o = id.x % directions;
+    var sr = vec3<f32>(0.0);
+    var sm = vec3<f32>(0.0);
+    for (var q = 0u; q < directions; q++) {
+        let l = orders_field[g * directions + q].rgb;
+        let w = orders_weights[o * directions + q];
+        sr += l * w.x;
+        sm += l * w.y;
+    }
+    let medium = medium_at(grid_altitude(g));
+    let j = medium.rayleigh * sr + medium.mie * sm;
+    orders_next[id.x] = vec4<f32>(j, 0.0);
+    orders_sum[id.x] += vec4<f32>(j, 0.0);
 }

@@ -162,12 +162,30 @@ pub enum SkyModel {
     Physical,
 }
 
+/// Where the physical sky's scattering orders above the first come from.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum MultipleScattering {
+    /// Hillaire's (2020) isotropic Ψ_ms table with his f_ms = 1/(1 − L_f) series: what
+    /// engines ship, rebuilt in well under a millisecond on a GPU, but up to 10% low in
+    /// the low sky opposite a low sun and 10–80% low in twilight.
+    #[default]
+    Hillaire,
+    /// Bruneton's iterated orders (2008) on the reference's grid, with the real phase
+    /// functions: the f64 reference's algorithm on the GPU. Rebuilt only with the
+    /// atmosphere (the grid spans every sun), at about 20 times Hillaire's table's cost.
+    Orders,
+}
+
 /// The sky.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct SkySettings {
     /// `preetham` (the paper's) or `physical` (Hillaire's LUTs).
     pub model: SkyModel,
+    /// The physical sky's higher orders: `hillaire` (his f_ms approximation) or
+    /// `orders` (every order iterated, as the f64 reference does).
+    pub multiple_scattering: MultipleScattering,
     /// Lambertian albedo of the ground far away, lighting the physical atmosphere from
     /// below (0.1 is a forest's, and Bruneton's demo's). Range 0 to 1.
     pub ground_albedo: f32,
@@ -178,7 +196,12 @@ pub struct SkySettings {
 
 impl Default for SkySettings {
     fn default() -> Self {
-        SkySettings { model: SkyModel::Preetham, ground_albedo: 0.1, altitude_m: 0.0 }
+        SkySettings {
+            model: SkyModel::Preetham,
+            multiple_scattering: MultipleScattering::Hillaire,
+            ground_albedo: 0.1,
+            altitude_m: 0.0,
+        }
     }
 }
 
@@ -1174,6 +1197,7 @@ pub const CHOICES: &[(&str, &[&str])] = &[
     ("shadow.softness", &["hard", "sun_disk"]),
     ("shading.debug_view", &["none", "shadow", "albedo", "normal", "cascades"]),
     ("sky.model", &["preetham", "physical"]),
+    ("sky.multiple_scattering", &["hillaire", "orders"]),
     ("volumetric.jitter", &["none", "white", "blue", "interleaved"]),
     ("volumetric.blur", &["none", "gauss", "bilateral"]),
     ("froxel.integration", &["analytic", "naive"]),

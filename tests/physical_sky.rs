@@ -43,11 +43,20 @@ fn psnr(reference: &[f64], test: &[f64]) -> f64 {
     20.0 * (peak / mse.sqrt()).log10()
 }
 
+/// One frame's sky pixels: the GPU's radiance with Hillaire's multiple scattering and
+/// with the iterated orders, and the f64 references of both.
+struct SkyFrame {
+    gpu_hillaire: Vec<DVec3>,
+    gpu_orders: Vec<DVec3>,
+    hillaire: Vec<DVec3>,
+    all_orders: Vec<DVec3>,
+}
+
 /// A 640×360 frame of sky only (the open scene, looking 26° up over its ground, 50° of
 /// vertical field), the sun `elevation` degrees up and 30° to the side: the GPU's
-/// radiance and, per sky pixel away from the disk, the f64 model's (Hillaire's
-/// approximation, fine tables, 192 steps) and every order's.
-fn sky_frame(elevation: f32) -> (Vec<DVec3>, Vec<DVec3>, Vec<DVec3>) {
+/// radiance with either `sky.multiple_scattering` and, per sky pixel away from the disk,
+/// the f64 model's (Hillaire's approximation, fine tables, 192 steps) and every order's.
+fn sky_frame(elevation: f32) -> SkyFrame {
     let (w, h) = (640u32, 360u32);
     let sun = format!("sun.elevation_deg={elevation}");
     let base =
@@ -64,6 +73,10 @@ fn sky_frame(elevation: f32) -> (Vec<DVec3>, Vec<DVec3>, Vec<DVec3>) {
     hd.set_settings(&s.unwrap()).unwrap();
     let info = hd.render().unwrap().clone();
     let (hdr, depth) = (hd.read_hdr(), hd.read_linear_depth());
+    let s = hd.renderer.settings.with_override("sky.multiple_scattering", "orders");
+    hd.set_settings(&s.unwrap()).unwrap();
+    hd.render().unwrap();
+    let hdr_orders = hd.read_hdr();
     let to_sun = info.sun_direction.as_dvec3();
     let night = DVec3::new(0.0004, 0.0006, 0.0012);
     let e = hd.renderer.settings.atmosphere.sun_intensity as f64;
@@ -77,12 +90,16 @@ fn sky_frame(elevation: f32) -> (Vec<DVec3>, Vec<DVec3>, Vec<DVec3>) {
             return None;
         }
         let (view, sun) = to_local(dir, to_sun);
-        let got = DVec3::from(std::array::from_fn::<f64, 3, _>(|c| hdr.at(x, y)[c] as f64));
-        Some((got, luts.sky(EYE, view, sun, STEPS) * e + night, orders.sky(luts, EYE, view, sun, STEPS) * e + night))
+        let got = |hdr: &komorebi::gpu::readback::Image| {
+            DVec3::from(std::array::from_fn::<f64, 3, _>(|c| hdr.at(x, y)[c] as f64))
+        };
+        let hillaire = luts.sky(EYE, view, sun, STEPS) * e + night;
+        Some([got(&hdr), got(&hdr_orders), hillaire, orders.sky(luts, EYE, view, sun, STEPS) * e + night])
     });
     let kept: Vec<_> = rows.into_iter().flatten().collect();
     assert!(kept.len() > (w * h) as usize * 9 / 10, "{} sky pixels", kept.len());
-    (kept.iter().map(|k| k.0).collect(), kept.iter().map(|k| k.1).collect(), kept.iter().map(|k| k.2).collect())
+    let column = |i: usize| kept.iter().map(|k| k[i]).collect();
+    SkyFrame { gpu_hillaire: column(0), gpu_orders: column(1), hillaire: column(2), all_orders: column(3) }
 }
 
 /// Per channel (680, 550, 440 nm) and for luminance.
@@ -94,17 +111,27 @@ fn psnr_all(reference: &[DVec3], test: &[DVec3]) -> [f64; 4] {
 }
 
 #[test]
-fn gpu_sky_matches_the_f64_reference_at_sun_zenith_65_and_88() {
-    for zenith in [65.0f32, 88.0] {
-        let (gpu, model, all_orders) = sky_frame(90.0 - zenith);
-        let same_model = psnr_all(&model, &gpu);
-        let against_orders = psnr_all(&all_orders, &gpu);
-        eprintln!("sun zenith {zenith}°: PSNR R/G/B/luminance against the f64 model {same_model:.1?} dB, against every order {against_orders:.1?} dB");
+fn gpu_sky_matches_the_f64_reference_at_sun_zenith_65_88_and_96() {
+    // And in twilight, the sun 6° down, where only the orders above the first light the sky.
+    for zenith in [65.0f32, 88.0, 96.0] {
+        let f = sky_frame(90.0 - zenith);
+        let orders = psnr_all(&f.all_orders, &f.gpu_orders);
+        let same_model = psnr_all(&f.hillaire, &f.gpu_hillaire);
+        let hillaire = psnr_all(&f.all_orders, &f.gpu_hillaire);
+        eprintln!(
+            "sun zenith {zenith}°: PSNR R/G/B/luminance against every order: the GPU's orders {orders:.1?} dB, \
+             the GPU's Hillaire {hillaire:.1?} dB; Hillaire's against its own f64 model {same_model:.1?} dB"
+        );
         // Bruneton's thresholds for radiance at 680, 550 and 440 nm are 47, 46 and 40 dB;
-        // 40 dB of each channel here. This isolates the GPU (its tables' sizes, f16 and
-        // sample counts) from Hillaire's approximation, which the next test measures
-        // against every order; the PSNR against every order is reported, not asserted.
-        assert!(same_model[..3].iter().all(|&p| p >= 40.0), "zenith {zenith}: {same_model:?}");
+        // 40 dB of each channel here, against the reference with every order, for
+        // `sky.multiple_scattering = orders`. Hillaire's GPU sky is held to its own f64
+        // model by day, which isolates the GPU (its tables' sizes, f16 and sample counts)
+        // from his approximation; that approximation (blue 25–29 dB against every order by
+        // day, 15 dB in twilight) is reported here and measured by the next test.
+        assert!(orders[..3].iter().all(|&p| p >= 40.0), "zenith {zenith}, orders: {orders:?}");
+        if zenith < 90.0 {
+            assert!(same_model[..3].iter().all(|&p| p >= 40.0), "zenith {zenith}, Hillaire: {same_model:?}");
+        }
     }
 }
 
@@ -288,11 +315,27 @@ fn read_aerial(h: &komorebi::headless::Headless) -> Vec<[f32; 4]> {
 
 #[test]
 fn aerial_perspective_volume_matches_the_f64_march() {
-    let o = ["scene.kind=open", "technique=none", "sky.model=physical", "sun.elevation_deg=15", "camera.far=5000"];
+    for multiple in ["hillaire", "orders"] {
+        let worst = aerial_error(multiple);
+        assert!(
+            worst.0 < 0.02 && worst.1 < 2e-3,
+            "{multiple}: in-scattering {:.4}, transmittance {:.5}",
+            worst.0,
+            worst.1
+        );
+    }
+}
+
+/// The aerial-perspective volume with `sky.multiple_scattering = multiple` against the
+/// f64 march of the same orders at 16 texels: the worst relative error of its
+/// in-scattering and the worst absolute error of its mean transmittance.
+fn aerial_error(multiple: &str) -> (f64, f64) {
+    let m = format!("sky.multiple_scattering={multiple}");
+    let o = ["scene.kind=open", "technique=none", "sky.model=physical", "sun.elevation_deg=15", "camera.far=5000", &m];
     let mut h = headless(&o, 64, 36);
     let info = h.render().unwrap().clone();
     let volume = read_aerial(&h);
-    let (luts, _) = reference();
+    let (luts, orders) = reference();
     let e = h.renderer.settings.atmosphere.sun_intensity as f64;
     let range = info.camera.far as f64 / 1000.0;
     let sun = info.sun_direction.as_dvec3();
@@ -303,7 +346,10 @@ fn aerial_perspective_volume_matches_the_f64_march() {
         assert!(view.y > 0.0, "texel {x},{y} looks down");
         for k in [0u32, 7, 15, 31] {
             let d = range * ((k + 1) as f64 / 32.0).powi(2);
-            let m = luts.march(EYE, view, sun, 256, d, &komorebi::atmosphere::physical::luts::HillaireOrders(luts));
+            let m = match multiple {
+                "orders" => orders.march(luts, EYE, view, sun, 256, d),
+                _ => luts.march(EYE, view, sun, 256, d, &komorebi::atmosphere::physical::luts::HillaireOrders(luts)),
+            };
             let texel = volume[((k * 32 + y) * 32 + x) as usize];
             let got = DVec3::new(texel[0] as f64, texel[1] as f64, texel[2] as f64);
             let expect = m.radiance * e;
@@ -311,7 +357,11 @@ fn aerial_perspective_volume_matches_the_f64_march() {
             worst.1 = worst.1.max((texel[3] as f64 - m.transmittance.element_sum() / 3.0).abs());
         }
     }
-    assert!(worst.0 < 0.02 && worst.1 < 2e-3, "in-scattering {:.4}, transmittance {:.5}", worst.0, worst.1);
+    eprintln!(
+        "aerial perspective, {multiple}: in-scattering within {:.4}, transmittance within {:.5}",
+        worst.0, worst.1
+    );
+    worst
 }
 
 #[test]
@@ -324,17 +374,23 @@ fn tables_are_rebuilt_only_when_what_they_hold_changes() {
         }
         h.render().unwrap();
         let r = h.renderer.atmosphere_luts().rebuilt;
-        [r.air, r.sky_view, r.aerial]
+        [r.air, r.orders, r.sky_view, r.aerial]
     };
-    assert_eq!(frame(&mut h, None), [true; 3], "the first frame builds every table");
-    assert_eq!(frame(&mut h, None), [false; 3], "a still frame pays for no table");
-    assert_eq!(frame(&mut h, Some(("camera.target", "[1, 2, 30]"))), [false, false, true]);
+    let all = [true; 4];
+    let hillaire = [true, false, true, true];
+    assert_eq!(frame(&mut h, None), hillaire, "the first frame builds every table Hillaire's sky reads");
+    assert_eq!(frame(&mut h, None), [false; 4], "a still frame pays for no table");
+    assert_eq!(frame(&mut h, Some(("camera.target", "[1, 2, 30]"))), [false, false, false, true]);
     assert_eq!(
         frame(&mut h, Some(("sun.azimuth_deg", "40"))),
-        [false, false, true],
+        [false, false, false, true],
         "the sky view is the sun's azimuth's own"
     );
-    assert_eq!(frame(&mut h, Some(("sun.elevation_deg", "12"))), [false, true, true]);
-    assert_eq!(frame(&mut h, Some(("atmosphere.turbidity", "4"))), [true; 3]);
-    assert_eq!(frame(&mut h, Some(("sky.ground_albedo", "0.3"))), [true; 3]);
+    assert_eq!(frame(&mut h, Some(("sun.elevation_deg", "12"))), [false, false, true, true]);
+    assert_eq!(frame(&mut h, Some(("atmosphere.turbidity", "4"))), hillaire);
+    assert_eq!(frame(&mut h, Some(("sky.ground_albedo", "0.3"))), hillaire);
+    // The iterated orders span every sun: iterated with the air, not with the sun.
+    assert_eq!(frame(&mut h, Some(("sky.multiple_scattering", "orders"))), all);
+    assert_eq!(frame(&mut h, Some(("sun.elevation_deg", "30"))), [false, false, true, true]);
+    assert_eq!(frame(&mut h, Some(("sky.ground_albedo", "0.2"))), all);
 }

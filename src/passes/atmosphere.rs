@@ -4,17 +4,24 @@
 //! the next two), `sky_view` 192×108 and `aerial` perspective 32³, which the frame's
 //! group 0 binds for the sky, the radial blur's occlusion image and the forward pass.
 //!
-//! A table is rebuilt only when what it depends on changes: the first two with the
-//! atmosphere, the sky view with the sun's height or the eye's too, the aerial
+//! With `sky.multiple_scattering = orders`, a fifth pass iterates Bruneton's scattering
+//! orders on the f64 reference's grid ([`OrderSizes::GPU`]) into storage buffers, and
+//! the sky view and the aerial perspective read their sum instead of Ψ_ms. The grid
+//! spans every sun, so it is iterated with the atmosphere only.
+//!
+//! A table is rebuilt only when what it depends on changes: the first two (and the
+//! orders) with the atmosphere, the sky view with the sun's height or the eye's too, the aerial
 //! perspective with the camera or the sun's azimuth too. A still frame pays for none.
 //! The pipelines are built on the first physical frame: Preetham's frames bind the
 //! (unwritten) tables and never build them.
 
 use crate::atmosphere::physical::luts::gpu;
+use crate::atmosphere::physical::orders::{phase_weights, OrderSizes};
 use crate::atmosphere::physical::PhysicalSky;
 use crate::frame::FrameInfo;
 use crate::gpu::profiler::GpuProfiler;
 use crate::scene::Camera;
+use crate::settings::MultipleScattering;
 use glam::Vec3;
 
 const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
@@ -93,6 +100,8 @@ impl AtmosphereParams {
 pub struct Rebuilt {
     /// Transmittance and multiple scattering.
     pub air: bool,
+    /// The iterated orders (`sky.multiple_scattering = orders`).
+    pub orders: bool,
     /// The sky view.
     pub sky_view: bool,
     /// The aerial perspective.
@@ -138,22 +147,82 @@ pub struct AtmosphereLuts {
     pub aerial: Lut,
     /// A 1×1 stand-in for the table the multiple-scattering pass writes.
     placeholder: Lut,
+    /// A stand-in for the iterated orders' buffers until a frame asks for them.
+    placeholder_buffer: wgpu::Buffer,
     /// Linear, clamped: how every table is read.
     pub sampler: wgpu::Sampler,
     params: wgpu::Buffer,
     pipelines: Option<Pipelines>,
-    /// The inputs the tables hold, once built.
-    built: Option<AtmosphereParams>,
+    /// The iterated orders' buffers, made on the first frame that asks for them.
+    orders: Option<OrderBuffers>,
+    /// The inputs the tables hold, once built, and whether the sky view and the aerial
+    /// perspective hold the iterated orders.
+    built: Option<(AtmosphereParams, bool)>,
     /// Which tables the last [`AtmosphereLuts::update`] rebuilt.
     pub rebuilt: Rebuilt,
 }
 
-/// One table a stage binds: its binding, whether the stage writes it, its dimension.
-type Binding<'a> = (u32, bool, wgpu::TextureViewDimension, &'a wgpu::TextureView);
+/// The iterated orders on the grid ([`OrderSizes::GPU`]), f32 per ray or sun cosine.
+struct OrderBuffers {
+    /// L_n, the radiance of the order being iterated along each grid ray.
+    field: wgpu::Buffer,
+    /// J_{n+1}, the next order's source, scattered from L_n.
+    next: wgpu::Buffer,
+    /// Σ_{n≥2} J_n: what the sky view and the aerial perspective read.
+    sum: wgpu::Buffer,
+    /// The ground's irradiance from L_n per sun cosine, then the sum over n.
+    ground: wgpu::Buffer,
+    /// The scattering step's phase weights per pair of grid directions.
+    weights: wgpu::Buffer,
+}
+
+impl OrderBuffers {
+    fn new(device: &wgpu::Device) -> Self {
+        let sizes = OrderSizes::GPU;
+        let rays = (sizes.points() * sizes.directions()) as u64 * 16;
+        let buffer = |label: &str, size: u64| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        OrderBuffers {
+            field: buffer("orders field", rays),
+            next: buffer("orders next source", rays),
+            sum: buffer("orders source sum", rays),
+            ground: buffer("orders ground", 2 * sizes.suns as u64 * 16),
+            weights: buffer("orders phase weights", (sizes.directions() * sizes.directions()) as u64 * 8),
+        }
+    }
+}
+
+/// One resource a stage binds.
+enum Bind<'a> {
+    /// A table it samples.
+    Sampled(u32, wgpu::TextureViewDimension, &'a wgpu::TextureView),
+    /// A table it writes.
+    Writes(u32, wgpu::TextureViewDimension, &'a wgpu::TextureView),
+    /// A storage buffer, read-only or not.
+    Buffer(u32, bool, &'a wgpu::Buffer),
+}
+
+type Stage = (wgpu::ComputePipeline, wgpu::BindGroup);
 
 struct Pipelines {
     params: wgpu::BindGroup,
-    stages: [(wgpu::ComputePipeline, wgpu::BindGroup); 4],
+    tables: [Stage; 4],
+    /// Single scattering, ground irradiance, scattering, marching: with [`OrderBuffers`].
+    orders: Option<[Stage; 4]>,
+    /// Whether the sky view and the aerial perspective read the iterated orders.
+    orders_sky: bool,
+}
+
+/// Workgroups of 64 for one thread per grid ray.
+fn grid_workgroups() -> u32 {
+    let s = OrderSizes::GPU;
+    ((s.points() * s.directions()) as u32).div_ceil(64)
 }
 
 impl AtmosphereLuts {
@@ -170,6 +239,12 @@ impl AtmosphereLuts {
             sky_view: Lut::new(device, "sky view lut", (sw, sh, 1), D2),
             aerial: Lut::new(device, "aerial perspective lut", (a, a, a), D3),
             placeholder: Lut::new(device, "multiple scattering placeholder", (1, 1, 1), D2),
+            placeholder_buffer: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("orders placeholder"),
+                size: 32,
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            }),
             sampler: device.create_sampler(&wgpu::SamplerDescriptor {
                 label: Some("atmosphere luts"),
                 mag_filter: wgpu::FilterMode::Linear,
@@ -183,6 +258,7 @@ impl AtmosphereLuts {
                 mapped_at_creation: false,
             }),
             pipelines: None,
+            orders: None,
             built: None,
             rebuilt: Rebuilt::default(),
         }
@@ -202,17 +278,25 @@ impl AtmosphereLuts {
     ) {
         let Some(sky) = &info.physical else { return };
         let params = &AtmosphereParams::new(sky, &info.camera, info.sun_direction);
+        let iterated = sky.multiple == MultipleScattering::Orders;
         let built = self.built.as_ref().filter(|_| cache);
-        let air = built.is_none_or(|b| b.air_differs(params));
-        let sky_view = air || built.is_some_and(|b| b.sky_differs(params));
-        let aerial = sky_view || built != Some(params);
-        self.rebuilt = Rebuilt { air, sky_view, aerial };
+        let air = built.is_none_or(|(b, i)| b.air_differs(params) || *i != iterated);
+        let sky_view = air || built.is_some_and(|(b, _)| b.sky_differs(params));
+        let aerial = sky_view || built.map(|(b, _)| b) != Some(params);
+        let orders = air && iterated;
+        self.rebuilt = Rebuilt { air, orders, sky_view, aerial };
         if !aerial {
             return;
         }
         queue.write_buffer(&self.params, 0, bytemuck::bytes_of(params));
-        if self.pipelines.is_none() {
-            self.pipelines = Some(self.build_pipelines(device));
+        if orders && self.orders.is_none() {
+            self.orders = Some(OrderBuffers::new(device));
+            self.pipelines = None;
+        }
+        // The sky's two readings are two pipelines (a constant, not a uniform branch):
+        // built again when `sky.multiple_scattering` changes.
+        if self.pipelines.as_ref().is_none_or(|p| p.orders_sky != iterated) {
+            self.pipelines = Some(self.build_pipelines(device, iterated));
         }
         let p = self.pipelines.as_ref().expect("built above");
         let sizes = [
@@ -223,7 +307,13 @@ impl AtmosphereLuts {
         ];
         let names = ["atmosphere transmittance", "atmosphere multiple", "atmosphere sky view", "atmosphere aerial"];
         let run = [air, air, sky_view, aerial];
-        for (i, (pipeline, group)) in p.stages.iter().enumerate() {
+        for (i, (pipeline, group)) in p.tables.iter().enumerate() {
+            if i == 2 && orders {
+                let buffers = self.orders.as_ref().expect("made above");
+                let weights = phase_weights(&sky.atm, OrderSizes::GPU);
+                queue.write_buffer(&buffers.weights, 0, bytemuck::cast_slice(&weights));
+                Self::iterate_orders(enc, profiler, p, buffers);
+            }
             if !run[i] {
                 continue;
             }
@@ -235,111 +325,239 @@ impl AtmosphereLuts {
             pass.set_bind_group(1, group, &[]);
             pass.dispatch_workgroups(sizes[i].0.div_ceil(8), sizes[i].1.div_ceil(8), 1);
         }
-        self.built = Some(*params);
+        self.built = Some((*params, iterated));
     }
 
-    fn build_pipelines(&self, device: &wgpu::Device) -> Pipelines {
-        use wgpu::BindingResource as R;
+    /// Bruneton's orders, as `Orders::new` iterates them: L_1 on the grid, then for each
+    /// order above it the ground lit by L_n, J_{n+1} scattered from L_n (both summed),
+    /// and L_{n+1} marched from them, except after the last source. One compute pass:
+    /// wgpu orders each dispatch's storage writes before the next reads them.
+    fn iterate_orders(enc: &mut wgpu::CommandEncoder, profiler: &mut GpuProfiler, p: &Pipelines, o: &OrderBuffers) {
+        let [single, ground, scatter, march] = p.orders.as_ref().expect("built with the order buffers");
+        enc.clear_buffer(&o.sum, 0, None);
+        enc.clear_buffer(&o.ground, 0, None);
+        let ts = profiler.compute_pass(enc, "atmosphere orders");
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("atmosphere orders"),
+            timestamp_writes: ts,
+        });
+        pass.set_bind_group(0, &p.params, &[]);
+        let mut dispatch = |(pipeline, group): &Stage, groups: u32| {
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(1, group, &[]);
+            pass.dispatch_workgroups(groups, 1, 1);
+        };
+        let orders = OrderSizes::GPU.orders;
+        dispatch(single, grid_workgroups());
+        for n in 1..orders {
+            dispatch(ground, 1);
+            dispatch(scatter, grid_workgroups());
+            if n + 1 < orders {
+                dispatch(march, grid_workgroups());
+            }
+        }
+    }
+
+    fn build_pipelines(&self, device: &wgpu::Device, orders_sky: bool) -> Pipelines {
+        use wgpu::TextureViewDimension::{D2, D3};
+        use Bind::{Buffer, Sampled, Writes};
         let module = crate::shaders::create(device, "atmosphere_luts");
         let cs = wgpu::ShaderStages::COMPUTE;
-        let layout_of = |entries: &[wgpu::BindGroupLayoutEntry]| {
-            device
-                .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("atmosphere luts"), entries })
-        };
         let entry = |binding, ty| wgpu::BindGroupLayoutEntry { binding, visibility: cs, ty, count: None };
-        let sampled = |binding, dim| {
-            entry(
-                binding,
-                wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                    view_dimension: dim,
-                    multisampled: false,
-                },
-            )
-        };
-        let storage = |binding, dim| {
-            entry(
-                binding,
-                wgpu::BindingType::StorageTexture {
-                    access: wgpu::StorageTextureAccess::WriteOnly,
-                    format: FORMAT,
-                    view_dimension: dim,
-                },
-            )
-        };
-        let params_layout = layout_of(&[
-            entry(
-                0,
-                wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-            ),
-            entry(1, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)),
-        ]);
+        let params_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("atmosphere params"),
+            entries: &[
+                entry(
+                    0,
+                    wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                ),
+                entry(1, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)),
+            ],
+        });
         let params = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("atmosphere params"),
             layout: &params_layout,
             entries: &[
                 wgpu::BindGroupEntry { binding: 0, resource: self.params.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: R::Sampler(&self.sampler) },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.sampler) },
             ],
         });
-        use wgpu::TextureViewDimension::{D2, D3};
+        let constants = [("ORDERS_SKY", orders_sky as u32 as f64)];
+        let stage = |entry_point: &str, bindings: &[Bind]| {
+            Self::stage(device, (&module, &constants), &params_layout, entry_point, bindings)
+        };
+        // Every march names the orders' sum and ground (bindings 6 and 7), which only
+        // `orders` reads: placeholders stand in until the buffers exist.
+        let (sum, ground) = match &self.orders {
+            Some(o) => (&o.sum, &o.ground),
+            None => (&self.placeholder_buffer, &self.placeholder_buffer),
+        };
+        let (t, m) = (&self.transmittance.view, &self.multiple.view);
         // The multiple-scattering table's march names the table it writes (its isotropic
         // first order never reads it): a placeholder stands in.
-        let stages: [(&str, Vec<Binding>); 4] = [
-            ("transmittance_main", vec![(0, true, D2, &self.transmittance.view)]),
-            (
+        let tables = [
+            stage("transmittance_main", &[Writes(0, D2, t)]),
+            stage(
                 "multiple_main",
-                vec![
-                    (1, false, D2, &self.transmittance.view),
-                    (2, true, D2, &self.multiple.view),
-                    (3, false, D2, &self.placeholder.view),
+                &[
+                    Sampled(1, D2, t),
+                    Writes(2, D2, m),
+                    Sampled(3, D2, &self.placeholder.view),
+                    Buffer(6, true, sum),
+                    Buffer(7, true, ground),
                 ],
             ),
-            (
+            stage(
                 "sky_view_main",
-                vec![
-                    (1, false, D2, &self.transmittance.view),
-                    (3, false, D2, &self.multiple.view),
-                    (4, true, D2, &self.sky_view.view),
+                &[
+                    Sampled(1, D2, t),
+                    Sampled(3, D2, m),
+                    Writes(4, D2, &self.sky_view.view),
+                    Buffer(6, true, sum),
+                    Buffer(7, true, ground),
                 ],
             ),
-            (
+            stage(
                 "aerial_main",
-                vec![
-                    (1, false, D2, &self.transmittance.view),
-                    (3, false, D2, &self.multiple.view),
-                    (5, true, D3, &self.aerial.view),
+                &[
+                    Sampled(1, D2, t),
+                    Sampled(3, D2, m),
+                    Writes(5, D3, &self.aerial.view),
+                    Buffer(6, true, sum),
+                    Buffer(7, true, ground),
                 ],
             ),
         ];
-        let stages = stages.map(|(entry_point, bindings)| {
-            let entries: Vec<_> =
-                bindings.iter().map(|&(b, out, dim, _)| if out { storage(b, dim) } else { sampled(b, dim) }).collect();
-            let layout = layout_of(&entries);
-            let pl = super::pipeline_layout(device, entry_point, &[&params_layout, &layout]);
-            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry_point),
-                layout: Some(&pl),
-                module: &module,
-                entry_point: Some(entry_point),
-                compilation_options: Default::default(),
-                cache: None,
-            });
-            let group_entries: Vec<_> = bindings
-                .iter()
-                .map(|&(b, _, _, view)| wgpu::BindGroupEntry { binding: b, resource: R::TextureView(view) })
-                .collect();
-            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(entry_point),
-                layout: &layout,
-                entries: &group_entries,
-            });
-            (pipeline, group)
+        let orders = self.orders.as_ref().map(|o| {
+            let marching = |entry_point| {
+                stage(
+                    entry_point,
+                    &[
+                        Sampled(1, D2, t),
+                        Sampled(3, D2, m),
+                        Buffer(6, true, &o.next),
+                        Buffer(7, true, &o.ground),
+                        Buffer(8, false, &o.field),
+                    ],
+                )
+            };
+            [
+                marching("orders_single_main"),
+                stage("orders_ground_main", &[Buffer(8, false, &o.field), Buffer(12, false, &o.ground)]),
+                stage(
+                    "orders_scatter_main",
+                    &[
+                        Buffer(8, false, &o.field),
+                        Buffer(9, true, &o.weights),
+                        Buffer(10, false, &o.next),
+                        Buffer(11, false, &o.sum),
+                    ],
+                ),
+                marching("orders_march_main"),
+            ]
         });
-        Pipelines { params, stages }
+        Pipelines { params, tables, orders, orders_sky }
+    }
+
+    /// One entry point's pipeline and its group 1 over `bindings`.
+    fn stage(
+        device: &wgpu::Device,
+        (module, constants): (&wgpu::ShaderModule, &[(&str, f64)]),
+        params_layout: &wgpu::BindGroupLayout,
+        entry_point: &str,
+        bindings: &[Bind],
+    ) -> Stage {
+        use wgpu::BindingResource as R;
+        let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty,
+            count: None,
+        };
+        let (entries, resources): (Vec<_>, Vec<_>) = bindings
+            .iter()
+            .map(|b| match *b {
+                Bind::Sampled(i, dim, view) => (
+                    entry(
+                        i,
+                        wgpu::BindingType::Texture {
+                            sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                            view_dimension: dim,
+                            multisampled: false,
+                        },
+                    ),
+                    wgpu::BindGroupEntry { binding: i, resource: R::TextureView(view) },
+                ),
+                Bind::Writes(i, dim, view) => (
+                    entry(
+                        i,
+                        wgpu::BindingType::StorageTexture {
+                            access: wgpu::StorageTextureAccess::WriteOnly,
+                            format: FORMAT,
+                            view_dimension: dim,
+                        },
+                    ),
+                    wgpu::BindGroupEntry { binding: i, resource: R::TextureView(view) },
+                ),
+                Bind::Buffer(i, read_only, buffer) => (
+                    entry(
+                        i,
+                        wgpu::BindingType::Buffer {
+                            ty: wgpu::BufferBindingType::Storage { read_only },
+                            has_dynamic_offset: false,
+                            min_binding_size: None,
+                        },
+                    ),
+                    wgpu::BindGroupEntry { binding: i, resource: buffer.as_entire_binding() },
+                ),
+            })
+            .unzip();
+        let layout = device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(entry_point), entries: &entries });
+        let pl = super::pipeline_layout(device, entry_point, &[params_layout, &layout]);
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(entry_point),
+            layout: Some(&pl),
+            module,
+            entry_point: Some(entry_point),
+            compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
+            cache: None,
+        });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(entry_point),
+            layout: &layout,
+            entries: &resources,
+        });
+        (pipeline, group)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shader's grid constants are the reference's grid, which the CPU iterates and
+    /// the tests hold the GPU to.
+    #[test]
+    fn the_shaders_orders_grid_is_the_references() {
+        let src = crate::shaders::source("atmosphere_luts");
+        let s = OrderSizes::GPU;
+        let grid = [
+            ("ORDERS_ALTITUDES", s.altitudes),
+            ("ORDERS_SUNS", s.suns),
+            ("ORDERS_ZENITHS", s.zeniths),
+            ("ORDERS_AZIMUTHS", s.azimuths),
+            ("ORDERS_STEPS", s.steps),
+        ];
+        for (name, n) in grid {
+            assert!(src.contains(&format!("const {name}: u32 = {n}u;")), "{name} is not {n}");
+        }
+        // The ground pass sums the upper half of the directions: zenith cosines above 0.
+        assert_eq!(s.zeniths % 2, 0);
+        assert!(grid_workgroups() <= 65535, "one dispatch dimension");
     }
 }

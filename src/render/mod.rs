@@ -498,7 +498,11 @@ impl Renderer {
         };
         let key = ForwardCache::new(uniforms, features, self.shadow_generation, self.target_generation);
         let maps_kept = self.settings.shadow.cache && self.shadow_cached && (spots == 0 || self.light_shadows_cached);
-        self.forward_cached = maps_kept && self.forward_cache.is_some_and(|c| c.reusable(&key));
+        // The sky and the aerial perspective read the physical atmosphere's tables, which
+        // can change with no uniform (`sky.multiple_scattering`).
+        let r = self.frame.atmosphere.rebuilt;
+        let tables_kept = !features.physical_sky || !(r.sky_view || r.aerial);
+        self.forward_cached = maps_kept && tables_kept && self.forward_cache.is_some_and(|c| c.reusable(&key));
         if self.forward_cached {
             return;
         }

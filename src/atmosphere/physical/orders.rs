@@ -11,7 +11,7 @@
 //! The sky an eye sees is then the first scattering, marched exactly, plus Σ_{n≥2} J_n
 //! and the ground's Σ_{n≥1} reflection marched along its ray.
 
-use super::luts::{sun_direction, Luts, Sources};
+use super::luts::{sun_direction, Luts, March, Sources};
 use super::{local_angles, par_map, Atmosphere};
 use crate::atmosphere::phase::{henyey_greenstein, rayleigh};
 use glam::DVec3;
@@ -40,6 +40,28 @@ impl OrderSizes {
     /// fine in luminance (28 altitudes, 49 suns, 64 × 16 directions, 48 steps).
     pub const TEST: OrderSizes =
         OrderSizes { altitudes: 20, suns: 33, zeniths: 32, azimuths: 12, steps: 32, orders: 8 };
+
+    /// The GPU's (`sky.multiple_scattering = orders`): the same grid, so that the GPU
+    /// iterates what the reference iterates and a test can hold one to the other.
+    pub const GPU: OrderSizes = OrderSizes::TEST;
+
+    /// Directions per grid point.
+    pub fn directions(&self) -> usize {
+        self.zeniths * self.azimuths
+    }
+
+    /// Grid points (altitudes × sun cosines).
+    pub fn points(&self) -> usize {
+        self.altitudes * self.suns
+    }
+}
+
+/// The scattering step's weights for the GPU, in f32: for each pair (out direction o,
+/// in direction q), row-major in o, Rayleigh's and Mie's shares of q's radiance (and its
+/// mirror's) that scatter toward o, each row normalised as the reference's is.
+pub fn phase_weights(atm: &Atmosphere, sizes: OrderSizes) -> Vec<[f32; 2]> {
+    let (r, m) = Grid::new(atm, sizes).phase_weights(atm.mie_g);
+    r.iter().zip(&m).map(|(&r, &m)| [r as f32, m as f32]).collect()
 }
 
 /// The higher orders of one atmosphere, ready to light any ray.
@@ -82,9 +104,15 @@ impl Orders {
     /// The radiance an eye at radius `r` sees along `view` (local frame, y up), every
     /// order summed; per unit of the sun's illuminance. No sun disk.
     pub fn sky(&self, luts: &Luts, r: f64, view: DVec3, sun: DVec3, steps: usize) -> DVec3 {
+        self.march(luts, r, view, sun, steps, f64::INFINITY).radiance
+    }
+
+    /// [`Luts::march`] out to `max_km` with every order: the aerial perspective's
+    /// reference.
+    pub fn march(&self, luts: &Luts, r: f64, view: DVec3, sun: DVec3, steps: usize, max_km: f64) -> March {
         let grid = Grid::new(&luts.atm, self.sizes);
         let all = AllOrders(OrderSources { grid: &grid, source: &self.source, ground: &self.ground });
-        luts.march(r, view, sun, steps, f64::INFINITY, &all).radiance
+        luts.march(r, view, sun, steps, max_km, &all)
     }
 }
 
@@ -111,7 +139,7 @@ impl Grid {
     }
 
     fn points(&self) -> usize {
-        self.sizes.altitudes * self.sizes.suns
+        self.sizes.points()
     }
 
     /// Grid point `g`'s radius and sun zenith cosine.

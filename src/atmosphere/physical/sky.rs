@@ -5,7 +5,7 @@
 use super::luts::{direction, sun_direction, LutSizes, Luts};
 use super::Atmosphere;
 use crate::atmosphere::Coefficients;
-use crate::settings::{Settings, SkyModel};
+use crate::settings::{MultipleScattering, Settings, SkyModel};
 use glam::DVec3;
 use std::sync::{Arc, Mutex};
 
@@ -24,6 +24,10 @@ pub struct PhysicalSky {
     pub sun_intensity: f64,
     /// Its tables at the GPU's sizes, shared by every frame of the same atmosphere.
     pub luts: Arc<Luts>,
+    /// Where the GPU's sky takes its orders above the first from
+    /// (`sky.multiple_scattering`). The CPU's ambient sky ([`PhysicalSky::radiance`])
+    /// stays Hillaire's: iterating every order takes the CPU half a minute.
+    pub multiple: MultipleScattering,
 }
 
 impl std::fmt::Debug for PhysicalSky {
@@ -38,7 +42,13 @@ impl PhysicalSky {
         (s.sky.model == SkyModel::Physical).then(|| {
             let atm = Atmosphere::from_settings(&s.sky, &s.atmosphere);
             let eye_km = (s.sky.altitude_m as f64 / 1000.0).max(MIN_EYE_KM);
-            PhysicalSky { atm, eye_km, sun_intensity: s.atmosphere.sun_intensity as f64, luts: shared_luts(&atm) }
+            PhysicalSky {
+                atm,
+                eye_km,
+                sun_intensity: s.atmosphere.sun_intensity as f64,
+                luts: shared_luts(&atm),
+                multiple: s.sky.multiple_scattering,
+            }
         })
     }
 
