@@ -42,9 +42,9 @@ struct AtmosphereParams {
 @group(1) @binding(4) var sky_view_out: texture_storage_2d<rgba16float, write>;
 @group(1) @binding(5) var aerial_out: texture_storage_3d<rgba16float, write>;
 // The iterated orders, each a value per grid ray (point-major, then direction) or per
-// sun cosine. `orders_source` is what a march reads: one order's J_n while iterating,
-// Σ_{n≥2} J_n for the sky. `orders_ground` holds the last order's irradiance on the
-// ground per sun cosine, then their sum.
+// sun cosine. `orders_source` is a source to copy into `orders_volume_out`: one order's
+// J_n while iterating, Σ_{n≥2} J_n for the sky. `orders_ground` holds the last order's
+// irradiance on the ground per sun cosine, then their sum.
 @group(1) @binding(6) var<storage, read> orders_source: array<vec4<f32>>;
 @group(1) @binding(7) var<storage, read> orders_ground: array<vec4<f32>>;
 @group(1) @binding(8) var<storage, read_write> orders_field: array<vec4<f32>>;
@@ -52,6 +52,14 @@ struct AtmosphereParams {
 @group(1) @binding(10) var<storage, read_write> orders_next: array<vec4<f32>>;
 @group(1) @binding(11) var<storage, read_write> orders_sum: array<vec4<f32>>;
 @group(1) @binding(12) var<storage, read_write> orders_ground_out: array<vec4<f32>>;
+// What a march reads of a source: the same values as a 3D table (altitude-major
+// azimuth, zenith cosine, sun cosine: each axis within 256 texels, the downlevel limit),
+// so that the hardware filter does three of its four interpolations.
+// Its values are scaled by ORDERS_VOLUME_SCALE (2^18) for f16: J runs from about 1e-3
+// km⁻¹ by day down to 1e-8 in deep twilight, below f16's least normal number (6e-5)
+// unscaled; scaled, from about 300 down to 3e-3.
+@group(1) @binding(13) var orders_volume: texture_3d<f32>;
+@group(1) @binding(14) var orders_volume_out: texture_storage_3d<rgba16float, write>;
 
 const TRANSMITTANCE_STEPS: u32 = 64u;
 const MULTIPLE_DIRECTIONS: u32 = 8u;
@@ -69,6 +77,7 @@ const ORDERS_ZENITHS: u32 = 32u;
 const ORDERS_AZIMUTHS: u32 = 12u;
 const ORDERS_STEPS: u32 = 32u;
 const ORDERS_DIRECTIONS: u32 = ORDERS_ZENITHS * ORDERS_AZIMUTHS;
+const ORDERS_VOLUME_SCALE: f32 = 262144.0;
 // Whether the sky view and the aerial perspective read the iterated orders
 // (`sky.multiple_scattering = orders`) rather than Hillaire's Ψ_ms.
 override ORDERS_SKY: bool = false;
@@ -136,33 +145,27 @@ fn orders_axis(x: f32, n: u32) -> vec2<f32> {
     return vec2<f32>(i, c - i);
 }
 
-// `orders_source` at place `p`, for a direction of local zenith cosine `mu`, the sun's
-// `mu_s`, `nu` between them: multilinear in altitude (square-root spaced), the sun's
-// cosine, the direction's cosine and its azimuth from the sun. As `Grid::sample`.
+// The source in `orders_volume` at place `p`, for a direction of local zenith cosine
+// `mu`, the sun's `mu_s`, `nu` between them: multilinear in altitude (square-root
+// spaced), the sun's cosine, the direction's cosine and its azimuth from the sun, as
+// `Grid::sample`. The zenith axis sits at texel centres and clamps at the edges as its
+// axis does, and so does the sun's (from the first texel's centre to the last's); the
+// azimuth is clamped to its altitude's 12 texels; the altitude is interpolated here,
+// between two filtered reads.
 fn orders_sample(p: Place, mu: f32, mu_s: f32, nu: f32) -> vec3<f32> {
-    // A var, as the corners index it by a loop counter.
-    var n = vec4<u32>(ORDERS_ALTITUDES, ORDERS_SUNS, ORDERS_ZENITHS, ORDERS_AZIMUTHS);
     let across = sqrt(max((1.0 - mu * mu) * (1.0 - mu_s * mu_s), 0.0));
     let phi = select(0.0, acos(clamp((nu - mu * mu_s) / across, -1.0, 1.0)), across > 1e-6);
     let h = clamp(p.h / (top() - bottom()), 0.0, 1.0);
-    var axes = array<vec2<f32>, 4>(
-        orders_axis(sqrt(h) * f32(n.x - 1u), n.x),
-        orders_axis((mu_s + 1.0) * 0.5 * f32(n.y - 1u), n.y),
-        orders_axis((mu + 1.0) * 0.5 * f32(n.z) - 0.5, n.z),
-        orders_axis(phi / PI * f32(n.w) - 0.5, n.w),
-    );
-    var sum = vec3<f32>(0.0);
-    for (var corner = 0u; corner < 16u; corner++) {
-        var index = 0u;
-        var weight = 1.0;
-        for (var k = 0u; k < 4u; k++) {
-            let hi = (corner >> k) & 1u;
-            index = index * n[k] + u32(axes[k].x) + hi;
-            weight *= select(1.0 - axes[k].y, axes[k].y, hi == 1u);
-        }
-        sum += orders_source[index].rgb * weight;
-    }
-    return sum;
+    let altitude = orders_axis(sqrt(h) * f32(ORDERS_ALTITUDES - 1u), ORDERS_ALTITUDES);
+    let azimuth = clamp(phi / PI * f32(ORDERS_AZIMUTHS) - 0.5, 0.0, f32(ORDERS_AZIMUTHS - 1u));
+    let sun = clamp((mu_s + 1.0) * 0.5 * f32(ORDERS_SUNS - 1u), 0.0, f32(ORDERS_SUNS - 1u));
+    let width = f32(ORDERS_ALTITUDES * ORDERS_AZIMUTHS);
+    let below = (altitude.x * f32(ORDERS_AZIMUTHS) + azimuth + 0.5) / width;
+    let above = below + f32(ORDERS_AZIMUTHS) / width;
+    let vw = vec2<f32>((mu + 1.0) * 0.5, (sun + 0.5) / f32(ORDERS_SUNS));
+    let lo = textureSampleLevel(orders_volume, lut_sampler, vec3<f32>(below, vw), 0.0).rgb;
+    let hi = textureSampleLevel(orders_volume, lut_sampler, vec3<f32>(above, vw), 0.0).rgb;
+    return mix(lo, hi, altitude.y) * (1.0 / ORDERS_VOLUME_SCALE);
 }
 
 // The ground's irradiance from the sky for the sun's cosine `mu_s` there, from the
@@ -453,4 +456,16 @@ fn orders_scatter_main(@builtin(global_invocation_id) id: vec3<u32>) {
     let j = medium.rayleigh * sr + medium.mie * sm;
     orders_next[id.x] = vec4<f32>(j, 0.0);
     orders_sum[id.x] += vec4<f32>(j, 0.0);
+}
+
+// A source from `orders_source` into `orders_volume_out`, the layout `orders_sample` reads.
+@compute @workgroup_size(64, 1, 1)
+fn orders_volume_main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if (id.x >= GRID_RAYS) {
+        return;
+    }
+    let q = id.x % ORDERS_DIRECTIONS;
+    let g = id.x / ORDERS_DIRECTIONS;
+    let texel = vec3<u32>(g / ORDERS_SUNS * ORDERS_AZIMUTHS + q % ORDERS_AZIMUTHS, q / ORDERS_AZIMUTHS, g % ORDERS_SUNS);
+    textureStore(orders_volume_out, texel, orders_source[id.x] * ORDERS_VOLUME_SCALE);
 }

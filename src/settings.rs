@@ -172,8 +172,9 @@ pub enum MultipleScattering {
     #[default]
     Hillaire,
     /// Bruneton's iterated orders (2008) on the reference's grid, with the real phase
-    /// functions: the f64 reference's algorithm on the GPU. Rebuilt only with the
-    /// atmosphere (the grid spans every sun), at about 20 times Hillaire's table's cost.
+    /// functions: the f64 reference's algorithm on the GPU. Iterated only when the air
+    /// changes (the grid spans every sun): 3 s on lavapipe, where Hillaire's table takes
+    /// 13 ms.
     Orders,
 }
 

@@ -281,6 +281,14 @@ fn no_nan_for_any_sun_or_eye() {
             assert!(all_finite(&h.read_hdr()), "{altitude}, sun {el}°");
         }
     }
+    // The iterated orders, built once: the sun moves through them.
+    let mut h = headless(&["technique=volumetric", "sky.model=physical", "sky.multiple_scattering=orders"], 64, 36);
+    for el in ["-20", "-18", "-6", "0", "0.5", "10", "90"] {
+        let s = h.renderer.settings.with_override("sun.elevation_deg", el).unwrap();
+        h.set_settings(&s).unwrap();
+        h.render().unwrap();
+        assert!(all_finite(&h.read_hdr()), "orders, sun {el}°");
+    }
 }
 
 /// The aerial-perspective volume read back: 32³ texels of f16 RGBA.

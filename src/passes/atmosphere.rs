@@ -147,8 +147,9 @@ pub struct AtmosphereLuts {
     pub aerial: Lut,
     /// A 1×1 stand-in for the table the multiple-scattering pass writes.
     placeholder: Lut,
-    /// A stand-in for the iterated orders' buffers until a frame asks for them.
+    /// Stand-ins for the iterated orders' buffer and table until a frame asks for them.
     placeholder_buffer: wgpu::Buffer,
+    placeholder_volume: Lut,
     /// Linear, clamped: how every table is read.
     pub sampler: wgpu::Sampler,
     params: wgpu::Buffer,
@@ -168,18 +169,24 @@ struct OrderBuffers {
     field: wgpu::Buffer,
     /// J_{n+1}, the next order's source, scattered from L_n.
     next: wgpu::Buffer,
-    /// Σ_{n≥2} J_n: what the sky view and the aerial perspective read.
+    /// Σ_{n≥2} J_n.
     sum: wgpu::Buffer,
     /// The ground's irradiance from L_n per sun cosine, then the sum over n.
     ground: wgpu::Buffer,
     /// The scattering step's phase weights per pair of grid directions.
     weights: wgpu::Buffer,
+    /// J_{n+1} as a 3D table, for the hardware filter: what the next order's march reads.
+    order_volume: Lut,
+    /// Σ_{n≥2} J_n as a 3D table: what the sky view and the aerial perspective read.
+    sky_volume: Lut,
 }
 
 impl OrderBuffers {
     fn new(device: &wgpu::Device) -> Self {
         let sizes = OrderSizes::GPU;
         let rays = (sizes.points() * sizes.directions()) as u64 * 16;
+        // Azimuths within each altitude, zenith cosines, sun cosines.
+        let volume = ((sizes.altitudes * sizes.azimuths) as u32, sizes.zeniths as u32, sizes.suns as u32);
         let buffer = |label: &str, size: u64| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -194,6 +201,8 @@ impl OrderBuffers {
             sum: buffer("orders source sum", rays),
             ground: buffer("orders ground", 2 * sizes.suns as u64 * 16),
             weights: buffer("orders phase weights", (sizes.directions() * sizes.directions()) as u64 * 8),
+            order_volume: Lut::new(device, "orders source volume", volume, wgpu::TextureDimension::D3),
+            sky_volume: Lut::new(device, "orders sky volume", volume, wgpu::TextureDimension::D3),
         }
     }
 }
@@ -213,8 +222,9 @@ type Stage = (wgpu::ComputePipeline, wgpu::BindGroup);
 struct Pipelines {
     params: wgpu::BindGroup,
     tables: [Stage; 4],
-    /// Single scattering, ground irradiance, scattering, marching: with [`OrderBuffers`].
-    orders: Option<[Stage; 4]>,
+    /// Single scattering, ground irradiance, scattering, the next source's table,
+    /// marching, the sky's table: with [`OrderBuffers`].
+    orders: Option<[Stage; 6]>,
     /// Whether the sky view and the aerial perspective read the iterated orders.
     orders_sky: bool,
 }
@@ -239,6 +249,7 @@ impl AtmosphereLuts {
             sky_view: Lut::new(device, "sky view lut", (sw, sh, 1), D2),
             aerial: Lut::new(device, "aerial perspective lut", (a, a, a), D3),
             placeholder: Lut::new(device, "multiple scattering placeholder", (1, 1, 1), D2),
+            placeholder_volume: Lut::new(device, "orders placeholder volume", (1, 1, 1), D3),
             placeholder_buffer: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("orders placeholder"),
                 size: 32,
@@ -333,7 +344,8 @@ impl AtmosphereLuts {
     /// and L_{n+1} marched from them, except after the last source. One compute pass:
     /// wgpu orders each dispatch's storage writes before the next reads them.
     fn iterate_orders(enc: &mut wgpu::CommandEncoder, profiler: &mut GpuProfiler, p: &Pipelines, o: &OrderBuffers) {
-        let [single, ground, scatter, march] = p.orders.as_ref().expect("built with the order buffers");
+        let [single, ground, scatter, order_volume, march, sky_volume] =
+            p.orders.as_ref().expect("built with the order buffers");
         enc.clear_buffer(&o.sum, 0, None);
         enc.clear_buffer(&o.ground, 0, None);
         let ts = profiler.compute_pass(enc, "atmosphere orders");
@@ -353,9 +365,11 @@ impl AtmosphereLuts {
             dispatch(ground, 1);
             dispatch(scatter, grid_workgroups());
             if n + 1 < orders {
+                dispatch(order_volume, grid_workgroups());
                 dispatch(march, grid_workgroups());
             }
         }
+        dispatch(sky_volume, grid_workgroups());
     }
 
     fn build_pipelines(&self, device: &wgpu::Device, orders_sky: bool) -> Pipelines {
@@ -390,11 +404,11 @@ impl AtmosphereLuts {
         let stage = |entry_point: &str, bindings: &[Bind]| {
             Self::stage(device, (&module, &constants), &params_layout, entry_point, bindings)
         };
-        // Every march names the orders' sum and ground (bindings 6 and 7), which only
-        // `orders` reads: placeholders stand in until the buffers exist.
+        // Every march names the orders' sum and ground (bindings 13 and 7), which only
+        // `orders` reads: placeholders stand in until they exist.
         let (sum, ground) = match &self.orders {
-            Some(o) => (&o.sum, &o.ground),
-            None => (&self.placeholder_buffer, &self.placeholder_buffer),
+            Some(o) => (&o.sky_volume.view, &o.ground),
+            None => (&self.placeholder_volume.view, &self.placeholder_buffer),
         };
         let (t, m) = (&self.transmittance.view, &self.multiple.view);
         // The multiple-scattering table's march names the table it writes (its isotropic
@@ -407,7 +421,7 @@ impl AtmosphereLuts {
                     Sampled(1, D2, t),
                     Writes(2, D2, m),
                     Sampled(3, D2, &self.placeholder.view),
-                    Buffer(6, true, sum),
+                    Sampled(13, D3, sum),
                     Buffer(7, true, ground),
                 ],
             ),
@@ -417,7 +431,7 @@ impl AtmosphereLuts {
                     Sampled(1, D2, t),
                     Sampled(3, D2, m),
                     Writes(4, D2, &self.sky_view.view),
-                    Buffer(6, true, sum),
+                    Sampled(13, D3, sum),
                     Buffer(7, true, ground),
                 ],
             ),
@@ -427,7 +441,7 @@ impl AtmosphereLuts {
                     Sampled(1, D2, t),
                     Sampled(3, D2, m),
                     Writes(5, D3, &self.aerial.view),
-                    Buffer(6, true, sum),
+                    Sampled(13, D3, sum),
                     Buffer(7, true, ground),
                 ],
             ),
@@ -439,7 +453,7 @@ impl AtmosphereLuts {
                     &[
                         Sampled(1, D2, t),
                         Sampled(3, D2, m),
-                        Buffer(6, true, &o.next),
+                        Sampled(13, D3, &o.order_volume.view),
                         Buffer(7, true, &o.ground),
                         Buffer(8, false, &o.field),
                     ],
@@ -457,7 +471,9 @@ impl AtmosphereLuts {
                         Buffer(11, false, &o.sum),
                     ],
                 ),
+                stage("orders_volume_main", &[Buffer(6, true, &o.next), Writes(14, D3, &o.order_volume.view)]),
                 marching("orders_march_main"),
+                stage("orders_volume_main", &[Buffer(6, true, &o.sum), Writes(14, D3, &o.sky_volume.view)]),
             ]
         });
         Pipelines { params, tables, orders, orders_sky }
@@ -559,5 +575,7 @@ mod tests {
         // The ground pass sums the upper half of the directions: zenith cosines above 0.
         assert_eq!(s.zeniths % 2, 0);
         assert!(grid_workgroups() <= 65535, "one dispatch dimension");
+        // The 3D tables' axes within the downlevel limit.
+        assert!(s.altitudes * s.azimuths <= 256 && s.zeniths <= 256 && s.suns <= 256);
     }
 }
