@@ -397,24 +397,24 @@ fn grid_ray(index: u32) -> GridRay {
     return GridRay(Place(bottom() + h, h), vec3<f32>(s * cos(phi), mu, s * sin(phi)), local_sun(mu_s));
 }
 
+// Grid ray `index` marched through `sources` into the field.
+fn march_grid_ray(index: u32, sources: u32) {
+    if (index < GRID_RAYS) {
+        let ray = grid_ray(index);
+        orders_field[index] = vec4<f32>(march(ray.at, ray.view, ray.sun, ORDERS_STEPS, sources).radiance, 0.0);
+    }
+}
+
 // L_1 on the grid: the sun's first scattering and the sunlit ground.
 @compute @workgroup_size(64, 1, 1)
 fn orders_single_main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (id.x >= GRID_RAYS) {
-        return;
-    }
-    let ray = grid_ray(id.x);
-    orders_field[id.x] = vec4<f32>(march(ray.at, ray.view, ray.sun, ORDERS_STEPS, SOURCES_SINGLE).radiance, 0.0);
+    march_grid_ray(id.x, SOURCES_SINGLE);
 }
 
-// L_{n+1} on the grid: J_{n+1} (`orders_source`) and the ground lit by L_n marched.
+// L_{n+1} on the grid: J_{n+1} (`orders_volume`) and the ground lit by L_n marched.
 @compute @workgroup_size(64, 1, 1)
 fn orders_march_main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (id.x >= GRID_RAYS) {
-        return;
-    }
-    let ray = grid_ray(id.x);
-    orders_field[id.x] = vec4<f32>(march(ray.at, ray.view, ray.sun, ORDERS_STEPS, SOURCES_ORDER).radiance, 0.0);
+    march_grid_ray(id.x, SOURCES_ORDER);
 }
 
 // The irradiance L_n casts on the ground (the grid's lowest row), per sun cosine; and

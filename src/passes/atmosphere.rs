@@ -217,6 +217,32 @@ enum Bind<'a> {
     Buffer(u32, bool, &'a wgpu::Buffer),
 }
 
+impl Bind<'_> {
+    /// Its binding, its layout entry's type and its resource.
+    fn parts(&self) -> (u32, wgpu::BindingType, wgpu::BindingResource<'_>) {
+        use wgpu::BindingResource as R;
+        match *self {
+            Bind::Sampled(i, view_dimension, view) => {
+                let sample_type = wgpu::TextureSampleType::Float { filterable: true };
+                (
+                    i,
+                    wgpu::BindingType::Texture { sample_type, view_dimension, multisampled: false },
+                    R::TextureView(view),
+                )
+            }
+            Bind::Writes(i, view_dimension, view) => {
+                let access = wgpu::StorageTextureAccess::WriteOnly;
+                (i, wgpu::BindingType::StorageTexture { access, format: FORMAT, view_dimension }, R::TextureView(view))
+            }
+            Bind::Buffer(i, read_only, buffer) => {
+                let ty = wgpu::BufferBindingType::Storage { read_only };
+                let binding = wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None };
+                (i, binding, buffer.as_entire_binding())
+            }
+        }
+    }
+}
+
 type Stage = (wgpu::ComputePipeline, wgpu::BindGroup);
 
 struct Pipelines {
@@ -406,48 +432,33 @@ impl AtmosphereLuts {
         };
         // Every march names the orders' sum and ground (bindings 13 and 7), which only
         // `orders` reads: placeholders stand in until they exist.
-        let (sum, ground) = match &self.orders {
+        let (sky_orders, ground) = match &self.orders {
             Some(o) => (&o.sky_volume.view, &o.ground),
             None => (&self.placeholder_volume.view, &self.placeholder_buffer),
         };
         let (t, m) = (&self.transmittance.view, &self.multiple.view);
         // The multiple-scattering table's march names the table it writes (its isotropic
         // first order never reads it): a placeholder stands in.
+        let sky_march = |entry_point, multiple, out| {
+            stage(
+                entry_point,
+                &[
+                    Sampled(1, D2, t),
+                    Sampled(3, D2, multiple),
+                    out,
+                    Sampled(13, D3, sky_orders),
+                    Buffer(7, true, ground),
+                ],
+            )
+        };
         let tables = [
             stage("transmittance_main", &[Writes(0, D2, t)]),
-            stage(
-                "multiple_main",
-                &[
-                    Sampled(1, D2, t),
-                    Writes(2, D2, m),
-                    Sampled(3, D2, &self.placeholder.view),
-                    Sampled(13, D3, sum),
-                    Buffer(7, true, ground),
-                ],
-            ),
-            stage(
-                "sky_view_main",
-                &[
-                    Sampled(1, D2, t),
-                    Sampled(3, D2, m),
-                    Writes(4, D2, &self.sky_view.view),
-                    Sampled(13, D3, sum),
-                    Buffer(7, true, ground),
-                ],
-            ),
-            stage(
-                "aerial_main",
-                &[
-                    Sampled(1, D2, t),
-                    Sampled(3, D2, m),
-                    Writes(5, D3, &self.aerial.view),
-                    Sampled(13, D3, sum),
-                    Buffer(7, true, ground),
-                ],
-            ),
+            sky_march("multiple_main", &self.placeholder.view, Writes(2, D2, m)),
+            sky_march("sky_view_main", m, Writes(4, D2, &self.sky_view.view)),
+            sky_march("aerial_main", m, Writes(5, D3, &self.aerial.view)),
         ];
         let orders = self.orders.as_ref().map(|o| {
-            let marching = |entry_point| {
+            let grid_march = |entry_point| {
                 stage(
                     entry_point,
                     &[
@@ -460,7 +471,7 @@ impl AtmosphereLuts {
                 )
             };
             [
-                marching("orders_single_main"),
+                grid_march("orders_single_main"),
                 stage("orders_ground_main", &[Buffer(8, false, &o.field), Buffer(12, false, &o.ground)]),
                 stage(
                     "orders_scatter_main",
@@ -472,7 +483,7 @@ impl AtmosphereLuts {
                     ],
                 ),
                 stage("orders_volume_main", &[Buffer(6, true, &o.next), Writes(14, D3, &o.order_volume.view)]),
-                marching("orders_march_main"),
+                grid_march("orders_march_main"),
                 stage("orders_volume_main", &[Buffer(6, true, &o.sum), Writes(14, D3, &o.sky_volume.view)]),
             ]
         });
@@ -487,7 +498,6 @@ impl AtmosphereLuts {
         entry_point: &str,
         bindings: &[Bind],
     ) -> Stage {
-        use wgpu::BindingResource as R;
         let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
@@ -496,40 +506,9 @@ impl AtmosphereLuts {
         };
         let (entries, resources): (Vec<_>, Vec<_>) = bindings
             .iter()
-            .map(|b| match *b {
-                Bind::Sampled(i, dim, view) => (
-                    entry(
-                        i,
-                        wgpu::BindingType::Texture {
-                            sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                            view_dimension: dim,
-                            multisampled: false,
-                        },
-                    ),
-                    wgpu::BindGroupEntry { binding: i, resource: R::TextureView(view) },
-                ),
-                Bind::Writes(i, dim, view) => (
-                    entry(
-                        i,
-                        wgpu::BindingType::StorageTexture {
-                            access: wgpu::StorageTextureAccess::WriteOnly,
-                            format: FORMAT,
-                            view_dimension: dim,
-                        },
-                    ),
-                    wgpu::BindGroupEntry { binding: i, resource: R::TextureView(view) },
-                ),
-                Bind::Buffer(i, read_only, buffer) => (
-                    entry(
-                        i,
-                        wgpu::BindingType::Buffer {
-                            ty: wgpu::BufferBindingType::Storage { read_only },
-                            has_dynamic_offset: false,
-                            min_binding_size: None,
-                        },
-                    ),
-                    wgpu::BindGroupEntry { binding: i, resource: buffer.as_entire_binding() },
-                ),
+            .map(|b| {
+                let (i, ty, resource) = b.parts();
+                (entry(i, ty), wgpu::BindGroupEntry { binding: i, resource })
             })
             .unzip();
         let layout = device
