@@ -42,14 +42,13 @@ struct AtmosphereParams {
 @group(1) @binding(4) var sky_view_out: texture_storage_2d<rgba16float, write>;
 @group(1) @binding(5) var aerial_out: texture_storage_3d<rgba16float, write>;
 // The iterated orders, each a value per grid ray (point-major, then direction) or per
-// sun cosine. `orders_source` is a source to copy into `orders_volume_out`: one order's
-// J_n while iterating, Σ_{n≥2} J_n for the sky. `orders_ground` holds the last order's
-// irradiance on the ground per sun cosine, then their sum.
+// sun cosine. `orders_source` is Σ_{n≥2} J_n, to copy into `orders_volume_out` for the
+// sky. `orders_ground` holds the last order's irradiance on the ground per sun cosine,
+// then their sum.
 @group(1) @binding(6) var<storage, read> orders_source: array<vec4<f32>>;
 @group(1) @binding(7) var<storage, read> orders_ground: array<vec4<f32>>;
 @group(1) @binding(8) var<storage, read_write> orders_field: array<vec4<f32>>;
 @group(1) @binding(9) var<storage, read> orders_weights: array<vec2<f32>>;
-@group(1) @binding(10) var<storage, read_write> orders_next: array<vec4<f32>>;
 @group(1) @binding(11) var<storage, read_write> orders_sum: array<vec4<f32>>;
 @group(1) @binding(12) var<storage, read_write> orders_ground_out: array<vec4<f32>>;
 // What a march reads of a source: the same values as a 3D table (altitude-major
@@ -435,7 +434,8 @@ fn orders_ground_main(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 
 // J_{n+1} = σ_R·∫P_R·L_n + σ_M·∫P_M·L_n at each grid point and direction, by the
-// normalised quadrature weights; and its running sum.
+// normalised quadrature weights, into the volume the next order's march reads; and its
+// running sum.
 @compute @workgroup_size(64, 1, 1)
 fn orders_scatter_main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (id.x >= GRID_RAYS) {
@@ -454,18 +454,23 @@ fn orders_scatter_main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let medium = medium_at(grid_altitude(g));
     let j = medium.rayleigh * sr + medium.mie * sm;
-    orders_next[id.x] = vec4<f32>(j, 0.0);
+    store_volume(id.x, vec4<f32>(j, 0.0));
     orders_sum[id.x] += vec4<f32>(j, 0.0);
 }
 
-// A source from `orders_source` into `orders_volume_out`, the layout `orders_sample` reads.
+// Grid ray `index`'s source into `orders_volume_out`, in the layout and scale
+// `orders_sample` reads.
+fn store_volume(index: u32, source: vec4<f32>) {
+    let q = index % ORDERS_DIRECTIONS;
+    let g = index / ORDERS_DIRECTIONS;
+    let texel = vec3<u32>(g / ORDERS_SUNS * ORDERS_AZIMUTHS + q % ORDERS_AZIMUTHS, q / ORDERS_AZIMUTHS, g % ORDERS_SUNS);
+    textureStore(orders_volume_out, texel, source * ORDERS_VOLUME_SCALE);
+}
+
+// Σ_{n≥2} J_n from `orders_source` into the sky's volume.
 @compute @workgroup_size(64, 1, 1)
 fn orders_volume_main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (id.x >= GRID_RAYS) {
-        return;
+    if (id.x < GRID_RAYS) {
+        store_volume(id.x, orders_source[id.x]);
     }
-    let q = id.x % ORDERS_DIRECTIONS;
-    let g = id.x / ORDERS_DIRECTIONS;
-    let texel = vec3<u32>(g / ORDERS_SUNS * ORDERS_AZIMUTHS + q % ORDERS_AZIMUTHS, q / ORDERS_AZIMUTHS, g % ORDERS_SUNS);
-    textureStore(orders_volume_out, texel, orders_source[id.x] * ORDERS_VOLUME_SCALE);
 }

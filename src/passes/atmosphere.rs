@@ -167,15 +167,14 @@ pub struct AtmosphereLuts {
 struct OrderBuffers {
     /// L_n, the radiance of the order being iterated along each grid ray.
     field: wgpu::Buffer,
-    /// J_{n+1}, the next order's source, scattered from L_n.
-    next: wgpu::Buffer,
     /// Σ_{n≥2} J_n.
     sum: wgpu::Buffer,
     /// The ground's irradiance from L_n per sun cosine, then the sum over n.
     ground: wgpu::Buffer,
     /// The scattering step's phase weights per pair of grid directions.
     weights: wgpu::Buffer,
-    /// J_{n+1} as a 3D table, for the hardware filter: what the next order's march reads.
+    /// J_{n+1}, the next order's source scattered from L_n, as a 3D table for the
+    /// hardware filter: what the next order's march reads.
     order_volume: Lut,
     /// Σ_{n≥2} J_n as a 3D table: what the sky view and the aerial perspective read.
     sky_volume: Lut,
@@ -197,7 +196,6 @@ impl OrderBuffers {
         };
         OrderBuffers {
             field: buffer("orders field", rays),
-            next: buffer("orders next source", rays),
             sum: buffer("orders source sum", rays),
             ground: buffer("orders ground", 2 * sizes.suns as u64 * 16),
             weights: buffer("orders phase weights", (sizes.directions() * sizes.directions()) as u64 * 8),
@@ -248,9 +246,9 @@ type Stage = (wgpu::ComputePipeline, wgpu::BindGroup);
 struct Pipelines {
     params: wgpu::BindGroup,
     tables: [Stage; 4],
-    /// Single scattering, ground irradiance, scattering, the next source's table,
+    /// Single scattering, ground irradiance, scattering (into the next source's table),
     /// marching, the sky's table: with [`OrderBuffers`].
-    orders: Option<[Stage; 6]>,
+    orders: Option<[Stage; 5]>,
     /// Whether the sky view and the aerial perspective read the iterated orders.
     orders_sky: bool,
 }
@@ -370,8 +368,7 @@ impl AtmosphereLuts {
     /// and L_{n+1} marched from them, except after the last source. One compute pass:
     /// wgpu orders each dispatch's storage writes before the next reads them.
     fn iterate_orders(enc: &mut wgpu::CommandEncoder, profiler: &mut GpuProfiler, p: &Pipelines, o: &OrderBuffers) {
-        let [single, ground, scatter, order_volume, march, sky_volume] =
-            p.orders.as_ref().expect("built with the order buffers");
+        let [single, ground, scatter, march, sky_volume] = p.orders.as_ref().expect("built with the order buffers");
         enc.clear_buffer(&o.sum, 0, None);
         enc.clear_buffer(&o.ground, 0, None);
         let ts = profiler.compute_pass(enc, "atmosphere orders");
@@ -391,7 +388,6 @@ impl AtmosphereLuts {
             dispatch(ground, 1);
             dispatch(scatter, grid_workgroups());
             if n + 1 < orders {
-                dispatch(order_volume, grid_workgroups());
                 dispatch(march, grid_workgroups());
             }
         }
@@ -478,11 +474,10 @@ impl AtmosphereLuts {
                     &[
                         Buffer(8, false, &o.field),
                         Buffer(9, true, &o.weights),
-                        Buffer(10, false, &o.next),
+                        Writes(14, D3, &o.order_volume.view),
                         Buffer(11, false, &o.sum),
                     ],
                 ),
-                stage("orders_volume_main", &[Buffer(6, true, &o.next), Writes(14, D3, &o.order_volume.view)]),
                 grid_march("orders_march_main"),
                 stage("orders_volume_main", &[Buffer(6, true, &o.sum), Writes(14, D3, &o.sky_volume.view)]),
             ]
