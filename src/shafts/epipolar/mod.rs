@@ -445,35 +445,34 @@ impl EpipolarShafts {
 }
 
 /// Begins a pass into one target (or two), clearing it.
-fn pass<'a>(
+fn pass<'a, const N: usize>(
     enc: &'a mut wgpu::CommandEncoder,
     label: &str,
-    targets: &[&'a wgpu::TextureView],
+    targets: [&'a wgpu::TextureView; N],
     ts: Option<wgpu::RenderPassTimestampWrites<'a>>,
 ) -> wgpu::RenderPass<'a> {
     pass_with(enc, label, targets, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), ts)
 }
 
 /// Begins a pass that keeps what its targets hold outside what it draws: a clear would
-/// wipe the whole texture, scissor or not, and the tree levels share two textures.
-fn pass_with<'a>(
+/// wipe the whole texture, scissor or not, and the tree levels share two textures. The
+/// attachments are an array of the targets' count, so a frame's dozen passes allocate
+/// nothing here.
+fn pass_with<'a, const N: usize>(
     enc: &'a mut wgpu::CommandEncoder,
     label: &str,
-    targets: &[&'a wgpu::TextureView],
+    targets: [&'a wgpu::TextureView; N],
     load: wgpu::LoadOp<wgpu::Color>,
     ts: Option<wgpu::RenderPassTimestampWrites<'a>>,
 ) -> wgpu::RenderPass<'a> {
-    let attachments: Vec<Option<wgpu::RenderPassColorAttachment>> = targets
-        .iter()
-        .map(|view| {
-            Some(wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
-            })
+    let attachments = targets.map(|view| {
+        Some(wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
         })
-        .collect();
+    });
     enc.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some(label),
         color_attachments: &attachments,
@@ -587,53 +586,53 @@ impl ShaftTechnique for EpipolarShafts {
         enc.clear_buffer(&b.work_counts, 0, None);
         {
             let mut r =
-                pass(enc, "epi endpoints", &[&b.ends.view, &b.slice_uv.view], profiler.render_pass("epi endpoints"));
+                pass(enc, "epi endpoints", [&b.ends.view, &b.slice_uv.view], profiler.render_pass("epi endpoints"));
             p.endpoints.draw_with(&mut r, frame, &g.endpoints);
         }
         {
-            let mut r = pass(enc, "epi coords", &[&b.coords.view], profiler.render_pass("epi coords"));
+            let mut r = pass(enc, "epi coords", [&b.coords.view], profiler.render_pass("epi coords"));
             p.coords.draw_with(&mut r, frame, &g.coords);
         }
         {
-            let mut r = pass(enc, "epi coarse", &[&b.coarse.view], profiler.render_pass("epi coarse"));
+            let mut r = pass(enc, "epi coarse", [&b.coarse.view], profiler.render_pass("epi coarse"));
             p.coarse.draw_with(&mut r, frame, &g.coarse);
         }
         {
-            let mut r = pass(enc, "epi refine", &[&b.sources[0].view], profiler.render_pass("epi refine"));
+            let mut r = pass(enc, "epi refine", [&b.sources[0].view], profiler.render_pass("epi refine"));
             p.refine.draw_with(&mut r, frame, &g.refine);
         }
         // The trees serve only the exact march; the stochastic one reads none.
         if settings.epipolar.min_max && !self.key.is_some_and(|k| k.stochastic) {
             for (k, pipeline) in [&p.tree_fine, &p.tree_coarse].into_iter().enumerate() {
-                let mut r = pass(enc, "epi tree", &[&b.trees[k].view], profiler.render_pass("epi tree"));
+                let mut r = pass(enc, "epi tree", [&b.trees[k].view], profiler.render_pass("epi tree"));
                 pipeline.draw_with(&mut r, frame, &g.trees[k]);
             }
         }
         {
             // The first round's "previous sources": nothing marked.
             let none = wgpu::LoadOp::Clear(wgpu::Color { r: 65535.0, g: 65535.0, b: 0.0, a: 0.0 });
-            pass_with(enc, "epi sources clear", &[&b.sources[1].view], none, None);
+            pass_with(enc, "epi sources clear", [&b.sources[1].view], none, None);
         }
         let samples = settings.epipolar.slices * settings.epipolar.samples_per_slice;
         let rounds = self.key.map_or(0, |k| k.rounds);
         for round in 0..=rounds {
             let current = (round % 2) as usize;
             if round > 0 {
-                let mut r = pass(enc, "epi refine", &[&b.sources[current].view], profiler.render_pass("epi refine"));
+                let mut r = pass(enc, "epi refine", [&b.sources[current].view], profiler.render_pass("epi refine"));
                 p.split.draw_with(&mut r, frame, &g.split[1 - current]);
             }
             self.march_new(enc, frame, &g.compact[current], samples, profiler);
         }
         {
-            let mut r = pass(enc, "epi interpolate", &[&b.interpolated.view], profiler.render_pass("epi interpolate"));
+            let mut r = pass(enc, "epi interpolate", [&b.interpolated.view], profiler.render_pass("epi interpolate"));
             p.interpolate.draw_with(&mut r, frame, &g.interpolate);
         }
         let ts = profiler.render_pass("epi unwarp");
         if self.capture {
-            let mut r = pass(enc, "epi unwarp", &[&b.unwarped.view, &b.info.view], ts);
+            let mut r = pass(enc, "epi unwarp", [&b.unwarped.view, &b.info.view], ts);
             p.unwarp_capture.draw_with(&mut r, frame, &g.unwarp);
         } else {
-            let mut r = pass(enc, "epi unwarp", &[&b.unwarped.view], ts);
+            let mut r = pass(enc, "epi unwarp", [&b.unwarped.view], ts);
             p.unwarp.draw_with(&mut r, frame, &g.unwarp);
         }
         if let Some((_, index)) = self.accumulate {
