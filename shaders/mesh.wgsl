@@ -20,8 +20,13 @@ struct VertexIn {
 override WRAP_MODES: bool = true;
 
 fn material_texel(t: texture_2d_array<f32>, s: sampler, uv: vec2<f32>, layer: u32) -> vec4<f32> {
+    return textureSample(t, s, material_uv(t, uv, layer), layer & 0xffffffu);
+}
+
+// `uv` wrapped as `layer`'s modes ask (the sampler repeats).
+fn material_uv(t: texture_2d_array<f32>, uv: vec2<f32>, layer: u32) -> vec2<f32> {
     if (!WRAP_MODES) {
-        return textureSample(t, s, uv, layer & 0xffffffu);
+        return uv;
     }
     let modes = vec2<u32>((layer >> 24u) & 3u, (layer >> 26u) & 3u);
     // Half a texel of the mip level the gradients pick: closer to the edge, the repeating
@@ -31,9 +36,8 @@ fn material_texel(t: texture_2d_array<f32>, s: sampler, uv: vec2<f32>, layer: u3
     let half = 0.5 * max(footprint, 1.0) / size;
     let clamped = clamp(uv, half, 1.0 - half);
     let mirrored = clamp(1.0 - abs(fract(uv * 0.5) * 2.0 - 1.0), half, 1.0 - half);
-    var w = select(uv, clamped, modes == vec2<u32>(1u));
-    w = select(w, mirrored, modes == vec2<u32>(2u));
-    return textureSample(t, s, w, layer & 0xffffffu);
+    let w = select(uv, clamped, modes == vec2<u32>(1u));
+    return select(w, mirrored, modes == vec2<u32>(2u));
 }
 
 fn wind_offset(p: vec3<f32>, sway: f32) -> vec3<f32> {

@@ -1,6 +1,7 @@
 // Depth-only pass from the sun. Opaque geometry needs no fragment stage; leaves run a
 // fragment stage that discards where the leaf texture is transparent, so light passes
-// through the gaps in the canopy.
+// through the gaps in the canopy. `material_sampler` here takes the nearest mip level
+// (`SceneGpu::caster_sampler`).
 
 @group(1) @binding(0) var materials: texture_2d_array<f32>;
 @group(1) @binding(1) var material_sampler: sampler;
@@ -20,9 +21,19 @@ fn caster(v: VertexIn, view_proj: mat4x4<f32>) -> ShadowOut {
     return out;
 }
 
+// The alpha test's alpha: one bilinear lookup in the finer of the two mip levels that
+// trilinear filtering would blend (the sampler takes the nearest level, and the bias of
+// −½ makes that the finer one), where a trilinear lookup makes two. On lavapipe the
+// test is about 40 ms of a 2048² map's pass. The finer level thresholds to the sharper
+// silhouette that a map of higher resolution sees: against the reference's 4096²
+// cascades every technique's FLIP is a little lower than with the blend.
+fn caster_alpha(uv: vec2<f32>, layer: u32) -> f32 {
+    return textureSampleBias(materials, material_sampler, material_uv(materials, uv, layer), layer & 0xffffffu, -0.5).a;
+}
+
 @fragment
 fn fs_alpha_test(in: ShadowOut) {
-    let a = material_texel(materials, material_sampler, in.uv, in.layer).a;
+    let a = caster_alpha(in.uv, in.layer);
     if (a < 0.5) {
         discard;
     }

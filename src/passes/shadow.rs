@@ -323,7 +323,8 @@ fn cull_into(out: &mut Vec<u32>, vertices: &[Vertex], order: &[u32], view_proj: 
     }
 }
 
-/// The leaves' material textures as the casters' group 1: their alpha test.
+/// The leaves' material textures as the casters' group 1: their alpha test, through the
+/// nearest-mip sampler (`caster_alpha`).
 pub fn materials_group(device: &wgpu::Device, scene: &SceneGpu) -> (wgpu::BindGroupLayout, wgpu::BindGroup) {
     let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("shadow materials"),
@@ -337,7 +338,7 @@ pub fn materials_group(device: &wgpu::Device, scene: &SceneGpu) -> (wgpu::BindGr
         layout: &layout,
         entries: &[
             wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&scene.materials) },
-            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&scene.material_sampler) },
+            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&scene.caster_sampler) },
         ],
     });
     (layout, group)

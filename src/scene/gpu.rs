@@ -68,6 +68,9 @@ pub struct SceneGpu {
     pub materials: wgpu::TextureView,
     /// Repeating, trilinear sampler for `materials`.
     pub material_sampler: wgpu::Sampler,
+    /// The same, taking the nearest mip level: the casters' alpha test
+    /// (shaders/shadow.wgsl `caster_alpha`).
+    pub caster_sampler: wgpu::Sampler,
     /// Whether any vertex asks for a wrap mode other than repeat (glTF's clamp or
     /// mirror): only then do the shaders pay for `material_texel`'s wrapping.
     pub wrap_modes: bool,
@@ -90,7 +93,8 @@ impl SceneGpu {
             foliage_order: Vec::new(),
             sorted_for: glam::Vec3::ZERO,
             materials,
-            material_sampler: material_sampler(device),
+            material_sampler: material_sampler(device, wgpu::MipmapFilterMode::Linear),
+            caster_sampler: material_sampler(device, wgpu::MipmapFilterMode::Nearest),
             wrap_modes: [&scene.opaque, &scene.foliage].iter().flat_map(|m| &m.vertices).any(|v| v.layer >> 24 != 0),
         }
     }
@@ -113,14 +117,14 @@ impl SceneGpu {
     }
 }
 
-fn material_sampler(device: &wgpu::Device) -> wgpu::Sampler {
+fn material_sampler(device: &wgpu::Device, mipmap_filter: wgpu::MipmapFilterMode) -> wgpu::Sampler {
     device.create_sampler(&wgpu::SamplerDescriptor {
         label: Some("materials"),
         address_mode_u: wgpu::AddressMode::Repeat,
         address_mode_v: wgpu::AddressMode::Repeat,
         mag_filter: wgpu::FilterMode::Linear,
         min_filter: wgpu::FilterMode::Linear,
-        mipmap_filter: wgpu::MipmapFilterMode::Linear,
+        mipmap_filter,
         anisotropy_clamp: 1,
         ..Default::default()
     })
