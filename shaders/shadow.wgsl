@@ -1,7 +1,7 @@
 // Depth-only pass from the sun. Opaque geometry needs no fragment stage; leaves run a
 // fragment stage that discards where the leaf texture is transparent, so light passes
-// through the gaps in the canopy. `material_sampler` here takes the nearest mip level
-// (`SceneGpu::caster_sampler`).
+// through the gaps in the canopy. `material_sampler` here takes the nearest mip level and
+// texel (`SceneGpu::caster_sampler`).
 
 @group(1) @binding(0) var materials: texture_2d_array<f32>;
 @group(1) @binding(1) var material_sampler: sampler;
@@ -21,14 +21,15 @@ fn caster(v: VertexIn, view_proj: mat4x4<f32>) -> ShadowOut {
     return out;
 }
 
-// The alpha test's alpha: one bilinear lookup in the finer of the two mip levels that
-// trilinear filtering would blend (the sampler takes the nearest level, and the bias of
-// −½ makes that the finer one), where a trilinear lookup makes two. On lavapipe the
-// test is about 40 ms of a 2048² map's pass. The finer level thresholds to the sharper
-// silhouette that a map of higher resolution sees: against the reference's 4096²
-// cascades every technique's FLIP is a little lower than with the blend.
+// The alpha test's alpha: one texel, the nearest, of the mip level one finer than the
+// map's footprint picks (the sampler takes the nearest level and the nearest texel; the
+// bias is −1), where a trilinear lookup reads eight. On lavapipe the test was about
+// 40 ms of a 2048² map's pass. Thresholding a finer level gives the leaves' own sharper
+// outline, as a map of higher resolution sees it: against the reference's 4096² cascades
+// every shaft technique's FLIP is a little lower than with the blend, where a bilinear
+// lookup in the footprint's own level raised them (see the README's performance notes).
 fn caster_alpha(uv: vec2<f32>, layer: u32) -> f32 {
-    return textureSampleBias(materials, material_sampler, material_uv(materials, uv, layer), layer & 0xffffffu, -0.5).a;
+    return textureSampleBias(materials, material_sampler, material_uv(materials, uv, layer), layer & 0xffffffu, -1.0).a;
 }
 
 @fragment

@@ -324,7 +324,7 @@ fn cull_into(out: &mut Vec<u32>, vertices: &[Vertex], order: &[u32], view_proj: 
 }
 
 /// The leaves' material textures as the casters' group 1: their alpha test, through the
-/// nearest-mip sampler (`caster_alpha`).
+/// nearest-texel, nearest-mip sampler (`caster_alpha`).
 pub fn materials_group(device: &wgpu::Device, scene: &SceneGpu) -> (wgpu::BindGroupLayout, wgpu::BindGroup) {
     let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("shadow materials"),

@@ -68,7 +68,7 @@ pub struct SceneGpu {
     pub materials: wgpu::TextureView,
     /// Repeating, trilinear sampler for `materials`.
     pub material_sampler: wgpu::Sampler,
-    /// The same, taking the nearest mip level: the casters' alpha test
+    /// The same, taking the nearest mip level and texel: the casters' alpha test
     /// (shaders/shadow.wgsl `caster_alpha`).
     pub caster_sampler: wgpu::Sampler,
     /// Whether any vertex asks for a wrap mode other than repeat (glTF's clamp or
@@ -93,8 +93,8 @@ impl SceneGpu {
             foliage_order: Vec::new(),
             sorted_for: glam::Vec3::ZERO,
             materials,
-            material_sampler: material_sampler(device, wgpu::MipmapFilterMode::Linear),
-            caster_sampler: material_sampler(device, wgpu::MipmapFilterMode::Nearest),
+            material_sampler: material_sampler(device, wgpu::FilterMode::Linear, wgpu::MipmapFilterMode::Linear),
+            caster_sampler: material_sampler(device, wgpu::FilterMode::Nearest, wgpu::MipmapFilterMode::Nearest),
             wrap_modes: [&scene.opaque, &scene.foliage].iter().flat_map(|m| &m.vertices).any(|v| v.layer >> 24 != 0),
         }
     }
@@ -117,13 +117,17 @@ impl SceneGpu {
     }
 }
 
-fn material_sampler(device: &wgpu::Device, mipmap_filter: wgpu::MipmapFilterMode) -> wgpu::Sampler {
+fn material_sampler(
+    device: &wgpu::Device,
+    filter: wgpu::FilterMode,
+    mipmap_filter: wgpu::MipmapFilterMode,
+) -> wgpu::Sampler {
     device.create_sampler(&wgpu::SamplerDescriptor {
         label: Some("materials"),
         address_mode_u: wgpu::AddressMode::Repeat,
         address_mode_v: wgpu::AddressMode::Repeat,
-        mag_filter: wgpu::FilterMode::Linear,
-        min_filter: wgpu::FilterMode::Linear,
+        mag_filter: filter,
+        min_filter: filter,
         mipmap_filter,
         anisotropy_clamp: 1,
         ..Default::default()
