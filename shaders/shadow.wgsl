@@ -1,10 +1,10 @@
 // Depth-only pass from the sun. Opaque geometry needs no fragment stage; leaves run a
 // fragment stage that discards where the leaf texture is transparent, so light passes
-// through the gaps in the canopy. `material_sampler` here takes the nearest mip level and
-// texel (`SceneGpu::caster_sampler`).
+// through the gaps in the canopy.
 
 @group(1) @binding(0) var materials: texture_2d_array<f32>;
-@group(1) @binding(1) var material_sampler: sampler;
+// The nearest mip level and texel (`SceneGpu::caster_sampler`), for `caster_alpha`.
+@group(1) @binding(1) var caster_sampler: sampler;
 
 struct ShadowOut {
     @builtin(position) clip: vec4<f32>,
@@ -29,7 +29,7 @@ fn caster(v: VertexIn, view_proj: mat4x4<f32>) -> ShadowOut {
 // every shaft technique's FLIP is a little lower than with the blend, where a bilinear
 // lookup in the footprint's own level raised them (see the README's performance notes).
 fn caster_alpha(uv: vec2<f32>, layer: u32) -> f32 {
-    return textureSampleBias(materials, material_sampler, material_uv(materials, uv, layer), layer & 0xffffffu, -1.0).a;
+    return textureSampleBias(materials, caster_sampler, material_uv(materials, uv, layer), layer & 0xffffffu, -1.0).a;
 }
 
 @fragment

@@ -93,8 +93,18 @@ impl SceneGpu {
             foliage_order: Vec::new(),
             sorted_for: glam::Vec3::ZERO,
             materials,
-            material_sampler: material_sampler(device, wgpu::FilterMode::Linear, wgpu::MipmapFilterMode::Linear),
-            caster_sampler: material_sampler(device, wgpu::FilterMode::Nearest, wgpu::MipmapFilterMode::Nearest),
+            material_sampler: material_sampler(
+                device,
+                "materials",
+                wgpu::FilterMode::Linear,
+                wgpu::MipmapFilterMode::Linear,
+            ),
+            caster_sampler: material_sampler(
+                device,
+                "caster alpha",
+                wgpu::FilterMode::Nearest,
+                wgpu::MipmapFilterMode::Nearest,
+            ),
             wrap_modes: [&scene.opaque, &scene.foliage].iter().flat_map(|m| &m.vertices).any(|v| v.layer >> 24 != 0),
         }
     }
@@ -119,11 +129,12 @@ impl SceneGpu {
 
 fn material_sampler(
     device: &wgpu::Device,
+    label: &str,
     filter: wgpu::FilterMode,
     mipmap_filter: wgpu::MipmapFilterMode,
 ) -> wgpu::Sampler {
     device.create_sampler(&wgpu::SamplerDescriptor {
-        label: Some("materials"),
+        label: Some(label),
         address_mode_u: wgpu::AddressMode::Repeat,
         address_mode_v: wgpu::AddressMode::Repeat,
         mag_filter: filter,
